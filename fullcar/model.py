@@ -1,0 +1,342 @@
+"""The 7-DOF full-car model: M, C, K, the batched state space, output rows and modes.
+
+Coordinates q = [z_s, θ, φ, z_u,FL, z_u,FR, z_u,RL, z_u,RR] (heave m, pitch rad nose up,
+roll rad left up, wheel heights m), state x = [q, q̇] (14), input u = road heights under the
+four contact patches (4). From MODEL.md:
+
+    M q̈ + C q̇ + K q = K_r z_r + C_r ż_r
+    K = Tᵀ diag(k) T + diag(0, 0, 0, k_t),  C = Tᵀ diag(c) T + diag(0, 0, 0, c_t)
+
+with T (4×7) whose row i is [1, a_i, b_i, −e_i] (so T q = z_s,i − z_u,i), a = [l1, l1, −l2, −l2],
+b = [wf/2, −wf/2, wr/2, −wr/2]. State space ẋ = A x + B u + B_rate u̇ with
+A = [[0, I], [−M⁻¹K, −M⁻¹C]], B = [[0], [M⁻¹K_r]], B_rate = [[0], [M⁻¹C_r]] (zero unless the
+tyres are damped). Everything carries a leading scenario axis N.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from .vehicle import CORNERS, Vehicle
+
+N_DOF = 7
+N_STATE = 14
+N_INPUT = 4
+
+SIGNALS: tuple[str, ...] = (
+    *(f"body_acc_{c}" for c in CORNERS),
+    "heave_acc", "pitch_acc", "roll_acc",
+    "heave", "pitch", "roll",
+    *(f"body_disp_{c}" for c in CORNERS),
+    *(f"susp_defl_{c}" for c in CORNERS),
+    *(f"tyre_force_{c}" for c in CORNERS),
+    *(f"wheel_acc_{c}" for c in CORNERS),
+    *(f"wheel_disp_{c}" for c in CORNERS),
+    *(f"road_{c}" for c in CORNERS),
+)
+"""Every named output. Units: ``*_acc`` m/s² (pitch_acc, roll_acc rad/s²); heave, ``*_disp``
+m; pitch, roll rad; ``susp_defl`` m, positive in compression (z_u,i − z_s,i); ``tyre_force``
+N, the dynamic tyre force k_t (z_r − z_u) + c_t (ż_r − ż_u), positive pushing the wheel up;
+``road`` m."""
+
+SIGNAL_UNITS = {
+    **{f"body_acc_{c}": "m/s²" for c in CORNERS},
+    "heave_acc": "m/s²", "pitch_acc": "rad/s²", "roll_acc": "rad/s²",
+    "heave": "m", "pitch": "rad", "roll": "rad",
+    **{f"body_disp_{c}": "m" for c in CORNERS},
+    **{f"susp_defl_{c}": "m" for c in CORNERS},
+    **{f"tyre_force_{c}": "N" for c in CORNERS},
+    **{f"wheel_acc_{c}": "m/s²" for c in CORNERS},
+    **{f"wheel_disp_{c}": "m" for c in CORNERS},
+    **{f"road_{c}": "m" for c in CORNERS},
+}
+
+
+def _as_vehicles(vehicle: Vehicle | Sequence[Vehicle], n: int) -> list[Vehicle]:
+    if isinstance(vehicle, Vehicle):
+        return [vehicle] * n
+    vehicles = list(vehicle)
+    if len(vehicles) != n:
+        raise ValueError(f"got {len(vehicles)} vehicles for {n} tyre-stiffness rows")
+    return vehicles
+
+
+def _field(vehicles: list[Vehicle], name: str) -> np.ndarray:
+    return np.array([getattr(v, name) for v in vehicles], dtype=float)
+
+
+def _check_kt(kt: np.ndarray, name: str = "kt") -> tuple[np.ndarray, bool]:
+    kt = np.asarray(kt, dtype=float)
+    single = kt.ndim == 1
+    kt2 = np.atleast_2d(kt)
+    if kt2.ndim != 2 or kt2.shape[1] != 4:
+        raise ValueError(f"{name} must have shape (4,) or (N, 4) in N/m, got {kt.shape}")
+    if not np.all(np.isfinite(kt2)) or np.any(kt2 <= 0):
+        raise ValueError(f"{name}: tyre stiffnesses must be finite and > 0 N/m")
+    return kt2, single
+
+
+def matrices(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Second-order matrices for N scenarios: M, C, K (N, 7, 7) and K_r, C_r (N, 7, 4).
+
+    ``kt`` (N, 4) N/m are the four tyre stiffnesses; ``vehicle`` is one Vehicle or N.
+    """
+    kt2, _ = _check_kt(kt)
+    n = kt2.shape[0]
+    vs = _as_vehicles(vehicle, n)
+    ms, ip, ir = _field(vs, "ms"), _field(vs, "Ip"), _field(vs, "Ir")
+    mu = np.stack([_field(vs, "mf"), _field(vs, "mf"), _field(vs, "mr"), _field(vs, "mr")], 1)
+    l1, l2 = _field(vs, "l1"), _field(vs, "l2")
+    wf, wr = _field(vs, "wf"), _field(vs, "wr")
+    kf, kr, cf, cr = (_field(vs, k) for k in ("kf", "kr", "cf", "cr"))
+    ctf, ctr = _field(vs, "ctf"), _field(vs, "ctr")
+
+    a = np.stack([l1, l1, -l2, -l2], 1)
+    b = np.stack([wf / 2, -wf / 2, wr / 2, -wr / 2], 1)
+    k = np.stack([kf, kf, kr, kr], 1)
+    c = np.stack([cf, cf, cr, cr], 1)
+    ct = np.stack([ctf, ctf, ctr, ctr], 1)
+
+    tmat = np.zeros((n, 4, N_DOF))
+    tmat[:, :, 0] = 1.0
+    tmat[:, :, 1] = a
+    tmat[:, :, 2] = b
+    tmat[:, np.arange(4), 3 + np.arange(4)] = -1.0
+    tt = np.swapaxes(tmat, 1, 2)
+    wheel = 3 + np.arange(4)
+
+    mass = np.zeros((n, N_DOF, N_DOF))
+    mass[:, [0, 1, 2], [0, 1, 2]] = np.stack([ms, ip, ir], 1)
+    mass[:, wheel, wheel] = mu
+    stiff = tt @ (k[:, :, None] * tmat)
+    stiff[:, wheel, wheel] += kt2
+    damp = tt @ (c[:, :, None] * tmat)
+    damp[:, wheel, wheel] += ct
+    k_road = np.zeros((n, N_DOF, 4))
+    k_road[:, wheel, np.arange(4)] = kt2
+    c_road = np.zeros((n, N_DOF, 4))
+    c_road[:, wheel, np.arange(4)] = ct
+    return mass, damp, stiff, k_road, c_road
+
+
+def state_space_full(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(A, B, B_rate) for N scenarios: (N, 14, 14), (N, 14, 4), (N, 14, 4).
+
+    ``B_rate`` multiplies the road's vertical velocity ż_r and is zero for undamped tyres.
+    """
+    mass, damp, stiff, k_road, c_road = matrices(vehicle, kt)
+    n = mass.shape[0]
+    minv = 1.0 / np.diagonal(mass, axis1=1, axis2=2)  # M is diagonal
+    a_mat = np.zeros((n, N_STATE, N_STATE))
+    a_mat[:, :N_DOF, N_DOF:] = np.eye(N_DOF)
+    a_mat[:, N_DOF:, :N_DOF] = -minv[:, :, None] * stiff
+    a_mat[:, N_DOF:, N_DOF:] = -minv[:, :, None] * damp
+    b_mat = np.zeros((n, N_STATE, N_INPUT))
+    b_mat[:, N_DOF:, :] = minv[:, :, None] * k_road
+    b_rate = np.zeros((n, N_STATE, N_INPUT))
+    b_rate[:, N_DOF:, :] = minv[:, :, None] * c_road
+    return a_mat, b_mat, b_rate
+
+
+def state_space(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """State-space matrices (A, B) of the full car in MODEL.md's state and input order.
+
+    Args:
+        vehicle: one :class:`Vehicle`, or one per row of ``kt``.
+        kt: tyre vertical stiffnesses [FL, FR, RL, RR] in N/m, shape (4,) or (N, 4).
+
+    Returns:
+        A (14, 14) and B (14, 4) for ``kt`` of shape (4,); (N, 14, 14) and (N, 14, 4) for
+        (N, 4). With damped tyres (ctf, ctr > 0) the road rate also enters; see
+        :func:`state_space_full`.
+
+    Example:
+        >>> import fullcar
+        >>> a, b = fullcar.state_space(fullcar.Vehicle(), [182470.0] * 4)
+        >>> a.shape, b.shape
+        ((14, 14), (14, 4))
+    """
+    kt2, single = _check_kt(kt)
+    a_mat, b_mat, _ = state_space_full(vehicle, kt2)
+    return (a_mat[0], b_mat[0]) if single else (a_mat, b_mat)
+
+
+def output_matrices(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray,
+                    names: Sequence[str]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Rows of y = C x + D u + D_rate u̇ for the named outputs (see :data:`SIGNALS`).
+
+    Returns C (N, n_out, 14), D (N, n_out, 4), D_rate (N, n_out, 4). Accelerations are rows
+    of A and B: they have a direct feed-through of the road.
+    """
+    unknown = [s for s in names if s not in SIGNALS]
+    if unknown:
+        raise ValueError(f"unknown output signal(s) {', '.join(unknown)}; "
+                         f"expected names from {', '.join(SIGNALS)}")
+    kt2, _ = _check_kt(kt)
+    n = kt2.shape[0]
+    vs = _as_vehicles(vehicle, n)
+    a_mat, b_mat, b_rate = state_space_full(vs, kt2)
+    arm_x = np.stack([v.corner_x for v in vs])
+    arm_y = np.stack([v.corner_y for v in vs])
+    ct = np.stack([v.tyre_damping for v in vs])
+    n_out = len(names)
+    c_out = np.zeros((n, n_out, N_STATE))
+    d_out = np.zeros((n, n_out, N_INPUT))
+    r_out = np.zeros((n, n_out, N_INPUT))
+    acc_x, acc_u, acc_r = a_mat[:, N_DOF:], b_mat[:, N_DOF:], b_rate[:, N_DOF:]
+    for j, name in enumerate(names):
+        kind, _, corner = name.rpartition("_")
+        i = CORNERS.index(corner) if corner in CORNERS else None
+        if kind == "body_acc":
+            w = np.stack([np.ones(n), arm_x[:, i], arm_y[:, i]], 1)[:, :, None]
+            c_out[:, j] = (w * acc_x[:, :3]).sum(1)
+            d_out[:, j] = (w * acc_u[:, :3]).sum(1)
+            r_out[:, j] = (w * acc_r[:, :3]).sum(1)
+        elif name in ("heave_acc", "pitch_acc", "roll_acc"):
+            dof = ("heave_acc", "pitch_acc", "roll_acc").index(name)
+            c_out[:, j], d_out[:, j], r_out[:, j] = acc_x[:, dof], acc_u[:, dof], acc_r[:, dof]
+        elif name in ("heave", "pitch", "roll"):
+            c_out[:, j, ("heave", "pitch", "roll").index(name)] = 1.0
+        elif kind == "body_disp":
+            c_out[:, j, 0], c_out[:, j, 1], c_out[:, j, 2] = 1.0, arm_x[:, i], arm_y[:, i]
+        elif kind == "susp_defl":
+            c_out[:, j, 0], c_out[:, j, 1], c_out[:, j, 2] = -1.0, -arm_x[:, i], -arm_y[:, i]
+            c_out[:, j, 3 + i] = 1.0
+        elif kind == "tyre_force":
+            c_out[:, j, 3 + i] = -kt2[:, i]
+            c_out[:, j, N_DOF + 3 + i] = -ct[:, i]
+            d_out[:, j, i] = kt2[:, i]
+            r_out[:, j, i] = ct[:, i]
+        elif kind == "wheel_acc":
+            c_out[:, j], d_out[:, j], r_out[:, j] = (acc_x[:, 3 + i], acc_u[:, 3 + i],
+                                                     acc_r[:, 3 + i])
+        elif kind == "wheel_disp":
+            c_out[:, j, 3 + i] = 1.0
+        elif kind == "road":
+            d_out[:, j, i] = 1.0
+    return c_out, d_out, r_out
+
+
+# -- modal analysis ---------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Modes:
+    """Natural modes of N scenarios, 7 each, ordered heave, pitch, roll, then the wheel hops.
+
+    Attributes:
+        names: (N, 7) mode names ("heave", "pitch", "roll", "wheel hop FL" … or, where the two
+            wheels of an axle move together, "front hop, in phase" / "front hop, anti-phase").
+        frequency_hz: undamped natural frequency |λ|/2π (Hz), (N, 7).
+        damped_frequency_hz: Im λ / 2π (Hz), (N, 7); 0 for an overdamped mode.
+        damping_ratio: −Re λ / |λ|, (N, 7).
+        participation: (N, 7, 7) share of each coordinate (heave, pitch, roll, z_u FL…RR) in each
+            mode's kinetic energy, rows summing to 1.
+    """
+
+    names: tuple[tuple[str, ...], ...]
+    frequency_hz: np.ndarray
+    damped_frequency_hz: np.ndarray
+    damping_ratio: np.ndarray
+    participation: np.ndarray
+
+    def table(self, scenario: int = 0) -> list[dict[str, float | str]]:
+        """One scenario's modes as rows {mode, frequency_hz, damped_frequency_hz, damping_ratio}."""
+        return [{"mode": self.names[scenario][j],
+                 "frequency_hz": float(self.frequency_hz[scenario, j]),
+                 "damped_frequency_hz": float(self.damped_frequency_hz[scenario, j]),
+                 "damping_ratio": float(self.damping_ratio[scenario, j])}
+                for j in range(N_DOF)]
+
+
+def _mode_pairs(lam: np.ndarray, energy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Pick 7 modes from 14 eigenvalues: each complex pair once; real eigenvalues (overdamped)
+    paired by dominant coordinate. Returns (ω_n, ζ) (7,) and the energy shares (7, 7)."""
+    cplx = np.flatnonzero(lam.imag > 0)
+    omega = list(np.abs(lam[cplx]))
+    zeta = list(-lam[cplx].real / np.abs(lam[cplx]))
+    shares = [energy[j] for j in cplx]
+    real = [j for j in np.flatnonzero(lam.imag == 0)]
+    real.sort(key=lambda j: int(np.argmax(energy[j])))
+    while len(real) >= 2:
+        j1, j2 = real.pop(0), real.pop(0)
+        l1, l2 = lam[j1].real, lam[j2].real
+        w = np.sqrt(l1 * l2) if l1 * l2 > 0 else abs(l1) + abs(l2)
+        omega.append(w)
+        zeta.append(-(l1 + l2) / (2 * w))
+        shares.append(0.5 * (energy[j1] + energy[j2]))
+    while len(omega) < N_DOF:  # an unpaired real root (degenerate): report it as is
+        j = real.pop(0)
+        omega.append(abs(lam[j].real))
+        zeta.append(1.0)
+        shares.append(energy[j])
+    return np.array(omega[:N_DOF]), np.array(zeta[:N_DOF]), np.array(shares[:N_DOF])
+
+
+def _name_modes(shares: np.ndarray, vectors: np.ndarray | None) -> tuple[list[int], list[str]]:
+    """Order and name 7 modes from their energy shares (7 modes × 7 coordinates)."""
+    body = shares[:, :3].sum(1)
+    body_modes = list(np.argsort(-body)[:3])
+    rows, cols = linear_sum_assignment(-shares[body_modes][:, :3])
+    order = [0] * 3
+    for r, c in zip(rows, cols):
+        order[c] = body_modes[r]
+    names = ["heave", "pitch", "roll"]
+    wheel_modes = [j for j in range(N_DOF) if j not in order]
+    # Front modes first, then by dominant wheel.
+    wheel_modes.sort(key=lambda j: (shares[j, 5:].sum() > shares[j, 3:5].sum(),
+                                    int(np.argmax(shares[j, 3:]))))
+    for j in wheel_modes:
+        w = shares[j, 3:]
+        front = w[:2].sum() >= w[2:].sum()
+        pair = w[:2] if front else w[2:]
+        axle = "front" if front else "rear"
+        if pair.max() >= 0.8 * pair.sum():
+            corner = CORNERS[(0 if front else 2) + int(np.argmax(pair))]
+            names.append(f"wheel hop {corner}")
+        else:
+            phase = "in phase"
+            if vectors is not None:
+                i0 = 3 if front else 5
+                phase = "in phase" if (vectors[j, i0] * np.conj(vectors[j, i0 + 1])).real > 0 \
+                    else "anti-phase"
+            names.append(f"{axle} hop, {phase}")
+        order.append(j)
+    return order, names
+
+
+def modes(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray) -> Modes:
+    """Natural frequencies, damping ratios and names of the 7 modes, for any tyre stiffnesses.
+
+    ``kt`` (4,) or (N, 4) N/m. Modes are named by the coordinate carrying most of their kinetic
+    energy (M_jj |v_j|², v the eigenvector's displacement part); the three body modes are
+    matched to heave, pitch and roll by an assignment, so each name appears once.
+    """
+    kt2, _ = _check_kt(kt)
+    a_mat, _, _ = state_space_full(vehicle, kt2)
+    mass, *_ = matrices(vehicle, kt2)
+    lam, vec = np.linalg.eig(a_mat)
+    mdiag = np.diagonal(mass, axis1=1, axis2=2)
+    disp = vec[:, :N_DOF, :]  # (N, 7 coords, 14 modes)
+    energy = mdiag[:, :, None] * np.abs(disp) ** 2
+    energy = np.swapaxes(energy / energy.sum(1, keepdims=True), 1, 2)  # (N, 14, 7)
+    n = kt2.shape[0]
+    freq = np.zeros((n, N_DOF))
+    zeta = np.zeros((n, N_DOF))
+    part = np.zeros((n, N_DOF, N_DOF))
+    names = []
+    for s in range(n):  # bookkeeping per scenario; not a hot path
+        omega, z, sh = _mode_pairs(lam[s], energy[s])
+        cplx = np.flatnonzero(lam[s].imag > 0)
+        vecs = disp[s][:, cplx].T if cplx.size == N_DOF else None
+        order, nm = _name_modes(sh, vecs)
+        freq[s], zeta[s], part[s] = omega[order] / (2 * np.pi), z[order], sh[order]
+        names.append(tuple(nm))
+    damped = freq * np.sqrt(np.clip(1 - zeta ** 2, 0, None))
+    return Modes(tuple(names), freq, damped, zeta, part)

@@ -1,0 +1,269 @@
+"""Scenario → simulate() → Response: named signals with a leading scenario axis."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from .model import SIGNAL_UNITS, SIGNALS, modes, output_matrices, state_space_full
+from .road import Bump, RoadFeature, wheel_inputs
+from .solver import simulate_lti
+from .tyre import ContactPatch, MagicFormula, TyreLaw, check_pressures
+from .vehicle import CORNERS, Vehicle
+
+DEFAULT_SPEED_KMH = 15.0
+"""The seed gives no speed over its bump; 15 km/h is a usual speed-bump crossing speed and lies
+inside the 10–20 km/h range MODEL.md discusses. A setting everywhere."""
+
+DEFAULT_PRE_ROLL_S = 0.5
+"""Time (s) before the front wheels reach the road feature: the car starts at rest at static
+equilibrium, so half a second of level road shows the baseline."""
+
+SETTLE_TOLERANCE = 1e-3
+"""Default duration: simulate until the slowest mode has decayed to this fraction (−60 dB)
+after the rear wheels leave the feature, at most :data:`MAX_SETTLE_S`."""
+MAX_SETTLE_S = 10.0
+
+MAX_SAMPLES_PER_SCENARIO = 20_000_000
+"""Guard against absurd duration × rate (a typing error, not a simulation): 20 M samples."""
+
+_CHUNK_ELEMENTS = 2_500_000  # complex modal samples per chunk (~40 MB per working array)
+
+
+def _kmh(v: float) -> float:
+    return v / 3.6
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One drive over a road feature.
+
+    Attributes:
+        vehicle: the car (default Table 1).
+        pressures: gauge tyre pressures (bar) for FL, FR, RL, RR.
+        speed_kmh: constant forward speed (km/h), 0 < v ≤ 250.
+        road: the road feature (default the seed's bump, :class:`Bump`).
+        t_start: time (s) at which the front wheels reach the feature's start
+            (default :data:`DEFAULT_PRE_ROLL_S`).
+        tyre_law: pressure → stiffness law (default :class:`MagicFormula`).
+        contact_patch: :class:`ContactPatch` to smooth the road over the contact length, or None
+            (point contact, the default, as in the seed).
+        name: a label for tables and plots.
+    """
+
+    vehicle: Vehicle = field(default_factory=Vehicle)
+    pressures: tuple[float, float, float, float] = (2.3, 2.3, 2.3, 2.3)
+    speed_kmh: float = DEFAULT_SPEED_KMH
+    road: RoadFeature = field(default_factory=Bump)
+    t_start: float = DEFAULT_PRE_ROLL_S
+    tyre_law: TyreLaw = field(default_factory=MagicFormula)
+    contact_patch: ContactPatch | None = None
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.vehicle, Vehicle):
+            raise ValueError(f"Scenario.vehicle must be a Vehicle, got {type(self.vehicle)}")
+        p = tuple(np.asarray(self.pressures, dtype=float).ravel()) \
+            if np.ndim(self.pressures) else ()
+        if len(p) != 4:
+            raise ValueError("Scenario.pressures must be four pressures in bar (FL, FR, RL, RR), "
+                             f"got {self.pressures!r}")
+        for corner, value in zip(CORNERS, p):
+            check_pressures(value, field=f"Scenario.pressures[{corner}]")
+        object.__setattr__(self, "pressures", tuple(float(v) for v in p))
+        v = self.speed_kmh
+        if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)) \
+                or not math.isfinite(v) or not 0 < v <= 250:
+            raise ValueError(f"Scenario.speed_kmh must be > 0 and ≤ 250 km/h, got {v!r}")
+        if not math.isfinite(self.t_start) or not 0 <= self.t_start <= 600:
+            raise ValueError(f"Scenario.t_start must be between 0 and 600 s, got {self.t_start!r}")
+        if not isinstance(self.road, RoadFeature):
+            raise ValueError(f"Scenario.road must be a road feature, got {type(self.road)}")
+        self.tyre_law.factor(np.asarray(p), self.vehicle.p_nom_bar)  # raises if out of range
+
+    @property
+    def speed(self) -> float:
+        """Forward speed in m/s."""
+        return _kmh(self.speed_kmh)
+
+    @property
+    def tyre_stiffness(self) -> np.ndarray:
+        """[FL, FR, RL, RR] tyre vertical stiffness (N/m) at this scenario's pressures."""
+        return self.tyre_law.stiffness(np.asarray(self.pressures), self.vehicle.nominal_tyre_stiffness,
+                                       self.vehicle.p_nom_bar)
+
+    def contact_length(self) -> np.ndarray | None:
+        """Static contact length 2a (m) per wheel, or None without contact-patch smoothing."""
+        if self.contact_patch is None:
+            return None
+        return self.contact_patch.contact_length(self.vehicle.static_wheel_loads(),
+                                                 self.tyre_stiffness)
+
+    def with_(self, **changes) -> Scenario:
+        """A copy with some fields changed."""
+        return replace(self, **changes)
+
+    def default_duration(self) -> float:
+        """Pre-roll + both axles over the feature + settling of the slowest mode (s)."""
+        lo, hi = self.road.support
+        cross = self.t_start + (self.vehicle.wheelbase + max(hi, 0.0)) / self.speed
+        m = modes(self.vehicle, self.tyre_stiffness)
+        sigma = float(np.min(m.damping_ratio * 2 * np.pi * m.frequency_hz))
+        settle = MAX_SETTLE_S if sigma <= 0 else min(math.log(1 / SETTLE_TOLERANCE) / sigma,
+                                                     MAX_SETTLE_S)
+        return cross + settle
+
+
+@dataclass
+class Response:
+    """Simulated signals of N scenarios on a common time base.
+
+    Attributes:
+        t: (T,) time in s from 0. fs: sampling rate (Hz).
+        scenarios: the N scenarios, in order.
+        signals: name → (N, T) array (units in :data:`fullcar.model.SIGNAL_UNITS`).
+        min_tyre_load: (N, 4) lowest total tyre load (static + dynamic) in N over the run.
+        lift_off: (N, 4) True where a tyre's load would have gone tensile: the wheel leaves
+            the ground, which this linear model cannot represent, so those results are
+            flagged, not trusted.
+    """
+
+    t: np.ndarray
+    fs: float
+    scenarios: tuple[Scenario, ...]
+    signals: dict[str, np.ndarray]
+    min_tyre_load: np.ndarray
+    lift_off: np.ndarray
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        try:
+            return self.signals[name]
+        except KeyError:
+            raise KeyError(f"{name!r} was not computed; available: "
+                           f"{', '.join(self.signals)}") from None
+
+    @property
+    def names(self) -> list[str]:
+        return list(self.signals)
+
+    @property
+    def lifted(self) -> np.ndarray:
+        """(N,) True where any wheel lifted off."""
+        return self.lift_off.any(axis=1)
+
+    def warnings(self) -> list[str]:
+        """Plain sentences about the run (wheel lift-off)."""
+        out = []
+        for s, sc in enumerate(self.scenarios):
+            wheels = [c for c, lifted in zip(CORNERS, self.lift_off[s]) if lifted]
+            if wheels:
+                label = sc.name or f"scenario {s}"
+                out.append(f"{label}: the {', '.join(wheels)} tyre{'s' if len(wheels) > 1 else ''}"
+                           " would pull on the road (the wheel leaves the ground); the linear "
+                           "model is not valid there.")
+        return out
+
+    @staticmethod
+    def unit(name: str) -> str:
+        return SIGNAL_UNITS[name]
+
+
+def _as_list(scenarios: Scenario | Iterable[Scenario]) -> list[Scenario]:
+    if isinstance(scenarios, Scenario):
+        return [scenarios]
+    out = list(scenarios)
+    if not out:
+        raise ValueError("simulate: no scenarios given")
+    for i, s in enumerate(out):
+        if not isinstance(s, Scenario):
+            raise ValueError(f"simulate: item {i} is a {type(s).__name__}, not a Scenario")
+    return out
+
+
+def simulate(scenarios: Scenario | Sequence[Scenario], fs: float = 1000.0,
+             duration: float | None = None, outputs: Sequence[str] | None = None,
+             chunk_size: int | None = None) -> Response:
+    """Simulate N scenarios at once on a common time grid.
+
+    Args:
+        scenarios: one :class:`Scenario` or a sequence; they may differ in vehicle, pressures,
+            speed and road.
+        fs: sampling rate (Hz) of the road input and of the outputs (first-order hold).
+        duration: length (s); default the longest :meth:`Scenario.default_duration`.
+        outputs: names from :data:`fullcar.model.SIGNALS` to compute (default all).
+        chunk_size: scenarios per chunk (default: sized to keep working memory ~0.3 GB).
+
+    Returns:
+        :class:`Response` with ``.t`` (T,) and ``response[name]`` (N, T).
+
+    The solution is exact for the linear model with the road linear between samples
+    (see :mod:`fullcar.solver`). Lift-off is checked on all four tyre forces whatever
+    ``outputs`` asks for.
+
+    Example:
+        >>> import fullcar
+        >>> r = fullcar.simulate(fullcar.Scenario(pressures=(1.5, 2.3, 2.3, 2.3)),
+        ...                      outputs=["body_acc_FL"])
+        >>> r["body_acc_FL"].shape[0]
+        1
+    """
+    items = _as_list(scenarios)
+    if isinstance(fs, bool) or not isinstance(fs, (int, float, np.floating, np.integer)) \
+            or not math.isfinite(fs) or not 1.0 <= fs <= 1e6:
+        raise ValueError(f"simulate: fs must be between 1 Hz and 1 MHz, got {fs!r}")
+    if duration is None:
+        duration = max(s.default_duration() for s in items)
+    elif not isinstance(duration, (int, float, np.floating, np.integer)) \
+            or not math.isfinite(duration) or duration <= 0:
+        raise ValueError(f"simulate: duration must be > 0 s, got {duration!r}")
+    n_t = int(round(duration * fs)) + 1
+    if n_t > MAX_SAMPLES_PER_SCENARIO:
+        raise ValueError(f"simulate: duration × fs = {n_t:,} samples per scenario exceeds the "
+                         f"limit of {MAX_SAMPLES_PER_SCENARIO:,}; shorten the run or lower fs")
+    names = list(SIGNALS if outputs is None else outputs)
+    if not names:
+        raise ValueError("simulate: outputs is empty; name at least one signal")
+    unknown = [s for s in names if s not in SIGNALS]
+    if unknown:
+        raise ValueError(f"simulate: unknown output signal(s) {', '.join(unknown)}; "
+                         f"expected names from {', '.join(SIGNALS)}")
+    t = np.arange(n_t) / fs
+    n = len(items)
+    signals = {name: np.empty((n, n_t)) for name in names}
+    min_load = np.empty((n, 4))
+    if chunk_size is None:
+        chunk_size = max(1, _CHUNK_ELEMENTS // (8 * n_t))
+    force_names = [f"tyre_force_{c}" for c in CORNERS]
+    rows = names + [f for f in force_names if f not in names]
+    for start in range(0, n, chunk_size):
+        chunk = items[start:start + chunk_size]
+        y = _simulate_chunk(chunk, t, fs, rows)
+        sl = slice(start, start + len(chunk))
+        for j, name in enumerate(names):
+            signals[name][sl] = y[:, j]
+        forces = np.stack([y[:, rows.index(f)] for f in force_names], 1)
+        static = np.stack([s.vehicle.static_wheel_loads() for s in chunk])
+        min_load[sl] = static + forces.min(axis=2)
+    return Response(t=t, fs=float(fs), scenarios=tuple(items), signals=signals,
+                    min_tyre_load=min_load, lift_off=min_load < 0)
+
+
+def _simulate_chunk(chunk: list[Scenario], t: np.ndarray, fs: float, rows: list[str]
+                    ) -> np.ndarray:
+    """(n, len(rows), T) outputs for a chunk of scenarios."""
+    vehicles = [s.vehicle for s in chunk]
+    kt = np.stack([s.tyre_stiffness for s in chunk])
+    a, b, b_rate = state_space_full(vehicles, kt)
+    c, d, d_rate = output_matrices(vehicles, kt, rows)
+    lateral = np.stack([v.corner_y for v in vehicles])
+    speed = np.array([s.speed for s in chunk])
+    t_start = np.array([s.t_start for s in chunk])
+    wheelbase = np.array([v.wheelbase for v in vehicles])
+    lengths = [s.contact_length() for s in chunk]
+    contact = None if all(x is None for x in lengths) else \
+        np.stack([np.full(4, 1e-9) if x is None else x for x in lengths])
+    u = wheel_inputs([s.road for s in chunk], lateral, speed, t_start, wheelbase, t, contact)
+    return simulate_lti(a, b, b_rate, c, d, d_rate, u, fs)

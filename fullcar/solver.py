@@ -1,0 +1,165 @@
+"""Exact discretisation and the batched time-stepping kernel (the hot path).
+
+For ẋ = A x + B u + B_rate u̇ with the road u sampled at fs and held first-order (linear between
+samples, as ``scipy.signal.lsim`` does), the exact step is
+
+    x[k+1] = Φ x[k] + Γ1 B u[k] + Γ2 B (u[k+1] − u[k]) + Γ1 B_rate (u[k+1] − u[k]) / h
+
+with h = 1/fs, Φ = e^{Ah}, Γ1 = ∫₀ʰ e^{Aσ} dσ, Γ2 = ∫₀ʰ e^{Aσ} (h − σ)/h dσ (Franklin, Powell &
+Workman, Digital Control of Dynamic Systems, §6.3). The matrix exponential is evaluated in
+modal coordinates, A = V Λ V⁻¹, where each of Φ, Γ1, Γ2 is diagonal and closed-form:
+e^{λh}, (e^{λh} − 1)/λ, (e^{λh} − 1 − λh)/(λ² h). The 14 decoupled scalar recurrences
+z[k+1] = e^{λh} z[k] + w[k] are then solved for all scenarios at once by a blocked
+prefix sum, z = d^j (z₀ + Σ d^{−i} w_i) inside blocks short enough that d^{−L} cannot
+overflow, with the block-to-block carry the only loop (over T/L blocks, never over scenarios).
+Complex-conjugate modes are computed once and doubled. A scenario whose eigenvector matrix is
+ill-conditioned (a defective A) falls back to the direct state recurrence with
+``scipy.linalg.expm`` of the augmented matrix.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg
+
+_MAX_GROWTH = 1e100  # bound on |d|^{-L} inside a block: far from overflow, no loss of accuracy
+_MAX_BLOCK = 256  # short blocks keep the power tables small
+_COND_LIMIT = 1e8
+
+
+def discretise_foh(a: np.ndarray, b: np.ndarray, fs: float) -> tuple[np.ndarray, ...]:
+    """Φ, Γ1·B, Γ2·B by ``scipy.linalg.expm`` of the augmented matrix (reference path).
+
+    ``a`` (N, n, n), ``b`` (N, n, m). expm([[A h, B h, 0], [0, 0, I], [0, 0, 0]]) holds Φ, Γ1B,
+    Γ2B in its first block row.
+    """
+    n_s, n, m = b.shape
+    h = 1.0 / fs
+    big = np.zeros((n_s, n + 2 * m, n + 2 * m))
+    big[:, :n, :n] = a * h
+    big[:, :n, n:n + m] = b * h
+    big[:, n:n + m, n + m:] = np.eye(m)
+    e = scipy.linalg.expm(big)
+    return e[:, :n, :n], e[:, :n, n:n + m], e[:, :n, n + m:]
+
+
+def _direct(a: np.ndarray, b: np.ndarray, b_rate: np.ndarray, c: np.ndarray, u: np.ndarray,
+            x0: np.ndarray, fs: float) -> np.ndarray:
+    """State recurrence in the original coordinates; (N, p, T) from u (N, m, T)."""
+    h = 1.0 / fs
+    phi, g1b, g2b = discretise_foh(a, b, fs)
+    _, g1r, _ = discretise_foh(a, b_rate, fs)
+    p0 = g1b - g2b - g1r / h
+    p1 = g2b + g1r / h
+    drive = p0 @ u[:, :, :-1] + p1 @ u[:, :, 1:]                  # (N, n, T−1)
+    x = np.empty((u.shape[0], a.shape[1], u.shape[2]))
+    x[:, :, 0] = x0
+    for k in range(u.shape[2] - 1):
+        x[:, :, k + 1] = (phi @ x[:, :, k, None])[..., 0] + drive[:, :, k]
+    return c @ x
+
+
+def _block_length(d: np.ndarray, n_steps: int) -> int:
+    """Steps per block of the prefix-sum scan: |d|^{-L} ≤ _MAX_GROWTH, at most _MAX_BLOCK."""
+    decay = -np.log(np.abs(d)).max(initial=1e-300)
+    block = int(np.clip(np.log(_MAX_GROWTH) / max(decay, 1e-300), 1, _MAX_BLOCK))
+    return min(block, max(n_steps, 1))
+
+
+def _scan(d: np.ndarray, z: np.ndarray, n_steps: int, block: int) -> np.ndarray:
+    """Solve z[k+1] = d z[k] + w[k] in place for all rows.
+
+    ``d`` (N, M) complex poles; ``z`` (N, M, 1 + nb·L) holds z[0] at time index 0 and w[k] at
+    k + 1 (zero-padded to whole blocks of ``block`` = L steps). Time is the last axis so every
+    elementwise pass runs over long contiguous rows. Returns z[:, :, :1 + n_steps].
+    """
+    n, m, _ = z.shape
+    nb = (z.shape[2] - 1) // block
+    body = z[:, :, 1:].reshape(n, m, nb, block)
+    j = np.arange(block)
+    logd = np.log(d)[:, :, None, None]
+    body *= np.exp(-logd * j)                    # d^{-j} w_j
+    np.cumsum(body, axis=3, out=body)
+    # Block b from rest ends at d^{L-1} S_b[L-1]; the carries (the state entering each block)
+    # follow from those alone, so the whole correction is one fused pass afterwards.
+    ends = body[:, :, :, -1] * (d ** (block - 1))[:, :, None]
+    d_block = d ** block
+    carry = np.empty((n, m, nb), dtype=complex)
+    c = z[:, :, 0].copy()
+    for k in range(nb):
+        carry[:, :, k] = c
+        c = d_block * c + ends[:, :, k]
+    body += (d[:, :, None] * carry)[..., None]   # S + d·carry ...
+    body *= np.exp(logd * j)                     # ... times d^j
+    return z[:, :, :1 + n_steps]
+
+
+def simulate_lti(a: np.ndarray, b: np.ndarray, b_rate: np.ndarray, c: np.ndarray,
+                 d: np.ndarray, d_rate: np.ndarray, u: np.ndarray, fs: float) -> np.ndarray:
+    """Outputs y = C x + D u + D_rate u̇ of N linear systems driven by sampled inputs.
+
+    Args:
+        a (N, n, n), b (N, n, m), b_rate (N, n, m): ẋ = A x + B u + B_rate u̇.
+        c (N, p, n), d (N, p, m), d_rate (N, p, m): output rows.
+        u: (N, m, T) inputs at fs (Hz), first-order hold between samples. The state starts at
+            the static equilibrium of u[:, :, 0].
+        fs: sampling rate (Hz).
+
+    Returns:
+        (N, p, T) outputs. u̇ in the output's direct term is the central difference of u
+        (one-sided at the ends); inside the solver it is the exact slope of each hold segment.
+    """
+    n_s, m, n_t = u.shape
+    h = 1.0 / fs
+    x0 = -np.linalg.solve(a, b @ u[:, :, :1])[..., 0]
+    lam, vec = np.linalg.eig(a)
+    cond = np.linalg.cond(vec)
+    y = np.empty((n_s, c.shape[1], n_t))
+    good = np.isfinite(cond) & (cond < _COND_LIMIT)
+    if not np.all(good):
+        bad = ~good
+        y[bad] = _direct(a[bad], b[bad], b_rate[bad], c[bad], u[bad], x0[bad], fs)
+    if np.all(good):
+        y[:] = _modal(a, b, b_rate, c, u, x0, fs, lam, vec)
+    elif np.any(good):
+        y[good] = _modal(a[good], b[good], b_rate[good], c[good], u[good], x0[good], fs,
+                         lam[good], vec[good])
+    y += d @ u
+    if np.any(d_rate):
+        y += d_rate @ np.gradient(u, h, axis=2)
+    return y
+
+
+def _modal(a, b, b_rate, c, u, x0, fs, lam, vec) -> np.ndarray:
+    h = 1.0 / fs
+    # Keep one of each complex-conjugate pair (doubled at the output) and every real mode.
+    order = np.argsort(-lam.imag, axis=1, kind="stable")
+    n_keep = int((lam.imag >= 0).sum(1).max())
+    order = order[:, :n_keep]
+    lam_k = np.take_along_axis(lam, order, 1)
+    weight = np.where(lam_k.imag > 0, 2.0, np.where(lam_k.imag == 0, 1.0, 0.0))
+    vinv = np.linalg.inv(vec)
+    vinv_k = np.take_along_axis(vinv, order[:, :, None], 1)     # rows of V⁻¹ (N, M, n)
+    vec_k = np.take_along_axis(vec, order[:, None, :], 2)       # columns of V (N, n, M)
+    lh = lam_k * h
+    em1 = np.expm1(lh)
+    g1 = em1 / lam_k
+    g2 = (em1 - lh) / (lam_k * lh)
+    beta = vinv_k @ b
+    beta_r = vinv_k @ b_rate
+    p0 = (g1 - g2)[:, :, None] * beta - g1[:, :, None] * beta_r / h
+    p1 = g2[:, :, None] * beta + g1[:, :, None] * beta_r / h
+    n_s, m, n_t = u.shape
+    steps = n_t - 1
+    d_pole = np.exp(lh)
+    block = _block_length(d_pole, steps)
+    z = np.zeros((n_s, n_keep, 1 + -(-steps // block) * block), dtype=complex)
+    z[:, :, 0] = (vinv_k @ x0[:, :, None])[..., 0]
+    # Drive w[k] = P0 u[k] + P1 u[k+1], written straight into the scan's buffer.
+    u2 = np.concatenate([u[:, :, :-1], u[:, :, 1:]], axis=1)
+    pm = np.concatenate([p0, p1], axis=2)
+    np.matmul(pm.real, u2, out=z.real[:, :, 1:1 + steps])
+    np.matmul(pm.imag, u2, out=z.imag[:, :, 1:1 + steps])
+    z = _scan(d_pole, z, steps, block)
+    cv = (c @ vec_k) * weight[:, None, :]                        # (N, p, M)
+    return (cv @ z).real

@@ -1,0 +1,177 @@
+"""The vehicle: the seed's Table 1 parameters as an immutable, validated record.
+
+Symbols follow Table 1 of Hamed, Tesfa, Gu and Ball (the seed) with the errata of
+``MODEL.md``: ``wf`` and ``wr`` are track widths (the roll lever arm is half of each),
+``l1`` and ``l2`` are the axles' distances from the sprung mass's centre of gravity,
+dampers are in N·s/m.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+GRAVITY = 9.80665
+"""Standard gravity g_n in m/s² (ISO 80000-3)."""
+
+CORNERS = ("FL", "FR", "RL", "RR")
+"""Corner names in MODEL.md's order; the seed's wheels 1, 2, 3, 4."""
+
+_POSITIVE = ("ms", "mf", "mr", "Ir", "Ip", "l1", "l2", "kf", "kr", "ktf", "ktr", "wf", "wr",
+             "p_nom_bar")
+_NON_NEGATIVE = ("cf", "cr", "ctf", "ctr")
+
+_UNITS = {
+    "ms": "kg", "mf": "kg", "mr": "kg", "Ir": "kg·m²", "Ip": "kg·m²", "l1": "m", "l2": "m",
+    "kf": "N/m", "kr": "N/m", "ktf": "N/m", "ktr": "N/m", "cf": "N·s/m", "cr": "N·s/m",
+    "wf": "m", "wr": "m", "ctf": "N·s/m", "ctr": "N·s/m", "p_nom_bar": "bar",
+}
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    """A 7-DOF full-car ride model's parameters; ``Vehicle()`` is the seed's Table 1.
+
+    Attributes (SI units):
+        ms: sprung mass (kg).  mf, mr: unsprung mass of one front / rear wheel (kg).
+        Ir, Ip: roll and pitch moments of inertia of the sprung mass (kg·m²).
+        l1, l2: distance of the front / rear axle from the sprung mass's centre of gravity (m).
+        kf, kr: front / rear suspension spring stiffness per corner (N/m).
+        ktf, ktr: front / rear tyre vertical stiffness at the nominal pressure (N/m).
+        cf, cr: front / rear damper coefficient per corner (N·s/m).
+        wf, wr: front / rear track width (m); the roll lever arm is half of it.
+        ctf, ctr: front / rear tyre vertical damping (N·s/m); Table 1 has none, so 0.
+        p_nom_bar: nominal (standard) tyre pressure (bar) at which ktf, ktr hold.
+    """
+
+    ms: float = 1136.0
+    mf: float = 63.0
+    mr: float = 60.0
+    Ir: float = 400.0
+    Ip: float = 2400.0
+    l1: float = 1.15
+    l2: float = 1.65
+    kf: float = 36297.0
+    kr: float = 19620.0
+    ktf: float = 182470.0
+    ktr: float = 182470.0
+    cf: float = 3924.0
+    cr: float = 2943.0
+    wf: float = 1.505
+    wr: float = 1.557
+    ctf: float = 0.0
+    ctr: float = 0.0
+    p_nom_bar: float = 2.3
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating,
+                                                                  np.integer)):
+                raise ValueError(f"Vehicle.{f.name} must be a number in {_UNITS[f.name]}, "
+                                 f"got {value!r}")
+            value = float(value)
+            if not math.isfinite(value):
+                raise ValueError(f"Vehicle.{f.name} must be finite, got {value!r}")
+            if f.name in _POSITIVE and value <= 0:
+                raise ValueError(f"Vehicle.{f.name} must be > 0 {_UNITS[f.name]}, got {value!r}")
+            if f.name in _NON_NEGATIVE and value < 0:
+                raise ValueError(f"Vehicle.{f.name} must be ≥ 0 {_UNITS[f.name]}, got {value!r}")
+            object.__setattr__(self, f.name, value)
+
+    # -- derived quantities -------------------------------------------------------------
+    @property
+    def wheelbase(self) -> float:
+        """l1 + l2 (m)."""
+        return self.l1 + self.l2
+
+    @property
+    def corner_x(self) -> np.ndarray:
+        """Longitudinal arms a = [+l1, +l1, −l2, −l2] (m), shape (4,)."""
+        return np.array([self.l1, self.l1, -self.l2, -self.l2])
+
+    @property
+    def corner_y(self) -> np.ndarray:
+        """Lateral arms b = [+wf/2, −wf/2, +wr/2, −wr/2] (m), y to the left, shape (4,)."""
+        return np.array([self.wf / 2, -self.wf / 2, self.wr / 2, -self.wr / 2])
+
+    @property
+    def unsprung_masses(self) -> np.ndarray:
+        """[mf, mf, mr, mr] (kg), shape (4,)."""
+        return np.array([self.mf, self.mf, self.mr, self.mr])
+
+    @property
+    def nominal_tyre_stiffness(self) -> np.ndarray:
+        """[ktf, ktf, ktr, ktr] (N/m) at ``p_nom_bar``, shape (4,)."""
+        return np.array([self.ktf, self.ktf, self.ktr, self.ktr])
+
+    @property
+    def tyre_damping(self) -> np.ndarray:
+        """[ctf, ctf, ctr, ctr] (N·s/m), shape (4,)."""
+        return np.array([self.ctf, self.ctf, self.ctr, self.ctr])
+
+    def static_wheel_loads(self) -> np.ndarray:
+        """Static vertical load on each tyre (N), shape (4,).
+
+        The sprung weight splits between the axles by the lever rule (front share l2/(l1+l2)),
+        half to each side, plus the wheel's own weight. Table 1: front ≈ 3.90 kN, rear ≈ 2.88 kN.
+        """
+        axle_front = self.ms * GRAVITY * self.l2 / self.wheelbase
+        axle_rear = self.ms * GRAVITY * self.l1 / self.wheelbase
+        return np.array([axle_front / 2, axle_front / 2, axle_rear / 2, axle_rear / 2]) \
+            + self.unsprung_masses * GRAVITY
+
+    # -- persistence --------------------------------------------------------------------
+    def replace(self, **changes: float) -> Vehicle:
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict[str, float]:
+        """The fields as a plain dict (SI units, JSON-ready)."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any], *, source: str = "vehicle") -> Vehicle:
+        """Build from a dict; unknown keys are an error naming them; missing keys keep Table 1."""
+        if not isinstance(data, dict):
+            raise ValueError(f"{source}: expected a JSON object of vehicle parameters, "
+                             f"got {type(data).__name__}")
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ValueError(f"{source}: unknown vehicle parameter(s) {', '.join(unknown)}; "
+                             f"expected some of {', '.join(sorted(known))}")
+        return cls(**data)
+
+    def to_json(self) -> str:
+        """JSON text of the parameters."""
+        return json.dumps(self.to_dict(), indent=2)
+
+    @classmethod
+    def from_json(cls, text: str | bytes, *, source: str = "vehicle JSON") -> Vehicle:
+        """Parse JSON text; a syntax error names the line and column."""
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise ValueError(f"{source}: line {exc.lineno}, column {exc.colno}: {exc.msg}") \
+                from None
+        except UnicodeDecodeError as exc:
+            raise ValueError(f"{source}: not UTF-8 text ({exc.reason})") from None
+        return cls.from_dict(data, source=source)
+
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Write the parameters as JSON to ``path``."""
+        Path(path).write_text(self.to_json() + "\n", encoding="utf-8")
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> Vehicle:
+        """Read parameters saved by :meth:`save` (or written by hand)."""
+        p = Path(path)
+        return cls.from_json(p.read_bytes(), source=str(p))

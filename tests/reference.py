@@ -1,0 +1,41 @@
+"""Independent references written term by term from MODEL.md's scalar equations.
+
+Nothing here goes through fullcar's matrix code: the suspension and tyre forces are spelled
+out corner by corner, as in the seed's Eqs. (1)–(7) with the errata applied.
+"""
+
+import numpy as np
+
+
+def accelerations(v, kt, q, qd, zr, zrd=(0.0, 0.0, 0.0, 0.0)):
+    """q̈ (7,) from the scalar equations of motion for a Vehicle ``v``."""
+    zs, th, ph, zu1, zu2, zu3, zu4 = q
+    zsd, thd, phd, zu1d, zu2d, zu3d, zu4d = qd
+    l1, l2, bf, br = v.l1, v.l2, v.wf / 2, v.wr / 2
+    # Body height and velocity over each corner: z_s,i = z_s + a_i θ + b_i φ.
+    zs1, zs2 = zs + l1 * th + bf * ph, zs + l1 * th - bf * ph
+    zs3, zs4 = zs - l2 * th + br * ph, zs - l2 * th - br * ph
+    zs1d, zs2d = zsd + l1 * thd + bf * phd, zsd + l1 * thd - bf * phd
+    zs3d, zs4d = zsd - l2 * thd + br * phd, zsd - l2 * thd - br * phd
+    f1 = v.kf * (zu1 - zs1) + v.cf * (zu1d - zs1d)
+    f2 = v.kf * (zu2 - zs2) + v.cf * (zu2d - zs2d)
+    f3 = v.kr * (zu3 - zs3) + v.cr * (zu3d - zs3d)
+    f4 = v.kr * (zu4 - zs4) + v.cr * (zu4d - zs4d)
+    ft1 = kt[0] * (zr[0] - zu1) + v.ctf * (zrd[0] - zu1d)
+    ft2 = kt[1] * (zr[1] - zu2) + v.ctf * (zrd[1] - zu2d)
+    ft3 = kt[2] * (zr[2] - zu3) + v.ctr * (zrd[2] - zu3d)
+    ft4 = kt[3] * (zr[3] - zu4) + v.ctr * (zrd[3] - zu4d)
+    return np.array([
+        (f1 + f2 + f3 + f4) / v.ms,
+        (l1 * f1 + l1 * f2 - l2 * f3 - l2 * f4) / v.Ip,
+        (bf * f1 - bf * f2 + br * f3 - br * f4) / v.Ir,
+        (-f1 + ft1) / v.mf,
+        (-f2 + ft2) / v.mf,
+        (-f3 + ft3) / v.mr,
+        (-f4 + ft4) / v.mr,
+    ])
+
+
+def body_acc_fl(v, q, qdd):
+    """Body vertical acceleration over the FL corner from q̈."""
+    return qdd[0] + v.l1 * qdd[1] + v.wf / 2 * qdd[2]
