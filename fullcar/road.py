@@ -311,8 +311,12 @@ def wheel_inputs(roads: list[RoadFeature], lateral: np.ndarray, speed: np.ndarra
                 vals[sel] = smoothed_elevation(road, x[sel], ys, cl)
             before[sel] = road.elevation(np.array([lo - 1.0]), ys)[0]
             after[sel] = road.elevation(np.array([hi + 1.0]), ys)[0]
-        block = np.where(k_all[None, None, :] < k_lo[:, :, None], before[:, :, None],
-                         after[:, :, None])
+        whole = len(members) == n
+        block = out if whole else np.empty((len(members), 4, n_t))
+        block[:] = after[:, :, None]
+        if np.any(before != after):
+            np.copyto(block, before[:, :, None], where=k_all[None, None, :] < k_lo[:, :, None])
         np.put_along_axis(block, idx, vals, axis=2)
-        out[idx_s] = block
+        if not whole:
+            out[idx_s] = block
     return out

@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Iterable, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 
 import numpy as np
 
@@ -30,6 +33,7 @@ MAX_SETTLE_S = 10.0
 MAX_SAMPLES_PER_SCENARIO = 20_000_000
 """Guard against absurd duration × rate (a typing error, not a simulation): 20 M samples."""
 
+_DEFAULT_WORKERS = max(1, min(4, os.cpu_count() or 1))
 _CHUNK_ELEMENTS = 2_500_000  # complex modal samples per chunk (~40 MB per working array)
 
 
@@ -89,11 +93,12 @@ class Scenario:
         """Forward speed in m/s."""
         return _kmh(self.speed_kmh)
 
-    @property
+    @cached_property
     def tyre_stiffness(self) -> np.ndarray:
         """[FL, FR, RL, RR] tyre vertical stiffness (N/m) at this scenario's pressures."""
-        return self.tyre_law.stiffness(np.asarray(self.pressures), self.vehicle.nominal_tyre_stiffness,
-                                       self.vehicle.p_nom_bar)
+        v = self.vehicle
+        return self.tyre_law.stiffness(np.asarray(self.pressures), v.nominal_tyre_stiffness,
+                                       v.p_nom_bar)
 
     def contact_length(self) -> np.ndarray | None:
         """Static contact length 2a (m) per wheel, or None without contact-patch smoothing."""
@@ -108,7 +113,7 @@ class Scenario:
 
     def default_duration(self) -> float:
         """Pre-roll + both axles over the feature + settling of the slowest mode (s)."""
-        lo, hi = self.road.support
+        _lo, hi = self.road.support
         cross = self.t_start + (self.vehicle.wheelbase + max(hi, 0.0)) / self.speed
         m = modes(self.vehicle, self.tyre_stiffness)
         sigma = float(np.min(m.damping_ratio * 2 * np.pi * m.frequency_hz))
@@ -185,7 +190,7 @@ def _as_list(scenarios: Scenario | Iterable[Scenario]) -> list[Scenario]:
 
 def simulate(scenarios: Scenario | Sequence[Scenario], fs: float = 1000.0,
              duration: float | None = None, outputs: Sequence[str] | None = None,
-             chunk_size: int | None = None) -> Response:
+             chunk_size: int | None = None, workers: int | None = None) -> Response:
     """Simulate N scenarios at once on a common time grid.
 
     Args:
@@ -194,7 +199,9 @@ def simulate(scenarios: Scenario | Sequence[Scenario], fs: float = 1000.0,
         fs: sampling rate (Hz) of the road input and of the outputs (first-order hold).
         duration: length (s); default the longest :meth:`Scenario.default_duration`.
         outputs: names from :data:`fullcar.model.SIGNALS` to compute (default all).
-        chunk_size: scenarios per chunk (default: sized to keep working memory ~0.3 GB).
+        chunk_size: scenarios per chunk (default: sized to keep working memory bounded,
+            ~40 MB per working array per chunk).
+        workers: threads working on chunks at once (default: the machine's cores, at most 4).
 
     Returns:
         :class:`Response` with ``.t`` (T,) and ``response[name]`` (N, T).
@@ -219,7 +226,7 @@ def simulate(scenarios: Scenario | Sequence[Scenario], fs: float = 1000.0,
     elif not isinstance(duration, (int, float, np.floating, np.integer)) \
             or not math.isfinite(duration) or duration <= 0:
         raise ValueError(f"simulate: duration must be > 0 s, got {duration!r}")
-    n_t = int(round(duration * fs)) + 1
+    n_t = round(duration * fs) + 1
     if n_t > MAX_SAMPLES_PER_SCENARIO:
         raise ValueError(f"simulate: duration × fs = {n_t:,} samples per scenario exceeds the "
                          f"limit of {MAX_SAMPLES_PER_SCENARIO:,}; shorten the run or lower fs")
@@ -238,15 +245,28 @@ def simulate(scenarios: Scenario | Sequence[Scenario], fs: float = 1000.0,
         chunk_size = max(1, _CHUNK_ELEMENTS // (8 * n_t))
     force_names = [f"tyre_force_{c}" for c in CORNERS]
     rows = names + [f for f in force_names if f not in names]
-    for start in range(0, n, chunk_size):
+
+    def run(start: int) -> None:
         chunk = items[start:start + chunk_size]
         y = _simulate_chunk(chunk, t, fs, rows)
         sl = slice(start, start + len(chunk))
         for j, name in enumerate(names):
             signals[name][sl] = y[:, j]
-        forces = np.stack([y[:, rows.index(f)] for f in force_names], 1)
         static = np.stack([s.vehicle.static_wheel_loads() for s in chunk])
-        min_load[sl] = static + forces.min(axis=2)
+        for i, f in enumerate(force_names):
+            min_load[sl, i] = static[:, i] + y[:, rows.index(f)].min(axis=1)
+
+    starts = range(0, n, chunk_size)
+    if workers is None:
+        workers = min(_DEFAULT_WORKERS, len(starts))
+    if workers > 1 and len(starts) > 1:
+        # numpy releases the GIL in its loops, so chunks on threads share the cores; each
+        # chunk writes its own rows of the outputs.
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            list(pool.map(run, starts))
+    else:
+        for start in starts:
+            run(start)
     return Response(t=t, fs=float(fs), scenarios=tuple(items), signals=signals,
                     min_tyre_load=min_load, lift_off=min_load < 0)
 

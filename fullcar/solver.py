@@ -76,9 +76,8 @@ def _scan(d: np.ndarray, z: np.ndarray, n_steps: int, block: int) -> np.ndarray:
     n, m, _ = z.shape
     nb = (z.shape[2] - 1) // block
     body = z[:, :, 1:].reshape(n, m, nb, block)
-    j = np.arange(block)
-    logd = np.log(d)[:, :, None, None]
-    body *= np.exp(-logd * j)                    # d^{-j} w_j
+    pow_j = np.exp(np.log(d)[:, :, None, None] * np.arange(block))  # d^j, the only exp
+    body *= 1.0 / pow_j                          # d^{-j} w_j
     np.cumsum(body, axis=3, out=body)
     # Block b from rest ends at d^{L-1} S_b[L-1]; the carries (the state entering each block)
     # follow from those alone, so the whole correction is one fused pass afterwards.
@@ -90,7 +89,7 @@ def _scan(d: np.ndarray, z: np.ndarray, n_steps: int, block: int) -> np.ndarray:
         carry[:, :, k] = c
         c = d_block * c + ends[:, :, k]
     body += (d[:, :, None] * carry)[..., None]   # S + d·carry ...
-    body *= np.exp(logd * j)                     # ... times d^j
+    body *= pow_j                                # ... times d^j
     return z[:, :, :1 + n_steps]
 
 
@@ -109,28 +108,30 @@ def simulate_lti(a: np.ndarray, b: np.ndarray, b_rate: np.ndarray, c: np.ndarray
         (N, p, T) outputs. u̇ in the output's direct term is the central difference of u
         (one-sided at the ends); inside the solver it is the exact slope of each hold segment.
     """
-    n_s, m, n_t = u.shape
+    n_s, _m, n_t = u.shape
     h = 1.0 / fs
     x0 = -np.linalg.solve(a, b @ u[:, :, :1])[..., 0]
     lam, vec = np.linalg.eig(a)
-    cond = np.linalg.cond(vec)
-    y = np.empty((n_s, c.shape[1], n_t))
+    vinv = np.linalg.inv(vec)
+    # 1-norm condition number of V from the inverse we need anyway (an SVD would cost more).
+    cond = np.abs(vec).sum(1).max(1) * np.abs(vinv).sum(1).max(1)
     good = np.isfinite(cond) & (cond < _COND_LIMIT)
-    if not np.all(good):
+    if np.all(good):
+        y = _modal(a, b, b_rate, c, u, x0, fs, lam, vec, vinv)
+    else:
+        y = np.empty((n_s, c.shape[1], n_t))
         bad = ~good
         y[bad] = _direct(a[bad], b[bad], b_rate[bad], c[bad], u[bad], x0[bad], fs)
-    if np.all(good):
-        y[:] = _modal(a, b, b_rate, c, u, x0, fs, lam, vec)
-    elif np.any(good):
-        y[good] = _modal(a[good], b[good], b_rate[good], c[good], u[good], x0[good], fs,
-                         lam[good], vec[good])
+        if np.any(good):
+            y[good] = _modal(a[good], b[good], b_rate[good], c[good], u[good], x0[good], fs,
+                             lam[good], vec[good], vinv[good])
     y += d @ u
     if np.any(d_rate):
         y += d_rate @ np.gradient(u, h, axis=2)
     return y
 
 
-def _modal(a, b, b_rate, c, u, x0, fs, lam, vec) -> np.ndarray:
+def _modal(a, b, b_rate, c, u, x0, fs, lam, vec, vinv) -> np.ndarray:
     h = 1.0 / fs
     # Keep one of each complex-conjugate pair (doubled at the output) and every real mode.
     order = np.argsort(-lam.imag, axis=1, kind="stable")
@@ -138,7 +139,6 @@ def _modal(a, b, b_rate, c, u, x0, fs, lam, vec) -> np.ndarray:
     order = order[:, :n_keep]
     lam_k = np.take_along_axis(lam, order, 1)
     weight = np.where(lam_k.imag > 0, 2.0, np.where(lam_k.imag == 0, 1.0, 0.0))
-    vinv = np.linalg.inv(vec)
     vinv_k = np.take_along_axis(vinv, order[:, :, None], 1)     # rows of V⁻¹ (N, M, n)
     vec_k = np.take_along_axis(vec, order[:, None, :], 2)       # columns of V (N, n, M)
     lh = lam_k * h
@@ -149,17 +149,59 @@ def _modal(a, b, b_rate, c, u, x0, fs, lam, vec) -> np.ndarray:
     beta_r = vinv_k @ b_rate
     p0 = (g1 - g2)[:, :, None] * beta - g1[:, :, None] * beta_r / h
     p1 = g2[:, :, None] * beta + g1[:, :, None] * beta_r / h
-    n_s, m, n_t = u.shape
-    steps = n_t - 1
+    n_s, _m, n_t = u.shape
     d_pole = np.exp(lh)
+    cv = (c @ vec_k) * weight[:, None, :]                        # (N, p, M)
+    z0 = (vinv_k @ x0[:, :, None])[..., 0]
+    # Where the road is level (constant input) the modal states are known in closed form:
+    # at rest before the first change, and a fixed point plus free decay after the last. Only
+    # the samples in between need the scan — for a bump, a small share of the run.
+    varies = np.flatnonzero(np.any(u[:, :, 1:] != u[:, :, :-1], axis=(0, 1)))
+    if varies.size == 0:
+        return np.repeat((cv @ z0[:, :, None]).real, n_t, axis=2)
+    k_first, k_last = int(varies[0]), int(varies[-1])
+    n_tail = n_t - (k_last + 2)
+    tail_block = int(np.clip(n_tail, 1, 256))
+    # The tail is filled block by block in place, so y is padded to whole blocks.
+    y = np.empty((n_s, c.shape[1], k_last + 2 + -(-max(n_tail, 0) // tail_block) * tail_block))
+    y[:, :, :k_first + 1] = (cv @ z0[:, :, None]).real
+    steps = k_last - k_first + 1
     block = _block_length(d_pole, steps)
     z = np.zeros((n_s, n_keep, 1 + -(-steps // block) * block), dtype=complex)
-    z[:, :, 0] = (vinv_k @ x0[:, :, None])[..., 0]
+    z[:, :, 0] = z0
     # Drive w[k] = P0 u[k] + P1 u[k+1], written straight into the scan's buffer.
-    u2 = np.concatenate([u[:, :, :-1], u[:, :, 1:]], axis=1)
+    seg = u[:, :, k_first:k_last + 2]
+    u2 = np.concatenate([seg[:, :, :-1], seg[:, :, 1:]], axis=1)
     pm = np.concatenate([p0, p1], axis=2)
     np.matmul(pm.real, u2, out=z.real[:, :, 1:1 + steps])
     np.matmul(pm.imag, u2, out=z.imag[:, :, 1:1 + steps])
     z = _scan(d_pole, z, steps, block)
-    cv = (c @ vec_k) * weight[:, None, :]                        # (N, p, M)
-    return (cv @ z).real
+    y[:, :, k_first:k_last + 2] = (cv @ z).real
+    if n_tail > 0:
+        u_end = u[:, :, -1:]
+        z_fixed = ((p0 + p1) @ u_end)[..., 0] / (1 - d_pole)
+        start = z[:, :, -1] - z_fixed
+        tail = y[:, :, k_last + 2:]
+        _free_response(cv * start[:, None, :], d_pole, tail_block, out=tail)
+        tail += (cv @ z_fixed[:, :, None]).real
+    return y[:, :, :n_t]
+
+
+def _free_response(g: np.ndarray, d: np.ndarray, block: int, out: np.ndarray) -> None:
+    """Write Re Σ_m g[:, p, m] d_m^j, j = 1 … nb·L, into ``out`` (N, p, nb·L).
+
+    The free decay of the modal states, blocked so the work is one real matrix product with a
+    short inner dimension: per block b, the coefficients g d^{Lb} (small) times the in-block
+    powers d^i, i = 1 … L (shared by all blocks, so they stay in cache) — instead of
+    materialising d^j for every sample.
+    """
+    n_s, p, _m = g.shape
+    nb = out.shape[2] // block
+    logd = np.log(d)
+    inner = np.exp(logd[:, :, None] * np.arange(1, block + 1))           # (N, M, L)
+    starts = np.exp(logd[:, None, :] * (block * np.arange(nb))[None, :, None])  # (N, nb, M)
+    coef = g[:, :, None, :] * starts[:, None, :, :]                       # (N, p, nb, M)
+    # Re(c · w) = c_re w_re − c_im w_im, one real product on stacked (re, im) parts.
+    coef_ri = np.concatenate([coef.real, -coef.imag], axis=3)             # (N, p, nb, 2M)
+    inner_ri = np.concatenate([inner.real, inner.imag], axis=1)[:, None]  # (N, 1, 2M, L)
+    np.matmul(coef_ri, inner_ri, out=out.reshape(n_s, p, nb, block))

@@ -1,5 +1,7 @@
 """The simulator against independent integrators and physical facts."""
 
+import itertools
+
 import numpy as np
 import pytest
 import scipy.integrate
@@ -33,7 +35,7 @@ def test_body_acc_fl_against_solve_ivp_on_scalar_equations(table1):
     edges = [0.0, *kinks, 3.0]
     state = np.zeros(14)
     ref = np.empty_like(r.t)
-    for lo, hi in zip(edges[:-1], edges[1:]):
+    for lo, hi in itertools.pairwise(edges):
         sel = (r.t >= lo) & (r.t <= hi)
         sol = scipy.integrate.solve_ivp(rhs, (lo, hi), state, method="DOP853", rtol=1e-11,
                                         atol=1e-13, t_eval=r.t[sel], dense_output=True)

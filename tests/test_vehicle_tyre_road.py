@@ -1,6 +1,7 @@
 """Vehicle records, tyre laws and road features."""
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -26,7 +27,7 @@ def test_table1_defaults_and_static_loads(table1):
     ("wf", float("inf"), "wf must be finite"), ("kr", "stiff", "kr must be a number"),
 ])
 def test_vehicle_validation_names_field_and_value(field, value, words):
-    with pytest.raises(ValueError, match=words) as info:
+    with pytest.raises(ValueError, match=re.escape(words)) as info:
         fullcar.Vehicle(**{field: value})
     assert repr(value) in str(info.value)
 
@@ -42,7 +43,7 @@ def test_vehicle_json_round_trip_and_unknown_key(tmp_path, table1):
     v.save(path)
     assert fullcar.Vehicle.load(path) == v
     path.write_text(json.dumps({"ms": 1000, "spring": 3}))
-    with pytest.raises(ValueError, match="unknown vehicle parameter.*spring"):
+    with pytest.raises(ValueError, match=r"unknown vehicle parameter.*spring"):
         fullcar.Vehicle.load(path)
     path.write_text('{"ms": 1000,\n "kf": }')
     with pytest.raises(ValueError, match=r"car.json: line 2, column"):
@@ -63,7 +64,7 @@ def test_measured_table_interpolates_and_refuses_outside():
     # Anchored at p_nom: kt_nom · table(p) / table(p_nom); table(2.3) = 1.72e5.
     got = fullcar.tyre_stiffness(1.5, 172000.0, 2.3, law)
     assert got == pytest.approx(1.3e5, rel=1e-12)
-    with pytest.raises(ValueError, match="outside the measured range 1–3 bar"):
+    with pytest.raises(ValueError, match=r"outside the measured range 1–3 bar"):
         fullcar.tyre_stiffness(3.5, 172000.0, 2.3, law)
     with pytest.raises(ValueError, match="strictly increasing"):
         fullcar.MeasuredTable((2.0, 1.0), (1e5, 2e5))
@@ -71,7 +72,7 @@ def test_measured_table_interpolates_and_refuses_outside():
 
 @pytest.mark.parametrize("p", [0.0, -1.0, P_MAX_BAR + 0.1, float("nan")])
 def test_pressure_out_of_range_is_an_error(p):
-    with pytest.raises(ValueError, match="tyre pressure must be > 0"):
+    with pytest.raises(ValueError, match=r"tyre pressure must be > 0"):
         fullcar.tyre_stiffness(p, 182470.0)
 
 
@@ -97,11 +98,11 @@ def test_bump_shapes_area_and_peak(shape, area):
 
 
 def test_bump_validation():
-    with pytest.raises(ValueError, match="Bump.shape must be one of"):
+    with pytest.raises(ValueError, match=r"Bump\.shape must be one of"):
         fullcar.Bump(shape="speed hump")
-    with pytest.raises(ValueError, match="Bump.height"):
+    with pytest.raises(ValueError, match=r"Bump\.height"):
         fullcar.Bump(height=-0.05)
-    with pytest.raises(ValueError, match="Bump.ramp"):
+    with pytest.raises(ValueError, match=r"Bump\.ramp"):
         fullcar.Bump(shape="trapezoid", ramp=1.0)
 
 
