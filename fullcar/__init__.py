@@ -3,17 +3,66 @@
 The library is numpy + scipy only; the dashboard in ``app/`` is built on it.
 """
 
+from .comfort import Comfort, ride_comfort, wk_response, wk_weight
+from .compare import Comparison, compare
 from .model import SIGNAL_UNITS, SIGNALS, Modes, modes, output_matrices, state_space
+from .recording import Recording, RecordingError, read_recording
 from .road import BUMP_SHAPES, Bump, Profile, RandomRoad, RoadFeature
 from .simulation import Response, Scenario, simulate
+from .spectral import (
+    Spectrogram,
+    crest_factor,
+    energy_delta_pct,
+    energy_table,
+    peak,
+    rms,
+    signal_energy,
+    spectrogram,
+)
 from .tyre import ContactPatch, MagicFormula, MeasuredTable, Proportional, tyre_stiffness
 from .vehicle import CORNERS, GRAVITY, Vehicle
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "BUMP_SHAPES", "CORNERS", "GRAVITY", "SIGNALS", "SIGNAL_UNITS", "Bump", "ContactPatch",
-    "MagicFormula", "MeasuredTable", "Modes", "Profile", "Proportional", "RandomRoad",
-    "Response", "RoadFeature", "Scenario", "Vehicle", "__version__", "modes",
-    "output_matrices", "simulate", "state_space", "tyre_stiffness",
+    "BUMP_SHAPES",
+    "CORNERS",
+    "GRAVITY",
+    "SIGNALS",
+    "SIGNAL_UNITS",
+    "Bump",
+    "Comfort",
+    "Comparison",
+    "ContactPatch",
+    "MagicFormula",
+    "MeasuredTable",
+    "Modes",
+    "Profile",
+    "Proportional",
+    "RandomRoad",
+    "Recording",
+    "RecordingError",
+    "Response",
+    "RoadFeature",
+    "Scenario",
+    "Spectrogram",
+    "Vehicle",
+    "__version__",
+    "compare",
+    "crest_factor",
+    "energy_delta_pct",
+    "energy_table",
+    "modes",
+    "output_matrices",
+    "peak",
+    "read_recording",
+    "ride_comfort",
+    "rms",
+    "signal_energy",
+    "simulate",
+    "spectrogram",
+    "state_space",
+    "tyre_stiffness",
+    "wk_response",
+    "wk_weight",
 ]

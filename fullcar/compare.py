@@ -1,0 +1,131 @@
+"""Hold a measured recording against a simulated signal: align, common rate, metrics."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.signal
+
+from .recording import SEED_SENSOR_HIGHPASS_HZ, Recording
+from .spectral import DEFAULT_LOW_BAND_HZ, Spectrogram, signal_energy, spectrogram
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """A recording aligned with a simulated signal on a common time base.
+
+    Attributes:
+        fs: the common rate (Hz), the lower of the two. t: (T,) s on the simulation's clock.
+        measured, simulated: (T,) high-passed signals (m/s²) over the overlap.
+        lag_s: time in the recording at which the simulation's t = 0 falls (found by
+            cross-correlation, plus the manual offset).
+        metrics: rms_error (m/s²), correlation (Pearson r), peak_ratio (measured/simulated),
+            energy_ratio and energy_ratio_low (measured/simulated, full and low band),
+            spectrogram_difference_db (mean |ΔdB| over cells within 40 dB of the peak).
+        spectrogram_measured, spectrogram_simulated: on the same grid.
+        difference_db: (F, K) measured − simulated spectrogram in dB.
+    """
+
+    fs: float
+    t: np.ndarray
+    measured: np.ndarray
+    simulated: np.ndarray
+    lag_s: float
+    metrics: dict[str, float]
+    spectrogram_measured: Spectrogram
+    spectrogram_simulated: Spectrogram
+    difference_db: np.ndarray
+
+
+def highpass(x: np.ndarray, fs: float, f_c: float = SEED_SENSOR_HIGHPASS_HZ) -> np.ndarray:
+    """Mean removed, then a zero-phase 2nd-order Butterworth high-pass at ``f_c`` Hz."""
+    x = np.asarray(x, dtype=float) - np.mean(x)
+    if f_c <= 0 or x.size < 16:
+        return x
+    sos = scipy.signal.butter(2, f_c, "highpass", fs=fs, output="sos")
+    return scipy.signal.sosfiltfilt(sos, x)
+
+
+def resample_to(x: np.ndarray, fs_from: float, fs_to: float) -> np.ndarray:
+    """Resample ``x`` to ``fs_to``: a zero-phase low-pass at 0.45 fs_to when going down, then
+    linear interpolation on the new grid (exact when the rates match)."""
+    if abs(fs_from - fs_to) < 1e-9 * fs_to:
+        return np.asarray(x, dtype=float)
+    if fs_to < fs_from and x.size > 32:
+        sos = scipy.signal.butter(8, 0.45 * fs_to, "lowpass", fs=fs_from, output="sos")
+        x = scipy.signal.sosfiltfilt(sos, x)
+    t_old = np.arange(x.size) / fs_from
+    t_new = np.arange(int(np.floor(t_old[-1] * fs_to)) + 1) / fs_to
+    return np.interp(t_new, t_old, x)
+
+
+def find_lag(measured: np.ndarray, simulated: np.ndarray, fs: float) -> float:
+    """Lag (s) at which ``simulated`` best matches ``measured``: the peak of their
+    cross-correlation, measured[k + lag·fs] ≈ simulated[k]. The bump events dominate both
+    signals, so they set the peak."""
+    c = scipy.signal.correlate(measured, simulated, mode="full", method="fft")
+    lags = scipy.signal.correlation_lags(measured.size, simulated.size, mode="full")
+    return float(lags[int(np.argmax(c))]) / fs
+
+
+def compare(recording: Recording, simulated: np.ndarray, fs_sim: float, *,
+            offset_s: float = 0.0, align: bool = True,
+            f_highpass: float = SEED_SENSOR_HIGHPASS_HZ,
+            low_band_hz: float = DEFAULT_LOW_BAND_HZ, window_s: float | None = None
+            ) -> Comparison:
+    """Align ``recording.acc`` with one simulated signal and compute the comparison metrics.
+
+    Args:
+        recording: a :class:`Recording` (gravity included or not: both are high-passed).
+        simulated: (T,) simulated signal (m/s²), e.g. ``response["body_acc_FL"][0]``.
+        fs_sim: its rate (Hz).
+        offset_s: added to the found lag (s); with ``align=False`` it is the lag.
+        f_highpass: the high-pass (Hz) applied to both, removing gravity and DC.
+        low_band_hz: edge of the low band for the energy ratio.
+        window_s: STFT window for the spectrograms (default: the spectral module's, capped
+            at a quarter of the overlap).
+    """
+    simulated = np.asarray(simulated, dtype=float)
+    if simulated.ndim != 1 or simulated.size < 4:
+        raise ValueError("simulated must be one signal of at least 4 samples")
+    fs = min(recording.fs, fs_sim)
+    meas = resample_to(highpass(recording.acc, recording.fs, f_highpass), recording.fs, fs)
+    sim = resample_to(highpass(simulated, fs_sim, f_highpass), fs_sim, fs)
+    lag = (find_lag(meas, sim, fs) if align else 0.0) + offset_s
+    shift = int(round(lag * fs))
+    # Overlap of sim[k] with meas[k + shift].
+    k0 = max(0, -shift)
+    k1 = min(sim.size, meas.size - shift)
+    if k1 - k0 < 4:
+        raise ValueError(f"the recording ({meas.size / fs:.2f} s) and the simulation "
+                         f"({sim.size / fs:.2f} s) do not overlap at a lag of {lag:.3f} s")
+    m = meas[k0 + shift:k1 + shift]
+    s = sim[k0:k1]
+    t = np.arange(k0, k1) / fs
+    err = float(np.sqrt(np.mean((m - s) ** 2)))
+    corr = float(np.corrcoef(m, s)[0, 1]) if np.std(m) > 0 and np.std(s) > 0 else float("nan")
+    band = (0.0, low_band_hz)
+
+    def ratio(a: float, b: float) -> float:
+        return float(a / b) if b > 0 else float("nan")
+
+    duration = (k1 - k0) / fs
+    win = window_s or min(0.5, max(4 / fs, duration / 4))
+    spec_m = spectrogram(m, fs, window_s=win, f_max=min(50.0, fs / 2))
+    spec_s = spectrogram(s, fs, window_s=win, f_max=min(50.0, fs / 2))
+    db_m, db_s = spec_m.db()[0], spec_s.db()[0]
+    diff = db_m - db_s
+    loud = np.maximum(db_m, db_s) > max(db_m.max(), db_s.max()) - 40
+    metrics = {
+        "rms_error": err, "correlation": corr,
+        "peak_ratio": ratio(np.max(np.abs(m)), np.max(np.abs(s))),
+        "energy_ratio": ratio(signal_energy(m, fs), signal_energy(s, fs)),
+        "energy_ratio_low": ratio(signal_energy(m, fs, band), signal_energy(s, fs, band)),
+        "spectrogram_difference_db": float(np.mean(np.abs(diff[loud]))) if loud.any()
+        else float("nan"),
+        "lag_s": lag, "overlap_s": duration,
+    }
+    return Comparison(fs=fs, t=t, measured=m, simulated=s, lag_s=lag, metrics=metrics,
+                      spectrogram_measured=spec_m, spectrogram_simulated=spec_s,
+                      difference_db=diff)

@@ -1,0 +1,269 @@
+"""The importer on real recordings and on generated files with every quirk real files have."""
+
+import io
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from fullcar import RecordingError, read_recording
+
+FS = 200.0
+N = 400
+T = np.arange(N) / FS
+ACC = 9.81 + 0.8 * np.sin(2 * np.pi * 3.0 * T)  # gravity plus a 3 Hz ride
+
+
+def _csv(rows, sep=",", header=None, eol="\n", decimal=".", preamble=(), trailing=False):
+    lines = list(preamble)
+    if header:
+        lines.append(sep.join(header) + (sep if trailing else ""))
+    for row in rows:
+        cells = [repr(float(v)) if isinstance(v, float) else str(v) for v in row]
+        if decimal == ",":
+            cells = [c.replace(".", ",") for c in cells]
+        lines.append(sep.join(cells) + (sep if trailing else ""))
+    return (eol.join(lines) + eol).encode("utf-8")
+
+
+def _check_basic(rec, fs=FS, n=N, acc=ACC):
+    assert rec.fs == pytest.approx(fs, rel=1e-6)
+    assert rec.t.size == n and rec.t[0] == 0
+    np.testing.assert_allclose(rec.acc, acc, rtol=1e-6, atol=1e-6)
+
+
+# -- real recordings ------------------------------------------------------------------
+
+def test_phyphox_accelerometer_real(recordings_dir):
+    rec = read_recording(recordings_dir / "phyphox-iphone-car" / "Accelerometer.csv")
+    assert rec.name == "Accelerometer.csv"
+    assert rec.fs == pytest.approx(99.6, abs=0.2)
+    assert rec.duration == pytest.approx(108, abs=2)
+    assert rec.acc_column == "Z (m/s^2)" and rec.acc.mean() == pytest.approx(9.7, abs=0.3)
+    assert set(rec.channels) == {"X (m/s^2)", "Y (m/s^2)", "Z (m/s^2)"}
+    assert any("carries gravity" in w for w in rec.warnings)
+
+
+def test_phyphox_linear_accelerometer_real_file_name_with_space(recordings_dir):
+    rec = read_recording(recordings_dir / "phyphox-iphone-car" / "Linear Accelerometer.csv")
+    assert abs(rec.acc.mean()) < 0.5  # gravity removed by the phone
+    assert rec.metadata["time_unit"] == "s"
+
+
+def test_phyphox_gyroscope_and_location_are_refused_clearly(recordings_dir):
+    for f in ("Gyroscope.csv", "Location.csv"):
+        with pytest.raises(RecordingError, match=f"{f}: no acceleration column"):
+            read_recording(recordings_dir / "phyphox-iphone-car" / f)
+
+
+def test_smartphone_bumps_real(recordings_dir):
+    files = sorted((recordings_dir / "smartphone-bumps-50hz").glob("*.csv"))
+    assert files
+    for f in files:
+        rec = read_recording(f, fs=50.0)
+        assert rec.fs == 50.0 and rec.acc_column == "acc_z"
+        assert 1.0 <= rec.duration <= 8.0
+        assert 8.0 < rec.acc.mean() < 12.0
+    rec = read_recording(files[0])
+    assert any("No time column" in w for w in rec.warnings)
+
+
+# -- generated quirks -----------------------------------------------------------------
+
+@pytest.mark.parametrize("sep", [",", ";", "\t", " "])
+def test_separators(sep):
+    data = _csv(zip(T, ACC), sep=sep, header=["time_s", "acc_z"])
+    rec = read_recording(data, name="sep.csv")
+    _check_basic(rec)
+    assert rec.metadata["time_column"] == "time_s"
+
+
+def test_no_header_names_by_position_and_says_so():
+    rec = read_recording(_csv(zip(T, ACC)))
+    _check_basic(rec)
+    assert any("No header" in w for w in rec.warnings)
+
+
+def test_quoted_headers_with_units_and_g():
+    data = _csv(zip(T, ACC / 9.80665, 0.1 * np.ones(N)),
+                header=['"Time (s)"', '"Acc Z (g)"', '"Acc X (g)"'])
+    rec = read_recording(data)
+    _check_basic(rec)
+    assert rec.units["Acc X"] if False else rec.units["Acc X (g)"] == "m/s²"
+
+
+def test_preamble_lines_before_the_table_become_metadata():
+    pre = ["DAQ export v2.1", "Sample rate: 200 Hz", "Channel: front left shock top", ""]
+    rec = read_recording(_csv(zip(T, ACC), header=["Time [s]", "Accel [m/s^2]"], preamble=pre))
+    _check_basic(rec)
+    assert rec.metadata["Sample rate"] == "200 Hz"
+
+
+def test_decimal_commas_with_semicolons():
+    rec = read_recording(_csv(zip(T, ACC), sep=";", decimal=",", header=["t (s)", "az (m/s²)"]))
+    _check_basic(rec)
+    assert rec.metadata["decimal"] == ","
+
+
+def test_trailing_separators_crlf_bom_and_utf8_header():
+    data = codecs_bom() + _csv(zip(T, ACC), header=["Zeit (s)", "Beschleunigung Z (m/s²) °"],
+                               eol="\r\n", trailing=True)
+    rec = read_recording(data)
+    _check_basic(rec)
+
+
+def codecs_bom():
+    import codecs
+    return codecs.BOM_UTF8
+
+
+@pytest.mark.parametrize("unit, scale, t0", [("ms", 1e3, 0.0), ("us", 1e6, 0.0),
+                                             ("epoch_s", 1.0, 1.7e9), ("epoch_ms", 1e3, 1.7e12)])
+def test_time_units(unit, scale, t0):
+    t = t0 + T * scale
+    name = {"ms": "time_ms", "us": "time_us", "epoch_s": "timestamp", "epoch_ms": "timestamp"}
+    rows = [(f"{a:.3f}", f"{b:.9f}") for a, b in zip(t, ACC)]
+    rec = read_recording(_csv(rows, header=[name[unit], "acc_z"]))
+    _check_basic(rec)
+
+
+def test_no_time_column_with_stated_rate():
+    rec = read_recording(_csv([(f"{a:.9f}",) for a in ACC], header=["acc_z"]), fs=FS)
+    _check_basic(rec)
+
+
+def test_irregular_duplicated_and_backward_timestamps():
+    rng = np.random.default_rng(2)
+    t = T + rng.uniform(-0.2, 0.2, N) / FS  # 20 % jitter
+    t[100] = t[99]             # a duplicate
+    t[200] = t[198] - 0.001    # a step backward
+    acc = 9.81 + 0.8 * np.sin(2 * np.pi * 3.0 * t)
+    rec = read_recording(_csv([(f"{a:.6f}", f"{b:.9f}") for a, b in zip(t, acc)],
+                              header=["time (s)", "acc_z (m/s^2)"]))
+    assert any("duplicated" in w and w.startswith("1 ") for w in rec.warnings)
+    assert any("backward" in w and w.startswith("1 ") for w in rec.warnings)
+    assert any("interpolated" in w for w in rec.warnings)
+    np.testing.assert_allclose(np.diff(rec.t), 1 / rec.fs)
+    truth = 9.81 + 0.8 * np.sin(2 * np.pi * 3.0 * (rec.t + t[0]))
+    assert np.abs(rec.acc - truth).max() < 0.05
+
+
+@pytest.mark.parametrize("unit, factor, kwargs", [
+    ("g", 1 / 9.80665, {}), ("mg", 1000 / 9.80665, {}),
+    ("mV", 4.986, {}), ("V", 4.986e-3, {}), ("mV", 10.0, {"sensitivity": 10.0}),
+])
+def test_units_from_header(unit, factor, kwargs):
+    rec = read_recording(_csv([(f"{a:.6f}", f"{b * factor:.9f}") for a, b in zip(T, ACC)],
+                              header=["t (s)", f"a ({unit})"]), **kwargs)
+    _check_basic(rec)
+
+
+def test_unit_hint_and_unlabelled_mg_guess():
+    rows = [(f"{a:.6f}", f"{b * 1000 / 9.80665:.6f}") for a, b in zip(T, ACC)]
+    rec = read_recording(_csv(rows, header=["t (s)", "acc_z"]))
+    _check_basic(rec)
+    assert any("read as mg" in w for w in rec.warnings)
+    rec2 = read_recording(_csv(rows, header=["t (s)", "acc_z"]), unit="mg")
+    _check_basic(rec2)
+
+
+def test_milli_g_labelled_g_is_warned():
+    rows = [(f"{a:.6f}", f"{b * 1000 / 9.80665:.6f}") for a, b in zip(T, ACC)]
+    rec = read_recording(_csv(rows, header=["t (s)", "acc_z (g)"]))
+    assert any("look like milli-g" in w for w in rec.warnings)
+
+
+def test_vertical_channel_by_gravity_and_by_hint():
+    rows = zip(T, 0.3 * np.sin(T), ACC, 0.1 * np.cos(T))
+    data = _csv(rows, header=["t (s)", "ax (m/s^2)", "ay (m/s^2)", "az (m/s^2)"])
+    rec = read_recording(data)
+    assert rec.acc_column == "ay (m/s^2)"  # the phone lies on its side: gravity is on y
+    assert read_recording(data, column="az (m/s^2)").acc_column == "az (m/s^2)"
+    assert read_recording(data, column=3).acc_column == "az (m/s^2)"
+    with pytest.raises(RecordingError, match="no acceleration column named 'nope'"):
+        read_recording(data, column="nope")
+
+
+def test_clipped_samples_counted():
+    acc = np.clip(ACC, None, 10.3)
+    rec = read_recording(_csv(zip(T, acc), header=["t (s)", "acc_z (m/s^2)"]))
+    n = int(np.sum(acc == 10.3))
+    assert any(w.startswith(f"{n} samples sit at the extreme") for w in rec.warnings)
+
+
+def test_empty_fields_filled_and_bad_row_dropped_with_its_line():
+    rows = [(f"{a:.6f}", f"{b:.9f}") for a, b in zip(T, ACC)]
+    rows[10] = (rows[10][0], "")
+    rows[20] = (rows[20][0], "9.8x1")
+    rec = read_recording(_csv(rows, header=["t (s)", "acc_z"]), name="gaps.csv")
+    assert rec.t.size == N
+    assert any("Dropped 1 row" in w and "line 22 column 2" in w for w in rec.warnings)
+    assert any("filled by linear interpolation" in w for w in rec.warnings)
+
+
+def test_file_object_and_text_object_and_path(tmp_path):
+    data = _csv(zip(T, ACC), header=["t (s)", "acc_z"])
+    _check_basic(read_recording(io.BytesIO(data)))
+    _check_basic(read_recording(io.StringIO(data.decode())))
+    p = tmp_path / "drive one.csv"
+    p.write_bytes(data)
+    rec = read_recording(p)
+    assert rec.name == "drive one.csv"
+    _check_basic(rec)
+
+
+def test_dynamic_acceleration_removes_gravity():
+    t = np.arange(0, 20, 1 / FS)
+    ride = 0.8 * np.sin(2 * np.pi * 3.0 * t)
+    rec = read_recording(_csv(zip(t, 9.81 + ride), header=["t (s)", "acc_z"]))
+    middle = slice(400, -400)  # away from the filter's edges
+    assert np.abs(rec.acc_dynamic()[middle] - ride[middle]).max() < 0.02
+
+
+@pytest.mark.parametrize("data, words", [
+    (b"", "empty"),
+    (b"\x00\x01\x02binary\x00", "not a text file"),
+    (b"hello\nworld\n", "no table of numbers"),
+    (b"t,acc\n0.0,1.0\n", "only 1 row"),
+    (b"a,b\nx,y\nz,w\n", "no table of numbers"),
+])
+def test_unreadable_inputs_name_the_file(data, words):
+    with pytest.raises(RecordingError, match=words) as info:
+        read_recording(data, name="bad.csv")
+    assert str(info.value).startswith("bad.csv")
+
+
+def test_size_limit():
+    with pytest.raises(RecordingError, match="limit"):
+        read_recording(b"0,1\n" * 100, max_bytes=50, name="big.csv")
+
+
+def test_recording_error_is_value_error():
+    assert issubclass(RecordingError, ValueError)
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.binary(max_size=600))
+def test_any_bytes_give_a_recording_or_a_recording_error(data):
+    try:
+        rec = read_recording(data, name="fuzz.csv")
+    except RecordingError as exc:
+        assert str(exc).startswith("fuzz.csv")
+    else:
+        assert rec.t.size == rec.acc.size and rec.fs > 0
+        assert np.all(np.isfinite(rec.t))
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.lists(st.tuples(st.floats(allow_nan=True, allow_infinity=True, width=32),
+                          st.floats(allow_nan=True, allow_infinity=True, width=32)),
+                max_size=40),
+       st.sampled_from([",", ";", "\t", " "]))
+def test_numeric_tables_with_odd_values(rows, sep):
+    data = _csv(rows, sep=sep, header=["t (s)", "acc_z"])
+    try:
+        rec = read_recording(data, name="odd.csv")
+    except RecordingError:
+        return
+    assert rec.acc.size == rec.t.size

@@ -1,0 +1,91 @@
+"""Spectrogram, energy and ISO 2631 against analytic values and the standard's table."""
+
+import numpy as np
+import pytest
+
+import fullcar
+from fullcar.comfort import wk_response
+
+
+def test_parseval_spectrogram_sums_to_signal_energy():
+    rng = np.random.default_rng(0)
+    fs = 1000.0
+    x = rng.normal(size=(3, 7321))
+    spec = fullcar.spectrogram(x, fs, f_max=None)
+    assert spec.energy.shape[0] == 3
+    np.testing.assert_allclose(spec.energy.sum(axis=(1, 2)), np.sum(x ** 2, axis=1) / fs,
+                               rtol=1e-10)
+
+
+def test_parseval_on_a_simulated_bump_crossing():
+    r = fullcar.simulate(fullcar.Scenario(), outputs=["body_acc_FL"])
+    x = r["body_acc_FL"]
+    spec = fullcar.spectrogram(x, r.fs, f_max=None)
+    assert spec.energy.sum() == pytest.approx(fullcar.signal_energy(x, r.fs)[0], rel=1e-10)
+
+
+@pytest.mark.parametrize("f0", [3.0, 8.0, 17.5])
+def test_pure_tone_spectrogram_peaks_at_its_frequency(f0):
+    fs = 500.0
+    t = np.arange(0, 6, 1 / fs)
+    spec = fullcar.spectrogram(np.sin(2 * np.pi * f0 * t), fs)
+    f_peak = spec.f[np.argmax(spec.energy[0].sum(axis=1))]
+    assert abs(f_peak - f0) <= (spec.f[1] - spec.f[0]) / 2 + 1e-9
+
+
+def test_band_energies_of_two_tones_match_analytic_values():
+    fs, duration = 1000.0, 4.0
+    t = np.arange(int(fs * duration)) / fs
+    a1, a2 = 2.0, 0.5
+    x = a1 * np.sin(2 * np.pi * 2.0 * t) + a2 * np.cos(2 * np.pi * 12.0 * t)
+    # A sinusoid of amplitude A over a whole number of periods has energy A²/2 · duration.
+    assert fullcar.signal_energy(x, fs) == pytest.approx((a1 ** 2 + a2 ** 2) / 2 * duration,
+                                                         rel=1e-12)
+    assert fullcar.signal_energy(x, fs, band=(0, 5)) == pytest.approx(a1 ** 2 / 2 * duration,
+                                                                      rel=1e-9)
+    assert fullcar.signal_energy(x, fs, band=(5, 500)) == pytest.approx(a2 ** 2 / 2 * duration,
+                                                                        rel=1e-9)
+
+
+def test_energy_table_deltas_rms_peak_crest():
+    x = np.array([[1.0, -1.0, 1.0, -1.0], [2.0, -2.0, 2.0, -2.0]])
+    rows = fullcar.energy_table(x, fs=4.0, labels=["A", "B"])
+    assert rows[0]["delta_pct"] == 0
+    assert rows[1]["delta_pct"] == pytest.approx(300.0)
+    assert rows[1]["rms"] == pytest.approx(2.0) and rows[1]["peak"] == 2.0
+    assert rows[1]["crest_factor"] == pytest.approx(1.0)
+
+
+# ISO 2631-1:1997 Table 3, Wk × 1000 at the one-third-octave band centres.
+ISO_WK = {0.5: 418, 0.63: 459, 0.8: 477, 1.0: 482, 1.25: 484, 1.6: 494, 2.0: 531, 2.5: 631,
+          3.15: 804, 4.0: 967, 5.0: 1039, 6.3: 1054, 8.0: 1036, 10.0: 988, 12.5: 902,
+          16.0: 768, 20.0: 636, 25.0: 513, 31.5: 405, 40.0: 314, 50.0: 246, 63.0: 186,
+          80.0: 132}
+
+
+def test_wk_matches_iso_2631_table():
+    nominal = np.array(list(ISO_WK))
+    exact = 10 ** (np.round(10 * np.log10(nominal)) / 10)  # bands are 10^(n/10) Hz exactly
+    got = np.abs(wk_response(exact)) * 1000
+    np.testing.assert_allclose(got, list(ISO_WK.values()), rtol=0.02)
+
+
+def test_weighted_rms_of_a_tone_is_its_rms_times_the_weight():
+    fs = 1000.0
+    t = np.arange(0, 40, 1 / fs)
+    x = 1.0 * np.sin(2 * np.pi * 4.0 * t) + 9.81  # gravity is removed by the weighting
+    c = fullcar.ride_comfort(x, fs)
+    expect = np.abs(wk_response(4.0)) / np.sqrt(2)
+    assert c.a_w == pytest.approx(expect, rel=0.01)
+    assert c.mtvv == pytest.approx(expect, rel=0.03)
+    # VDV of a steady sinusoid: (∫ a⁴ dt)^¼ = a_peak (3T/8)^¼.
+    assert c.vdv == pytest.approx(np.abs(wk_response(4.0)) * (3 * 40 / 8) ** 0.25, rel=0.02)
+
+
+def test_spectrogram_validation():
+    with pytest.raises(ValueError, match="overlap"):
+        fullcar.spectrogram(np.zeros(100), 100.0, overlap=1.0)
+    with pytest.raises(ValueError, match="4 samples"):
+        fullcar.spectrogram(np.zeros(100), 100.0, window_s=0.01)
+    with pytest.raises(ValueError, match="fs"):
+        fullcar.signal_energy(np.zeros(10), 0.0)
