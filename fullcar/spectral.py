@@ -11,6 +11,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.fft
 import scipy.signal
 
 DEFAULT_WINDOW_S = 0.5
@@ -22,6 +23,8 @@ DEFAULT_OVERLAP = 0.75
 to a constant, which makes the energy scaling exact."""
 DEFAULT_F_MAX = 50.0
 """Highest frequency shown (Hz): the ride model's content lies below 20 Hz."""
+BAND_RESOLUTION_HZ = 0.02
+"""Bin spacing (Hz) of the zero-padded transform behind band energies."""
 DEFAULT_LOW_BAND_HZ = 5.0
 """Edge of the "low frequency" band (Hz), which the seed leaves open: 5 Hz separates the body
 modes (1–2.5 Hz) from wheel hop (7–10 Hz)."""
@@ -123,8 +126,9 @@ def signal_energy(x: np.ndarray, fs: float, band: tuple[float, float] | None = N
     """Signal energy E = Σ x² / fs, or its part inside ``band = (f_lo, f_hi)`` Hz.
 
     ``x`` (T,) or (N, T) → scalar or (N,), in (unit)²·s. The band part comes from the
-    discrete Fourier transform by Parseval, E = (1/(fs·T)) Σ_k |X_k|² over bins with
-    f_lo ≤ f_k ≤ f_hi (both signs of frequency).
+    discrete Fourier transform by Parseval, E = (1/(fs·T)) Σ_k |X_k|² over the bins inside
+    the band (both signs of frequency; edge bins by the share of their width inside), the
+    record zero-padded to a bin spacing of at most :data:`BAND_RESOLUTION_HZ`.
     """
     fs = _check_fs(fs)
     xb, single = _as_batch(x)
@@ -134,15 +138,24 @@ def signal_energy(x: np.ndarray, fs: float, band: tuple[float, float] | None = N
         f_lo, f_hi = band
         if not (0 <= f_lo <= f_hi):
             raise ValueError(f"band must be (f_lo, f_hi) with 0 ≤ f_lo ≤ f_hi Hz, got {band!r}")
-        n = xb.shape[1]
-        spec = np.fft.rfft(xb, axis=1)
+        # Zero padding to a fine, fixed resolution makes the band energy the continuous
+        # spectrum's integral over the band, independent of how long the record runs on after
+        # the response has decayed; Parseval holds for the padded transform too.
+        n = scipy.fft.next_fast_len(max(xb.shape[1], int(np.ceil(fs / BAND_RESOLUTION_HZ))),
+                                    real=True)
+        spec = scipy.fft.rfft(xb, n, axis=1)
         f = np.fft.rfftfreq(n, 1 / fs)
         weight = np.full(f.size, 2.0)
         weight[0] = 1.0
         if n % 2 == 0:
             weight[-1] = 1.0
-        inside = (f >= f_lo) & (f <= f_hi)
-        e = np.sum((weight * inside) * np.abs(spec) ** 2, axis=1) / (fs * n)
+        # Each bin stands for [f_k − Δf/2, f_k + Δf/2]: weigh it by the share of that interval
+        # inside the band, so the band edges cut bins rather than round to them.
+        df = fs / n
+        share = np.clip((np.minimum(f + df / 2, f_hi) - np.maximum(f - df / 2, f_lo)) / df,
+                        0.0, 1.0)
+        share[0] = 1.0 if f_lo <= 0 <= f_hi else share[0]
+        e = np.sum((weight * share) * np.abs(spec) ** 2, axis=1) / (fs * n)
     return e[0] if single else e
 
 

@@ -1,0 +1,151 @@
+"""The ``fullcar`` command: serve the dashboard, simulate from the shell, reproduce the seed."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+from . import __version__
+from .model import SIGNALS
+from .road import BUMP_SHAPES, Bump
+from .simulation import DEFAULT_SPEED_KMH, Scenario, simulate
+from .spectral import DEFAULT_LOW_BAND_HZ, energy_table
+from .vehicle import Vehicle
+
+APP_DIR = Path(__file__).resolve().parent.parent / "app"
+
+
+def csv_safe(cell: object) -> object:
+    """Escape a text cell a spreadsheet would run as a formula (CSV injection, OWASP):
+    a leading =, +, -, @, tab or CR gets a leading apostrophe. Numbers pass unchanged."""
+    if isinstance(cell, str) and cell[:1] in ("=", "+", "-", "@", "\t", "\r"):
+        return "'" + cell
+    return cell
+
+
+def _serve(args: argparse.Namespace) -> int:
+    app = Path(args.app_dir or os.environ.get("FULLCAR_APP_DIR", APP_DIR))
+    if not (app / "main.py").is_file():
+        print(f"fullcar serve: the dashboard is not at {app}; run from a source checkout "
+              "(pip install -e .) or give --app-dir", file=sys.stderr)
+        return 2
+    cmd = [sys.executable, "-m", "panel", "serve", str(app), "--address", args.address,
+           "--port", str(args.port), "--num-procs", str(args.num_procs),
+           "--liveness", "--index", "app"]
+    origins = args.allow_websocket_origin or [f"localhost:{args.port}", f"127.0.0.1:{args.port}"]
+    for origin in origins:
+        cmd += ["--allow-websocket-origin", origin]
+    if args.basic_auth:
+        cmd += ["--basic-auth", args.basic_auth, "--cookie-secret",
+                args.cookie_secret or os.environ.get("FULLCAR_COOKIE_SECRET", "")]
+    if args.show:
+        cmd.append("--show")
+    print("fullcar serve:", " ".join(cmd), flush=True)
+    return subprocess.call(cmd)
+
+
+def _simulate(args: argparse.Namespace) -> int:
+    vehicle = Vehicle.load(args.vehicle) if args.vehicle else Vehicle()
+    bump = Bump(shape=args.bump_shape, height=args.bump_height, length=args.bump_length,
+                width=args.bump_width, offset=args.bump_offset)
+    base = Scenario(vehicle=vehicle, speed_kmh=args.speed_kmh, road=bump, name="baseline")
+    case = base.with_(pressures=tuple(args.pressures), name="case")
+    r = simulate([base, case], fs=args.fs, duration=args.duration,
+                 outputs=sorted(set(args.signal) | {args.energy_signal}))
+    rows = energy_table(r[args.energy_signal], r.fs, ["baseline (all standard)",
+                        "/".join(f"{p:g}" for p in args.pressures) + " bar"],
+                        low_band_hz=args.low_band_hz)
+    print(f"{args.energy_signal} over a {bump.shape} bump {bump.height:g} m × {bump.length:g} m "
+          f"at {args.speed_kmh:g} km/h, fs {r.fs:g} Hz, {r.t[-1]:.2f} s")
+    print(f"{'case':<28} {'energy':>12} {'Δ %':>8} {'energy<' + format(args.low_band_hz, 'g') + 'Hz':>13}"
+          f" {'Δ low %':>8} {'rms':>8} {'peak':>8}")
+    for row in rows:
+        print(f"{row['case']:<28} {row['energy']:>12.5g} {row['delta_pct']:>+8.2f} "
+              f"{row['energy_low']:>13.5g} {row['delta_low_pct']:>+8.2f} {row['rms']:>8.4g} "
+              f"{row['peak']:>8.4g}")
+    for w in r.warnings():
+        print("warning:", w)
+    if args.output:
+        with open(args.output, "w", newline="", encoding="utf-8") as fh:
+            w = csv.writer(fh)
+            header = ["t (s)"]
+            for name in args.signal:
+                header += [f"{name} baseline", f"{name} case"]
+            w.writerow([csv_safe(h) for h in header])
+            for k in range(r.t.size):
+                row = [f"{r.t[k]:.6f}"]
+                for name in args.signal:
+                    row += [f"{r[name][0, k]:.9g}", f"{r[name][1, k]:.9g}"]
+                w.writerow(row)
+        print(f"signals written to {args.output}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="fullcar", description="FullCar: how tyre pressure "
+                                 "changes a car's ride (7-DOF full-car model).")
+    ap.add_argument("--version", action="version", version=f"fullcar {__version__}")
+    sub = ap.add_subparsers(dest="command", required=True)
+
+    s = sub.add_parser("serve", help="start the dashboard (panel serve app/)",
+                       description="Start the dashboard. Binds to localhost unless told "
+                       "otherwise.")
+    s.add_argument("--address", default=os.environ.get("FULLCAR_ADDRESS", "127.0.0.1"))
+    s.add_argument("--port", type=int, default=int(os.environ.get("FULLCAR_PORT", "5006")))
+    s.add_argument("--num-procs", type=int, default=int(os.environ.get("FULLCAR_NUM_PROCS", "1")))
+    s.add_argument("--allow-websocket-origin", action="append",
+                   help="host[:port] allowed to open the websocket (repeatable)")
+    s.add_argument("--basic-auth", default=os.environ.get("FULLCAR_BASIC_AUTH"),
+                   help="a password, or a JSON file of user: password (Panel's --basic-auth)")
+    s.add_argument("--cookie-secret", default=None, help="secret signing the login cookie")
+    s.add_argument("--app-dir", default=None, help="the dashboard folder (default: app/)")
+    s.add_argument("--show", action="store_true", help="open a browser")
+    s.set_defaults(func=_serve)
+
+    m = sub.add_parser("simulate", help="print the energy table for given pressures; write "
+                       "signals to CSV", description="Simulate a bump crossing at the given "
+                       "pressures and at all-standard pressures; print the energy table.")
+    m.add_argument("--pressures", type=float, nargs=4, metavar=("FL", "FR", "RL", "RR"),
+                   default=[1.5, 2.3, 2.3, 2.3], help="tyre pressures in bar")
+    m.add_argument("--speed-kmh", type=float, default=DEFAULT_SPEED_KMH)
+    m.add_argument("--bump-shape", choices=BUMP_SHAPES, default="half-sine")
+    m.add_argument("--bump-height", type=float, default=0.05, help="m")
+    m.add_argument("--bump-length", type=float, default=0.45, help="m")
+    m.add_argument("--bump-width", type=float, default=5.8, help="m")
+    m.add_argument("--bump-offset", type=float, default=0.0, help="m, left positive")
+    m.add_argument("--vehicle", help="vehicle JSON (default Table 1)")
+    m.add_argument("--fs", type=float, default=1000.0, help="Hz")
+    m.add_argument("--duration", type=float, default=None, help="s (default: until decayed)")
+    m.add_argument("--signal", action="append", choices=SIGNALS, default=None,
+                   help="signal(s) to write (repeatable; default body_acc_FL)")
+    m.add_argument("--energy-signal", choices=SIGNALS, default="body_acc_FL")
+    m.add_argument("--low-band-hz", type=float, default=DEFAULT_LOW_BAND_HZ)
+    m.add_argument("-o", "--output", help="CSV file for the signals")
+    m.set_defaults(func=_simulate)
+
+    sub.add_parser("reproduce", help="Table 3 cases A–D beside the seed's reported values "
+                   "(fullcar reproduce --help)")
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["reproduce"]:  # its own parser, so its --help and options pass through
+        from .reproduce import main as reproduce_main
+        return reproduce_main(argv[1:])
+    args = build_parser().parse_args(argv)
+    if getattr(args, "signal", "unset") is None:
+        args.signal = ["body_acc_FL"]
+    try:
+        return int(args.func(args) or 0)
+    except ValueError as exc:  # bad parameters: one clear line, no traceback
+        print(f"fullcar {args.command}: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,96 @@
+"""Reproduce the seed's study: Table 3's cases A–D, energy deltas beside the reported ones.
+
+Run ``fullcar reproduce`` (or ``python -m fullcar.reproduce``). Every setting the seed leaves
+open is printed with the value used; change them with the options (``--help``).
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from .road import BUMP_SHAPES, Bump
+from .seed import table3_cases
+from .simulation import DEFAULT_SPEED_KMH, Scenario, simulate
+from .spectral import DEFAULT_LOW_BAND_HZ, energy_table
+from .tyre import MagicFormula, Proportional
+from .vehicle import Vehicle
+
+
+def table3_report(speed_kmh: float = DEFAULT_SPEED_KMH, bump: Bump | None = None,
+                  signal: str = "body_acc_FL", fs: float = 1000.0,
+                  low_band_hz: float = DEFAULT_LOW_BAND_HZ, drive: str = "RHD",
+                  tyre_law=None, vehicle: Vehicle | None = None) -> list[dict]:
+    """Rows for cases A–D: the model's energies and deltas and the seed's reported delta."""
+    cases = table3_cases(drive)
+    law = tyre_law or MagicFormula()
+    sc = [Scenario(vehicle=vehicle or Vehicle(), pressures=c.pressures, speed_kmh=speed_kmh,
+                   road=bump or Bump(), tyre_law=law, name=c.label) for c in cases]
+    r = simulate(sc, fs=fs, outputs=[signal])
+    rows = energy_table(r[signal], r.fs, [c.label for c in cases], low_band_hz=low_band_hz)
+    for row, case, lifted in zip(rows, cases, r.lifted):
+        row["description"] = case.description
+        row["reported_delta_pct"] = case.reported_delta_pct
+        row["lift_off"] = bool(lifted)
+    return rows
+
+
+def speed_sweep(speeds_kmh, **kwargs) -> dict[float, list[dict]]:
+    """:func:`table3_report` at several speeds (the sign of the effect depends on speed)."""
+    return {float(v): table3_report(speed_kmh=float(v), **kwargs) for v in speeds_kmh}
+
+
+def _fmt(v: float | None) -> str:
+    return "—" if v is None else f"{v:+.1f} %"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="fullcar reproduce", description=__doc__.split("\n")[0])
+    ap.add_argument("--speed-kmh", type=float, default=DEFAULT_SPEED_KMH)
+    ap.add_argument("--speeds-kmh", type=float, nargs="*", default=[5, 10, 15, 20, 30, 40])
+    ap.add_argument("--bump-shape", choices=BUMP_SHAPES, default="half-sine")
+    ap.add_argument("--bump-height", type=float, default=0.05, help="m")
+    ap.add_argument("--bump-length", type=float, default=0.45, help="m")
+    ap.add_argument("--signal", default="body_acc_FL")
+    ap.add_argument("--fs", type=float, default=1000.0, help="Hz")
+    ap.add_argument("--low-band-hz", type=float, default=DEFAULT_LOW_BAND_HZ)
+    ap.add_argument("--drive", choices=("RHD", "LHD"), default="RHD")
+    ap.add_argument("--tyre-law", choices=("magic-formula", "proportional"),
+                    default="magic-formula")
+    args = ap.parse_args(argv)
+    bump = Bump(shape=args.bump_shape, height=args.bump_height, length=args.bump_length)
+    law = MagicFormula() if args.tyre_law == "magic-formula" else Proportional()
+    kw = dict(bump=bump, signal=args.signal, fs=args.fs, low_band_hz=args.low_band_hz,
+              drive=args.drive, tyre_law=law)
+    print("Settings the seed leaves open (MODEL.md, erratum 5):")
+    print(f"  speed {args.speed_kmh:g} km/h; bump {bump.shape}, {bump.height:g} m high, "
+          f"{bump.length:g} m long, {bump.width:g} m wide; fs {args.fs:g} Hz; signal "
+          f"{args.signal}; low band 0–{args.low_band_hz:g} Hz; tyre law {law}; "
+          f"{args.drive} (driver's wheel {'FR' if args.drive == 'RHD' else 'FL'}); "
+          "vehicle Table 1; point contact")
+    print()
+    rows = table3_report(speed_kmh=args.speed_kmh, **kw)
+    print("| case | pressures | energy (m/s²)²·s | Δ full | Δ low band | seed reported Δ |")
+    print("|---|---|---:|---:|---:|---:|")
+    for row, case in zip(rows, table3_cases(args.drive)):
+        p = "/".join(f"{x:g}" for x in case.pressures)
+        print(f"| {row['case']} {row['description']} | {p} | {row['energy']:.4g} | "
+              f"{_fmt(row['delta_pct'] if row['case'] != 'A' else None)} | "
+              f"{_fmt(row['delta_low_pct'] if row['case'] != 'A' else None)} | "
+              f"{_fmt(row['reported_delta_pct'])} |")
+    if any(r["lift_off"] for r in rows):
+        print("\nNote: a wheel leaves the ground in at least one case (the linear model "
+              "lets the tyre pull); treat those numbers with care.")
+    print()
+    print("Energy change of the full band against case A, by speed:")
+    print("| speed km/h | B | C | D |")
+    print("|---:|---:|---:|---:|")
+    for v, rs in speed_sweep(np.asarray(args.speeds_kmh), **kw).items():
+        print(f"| {v:g} | " + " | ".join(_fmt(r["delta_pct"]) for r in rs[1:]) + " |")
+    print("\nThe model is not tuned to the seed's figures; see README, 'Reproducing the seed'.")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
