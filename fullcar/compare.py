@@ -22,7 +22,8 @@ class Comparison:
             cross-correlation, plus the manual offset).
         metrics: rms_error (m/s²), correlation (Pearson r), peak_ratio (measured/simulated),
             energy_ratio and energy_ratio_low (measured/simulated, full and low band),
-            spectrogram_difference_db (mean |ΔdB| over cells within 40 dB of the peak).
+            spectrogram_difference_db (mean |ΔdB| over cells within 40 dB of the louder peak,
+            both floored 60 dB below it).
         spectrogram_measured, spectrogram_simulated: on the same grid.
         difference_db: (F, K) measured − simulated spectrogram in dB.
     """
@@ -114,9 +115,13 @@ def compare(recording: Recording, simulated: np.ndarray, fs_sim: float, *,
     win = window_s or min(0.5, max(4 / fs, duration / 4))
     spec_m = spectrogram(m, fs, window_s=win, f_max=min(50.0, fs / 2))
     spec_s = spectrogram(s, fs, window_s=win, f_max=min(50.0, fs / 2))
-    db_m, db_s = spec_m.db()[0], spec_s.db()[0]
+    # Both on one floor 60 dB below the louder peak, so quiet cells (where the model is
+    # silent and the sensor shows its noise) count as 60 dB at most, not as −200 dB.
+    top = 10 * np.log10(max(spec_m.energy.max(), spec_s.energy.max(), 1e-300))
+    db_m = np.maximum(spec_m.db()[0], top - 60)
+    db_s = np.maximum(spec_s.db()[0], top - 60)
     diff = db_m - db_s
-    loud = np.maximum(db_m, db_s) > max(db_m.max(), db_s.max()) - 40
+    loud = np.maximum(db_m, db_s) > top - 40
     metrics = {
         "rms_error": err, "correlation": corr,
         "peak_ratio": ratio(np.max(np.abs(m)), np.max(np.abs(s))),

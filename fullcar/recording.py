@@ -264,6 +264,16 @@ def _fs_from_metadata(meta: dict[str, str]) -> float | None:
     return None
 
 
+def _sensitivity_from_metadata(meta: dict[str, str]) -> float | None:
+    """'Sensitivity: 4,986 mV/(m/s²)' in a DAQ preamble → 4.986 (mV per m/s²)."""
+    for key, value in meta.items():
+        if re.search(r"sensitiv", key, re.I):
+            m = re.search(r"(\d+(?:[.,]\d+)?)\s*mV\s*/\s*\(?\s*m\s*/?\s*s", value, re.I)
+            if m:
+                return float(m.group(1).replace(",", "."))
+    return None
+
+
 def _read_table(text: str, start_line: int, delim: str, decimal: str, n_cols: int,
                 label: str, warnings: list[str]) -> np.ndarray:
     """Parse rows from ``start_line`` (0-based) into a float array (rows, n_cols).
@@ -657,6 +667,11 @@ def _read(source, time_column, time_unit, column, unit, sensitivity, fs, delimit
             acc_unit = "m/s²"
         warnings.append(f"Column '{v_names[a_j]}' has no unit: read as {acc_unit} "
                         f"(mean {np.mean(raw):.4g}).")
+    if sensitivity is None and acc_unit in ("mV", "V"):
+        sensitivity = _sensitivity_from_metadata(meta)
+        if sensitivity is not None:
+            warnings.append(f"Sensitivity {sensitivity:g} mV per m/s² taken from the file's "
+                            "preamble.")
     scale, _ = _si_scale(acc_unit, sensitivity, v_names[a_j], warnings)
     # Plausibility: a car body's acceleration stays within a few g.
     p99 = float(np.percentile(np.abs(raw), 99)) * scale

@@ -1,0 +1,1 @@
+"""The FullCar dashboard (Panel, Bokeh, param) on top of the fullcar library."""

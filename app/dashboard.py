@@ -1,0 +1,295 @@
+"""The dashboard: controls in a sidebar, views in the main area, one update path.
+
+One change, as data: widget → ``Settings`` param → :func:`app.state.compute` (one batched
+``simulate()`` of every case on screen, then the analysis) → each view's sources updated in
+place, inside one ``hold()``.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import time
+from pathlib import Path
+
+import panel as pn
+import param
+from panel.io import hold
+
+import fullcar
+from app.plots import EnergyBars, SpectrogramPanel, TracesPlot, modes_markdown
+from app.state import (
+    SCENARIO_PARAMS,
+    Result,
+    Settings,
+    VehicleSettings,
+    compute,
+    corner_labels,
+    scenario_json,
+)
+from app.uploads import Uploads
+from fullcar.cli import csv_safe
+from fullcar.seed import table3_cases
+
+CSS = (Path(__file__).resolve().parent.parent / "static" / "fullcar.css")
+
+
+def _rows_markdown(result: Result) -> str:
+    head = "| case | energy (m/s²)²·s | Δ full | Δ low | seed Δ | RMS | peak |\n" \
+           "|---|---:|---:|---:|---:|---:|---:|\n"
+    body = ""
+    for row in result.table:
+        rep = result.reported.get(row["case"])
+        seed = "—" if rep is None else f"{rep:+.1f} %"
+        body += (f"| {row['case']} | {row['energy']:.4g} | {row['delta_pct']:+.1f} % | "
+                 f"{row['delta_low_pct']:+.1f} % | {seed} | {row['rms']:.3g} | "
+                 f"{row['peak']:.3g} |\n")
+    return head + body
+
+
+class Dashboard(pn.viewable.Viewer):
+    """One session's dashboard. Everything here is per session: nothing is shared."""
+
+    status = param.String(default="", doc="Timing of the last update, for the curious.")
+
+    def __init__(self, **params) -> None:
+        super().__init__(**params)
+        self.settings = Settings()
+        self.vehicle_settings = VehicleSettings()
+        self.uploads = Uploads()
+        self.traces = TracesPlot()
+        self.spectrograms = SpectrogramPanel()
+        self.energy = EnergyBars()
+        self.modes_pane = pn.pane.Markdown("", sizing_mode="stretch_width",
+                                           css_classes=["modes-table"])
+        self.result: Result | None = None
+        self.last_compute_ms = float("nan")
+        self.warning_pane = pn.pane.Alert("", alert_type="warning", visible=False,
+                                          sizing_mode="stretch_width",
+                                          css_classes=["model-warnings"])
+        self.error_pane = pn.pane.Alert("", alert_type="danger", visible=False,
+                                        sizing_mode="stretch_width",
+                                        css_classes=["model-error"])
+        self.table_pane = pn.pane.Markdown("", sizing_mode="stretch_width",
+                                           css_classes=["energy-table"])
+        self.metrics_pane = pn.pane.Markdown("", sizing_mode="stretch_width",
+                                             css_classes=["comparison-metrics"])
+        self.settings.param.watch(self._changed, list(SCENARIO_PARAMS))
+        self.vehicle_settings.param.watch(self._changed, list(self.vehicle_settings.param)[1:])
+        self.uploads.param.watch(self._changed, ["revision"])
+        self.uploads.offset_s.param.watch(self._changed, "value")
+        self.uploads.align.param.watch(self._changed, "value")
+        self.settings.param.watch(self._relabel, ["drive"])
+        self._build_controls()
+        self.update()
+
+    # -- controls -------------------------------------------------------------------------
+    def _slider(self, name: str) -> pn.widgets.FloatSlider:
+        p = self.settings.param[name]
+        return pn.widgets.FloatSlider.from_param(p, name=p.label, step=p.step,
+                                                 sizing_mode="stretch_width",
+                                                 css_classes=[f"slider-{name}"])
+
+    @staticmethod
+    def _with_help(widget, doc: str) -> pn.Row:
+        """A widget with its help text behind an (i) icon (sliders have no description)."""
+        return pn.Row(widget, pn.widgets.TooltipIcon(value=doc, width=20, margin=(18, 0, 0, 0)),
+                      sizing_mode="stretch_width")
+
+    def _build_controls(self) -> None:
+        s = self.settings
+        self.pressure_sliders = {c: self._slider(f"pressure_{c}") for c in fullcar.CORNERS}
+        self._relabel()
+        preset_buttons = []
+        for case in table3_cases("RHD"):
+            b = pn.widgets.Button(name=case.label, button_type="light",
+                                  description=f"Table 3 case {case.label}: {case.description}",
+                                  width=52,
+                                  css_classes=[f"preset-{case.label}"])
+            b.on_click(lambda _e, label=case.label: self.apply_preset(label))
+            preset_buttons.append(b)
+        reset = pn.widgets.Button(name="Reset", button_type="warning", width=70,
+                                  description="All pressures back to standard.",
+                                  css_classes=["preset-reset"])
+        reset.on_click(lambda _e: self.apply_preset("A"))
+
+        def widget(name, **kw):
+            p = s.param[name]
+            if isinstance(p, param.Number):
+                return self._with_help(self._slider(name), p.doc)
+            if isinstance(p, param.Selector):
+                return pn.widgets.Select.from_param(p, name=p.label, description=p.doc,
+                                                    sizing_mode="stretch_width", **kw)
+            return self._with_help(pn.widgets.Checkbox.from_param(p, name=p.label), p.doc)
+
+        pressures = pn.Card(*[self._with_help(w, s.param[f"pressure_{c}"].doc)
+                              for c, w in self.pressure_sliders.items()],
+                            pn.pane.Markdown("Table 3 presets:", margin=(0, 10)),
+                            pn.Row(*preset_buttons, reset), widget("drive"), title="Tyre pressures",
+                            sizing_mode="stretch_width")
+        road = pn.Card(widget("speed_kmh"), widget("bump_shape"), widget("bump_height"),
+                       widget("bump_length"), widget("bump_width"), widget("bump_offset"),
+                       title="Speed and bump", sizing_mode="stretch_width")
+        tyre = pn.Card(widget("tyre_law"), widget("p_fz1"), widget("contact_patch"),
+                       title="Tyre model", collapsed=True, sizing_mode="stretch_width")
+        analysis = pn.Card(widget("signal"), widget("window_s"), widget("overlap"),
+                           widget("f_max"), widget("low_band_hz"), title="Analysis",
+                           collapsed=True, sizing_mode="stretch_width")
+        vehicle_widgets = pn.Param(self.vehicle_settings, show_name=False,
+                                   widgets={k: {"type": pn.widgets.FloatInput}
+                                            for k in list(self.vehicle_settings.param)[1:]})
+        self.vehicle_file = pn.widgets.FileInput(accept=".json", name="Load vehicle JSON")
+        self.vehicle_file.param.watch(self._load_vehicle, "value")
+        vehicle_save = pn.widgets.FileDownload(
+            callback=lambda: io.StringIO(self.vehicle_settings.vehicle().to_json()),
+            filename="vehicle.json", label="Save vehicle JSON", button_type="light")
+        vehicle = pn.Card(vehicle_widgets, pn.pane.Markdown("Load a vehicle JSON:"),
+                          self.vehicle_file, vehicle_save, title="Vehicle (Table 1)",
+                          collapsed=True, sizing_mode="stretch_width")
+        measured = pn.Card(self.uploads.widgets(), title="Measured recordings",
+                           sizing_mode="stretch_width")
+        downloads = pn.Card(
+            pn.widgets.FileDownload(callback=self._signals_csv, filename="fullcar_signals.csv",
+                                    label="Signals (CSV)", button_type="light"),
+            pn.widgets.FileDownload(callback=self._energy_csv, filename="fullcar_energy.csv",
+                                    label="Energy table (CSV)", button_type="light"),
+            pn.widgets.FileDownload(callback=self._scenario_json, filename="fullcar_scenario.json",
+                                    label="Scenario (JSON)", button_type="light"),
+            title="Downloads", collapsed=True, sizing_mode="stretch_width")
+        self.sidebar = pn.Column(pressures, road, tyre, analysis, vehicle, measured, downloads,
+                                 width=340, css_classes=["fullcar-sidebar"])
+
+    def _relabel(self, *_events) -> None:
+        labels = corner_labels(self.settings.drive)
+        for c, w in self.pressure_sliders.items():
+            w.name = f"{labels[c]} pressure (bar)"
+
+    def apply_preset(self, label: str) -> None:
+        """Table 3 case A–D for the current driving side (A is also the reset)."""
+        case = {c.label: c for c in table3_cases(self.settings.drive,
+                                                 standard_bar=self.vehicle_settings.p_nom_bar)
+                }[label]
+        self.settings.param.update(**{f"pressure_{c}": p for c, p in
+                                      zip(fullcar.CORNERS, case.pressures)})
+
+    def _load_vehicle(self, event) -> None:
+        if not event.new:
+            return
+        try:
+            v = fullcar.Vehicle.from_json(event.new, source=self.vehicle_file.filename or
+                                          "vehicle JSON")
+        except ValueError as exc:
+            self._show_error(str(exc))
+            return
+        self.vehicle_settings.load(v)
+
+    # -- updating -------------------------------------------------------------------------
+    def _changed(self, *_events) -> None:
+        self.update()
+
+    def _show_error(self, text: str) -> None:
+        self.error_pane.param.update(object=text, visible=True)
+
+    def update(self) -> None:
+        """Recompute and push every view's data inside one hold()."""
+        t0 = time.perf_counter()
+        try:
+            vehicle = self.vehicle_settings.vehicle()
+            result = compute(self.settings, vehicle, self.uploads.recording,
+                             offset_s=float(self.uploads.offset_s.value or 0.0),
+                             align=bool(self.uploads.align.value))
+        except ValueError as exc:  # an implausible setting: say so, keep the last views
+            self._show_error(f"Not simulated: {exc}")
+            return
+        self.result = result
+        t1 = time.perf_counter()
+        with hold():
+            self._push(result)
+        self.last_compute_ms = (t1 - t0) * 1e3
+        self.status = (f"simulated and analysed in {self.last_compute_ms:.1f} ms, "
+                       f"views in {(time.perf_counter() - t1) * 1e3:.1f} ms")
+
+    def _push(self, result: Result) -> None:
+        traces = dict(result.traces)
+        c = result.comparison
+        if c is not None:
+            traces["measured"], traces["measured_t"] = c.measured, c.t
+        else:
+            self.traces.clear_measured()
+        self.traces.update(result.t, traces, f"{result.signal} ({result.unit})")
+        self.spectrograms.update(result.spectrograms)
+        self.energy.update(result.deltas, result.reported)
+        self.modes_pane.object = modes_markdown(result.modes)
+        self.table_pane.object = _rows_markdown(result)
+        if c is not None:
+            m = c.metrics
+            self.metrics_pane.object = (
+                f"**Measured vs current setting** ({self.uploads.recording.name}, high-passed "
+                f"at 0.5 Hz, common rate {c.fs:g} Hz, lag {c.lag_s:.3f} s, overlap "
+                f"{m['overlap_s']:.2f} s): RMS error {m['rms_error']:.3g} m/s², correlation "
+                f"{m['correlation']:.3f}, peak ratio {m['peak_ratio']:.3g}, energy ratio "
+                f"{m['energy_ratio']:.3g} (low band {m['energy_ratio_low']:.3g}), mean "
+                f"spectrogram difference {m['spectrogram_difference_db']:.1f} dB.")
+        else:
+            self.metrics_pane.object = result.measured_error or \
+                "No measured recording: drop a CSV in the sidebar or load the example."
+        warnings = list(result.warnings)
+        self.warning_pane.param.update(object="\n".join(f"- {w}" for w in warnings) or " ",
+                                       visible=bool(warnings))
+        self.error_pane.visible = False
+
+    # -- downloads ------------------------------------------------------------------------
+    def _signals_csv(self) -> io.StringIO:
+        r = self.result
+        buf = io.StringIO()
+        w = csv.writer(buf)
+        names = list(r.traces)
+        w.writerow([csv_safe(x) for x in ["t (s)", *[f"{r.signal} {n} ({r.unit})"
+                                                       for n in names]]])
+        for k in range(r.t.size):
+            w.writerow([f"{r.t[k]:.6f}", *[f"{r.traces[n][k]:.9g}" for n in names]])
+        buf.seek(0)
+        return buf
+
+    def _energy_csv(self) -> io.StringIO:
+        buf = io.StringIO()
+        rows = self.result.table
+        w = csv.writer(buf)
+        keys = ["case", "energy", "energy_low", "delta_pct", "delta_low_pct", "rms", "peak",
+                "crest_factor"]
+        w.writerow([*keys, "seed_reported_delta_pct"])
+        for row in rows:
+            rep = self.result.reported.get(row["case"])
+            w.writerow([csv_safe(row[k]) for k in keys] + ["" if rep is None else rep])
+        buf.seek(0)
+        return buf
+
+    def _scenario_json(self) -> io.StringIO:
+        return io.StringIO(scenario_json(self.settings, self.vehicle_settings.vehicle()))
+
+    # -- layout ---------------------------------------------------------------------------
+    def sync_url(self) -> None:
+        """Carry the scenario in the URL's query string, so a copied link reproduces it."""
+        if pn.state.location is not None:
+            pn.state.location.sync(self.settings, {k: k for k in SCENARIO_PARAMS})
+
+    def __panel__(self) -> pn.viewable.Viewable:
+        header = pn.pane.Markdown(
+            "# FullCar\nHow tyre pressure changes a car's ride: the 7-DOF full-car model of "
+            "Hamed, Tesfa, Gu & Ball, over a bump, with the front-left body acceleration's "
+            "STFT and energy against the standard-pressure baseline.",
+            sizing_mode="stretch_width")
+        status = pn.pane.Str(self.param.status, styles={"color": "#777", "font-size": "11px"},
+                             css_classes=["update-status"])
+        specs = pn.Row(*self.spectrograms.figures.values(), sizing_mode="stretch_width")
+        main = pn.Column(header, self.error_pane, self.warning_pane,
+                         pn.pane.Bokeh(self.traces.figure, sizing_mode="stretch_width"),
+                         specs,
+                         pn.Row(pn.pane.Bokeh(self.energy.figure, sizing_mode="stretch_width"),
+                                pn.Column(pn.pane.Markdown("### Modes of the current car"),
+                                          self.modes_pane, sizing_mode="stretch_width"),
+                                sizing_mode="stretch_width"),
+                         self.table_pane, self.metrics_pane, status,
+                         sizing_mode="stretch_width")
+        raw_css = [CSS.read_text()] if CSS.is_file() else []
+        return pn.Row(self.sidebar, main, sizing_mode="stretch_width", stylesheets=raw_css)

@@ -1,0 +1,21 @@
+"""Entry point of ``panel serve app/``: one Dashboard per browser session."""
+
+import sys
+from pathlib import Path
+
+# `panel serve app/` puts app/ itself on sys.path; the repository root makes `app` and the
+# library importable as packages, the same way the tests import them.
+ROOT = str(Path(__file__).resolve().parent.parent)
+if ROOT not in sys.path:
+    sys.path.insert(0, ROOT)
+
+import panel as pn  # noqa: E402
+
+from app.dashboard import Dashboard  # noqa: E402
+
+pn.extension("filedropper", throttled=True, notifications=True)  # sliders update on release
+
+dashboard = Dashboard()
+dashboard.sync_url()
+pn.state.on_session_destroyed(lambda _ctx: dashboard.uploads.clear())
+dashboard.servable(title="FullCar")

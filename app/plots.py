@@ -1,0 +1,178 @@
+"""Bokeh figures built once per session and updated in place (``source.data = …``).
+
+Each view owns its figure and its ColumnDataSources; ``update`` only replaces data, so a slider
+change never re-creates a figure. Long traces are min–max decimated for display only; every
+number computed (energies, metrics) uses the full-rate data.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from bokeh.models import (
+    ColorBar,
+    ColumnDataSource,
+    FactorRange,
+    HoverTool,
+    LinearColorMapper,
+    Range1d,
+)
+from bokeh.palettes import Viridis256
+from bokeh.plotting import figure
+from bokeh.transform import factor_cmap
+
+CASE_COLOURS = {"A": "#444444", "B": "#1f77b4", "C": "#2ca02c", "D": "#9467bd",
+                "current": "#d62728", "measured": "#ff7f0e"}
+MAX_POINTS = 4000
+"""Samples per displayed trace; longer traces are min–max decimated to this many."""
+DB_RANGE = 60.0
+"""Dynamic range (dB) of the shared spectrogram colour scale below the loudest cell."""
+
+
+def minmax_decimate(t: np.ndarray, y: np.ndarray, max_points: int = MAX_POINTS
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """Keep each bucket's minimum and maximum, in time order, so peaks survive decimation."""
+    n = y.size
+    if n <= max_points:
+        return t, y
+    buckets = max_points // 2
+    edges = np.linspace(0, n, buckets + 1).astype(int)
+    size = int(np.max(np.diff(edges)))
+    idx = np.minimum(edges[:-1, None] + np.arange(size), edges[1:, None] - 1)
+    seg = y[idx]
+    i_min = idx[np.arange(buckets), np.argmin(seg, axis=1)]
+    i_max = idx[np.arange(buckets), np.argmax(seg, axis=1)]
+    keep = np.sort(np.concatenate([i_min, i_max]))
+    return t[keep], y[keep]
+
+
+class TracesPlot:
+    """Time traces: baseline (A), the Table 3 cases, the current setting and the measured."""
+
+    names = ("A", "B", "C", "D", "current", "measured")
+
+    def __init__(self) -> None:
+        self.figure = figure(height=300, sizing_mode="stretch_width", title="Time traces",
+                             x_axis_label="time (s)", y_axis_label="acceleration (m/s²)",
+                             tools="pan,xwheel_zoom,box_zoom,reset,save", name="traces")
+        self.sources = {n: ColumnDataSource(data={"t": [], "y": []}, name=f"trace_{n}")
+                        for n in self.names}
+        for n in self.names:
+            width = 2.5 if n in ("current", "measured") else 1.2
+            alpha = 1.0 if n in ("current", "measured", "A") else 0.6
+            label = {"A": "A baseline", "current": "current setting",
+                     "measured": "measured"}.get(n, n)
+            self.figure.line("t", "y", source=self.sources[n], color=CASE_COLOURS[n],
+                             line_width=width, alpha=alpha, legend_label=label)
+        self.figure.legend.click_policy = "hide"
+        self.figure.legend.location = "top_right"
+        self.figure.add_tools(HoverTool(tooltips=[("t", "@t{0.000} s"), ("a", "@y{0.00}")]))
+
+    def update(self, t: np.ndarray, traces: dict[str, np.ndarray], y_label: str) -> None:
+        for n in self.names:
+            if n in traces and traces[n] is not None:
+                tt, yy = minmax_decimate(t if n != "measured" else traces["measured_t"],
+                                         traces[n])
+                self.sources[n].data = {"t": tt, "y": yy}
+            elif n in self.sources and n != "measured":
+                self.sources[n].data = {"t": [], "y": []}
+        self.figure.yaxis.axis_label = y_label
+
+    def clear_measured(self) -> None:
+        self.sources["measured"].data = {"t": [], "y": []}
+
+
+class SpectrogramPanel:
+    """Baseline, current and measured spectrograms: one colour scale, linked axes."""
+
+    titles = {"baseline": "Baseline (A)", "current": "Current setting", "measured": "Measured"}
+
+    def __init__(self) -> None:
+        self.mapper = LinearColorMapper(palette=Viridis256, low=-60, high=0)
+        self.x_range = Range1d(0, 1)
+        self.y_range = Range1d(0, 50)
+        self.figures = {}
+        self.sources = {}
+        for key, title in self.titles.items():
+            fig = figure(height=260, sizing_mode="stretch_width", title=title,
+                         x_range=self.x_range, y_range=self.y_range, x_axis_label="time (s)",
+                         y_axis_label="frequency (Hz)", tools="pan,box_zoom,reset,save",
+                         name=f"spectrogram_{key}")
+            src = ColumnDataSource(data={"image": [], "x": [], "y": [], "dw": [], "dh": []},
+                                   name=f"spec_{key}")
+            fig.image(image="image", x="x", y="y", dw="dw", dh="dh", source=src,
+                      color_mapper=self.mapper)
+            self.figures[key] = fig
+            self.sources[key] = src
+        bar = ColorBar(color_mapper=self.mapper, title="dB re 1 (m/s²)²·s", width=10)
+        self.figures["measured"].add_layout(bar, "right")
+
+    def update(self, specs: dict[str, object]) -> None:
+        """``specs`` maps baseline/current/measured to a fullcar Spectrogram (or None)."""
+        levels = []
+        for spec in specs.values():
+            if spec is not None:
+                levels.append(float(10 * np.log10(max(spec.energy.max(), 1e-300))))
+        top = max(levels) if levels else 0.0
+        self.mapper.update(low=top - DB_RANGE, high=top)
+        t_max, f_max = 1.0, 50.0
+        for key, src in self.sources.items():
+            spec = specs.get(key)
+            if spec is None or spec.energy.size == 0:
+                src.data = {"image": [], "x": [], "y": [], "dw": [], "dh": []}
+                continue
+            db = 10 * np.log10(np.maximum(spec.energy[0], 1e-300))
+            dt = spec.t[1] - spec.t[0] if spec.t.size > 1 else spec.window_s
+            df = spec.f[1] - spec.f[0] if spec.f.size > 1 else 1.0
+            src.data = {"image": [np.maximum(db, top - DB_RANGE - 1)],
+                        "x": [spec.t[0] - dt / 2], "y": [spec.f[0] - df / 2],
+                        "dw": [dt * spec.t.size], "dh": [df * spec.f.size]}
+            if key != "measured":
+                t_max, f_max = max(t_max, spec.t[-1]), spec.f[-1]
+        self.x_range.update(start=0, end=t_max)
+        self.y_range.update(start=0, end=f_max)
+
+
+class EnergyBars:
+    """Energy change against case A per case, full and low band, with the seed's values."""
+
+    cases = ("B", "C", "D", "current")
+    bands = ("full", "low")
+
+    def __init__(self) -> None:
+        factors = [(c, b) for c in self.cases for b in self.bands]
+        self.source = ColumnDataSource(data={"x": factors, "delta": [0.0] * len(factors),
+                                             "band": [b for _, b in factors]},
+                                       name="energy_bars")
+        self.reported = ColumnDataSource(data={"x": [], "delta": []}, name="energy_reported")
+        self.figure = figure(x_range=FactorRange(*factors), height=300,
+                             sizing_mode="stretch_width", title="Energy change against A (%)",
+                             y_axis_label="Δ energy (%)", tools="save", name="energy")
+        self.figure.vbar(x="x", top="delta", width=0.85, source=self.source,
+                         fill_color=factor_cmap("x", palette=["#1f77b4", "#aec7e8"],
+                                                factors=list(self.bands), start=1, end=2),
+                         line_color=None, legend_field="band")
+        self.figure.y_range.range_padding = 0.15
+        self.figure.scatter(x="x", y="delta", source=self.reported, marker="diamond", size=14,
+                            color="#d62728", legend_label="seed reported")
+        self.figure.add_tools(HoverTool(tooltips=[("case", "@x"), ("Δ", "@delta{+0.0} %")]))
+        self.figure.legend.location = "top_left"
+        self.figure.xgrid.grid_line_color = None
+
+    def update(self, deltas: dict[str, tuple[float, float]],
+               reported: dict[str, float | None]) -> None:
+        vals = []
+        for c in self.cases:
+            full, low = deltas.get(c, (np.nan, np.nan))
+            vals += [full, low]
+        self.source.data = {**self.source.data, "delta": vals}
+        xs = [(c, "full") for c in self.cases[:-1] if reported.get(c) is not None]
+        self.reported.data = {"x": xs, "delta": [reported[c] for c, _ in xs]}
+
+
+def modes_markdown(rows: list[dict]) -> str:
+    """The current car's natural frequencies and damping ratios as a Markdown table."""
+    out = "| mode | natural frequency (Hz) | damped (Hz) | damping ratio |\n|---|---:|---:|---:|\n"
+    for r in rows:
+        out += (f"| {r['mode']} | {r['frequency_hz']:.2f} | {r['damped_frequency_hz']:.2f} | "
+                f"{r['damping_ratio']:.2f} |\n")
+    return out

@@ -1,0 +1,208 @@
+"""The dashboard's settings and computation, with no widgets: testable without a server.
+
+``Settings`` holds every control as a param with bounds, units and a doc (the help text);
+``VehicleSettings`` holds Table 1; ``compute`` turns them into one batched ``simulate()`` of
+the cases on screen and the numbers every view draws.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+
+import numpy as np
+import param
+
+import fullcar
+from fullcar.compare import Comparison, compare
+from fullcar.road import BUMP_SHAPES
+from fullcar.seed import table3_cases
+from fullcar.spectral import (
+    DEFAULT_F_MAX,
+    DEFAULT_LOW_BAND_HZ,
+    DEFAULT_OVERLAP,
+    DEFAULT_WINDOW_S,
+    energy_table,
+    spectrogram,
+)
+from fullcar.vehicle import CORNERS
+
+PRESSURE_BOUNDS = (0.8, 3.5)
+SCENARIO_PARAMS = ("pressure_FL", "pressure_FR", "pressure_RL", "pressure_RR", "drive",
+                   "speed_kmh", "bump_shape", "bump_height", "bump_length", "bump_width",
+                   "bump_offset", "tyre_law", "p_fz1", "contact_patch", "signal", "window_s",
+                   "overlap", "f_max", "low_band_hz")
+
+
+class Settings(param.Parameterized):
+    """Every setting of a view; each has its unit in the label and a help text."""
+
+    pressure_FL = param.Number(2.3, bounds=PRESSURE_BOUNDS, step=0.05, label="FL pressure (bar)",
+                               doc="Front-left tyre gauge pressure; the seed's standard is 2.3 bar.")
+    pressure_FR = param.Number(2.3, bounds=PRESSURE_BOUNDS, step=0.05, label="FR pressure (bar)",
+                               doc="Front-right tyre gauge pressure.")
+    pressure_RL = param.Number(2.3, bounds=PRESSURE_BOUNDS, step=0.05, label="RL pressure (bar)",
+                               doc="Rear-left tyre gauge pressure.")
+    pressure_RR = param.Number(2.3, bounds=PRESSURE_BOUNDS, step=0.05, label="RR pressure (bar)",
+                               doc="Rear-right tyre gauge pressure.")
+    drive = param.Selector(objects=["RHD", "LHD"], default="RHD", label="Driving side",
+                           doc="Right-hand drive (the seed's British car): the driver's wheel is "
+                               "FR. Left-hand drive swaps driver and passenger in Table 3.")
+    speed_kmh = param.Number(fullcar.simulation.DEFAULT_SPEED_KMH, bounds=(1.0, 120.0), step=0.5,
+                             label="Speed (km/h)",
+                             doc="Constant speed over the bump; the seed does not give it.")
+    bump_shape = param.Selector(objects=list(BUMP_SHAPES), default="half-sine",
+                                label="Bump shape", doc="The seed gives no shape; half-sine "
+                                "is the natural default (MODEL.md).")
+    bump_height = param.Number(0.05, bounds=(0.005, 0.2), step=0.005, label="Bump height (m)",
+                               doc="The seed's bump: 0.050 m.")
+    bump_length = param.Number(0.45, bounds=(0.05, 5.0), step=0.05, label="Bump length (m)",
+                               doc="Along the road; the seed's bump: 0.45 m.")
+    bump_width = param.Number(5.8, bounds=(0.1, 10.0), step=0.1, label="Bump width (m)",
+                              doc="Across the road; the seed's bump: 5.80 m (under both tracks).")
+    bump_offset = param.Number(0.0, bounds=(-3.0, 3.0), step=0.05, label="Bump offset (m)",
+                               doc="Lateral position of the bump's centre, left positive.")
+    tyre_law = param.Selector(objects=["magic-formula", "proportional"], default="magic-formula",
+                              label="Tyre-pressure law",
+                              doc="Magic Formula 6.1 pressure term (default) or k_t ∝ p.")
+    p_fz1 = param.Number(0.7097, bounds=(0.0, 2.0), step=0.01, label="p_Fz1 (–)",
+                         doc="Magic Formula PFZ1: stiffness change per relative pressure change "
+                             "(TNO example tyre: 0.7097).")
+    contact_patch = param.Boolean(False, label="Contact-patch smoothing",
+                                  doc="Average the road over the tyre's contact length "
+                                      "(longer at low pressure). Off in the seed.")
+    signal = param.Selector(objects=list(fullcar.SIGNALS), default="body_acc_FL",
+                            label="Output signal",
+                            doc="The seed's sensor is body_acc_FL: the body over the front-left "
+                                "shock absorber.")
+    window_s = param.Number(DEFAULT_WINDOW_S, bounds=(0.05, 4.0), step=0.05,
+                            label="STFT window (s)", doc="Hann window length.")
+    overlap = param.Number(DEFAULT_OVERLAP, bounds=(0.0, 0.95), step=0.05,
+                           label="STFT overlap (–)", doc="Fraction of the window shared by "
+                           "neighbouring slices; 0.75 makes the energy scaling exact.")
+    f_max = param.Number(DEFAULT_F_MAX, bounds=(5.0, 200.0), step=5.0, label="STFT f max (Hz)",
+                         doc="Highest frequency shown.")
+    low_band_hz = param.Number(DEFAULT_LOW_BAND_HZ, bounds=(0.5, 50.0), step=0.5,
+                               label="Low band edge (Hz)",
+                               doc="Energy below this is the 'low band'; the seed leaves it "
+                                   "open. 5 Hz splits body modes from wheel hop.")
+
+    def pressures(self) -> tuple[float, float, float, float]:
+        return (self.pressure_FL, self.pressure_FR, self.pressure_RL, self.pressure_RR)
+
+    def to_dict(self) -> dict:
+        return {k: getattr(self, k) for k in SCENARIO_PARAMS}
+
+
+class VehicleSettings(param.Parameterized):
+    """Table 1, editable; ``vehicle()`` validates through :class:`fullcar.Vehicle`."""
+
+    ms = param.Number(1136.0, bounds=(1, None), label="ms sprung mass (kg)")
+    mf = param.Number(63.0, bounds=(0.1, None), label="mf front unsprung mass (kg)")
+    mr = param.Number(60.0, bounds=(0.1, None), label="mr rear unsprung mass (kg)")
+    Ir = param.Number(400.0, bounds=(0.1, None), label="Ir roll inertia (kg·m²)")
+    Ip = param.Number(2400.0, bounds=(0.1, None), label="Ip pitch inertia (kg·m²)")
+    l1 = param.Number(1.15, bounds=(0.01, None), label="l1 CG to front axle (m)")
+    l2 = param.Number(1.65, bounds=(0.01, None), label="l2 CG to rear axle (m)")
+    kf = param.Number(36297.0, bounds=(1, None), label="kf front spring (N/m)")
+    kr = param.Number(19620.0, bounds=(1, None), label="kr rear spring (N/m)")
+    ktf = param.Number(182470.0, bounds=(1, None), label="ktf front tyre at p_nom (N/m)")
+    ktr = param.Number(182470.0, bounds=(1, None), label="ktr rear tyre at p_nom (N/m)")
+    cf = param.Number(3924.0, bounds=(0, None), label="cf front damper (N·s/m)")
+    cr = param.Number(2943.0, bounds=(0, None), label="cr rear damper (N·s/m)")
+    wf = param.Number(1.505, bounds=(0.01, None), label="wf front track (m)")
+    wr = param.Number(1.557, bounds=(0.01, None), label="wr rear track (m)")
+    ctf = param.Number(0.0, bounds=(0, None), label="ctf front tyre damping (N·s/m)")
+    ctr = param.Number(0.0, bounds=(0, None), label="ctr rear tyre damping (N·s/m)")
+    p_nom_bar = param.Number(2.3, bounds=(0.5, 6.0), label="p_nom standard pressure (bar)")
+
+    def vehicle(self) -> fullcar.Vehicle:
+        return fullcar.Vehicle(**{k: getattr(self, k) for k in fullcar.Vehicle().to_dict()})
+
+    def load(self, vehicle: fullcar.Vehicle) -> None:
+        self.param.update(**vehicle.to_dict())
+
+
+@dataclass
+class Result:
+    """Everything the views draw for one setting. Arrays are full-rate."""
+
+    t: np.ndarray
+    fs: float
+    signal: str
+    unit: str
+    traces: dict[str, np.ndarray]
+    table: list[dict]
+    deltas: dict[str, tuple[float, float]]
+    reported: dict[str, float | None]
+    spectrograms: dict[str, fullcar.Spectrogram | None]
+    modes: list[dict]
+    warnings: list[str]
+    scenarios: dict[str, fullcar.Scenario]
+    comparison: Comparison | None = None
+    measured_error: str | None = None
+    extra: dict = field(default_factory=dict)
+
+
+def scenarios_on_screen(s: Settings, vehicle: fullcar.Vehicle) -> dict[str, fullcar.Scenario]:
+    """Table 3's A–D and the current setting, sharing speed, bump, law and smoothing."""
+    law = fullcar.MagicFormula(s.p_fz1) if s.tyre_law == "magic-formula" \
+        else fullcar.Proportional()
+    bump = fullcar.Bump(shape=s.bump_shape, height=s.bump_height, length=s.bump_length,
+                        width=s.bump_width, offset=s.bump_offset)
+    contact = fullcar.ContactPatch() if s.contact_patch else None
+    common = dict(vehicle=vehicle, speed_kmh=s.speed_kmh, road=bump, tyre_law=law,
+                  contact_patch=contact)
+    # Table 3's "standard" is the car's nominal pressure; the low pressure stays 1.5 bar.
+    out = {c.label: fullcar.Scenario(pressures=c.pressures, name=c.label, **common)
+           for c in table3_cases(s.drive, standard_bar=vehicle.p_nom_bar)}
+    out["current"] = fullcar.Scenario(pressures=s.pressures(), name="current", **common)
+    return out
+
+
+def compute(s: Settings, vehicle: fullcar.Vehicle, recording: fullcar.Recording | None = None,
+            offset_s: float = 0.0, align: bool = True) -> Result:
+    """One batched simulation of every case on screen, then the analysis of each."""
+    sc = scenarios_on_screen(s, vehicle)
+    labels = list(sc)
+    r = fullcar.simulate(list(sc.values()), outputs=[s.signal])
+    y = r[s.signal]
+    traces = dict(zip(labels, y))
+    table = energy_table(y, r.fs, labels, baseline=0, low_band_hz=s.low_band_hz)
+    deltas = {row["case"]: (row["delta_pct"], row["delta_low_pct"]) for row in table}
+    reported = {c.label: c.reported_delta_pct for c in table3_cases(s.drive)}
+    f_max = min(s.f_max, r.fs / 2)
+    specs = {"baseline": spectrogram(y[0], r.fs, s.window_s, s.overlap, f_max),
+             "current": spectrogram(y[-1], r.fs, s.window_s, s.overlap, f_max),
+             "measured": None}
+    modes = fullcar.modes(vehicle, sc["current"].tyre_stiffness).table()
+    warnings = [w for w in r.warnings() if w.startswith("current")]
+    if r.lifted[:-1].any():
+        warnings.append("In the Table 3 cases too, a wheel leaves the ground over this bump "
+                        "at this speed; compare deltas with care.")
+    result = Result(t=r.t, fs=r.fs, signal=s.signal, unit=fullcar.SIGNAL_UNITS[s.signal],
+                    traces=traces, table=table, deltas=deltas, reported=reported,
+                    spectrograms=specs, modes=modes, warnings=warnings, scenarios=sc)
+    if recording is not None:
+        try:
+            c = compare(recording, y[-1], r.fs, offset_s=offset_s, align=align,
+                        window_s=s.window_s)
+            result.comparison = c
+            result.spectrograms["measured"] = spectrogram(c.measured, c.fs, s.window_s,
+                                                          s.overlap, min(f_max, c.fs / 2))
+        except ValueError as exc:
+            result.measured_error = f"{recording.name}: {exc}"
+    return result
+
+
+def scenario_json(s: Settings, vehicle: fullcar.Vehicle) -> str:
+    """The current setting and car as JSON (what a shared link reproduces, plus the car)."""
+    return json.dumps({"settings": s.to_dict(), "vehicle": vehicle.to_dict(),
+                       "fullcar": fullcar.__version__}, indent=2)
+
+
+def corner_labels(drive: str) -> dict[str, str]:
+    """FL → 'FL (passenger)' etc. for the driving side."""
+    driver = "FR" if drive == "RHD" else "FL"
+    return {c: c + (" (driver)" if c == driver else " (passenger)" if c[0] == "F" else "")
+            for c in CORNERS}

@@ -1,0 +1,192 @@
+"""Measured recordings in a session: upload, import options, the session's list.
+
+Uploaded bytes stay in the session (nothing is written to disk; a file's name is only ever a
+label). Each file is imported with :func:`fullcar.read_recording`; its guesses pre-fill the
+import options, its warnings are shown, and "Re-import" reads the same bytes again with the
+options as set. A broken file shows the importer's message and changes nothing else.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import panel as pn
+import param
+
+import fullcar
+from fullcar.recording import MAX_BYTES, Recording, RecordingError
+
+EXAMPLE = Path(__file__).resolve().parent.parent / "static" / "example_drive.csv"
+MAX_FILES = 8
+_DELIMS = {"auto": None, "comma": ",", "semicolon": ";", "tab": "\t", "whitespace": " "}
+_UNITS = ["auto", "m/s²", "g", "mg", "mV", "V"]
+
+
+class Uploads(param.Parameterized):
+    """The session's recordings and the active one's import options."""
+
+    active = param.Selector(objects=[], label="Recording", doc="The recording shown.")
+    recording = param.Parameter(default=None, doc="The active fullcar.Recording.")
+    message = param.String(default="", doc="The last import's result, in words.")
+    message_kind = param.String(default="light")
+    revision = param.Integer(default=0, doc="Bumped whenever the active recording changes.")
+
+    def __init__(self, max_bytes: int = MAX_BYTES, **params) -> None:
+        super().__init__(**params)
+        self.max_bytes = max_bytes
+        self._raw: dict[str, bytes] = {}
+        self._recordings: dict[str, Recording] = {}
+        mb = max_bytes // (1024 * 1024)
+        self.dropper = pn.widgets.FileDropper(
+            multiple=True, max_file_size=f"{mb}MB", max_total_file_size=f"{mb * 2}MB",
+            max_files=MAX_FILES, accepted_filetypes=[".csv", ".txt", ".tsv", ".dat", "text/*"],
+            name="Drop CSV recordings here", sizing_mode="stretch_width", height=110)
+        self.dropper.param.watch(self._on_drop, "value")
+        self.example_button = pn.widgets.Button(name="Load the example recording",
+                                                button_type="default",
+                                                sizing_mode="stretch_width")
+        self.example_button.on_click(lambda _event: self.load_example())
+        self.time_column = pn.widgets.Select(name="Time column", options=["auto"])
+        self.acc_column = pn.widgets.Select(name="Vertical acceleration column",
+                                            options=["auto"])
+        self.unit = pn.widgets.Select(name="Unit", options=_UNITS, value="auto")
+        self.fs = pn.widgets.FloatInput(name="Rate (Hz, 0 = from the file)", value=0.0,
+                                        start=0.0, end=1e6)
+        self.sensitivity = pn.widgets.FloatInput(name="Sensitivity (mV per m/s²)",
+                                                 value=fullcar.recording.SEED_SENSITIVITY_MV_PER_MS2,
+                                                 start=1e-6)
+        self.delimiter = pn.widgets.Select(name="Separator", options=list(_DELIMS))
+        self.decimal = pn.widgets.Select(name="Decimal mark", options=["auto", ".", ","])
+        self.offset_s = pn.widgets.FloatInput(name="Manual time offset (s)", value=0.0, step=0.05)
+        self.align = pn.widgets.Checkbox(name="Align by cross-correlation", value=True)
+        self.reimport = pn.widgets.Button(name="Re-import with these options",
+                                          button_type="primary")
+        self.reimport.on_click(lambda _event: self.reimport_active())
+
+    def clear(self) -> None:
+        """Free the session's bytes and recordings (called when the session ends)."""
+        self._raw.clear()
+        self._recordings.clear()
+        self.recording = None
+
+    # -- importing ------------------------------------------------------------------------
+    def _on_drop(self, event) -> None:
+        for name, content in (event.new or {}).items():
+            if name in self._raw:
+                continue
+            data = content.encode("utf-8") if isinstance(content, str) else bytes(content)
+            self.add(name, data)
+
+    def add(self, name: str, data: bytes, **options) -> Recording | None:
+        """Import ``data`` under ``name``; on failure say why and keep everything else."""
+        if len(data) > self.max_bytes:
+            self._say(f"{name}: {len(data) / 1e6:.1f} MB is over the upload limit of "
+                      f"{self.max_bytes / 1e6:.0f} MB.", "danger")
+            return None
+        if len(self._raw) >= MAX_FILES and name not in self._raw:
+            self._say(f"{name}: at most {MAX_FILES} recordings per session; remove one first.",
+                      "danger")
+            return None
+        try:
+            rec = fullcar.read_recording(data, name=name, **options)
+        except RecordingError as exc:
+            self._say(str(exc), "danger")
+            return None
+        self._raw[name] = data
+        self._recordings[name] = rec
+        self.param.active.objects = list(self._recordings)
+        self._prefill(rec)
+        self.active = name
+        self.recording = rec
+        self.revision += 1
+        self._say_ok(rec)
+        return rec
+
+    def load_example(self) -> Recording | None:
+        if not EXAMPLE.is_file():
+            self._say(f"The example recording is missing ({EXAMPLE.name}).", "danger")
+            return None
+        return self.add(EXAMPLE.name, EXAMPLE.read_bytes())
+
+    def options(self) -> dict:
+        """The import options as read_recording keywords ("auto" left out)."""
+        opts: dict = {}
+        if self.time_column.value not in ("auto", None):
+            opts["time_column"] = "none" if self.time_column.value == "(none)" \
+                else self.time_column.value
+        if self.acc_column.value not in ("auto", None):
+            opts["column"] = self.acc_column.value
+        if self.unit.value != "auto":
+            opts["unit"] = self.unit.value
+        if self.fs.value:
+            opts["fs"] = float(self.fs.value)
+        if self.unit.value in ("mV", "V") or self.sensitivity.value != \
+                fullcar.recording.SEED_SENSITIVITY_MV_PER_MS2:
+            opts["sensitivity"] = float(self.sensitivity.value)
+        if _DELIMS[self.delimiter.value] is not None:
+            opts["delimiter"] = _DELIMS[self.delimiter.value]
+        if self.decimal.value != "auto":
+            opts["decimal"] = self.decimal.value
+        return opts
+
+    def reimport_active(self) -> None:
+        name = self.active
+        if name is None:
+            self._say("Upload a recording first.", "warning")
+            return
+        try:
+            rec = fullcar.read_recording(self._raw[name], name=name, **self.options())
+        except RecordingError as exc:
+            self._say(str(exc), "danger")
+            return
+        self._recordings[name] = rec
+        self.recording = rec
+        self.revision += 1
+        self._say_ok(rec)
+
+    @param.depends("active", watch=True)
+    def _on_active(self) -> None:
+        if self.active in self._recordings and self.recording is not self._recordings[self.active]:
+            self.recording = self._recordings[self.active]
+            self._prefill(self.recording)
+            self.revision += 1
+            self._say_ok(self.recording)
+
+    def _prefill(self, rec: Recording) -> None:
+        cols = list(rec.metadata.get("columns", []))
+        self.time_column.options = ["auto", "(none)", *cols]
+        self.time_column.value = rec.metadata.get("time_column") or "(none)"
+        self.acc_column.options = ["auto", *[c for c in cols if c != rec.metadata.get("time_column")]]
+        self.acc_column.value = rec.acc_column
+        self.unit.value = {"m/s²": "m/s²", "g": "g", "mg": "mg", "mV": "mV", "V": "V"}.get(
+            rec.metadata.get("acc_unit"), "auto")
+        self.fs.value = round(rec.fs, 6)
+        self.delimiter.value = rec.metadata.get("delimiter", "auto")
+        self.decimal.value = rec.metadata.get("decimal", "auto")
+
+    def _say_ok(self, rec: Recording) -> None:
+        lines = [f"**{rec.name}**: {rec.duration:.2f} s at {rec.fs:.4g} Hz, vertical "
+                 f"acceleration from '{rec.acc_column}'."]
+        lines += [f"- {w}" for w in rec.warnings]
+        self._say("\n".join(lines), "warning" if rec.warnings else "success")
+
+    def _say(self, text: str, kind: str) -> None:
+        self.message_kind = kind
+        self.message = text
+
+    def widgets(self) -> pn.Column:
+        alert = pn.pane.Alert("Drop a CSV or TXT recording, or load the example.",
+                              alert_type="light", sizing_mode="stretch_width",
+                              css_classes=["upload-message"])
+
+        def show(*_events) -> None:
+            alert.param.update(object=self.message or " ", alert_type=self.message_kind)
+
+        self.param.watch(show, ["message", "message_kind"], onlychanged=False)
+        options = pn.Card(self.time_column, self.acc_column, self.unit, self.fs,
+                          self.sensitivity, self.delimiter, self.decimal, self.reimport,
+                          title="Import options", collapsed=True, sizing_mode="stretch_width")
+        return pn.Column(self.dropper, self.example_button,
+                         pn.widgets.Select.from_param(self.param.active),
+                         self.offset_s, self.align, options, alert,
+                         sizing_mode="stretch_width")
