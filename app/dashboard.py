@@ -86,7 +86,7 @@ class Dashboard(pn.viewable.Viewer):
     # -- controls -------------------------------------------------------------------------
     def _slider(self, name: str) -> pn.widgets.FloatSlider:
         p = self.settings.param[name]
-        return pn.widgets.FloatSlider.from_param(p, name=p.label, step=p.step,
+        return pn.widgets.FloatSlider.from_param(p, label=p.label, step=p.step,
                                                  sizing_mode="stretch_width",
                                                  css_classes=[f"slider-{name}"])
 
@@ -102,13 +102,13 @@ class Dashboard(pn.viewable.Viewer):
         self._relabel()
         preset_buttons = []
         for case in table3_cases("RHD"):
-            b = pn.widgets.Button(name=case.label, button_type="light",
+            b = pn.widgets.Button(label=case.label, color="light",
                                   description=f"Table 3 case {case.label}: {case.description}",
-                                  width=52,
+                                  width=46, margin=(5, 3),
                                   css_classes=[f"preset-{case.label}"])
             b.on_click(lambda _e, label=case.label: self.apply_preset(label))
             preset_buttons.append(b)
-        reset = pn.widgets.Button(name="Reset", button_type="warning", width=70,
+        reset = pn.widgets.Button(label="Reset", color="warning", width=64, margin=(5, 3),
                                   description="All pressures back to standard.",
                                   css_classes=["preset-reset"])
         reset.on_click(lambda _e: self.apply_preset("A"))
@@ -118,9 +118,9 @@ class Dashboard(pn.viewable.Viewer):
             if isinstance(p, param.Number):
                 return self._with_help(self._slider(name), p.doc)
             if isinstance(p, param.Selector):
-                return pn.widgets.Select.from_param(p, name=p.label, description=p.doc,
+                return pn.widgets.Select.from_param(p, label=p.label, description=p.doc,
                                                     sizing_mode="stretch_width", **kw)
-            return self._with_help(pn.widgets.Checkbox.from_param(p, name=p.label), p.doc)
+            return self._with_help(pn.widgets.Checkbox.from_param(p, label=p.label), p.doc)
 
         pressures = pn.Card(*[self._with_help(w, s.param[f"pressure_{c}"].doc)
                               for c, w in self.pressure_sliders.items()],
@@ -138,11 +138,11 @@ class Dashboard(pn.viewable.Viewer):
         vehicle_widgets = pn.Param(self.vehicle_settings, show_name=False,
                                    widgets={k: {"type": pn.widgets.FloatInput}
                                             for k in list(self.vehicle_settings.param)[1:]})
-        self.vehicle_file = pn.widgets.FileInput(accept=".json", name="Load vehicle JSON")
+        self.vehicle_file = pn.widgets.FileInput(accept=".json", label="Load vehicle JSON")
         self.vehicle_file.param.watch(self._load_vehicle, "value")
         vehicle_save = pn.widgets.FileDownload(
             callback=lambda: io.StringIO(self.vehicle_settings.vehicle().to_json()),
-            filename="vehicle.json", label="Save vehicle JSON", button_type="light")
+            filename="vehicle.json", label="Save vehicle JSON", color="light")
         vehicle = pn.Card(vehicle_widgets, pn.pane.Markdown("Load a vehicle JSON:"),
                           self.vehicle_file, vehicle_save, title="Vehicle (Table 1)",
                           collapsed=True, sizing_mode="stretch_width")
@@ -150,11 +150,11 @@ class Dashboard(pn.viewable.Viewer):
                            sizing_mode="stretch_width")
         downloads = pn.Card(
             pn.widgets.FileDownload(callback=self._signals_csv, filename="fullcar_signals.csv",
-                                    label="Signals (CSV)", button_type="light"),
+                                    label="Signals (CSV)", color="light"),
             pn.widgets.FileDownload(callback=self._energy_csv, filename="fullcar_energy.csv",
-                                    label="Energy table (CSV)", button_type="light"),
+                                    label="Energy table (CSV)", color="light"),
             pn.widgets.FileDownload(callback=self._scenario_json, filename="fullcar_scenario.json",
-                                    label="Scenario (JSON)", button_type="light"),
+                                    label="Scenario (JSON)", color="light"),
             title="Downloads", collapsed=True, sizing_mode="stretch_width")
         self.sidebar = pn.Column(pressures, road, tyre, analysis, vehicle, measured, downloads,
                                  width=340, css_classes=["fullcar-sidebar"])
@@ -162,7 +162,7 @@ class Dashboard(pn.viewable.Viewer):
     def _relabel(self, *_events) -> None:
         labels = corner_labels(self.settings.drive)
         for c, w in self.pressure_sliders.items():
-            w.name = f"{labels[c]} pressure (bar)"
+            w.label = f"{labels[c]} pressure (bar)"
 
     def apply_preset(self, label: str) -> None:
         """Table 3 case A–D for the current driving side (A is also the reset)."""

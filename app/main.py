@@ -17,5 +17,6 @@ pn.extension("filedropper", throttled=True, notifications=True)  # sliders updat
 
 dashboard = Dashboard()
 dashboard.sync_url()
-pn.state.on_session_destroyed(lambda _ctx: dashboard.uploads.clear())
+# Free the session's uploads when its browser tab goes (bound now: module globals are gone then).
+pn.state.on_session_destroyed(lambda _ctx, d=dashboard: d.uploads.clear())
 dashboard.servable(title="FullCar")

@@ -7,6 +7,8 @@ number computed (energies, metrics) uses the full-rate data.
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import numpy as np
 from bokeh.models import (
     ColorBar,
@@ -84,7 +86,8 @@ class TracesPlot:
 class SpectrogramPanel:
     """Baseline, current and measured spectrograms: one colour scale, linked axes."""
 
-    titles = {"baseline": "Baseline (A)", "current": "Current setting", "measured": "Measured"}
+    titles: ClassVar[dict[str, str]] = {"baseline": "Baseline (A)",
+                                        "current": "Current setting", "measured": "Measured"}
 
     def __init__(self) -> None:
         self.mapper = LinearColorMapper(palette=Viridis256, low=-60, high=0)

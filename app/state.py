@@ -38,7 +38,8 @@ class Settings(param.Parameterized):
     """Every setting of a view; each has its unit in the label and a help text."""
 
     pressure_FL = param.Number(2.3, bounds=PRESSURE_BOUNDS, step=0.05, label="FL pressure (bar)",
-                               doc="Front-left tyre gauge pressure; the seed's standard is 2.3 bar.")
+                               doc="Front-left tyre gauge pressure; the seed's standard is "
+                                   "2.3 bar.")
     pressure_FR = param.Number(2.3, bounds=PRESSURE_BOUNDS, step=0.05, label="FR pressure (bar)",
                                doc="Front-right tyre gauge pressure.")
     pressure_RL = param.Number(2.3, bounds=PRESSURE_BOUNDS, step=0.05, label="RL pressure (bar)",

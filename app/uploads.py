@@ -40,27 +40,28 @@ class Uploads(param.Parameterized):
         self.dropper = pn.widgets.FileDropper(
             multiple=True, max_file_size=f"{mb}MB", max_total_file_size=f"{mb * 2}MB",
             max_files=MAX_FILES, accepted_filetypes=[".csv", ".txt", ".tsv", ".dat", "text/*"],
-            name="Drop CSV recordings here", sizing_mode="stretch_width", height=110)
+            label="Drop CSV recordings here", sizing_mode="stretch_width", height=110,
+            css_classes=["recording-dropper"])
         self.dropper.param.watch(self._on_drop, "value")
-        self.example_button = pn.widgets.Button(name="Load the example recording",
-                                                button_type="default",
+        self.example_button = pn.widgets.Button(label="Load the example recording",
+                                                color="default",
                                                 sizing_mode="stretch_width")
         self.example_button.on_click(lambda _event: self.load_example())
-        self.time_column = pn.widgets.Select(name="Time column", options=["auto"])
-        self.acc_column = pn.widgets.Select(name="Vertical acceleration column",
+        self.time_column = pn.widgets.Select(label="Time column", options=["auto"])
+        self.acc_column = pn.widgets.Select(label="Vertical acceleration column",
                                             options=["auto"])
-        self.unit = pn.widgets.Select(name="Unit", options=_UNITS, value="auto")
-        self.fs = pn.widgets.FloatInput(name="Rate (Hz, 0 = from the file)", value=0.0,
+        self.unit = pn.widgets.Select(label="Unit", options=_UNITS, value="auto")
+        self.fs = pn.widgets.FloatInput(label="Rate (Hz, 0 = from the file)", value=0.0,
                                         start=0.0, end=1e6)
-        self.sensitivity = pn.widgets.FloatInput(name="Sensitivity (mV per m/s²)",
+        self.sensitivity = pn.widgets.FloatInput(label="Sensitivity (mV per m/s²)",
                                                  value=fullcar.recording.SEED_SENSITIVITY_MV_PER_MS2,
                                                  start=1e-6)
-        self.delimiter = pn.widgets.Select(name="Separator", options=list(_DELIMS))
-        self.decimal = pn.widgets.Select(name="Decimal mark", options=["auto", ".", ","])
-        self.offset_s = pn.widgets.FloatInput(name="Manual time offset (s)", value=0.0, step=0.05)
-        self.align = pn.widgets.Checkbox(name="Align by cross-correlation", value=True)
-        self.reimport = pn.widgets.Button(name="Re-import with these options",
-                                          button_type="primary")
+        self.delimiter = pn.widgets.Select(label="Separator", options=list(_DELIMS))
+        self.decimal = pn.widgets.Select(label="Decimal mark", options=["auto", ".", ","])
+        self.offset_s = pn.widgets.FloatInput(label="Manual time offset (s)", value=0.0, step=0.05)
+        self.align = pn.widgets.Checkbox(label="Align by cross-correlation", value=True)
+        self.reimport = pn.widgets.Button(label="Re-import with these options",
+                                          color="primary")
         self.reimport.on_click(lambda _event: self.reimport_active())
 
     def clear(self) -> None:
@@ -156,7 +157,8 @@ class Uploads(param.Parameterized):
         cols = list(rec.metadata.get("columns", []))
         self.time_column.options = ["auto", "(none)", *cols]
         self.time_column.value = rec.metadata.get("time_column") or "(none)"
-        self.acc_column.options = ["auto", *[c for c in cols if c != rec.metadata.get("time_column")]]
+        time_col = rec.metadata.get("time_column")
+        self.acc_column.options = ["auto", *[c for c in cols if c != time_col]]
         self.acc_column.value = rec.acc_column
         self.unit.value = {"m/s²": "m/s²", "g": "g", "mg": "mg", "mV": "mV", "V": "V"}.get(
             rec.metadata.get("acc_unit"), "auto")

@@ -61,7 +61,8 @@ def _simulate(args: argparse.Namespace) -> int:
                         low_band_hz=args.low_band_hz)
     print(f"{args.energy_signal} over a {bump.shape} bump {bump.height:g} m × {bump.length:g} m "
           f"at {args.speed_kmh:g} km/h, fs {r.fs:g} Hz, {r.t[-1]:.2f} s")
-    print(f"{'case':<28} {'energy':>12} {'Δ %':>8} {'energy<' + format(args.low_band_hz, 'g') + 'Hz':>13}"
+    low = f"energy<{args.low_band_hz:g}Hz"
+    print(f"{'case':<28} {'energy':>12} {'Δ %':>8} {low:>13}"
           f" {'Δ low %':>8} {'rms':>8} {'peak':>8}")
     for row in rows:
         print(f"{row['case']:<28} {row['energy']:>12.5g} {row['delta_pct']:>+8.2f} "

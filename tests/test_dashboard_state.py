@@ -1,0 +1,109 @@
+"""The dashboard's state without a server: a change → the sources hold the right numbers."""
+
+import csv
+import json
+
+import numpy as np
+import pytest
+
+import fullcar
+from app.dashboard import Dashboard
+from app.plots import minmax_decimate
+
+
+@pytest.fixture
+def dash():
+    return Dashboard()
+
+
+def _energy(scenarios, signal="body_acc_FL", duration=None):
+    r = fullcar.simulate(scenarios, outputs=[signal], duration=duration)
+    return fullcar.signal_energy(r[signal], r.fs), r
+
+
+def test_pressure_change_updates_traces_and_bars_with_the_right_numbers(dash):
+    dash.settings.pressure_FL = 1.7
+    e, r = _energy([fullcar.Scenario(), fullcar.Scenario(pressures=(1.7, 2.3, 2.3, 2.3))],
+                   duration=dash.result.t[-1])
+    bars = dash.energy.source.data["delta"]
+    assert bars[6] == pytest.approx(100 * (e[1] / e[0] - 1), rel=1e-9)
+    y = np.asarray(dash.traces.sources["current"].data["y"])
+    np.testing.assert_allclose(y, r["body_acc_FL"][1], rtol=1e-9, atol=1e-12)
+
+
+def test_table3_bars_and_seed_markers(dash):
+    e, _ = _energy([fullcar.Scenario(pressures=p) for p in
+                    [(2.3,) * 4, (1.5, 2.3, 2.3, 2.3), (2.3, 1.5, 2.3, 2.3), (1.5, 1.5, 2.3, 2.3)]])
+    bars = dash.energy.source.data["delta"]
+    np.testing.assert_allclose(bars[0:6:2], 100 * (e[1:] / e[0] - 1), rtol=1e-9)
+    rep = dict(zip([x[0] for x in dash.energy.reported.data["x"]],
+                   dash.energy.reported.data["delta"]))
+    assert rep == {"B": 30.5, "C": 27.0, "D": 28.2}
+
+
+def test_presets_and_driving_side(dash):
+    dash.apply_preset("B")
+    assert dash.settings.pressures() == (1.5, 2.3, 2.3, 2.3)  # RHD: passenger is FL
+    dash.settings.drive = "LHD"
+    dash.apply_preset("B")
+    assert dash.settings.pressures() == (2.3, 1.5, 2.3, 2.3)  # LHD: passenger is FR
+    assert "driver" in dash.pressure_sliders["FL"].label
+    dash.apply_preset("A")
+    assert dash.settings.pressures() == (2.3,) * 4
+
+
+def test_bump_and_signal_settings_reach_the_simulation(dash):
+    dash.settings.param.update(bump_height=0.02, speed_kmh=30.0, signal="heave_acc")
+    r = fullcar.simulate(fullcar.Scenario(speed_kmh=30.0, road=fullcar.Bump(height=0.02)),
+                         outputs=["heave_acc"], duration=dash.result.t[-1])
+    y = np.asarray(dash.traces.sources["A"].data["y"])
+    np.testing.assert_allclose(y, r["heave_acc"][0], rtol=1e-9, atol=1e-12)
+    assert "heave_acc" in dash.traces.figure.yaxis.axis_label
+
+
+def test_vehicle_edit_changes_modes_and_invalid_values_are_refused(dash):
+    before = dash.modes_pane.object
+    dash.vehicle_settings.ms = 1400.0
+    assert dash.modes_pane.object != before
+    with pytest.raises(ValueError):
+        dash.vehicle_settings.ms = -3.0
+
+
+def test_spectrograms_share_one_colour_scale(dash):
+    top = max(10 * np.log10(dash.result.spectrograms[k].energy.max())
+              for k in ("baseline", "current"))
+    assert dash.spectrograms.mapper.high == pytest.approx(top)
+    assert dash.spectrograms.mapper.low == pytest.approx(top - 60)
+
+
+def test_example_recording_and_garbage_upload(dash):
+    rec = dash.uploads.load_example()
+    assert rec is not None and dash.result.comparison is not None
+    assert len(dash.traces.sources["measured"].data["y"]) > 100
+    assert dash.result.comparison.metrics["correlation"] > 0.8
+    assert dash.uploads.add("junk.csv", b"\x00\x01\x02") is None
+    assert dash.uploads.message.startswith("junk.csv: this is not a text file")
+    assert dash.uploads.recording is rec  # the good one stays active
+
+
+def test_downloads(dash):
+    rows = list(csv.reader(dash._signals_csv()))
+    assert rows[0][0] == "t (s)" and len(rows) == dash.result.t.size + 1
+    energy = list(csv.reader(dash._energy_csv()))
+    assert energy[0][-1] == "seed_reported_delta_pct" and energy[2][0] == "B"
+    scenario = json.load(dash._scenario_json())
+    assert scenario["settings"]["pressure_FL"] == 2.3 and scenario["vehicle"]["ms"] == 1136
+
+
+def test_minmax_decimation_keeps_peaks():
+    t = np.arange(100_000) / 1000
+    y = np.sin(t)
+    y[54_321] = 9.0
+    td, yd = minmax_decimate(t, y, 1000)
+    assert yd.size <= 1000 and yd.max() == 9.0 and np.all(np.diff(td) >= 0)
+
+
+def test_csv_cells_are_escaped():
+    from fullcar.cli import csv_safe
+    assert csv_safe("=HYPERLINK(1)") == "'=HYPERLINK(1)" and csv_safe("-x") == "'-x"
+    assert csv_safe(-1.5) == -1.5 and csv_safe("B") == "B"

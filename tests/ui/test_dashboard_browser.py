@@ -1,0 +1,113 @@
+"""The dashboard in a real browser (headless Chromium) against `panel serve app/`."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+from tests.ui.conftest import ARTIFACTS, DashboardPage
+
+pytestmark = pytest.mark.ui
+RECORDINGS = Path(__file__).resolve().parents[3] / "shared" / "data" / "recordings"
+NOISE = ("favicon",)  # a missing favicon is not the app's error
+
+
+def _slider_value(page, corner: str) -> float:
+    """The value a pressure slider shows in its title: 'FL (passenger) pressure (bar): 2.30'."""
+    title = page.locator(f".slider-pressure_{corner} .bk-slider-title").first.inner_text()
+    return float(re.search(r":\s*(\d+(?:\.\d+)?)", title).group(1))
+
+
+def _real_errors(errors: list[str]) -> list[str]:
+    return [e for e in errors if not any(n in e for n in NOISE)]
+
+
+def _drag_slider(page, css_class: str, dx: float) -> None:
+    handle = page.locator(f".{css_class} .noUi-handle").first
+    box = handle.bounding_box()
+    x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    page.mouse.move(x, y)
+    page.mouse.down()
+    page.mouse.move(x + dx, y, steps=8)
+    page.mouse.up()
+
+
+def test_page_loads_without_console_errors_and_screenshot(dashboard: DashboardPage):
+    page = dashboard.page
+    assert page.get_by_text("FullCar").first.is_visible()
+    assert len(dashboard.source("trace_A", "y")) > 100
+    assert len(dashboard.source("spec_baseline", "x")) == 1
+    page.wait_for_timeout(500)
+    ARTIFACTS.mkdir(exist_ok=True)
+    page.screenshot(path=str(ARTIFACTS / "dashboard.png"), full_page=True)
+    assert (ARTIFACTS / "dashboard.png").stat().st_size > 10_000
+    assert _real_errors(dashboard.errors) == []
+
+
+def test_moving_a_pressure_slider_changes_traces_and_energy_bars(dashboard: DashboardPage):
+    before_y = dashboard.source("trace_current", "y")
+    before_bars = dashboard.source("energy_bars", "delta")
+    _drag_slider(dashboard.page, "slider-pressure_FL", -120)
+    dashboard.wait_source_change("trace_current", "y", before_y)
+    dashboard.wait_source_change("energy_bars", "delta", before_bars)
+    bars = dashboard.source("energy_bars", "delta")
+    assert bars[-2] != 0.0  # the current setting's full-band delta moved off zero
+    assert bars[:6] == before_bars[:6]  # B, C, D do not depend on the sliders
+    assert _slider_value(dashboard.page, "FL") < 2.3
+    assert _real_errors(dashboard.errors) == []
+
+
+def test_preset_d_sets_both_front_to_1_5(dashboard: DashboardPage):
+    before = dashboard.source("energy_bars", "delta")
+    dashboard.page.locator(".preset-D button").click()
+    dashboard.wait_source_change("energy_bars", "delta", before)
+    dashboard.page.wait_for_timeout(300)
+    assert [_slider_value(dashboard.page, c) for c in ("FL", "FR", "RL", "RR")] == \
+        [1.5, 1.5, 2.3, 2.3]
+    bars = dashboard.source("energy_bars", "delta")
+    # The current setting is now case D: its bars equal D's.
+    assert bars[6] == pytest.approx(bars[4]) and bars[7] == pytest.approx(bars[5])
+
+
+def _upload(page, path: Path) -> None:
+    page.locator(".recording-dropper input[type=file]").first.set_input_files(str(path))
+
+
+def test_uploading_a_real_recording_shows_its_trace_and_spectrogram(dashboard: DashboardPage):
+    if not RECORDINGS.is_dir():
+        pytest.skip(f"real recordings not found at {RECORDINGS}")
+    _upload(dashboard.page, RECORDINGS / "phyphox-iphone-car" / "Accelerometer.csv")
+    dashboard.page.wait_for_function(
+        "() => Bokeh.documents[0].get_model_by_name('trace_measured').data.y.length > 0",
+        timeout=30000)
+    assert len(dashboard.source("spec_measured", "x")) == 1
+    dashboard.page.get_by_text("Accelerometer.csv").first.wait_for(timeout=10000)
+    assert dashboard.page.get_by_text(re.compile("Measured vs current setting")).count() == 1
+    ARTIFACTS.mkdir(exist_ok=True)
+    dashboard.page.screenshot(path=str(ARTIFACTS / "dashboard-measured.png"), full_page=True)
+
+
+def test_garbage_upload_shows_an_error_and_the_app_keeps_working(dashboard: DashboardPage,
+                                                                 tmp_path):
+    bad = tmp_path / "garbage.csv"
+    bad.write_bytes(b"\x89PNG\x00\x00 not a recording \x00\xff")
+    _upload(dashboard.page, bad)
+    dashboard.page.get_by_text(re.compile("garbage.csv: this is not a text file")).wait_for(
+        timeout=20000)
+    before = dashboard.source("energy_bars", "delta")
+    dashboard.page.locator(".preset-B button").click()
+    dashboard.wait_source_change("energy_bars", "delta", before)
+
+
+def test_two_sessions_do_not_share_settings(browser, server):
+    a = DashboardPage(browser.new_context().new_page(), server)
+    b = DashboardPage(browser.new_context().new_page(), server)
+    before = a.source("energy_bars", "delta")
+    a.page.locator(".preset-D button").click()
+    a.wait_source_change("energy_bars", "delta", before)
+    b.page.wait_for_timeout(1000)
+    assert _slider_value(a.page, "FL") == 1.5
+    assert _slider_value(b.page, "FL") == 2.3
+    assert b.source("energy_bars", "delta")[6] == pytest.approx(0.0, abs=1e-9)
