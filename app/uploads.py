@@ -14,7 +14,7 @@ import panel as pn
 import param
 
 import fullcar
-from fullcar.recording import MAX_BYTES, Recording, RecordingError
+from fullcar.recording import UPLOAD_LIMIT_BYTES, Recording, RecordingError
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "static" / "example_drive.csv"
 MAX_FILES = 8
@@ -31,7 +31,7 @@ class Uploads(param.Parameterized):
     message_kind = param.String(default="light")
     revision = param.Integer(default=0, doc="Bumped whenever the active recording changes.")
 
-    def __init__(self, max_bytes: int = MAX_BYTES, **params) -> None:
+    def __init__(self, max_bytes: int = UPLOAD_LIMIT_BYTES, **params) -> None:
         super().__init__(**params)
         self.max_bytes = max_bytes
         self._raw: dict[str, bytes] = {}
@@ -89,7 +89,7 @@ class Uploads(param.Parameterized):
                       "danger")
             return None
         try:
-            rec = fullcar.read_recording(data, name=name, **options)
+            rec = fullcar.read_recording(data, name=name, max_bytes=self.max_bytes, **options)
         except RecordingError as exc:
             self._say(str(exc), "danger")
             return None

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import csv
 import os
+import secrets
 import subprocess
 import sys
 from pathlib import Path
@@ -34,17 +35,27 @@ def _serve(args: argparse.Namespace) -> int:
               "(pip install -e .) or give --app-dir", file=sys.stderr)
         return 2
     cmd = [sys.executable, "-m", "panel", "serve", str(app), "--address", args.address,
-           "--port", str(args.port), "--num-procs", str(args.num_procs),
-           "--liveness", "--index", "app"]
-    origins = args.allow_websocket_origin or [f"localhost:{args.port}", f"127.0.0.1:{args.port}"]
+           "--port", str(args.port), "--num-procs", str(args.num_procs), "--liveness"]
+    env_origins = [o.strip() for o in os.environ.get("FULLCAR_ALLOW_WEBSOCKET_ORIGIN",
+                                                      "").split(",") if o.strip()]
+    origins = args.allow_websocket_origin or env_origins or [f"localhost:{args.port}",
+                                                              f"127.0.0.1:{args.port}"]
     for origin in origins:
         cmd += ["--allow-websocket-origin", origin]
     if args.basic_auth:
-        cmd += ["--basic-auth", args.basic_auth, "--cookie-secret",
-                args.cookie_secret or os.environ.get("FULLCAR_COOKIE_SECRET", "")]
+        secret = args.cookie_secret or os.environ.get("FULLCAR_COOKIE_SECRET") or ""
+        if not secret:
+            # Panel's basic auth needs a cookie secret; a fresh one per start logs users out
+            # on restart, which is safe. Set FULLCAR_COOKIE_SECRET to keep logins.
+            secret = secrets.token_urlsafe(32)
+            print("fullcar serve: no cookie secret set; generated one for this run",
+                  file=sys.stderr)
+        cmd += ["--basic-auth", args.basic_auth, "--cookie-secret", secret]
     if args.show:
         cmd.append("--show")
-    print("fullcar serve:", " ".join(cmd), flush=True)
+    shown = [("***" if i > 0 and cmd[i - 1] in ("--basic-auth", "--cookie-secret") else c)
+             for i, c in enumerate(cmd)]
+    print("fullcar serve:", " ".join(shown), flush=True)
     return subprocess.call(cmd)
 
 
@@ -100,7 +111,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--num-procs", type=int, default=int(os.environ.get("FULLCAR_NUM_PROCS", "1")))
     s.add_argument("--allow-websocket-origin", action="append",
                    help="host[:port] allowed to open the websocket (repeatable)")
-    s.add_argument("--basic-auth", default=os.environ.get("FULLCAR_BASIC_AUTH"),
+    s.add_argument("--basic-auth", default=os.environ.get("FULLCAR_BASIC_AUTH") or None,
                    help="a password, or a JSON file of user: password (Panel's --basic-auth)")
     s.add_argument("--cookie-secret", default=None, help="secret signing the login cookie")
     s.add_argument("--app-dir", default=None, help="the dashboard folder (default: app/)")

@@ -29,10 +29,14 @@ SEED_SENSOR_HIGHPASS_HZ = 0.5
 and DC before comparing a recording with a simulation."""
 DEFAULT_FS_HZ = 100.0
 """Rate assumed, with a warning, for a file with no time column when no ``fs`` is given."""
-MAX_BYTES = 200 * 1024 * 1024
-"""Largest file read (bytes); a setting of :func:`read_recording`."""
+MAX_BYTES = 1024 * 1024 * 1024
+"""Largest file :func:`read_recording` reads by default (1 GiB; its ``max_bytes`` setting).
+The dashboard's upload limit is separate and lower (200 MB, see ``app/uploads.py``)."""
+UPLOAD_LIMIT_BYTES = 200 * 1024 * 1024
+"""Default upload limit of the dashboard (200 MiB)."""
 
 _SNIFF_BYTES = 256 * 1024
+_LARGE_FILE = 8 * 1024 * 1024  # above this, a file on disk is parsed from its path
 _DELIMITERS = {",": "comma", ";": "semicolon", "\t": "tab", " ": "whitespace"}
 _UNIT_ALIASES = {
     "m/s^2": "m/s²", "m/s2": "m/s²", "m/s²": "m/s²", "ms-2": "m/s²", "ms^-2": "m/s²",
@@ -134,27 +138,34 @@ def _source_bytes(source: Any, name: str | None, max_bytes: int) -> tuple[bytes,
     return data, label
 
 
-def _decode(data: bytes, label: str, warnings: list[str]) -> tuple[str, str]:
-    """Text and the encoding used; BOMs are honoured and removed."""
-    for bom, enc in ((codecs.BOM_UTF8, "utf-8"), (codecs.BOM_UTF16_LE, "utf-16-le"),
-                     (codecs.BOM_UTF16_BE, "utf-16-be")):
+def _decode_head(data: bytes, label: str, warnings: list[str]) -> tuple[bytes, str, str]:
+    """(data, encoding for the parser, the decoded head used for sniffing).
+
+    Only the head is decoded: the table itself goes to the parser as bytes, so a 200 MB file
+    is never held as a Python string too. UTF-16 files (rare) are re-encoded as UTF-8 first.
+    """
+    for bom, enc in ((codecs.BOM_UTF16_LE, "utf-16-le"), (codecs.BOM_UTF16_BE, "utf-16-be")):
         if data.startswith(bom):
             try:
-                return data[len(bom):].decode(enc), enc
+                data = data[len(bom):].decode(enc).encode("utf-8")
             except UnicodeDecodeError as exc:
                 raise RecordingError(f"{label}: starts with a {enc} byte-order mark but is not "
                                      f"valid {enc} (byte {exc.start})") from None
+            break
+    if data.startswith(codecs.BOM_UTF8):
+        data = data[len(codecs.BOM_UTF8):]
     head = data[:_SNIFF_BYTES]
     if b"\x00" in head:
         raise RecordingError(f"{label}: this is not a text file (it contains NUL bytes); "
                              "expected CSV or TXT exported from a logger")
     try:
-        return data.decode("utf-8"), "utf-8"
+        # Incremental, so a character cut at the head's end is not an error.
+        return data, "utf-8", codecs.getincrementaldecoder("utf-8")().decode(head, final=False)
     except UnicodeDecodeError as exc:
-        line = data[:exc.start].count(b"\n") + 1
+        line = head[:exc.start].count(b"\n") + 1
         warnings.append(f"The file is not UTF-8 (first odd byte on line {line}); it was read "
                         "as Latin-1.")
-        return data.decode("latin-1"), "latin-1"
+        return data, "latin-1", head.decode("latin-1")
 
 
 _NUMBER = re.compile(r"^[+-]?(\d+([.,]\d*)?|[.,]\d+)([eE][+-]?\d+)?$")
@@ -274,28 +285,38 @@ def _sensitivity_from_metadata(meta: dict[str, str]) -> float | None:
     return None
 
 
-def _read_table(text: str, start_line: int, delim: str, decimal: str, n_cols: int,
-                label: str, warnings: list[str]) -> np.ndarray:
-    """Parse rows from ``start_line`` (0-based) into a float array (rows, n_cols).
+def _read_table(data: bytes | Path, encoding: str, start_line: int, delim: str, decimal: str,
+                n_cols: int, label: str, warnings: list[str]) -> list[np.ndarray]:
+    """Parse rows from line ``start_line`` (0-based) on into ``n_cols`` float columns.
 
-    Fast path: pandas' C parser on the whole table. If a row does not parse, a slower pass
-    finds the bad rows, drops them with a warning naming their lines, and keeps the rest.
+    Fast path: pandas' C parser on the bytes. If a row does not parse, a slower pass finds the
+    bad rows, drops them with a warning naming their lines, and keeps the rest.
     """
     import pandas as pd
 
-    body = text if start_line == 0 else text.split("\n", start_line)[-1]
     sep = r"\s+" if delim == " " else delim
     try:
-        frame = pd.read_csv(io.StringIO(body), sep=sep, header=None, decimal=decimal,
-                            engine="c", dtype=float, skip_blank_lines=True,
-                            usecols=range(n_cols), quotechar='"', comment=None,
-                            skipinitialspace=True)
-        arr = frame.to_numpy(dtype=float)
-        if arr.shape[1] == n_cols:
-            return arr
+        frame = pd.read_csv(data if isinstance(data, Path) else io.BytesIO(data),
+                            encoding=encoding, skiprows=start_line,
+                            sep=sep, header=None, decimal=decimal, engine="c", dtype=float,
+                            skip_blank_lines=True, usecols=range(n_cols), quotechar='"',
+                            skipinitialspace=delim != " ")
+        if frame.shape[1] == n_cols:
+            # Column by column: no interleaved copy of the whole table.
+            return [frame.iloc[:, j].to_numpy(dtype=float) for j in range(n_cols)]
+    except UnicodeDecodeError:
+        if encoding in ("utf-8", "utf-8-sig"):
+            warnings.append("The file is not UTF-8 throughout; it was read as Latin-1.")
+            return _read_table(data, "latin-1", start_line, delim, decimal, n_cols, label,
+                               warnings)
     except (ValueError, pd.errors.ParserError, IndexError):
         pass
-    return _read_table_slow(body, start_line, delim, decimal, n_cols, label, warnings)
+    if isinstance(data, Path):
+        data = data.read_bytes()
+    text = data.decode(encoding, errors="replace").replace("\r\n", "\n").replace("\r", "\n")
+    body = text.split("\n", start_line)[-1] if start_line else text
+    arr = _read_table_slow(body, start_line, delim, decimal, n_cols, label, warnings)
+    return [np.ascontiguousarray(arr[:, j]) for j in range(n_cols)]
 
 
 def _read_table_slow(body: str, start_line: int, delim: str, decimal: str, n_cols: int,
@@ -368,45 +389,47 @@ def _time_unit_guess(values: np.ndarray, header_unit: str | None, name: str,
     return 1.0, "s (guessed)"
 
 
-def _uniform_time(t: np.ndarray, data: np.ndarray, fs_hint: float | None, warnings: list[str]
-                  ) -> tuple[np.ndarray, np.ndarray, float]:
-    """Drop duplicated and backward timestamps, then put everything on a uniform grid."""
-    keep = np.ones(t.size, dtype=bool)
-    running = np.maximum.accumulate(t)
-    back = np.zeros(t.size, dtype=bool)
-    back[1:] = t[1:] < running[:-1]
-    dup = np.zeros(t.size, dtype=bool)
-    dup[1:] = (t[1:] == running[:-1])
-    keep &= ~back & ~dup
-    if back.any():
-        warnings.append(f"{int(back.sum())} sample{'s' if back.sum() > 1 else ''} stepped "
-                        "backward in time and were dropped.")
-    if dup.any():
-        warnings.append(f"{int(dup.sum())} duplicated timestamp{'s' if dup.sum() > 1 else ''} "
-                        "were dropped (the first sample of each kept).")
-    t, data = t[keep], data[keep]
+def _uniform_time(t: np.ndarray, data: list[np.ndarray], fs_hint: float | None,
+                  warnings: list[str]) -> tuple[np.ndarray, list[np.ndarray], float]:
+    """Drop duplicated and backward timestamps, then put every column on a uniform grid."""
+    steps = np.diff(t)
+    if not np.all(steps > 0):
+        running = np.maximum.accumulate(t)
+        back = np.concatenate([[False], t[1:] < running[:-1]])
+        dup = np.concatenate([[False], t[1:] == running[:-1]])
+        if back.any():
+            warnings.append(f"{int(back.sum())} sample{'s' if back.sum() > 1 else ''} stepped "
+                            "backward in time and were dropped.")
+        if dup.any():
+            warnings.append(f"{int(dup.sum())} duplicated timestamp"
+                            f"{'s' if dup.sum() > 1 else ''} were dropped (the first sample of "
+                            "each kept).")
+        keep = ~back & ~dup
+        t = t[keep]
+        data = [c[keep] for c in data]
+        steps = np.diff(t)
     if t.size < 2:
         raise RecordingError("fewer than two samples with increasing time")
-    steps = np.diff(t)
     step = float(np.median(steps))
-    irregular = int(np.sum(np.abs(steps - step) > 0.05 * step))
-    t0 = t - t[0]
+    irregular = int(np.count_nonzero(np.abs(steps - step) > 0.05 * step))
+    del steps
+    span = float(t[-1] - t[0])
     # Regular sampling: the rate from the whole span, which a median step would miss by the
     # clock's rounding; irregular: the median step's rate.
-    fs = float(fs_hint) if fs_hint else ((t.size - 1) / t0[-1] if not irregular else 1 / step)
-    n = int(np.floor(t0[-1] * fs + 1e-9)) + 1
+    fs = float(fs_hint) if fs_hint else ((t.size - 1) / span if not irregular else 1 / step)
+    n = int(np.floor(span * fs + 1e-9)) + 1
     grid = np.arange(n) / fs
-    drift = n != t.size or float(np.max(np.abs(t0[:n] - grid))) > 0.25 / fs
+    # Drift builds up slowly, so every 97th sample shows it (without three full-size temps).
+    probe = np.arange(0, min(n, t.size), 97)
+    drift = n != t.size or float(np.max(np.abs((t[probe] - t[0]) - grid[probe]))) > 0.25 / fs
     if irregular or fs_hint or drift:
         if irregular:
-            warnings.append(f"{irregular} of {steps.size} sample intervals differ from the "
+            warnings.append(f"{irregular} of {t.size - 1} sample intervals differ from the "
                             f"median {step * 1e3:.4g} ms by more than 5 %; the signals were "
                             f"interpolated linearly onto a uniform {fs:g} Hz grid.")
-        out = np.empty((n, data.shape[1]))
-        for j in range(data.shape[1]):
-            out[:, j] = np.interp(grid, t0, data[:, j])
-        return grid, out, fs
-    return grid, data[:n], fs
+        t0 = t - t[0]
+        return grid, [np.interp(grid, t0, c) for c in data], fs
+    return grid, [c[:n] for c in data], fs
 
 
 def _si_scale(unit: str | None, sensitivity: float | None, column: str,
@@ -504,11 +527,28 @@ def _find_column(spec: str | int, names: list[str], what: str, label: str) -> in
 def _read(source, time_column, time_unit, column, unit, sensitivity, fs, delimiter, decimal,
           name, max_bytes) -> Recording:
     warnings: list[str] = []
-    data, label = _source_bytes(source, name, max_bytes)
-    if not data.strip():
+    # A large file on disk goes to the parser by its path, so its bytes are never held in
+    # memory whole; only its head is read here, for sniffing.
+    big_path = None
+    if isinstance(source, (str, os.PathLike)):
+        path = Path(source)
+        try:
+            big = path.is_file() and _LARGE_FILE < path.stat().st_size <= max_bytes
+            if big:
+                with open(path, "rb") as fh:
+                    head_bytes = fh.read(2 * _SNIFF_BYTES)
+                big = not head_bytes.startswith((codecs.BOM_UTF16_LE, codecs.BOM_UTF16_BE))
+        except OSError:
+            big = False
+        if big:
+            big_path, label = path, name or path.name
+            data = head_bytes
+    if big_path is None:
+        data, label = _source_bytes(source, name, max_bytes)
+    if re.search(rb"\S", data) is None:  # (no copy of a large file, unlike data.strip())
         raise RecordingError(f"{label}: the file is empty; expected a table of numbers")
-    text, encoding = _decode(data, label, warnings)
-    del data
+    bom = data.startswith(codecs.BOM_UTF8)
+    data, encoding, head = _decode_head(data, label, warnings)
     if fs is not None and not (isinstance(fs, (int, float)) and math.isfinite(fs) and
                                0 < fs <= 1e6):
         raise RecordingError(f"{label}: fs must be a rate between 0 and 1 MHz, got {fs!r}")
@@ -518,9 +558,9 @@ def _read(source, time_column, time_unit, column, unit, sensitivity, fs, delimit
     if decimal is not None and decimal not in (".", ","):
         raise RecordingError(f"{label}: decimal must be '.' or ',', got {decimal!r}")
     # Normalise line endings only in the head used for sniffing; pandas copes with the rest.
-    head = text[:_SNIFF_BYTES].replace("\r\n", "\n").replace("\r", "\n")
+    head = head.replace("\r\n", "\n").replace("\r", "\n")
     head_lines = head.split("\n")
-    if len(text) > _SNIFF_BYTES:
+    if len(data) > _SNIFF_BYTES:
         head_lines = head_lines[:-1]  # the last line may be cut
     delim, dec, first, n_cols = _sniff(head_lines, delimiter, decimal, label)
     header_idx = first - 1
@@ -539,17 +579,17 @@ def _read(source, time_column, time_unit, column, unit, sensitivity, fs, delimit
         header = [f"column {i + 1}" for i in range(n_cols)]
         warnings.append("No header line: columns are named by position.")
     header = [h if h else f"column {i + 1}" for i, h in enumerate(header)]
-    if "\r" in text[:_SNIFF_BYTES]:
-        text = text.replace("\r\n", "\n").replace("\r", "\n")
-    table = _read_table(text, first, delim, dec, n_cols, label, warnings)
-    del text
+    if big_path is not None:
+        data = big_path
+        encoding = "utf-8-sig" if bom and encoding == "utf-8" else encoding
+    table = _read_table(data, encoding, first, delim, dec, n_cols, label, warnings)
+    del data
     # Columns that are entirely empty (e.g. after a trailing separator) carry nothing.
-    empty = np.all(np.isnan(table), axis=0)
-    cols = [i for i in range(n_cols) if not empty[i]]
+    cols = [i for i in range(n_cols) if not np.all(np.isnan(table[i]))]
     if not cols:
         raise RecordingError(f"{label}: every column is empty")
     names = [header[i] for i in cols]
-    table = table[:, cols]
+    table = [table[i] for i in cols]
     parsed = [_split_header(n) for n in names]
     header_units = [u for _, u in parsed]
 
@@ -563,23 +603,24 @@ def _read(source, time_column, time_unit, column, unit, sensitivity, fs, delimit
         t_idx = next((i for i, (base, u) in enumerate(parsed)
                       if _TIME_NAMES.match(base.strip()) or (u in _TIME_SCALE and
                       not _MAGNITUDE_NAMES.search(base))), None)
-        if t_idx is None and table.shape[1] >= 2 and _looks_like_time(table[:, 0]):
+        if t_idx is None and len(table) >= 2 and _looks_like_time(table[0]):
             t_idx = 0
             warnings.append(f"Column '{names[0]}' increases steadily: taken as the time.")
-    if t_idx is not None and table.shape[1] < 2:
+    if t_idx is not None and len(table) < 2:
         raise RecordingError(f"{label}: only a time column; expected at least one "
                              "acceleration column")
-    if table.shape[0] < 2:
-        raise RecordingError(f"{label}: only {table.shape[0]} row of data; expected at least "
+    if table[0].size < 2:
+        raise RecordingError(f"{label}: only {table[0].size} row of data; expected at least "
                              "two samples")
+    n_rows = int(table[0].size)
 
     value_idx = [i for i in range(len(names)) if i != t_idx]
     # Rows whose time is missing cannot be placed; drop them.
     if t_idx is not None:
-        bad_t = ~np.isfinite(table[:, t_idx])
+        bad_t = ~np.isfinite(table[t_idx])
         if bad_t.any():
             warnings.append(f"{int(bad_t.sum())} rows without a time value were dropped.")
-            table = table[~bad_t]
+            table = [c[~bad_t] for c in table]
         if time_unit is not None:
             tu = _parse_unit(time_unit)
             if tu not in _TIME_SCALE:
@@ -587,10 +628,10 @@ def _read(source, time_column, time_unit, column, unit, sensitivity, fs, delimit
                                      f"{time_unit!r}")
             scale, t_desc = _TIME_SCALE[tu], tu
         else:
-            scale, t_desc = _time_unit_guess(table[:, t_idx], header_units[t_idx], names[t_idx],
+            scale, t_desc = _time_unit_guess(table[t_idx], header_units[t_idx], names[t_idx],
                                              warnings)
-        t_raw = table[:, t_idx] * scale
-        values = table[:, value_idx]
+        t_raw = table[t_idx] * scale if scale != 1.0 else table[t_idx]
+        values = [table[i] for i in value_idx]
     else:
         values = table
         rate = fs or _fs_from_metadata(meta)
@@ -600,17 +641,19 @@ def _read(source, time_column, time_unit, column, unit, sensitivity, fs, delimit
                             "fs= (the recording's rate) for true times and frequencies.")
         elif fs is None:
             warnings.append(f"No time column: used the rate {rate:g} Hz stated in the file.")
-        t_raw = np.arange(values.shape[0]) / rate
+        t_raw = np.arange(values[0].size) / rate
         t_desc = "none (rate given)"
+    del table
     v_names = [names[i] for i in value_idx]
     v_units = [header_units[i] for i in value_idx]
     # Empty fields in value columns: fill from neighbours so the grid stays whole.
-    for j in range(values.shape[1]):
-        col = values[:, j]
-        miss = ~np.isfinite(col)
+    for j in range(len(values)):
+        miss = ~np.isfinite(values[j])
         if miss.any() and not miss.all():
+            col = values[j].copy()  # the parser's arrays may be read-only
             idx = np.flatnonzero(~miss)
             col[miss] = np.interp(np.flatnonzero(miss), idx, col[idx])
+            values[j] = col
             warnings.append(f"Column '{v_names[j]}': {int(miss.sum())} empty or invalid "
                             "fields were filled by linear interpolation.")
     t_grid, values, rate = _uniform_time(t_raw, values, fs if t_idx is not None else None,
@@ -633,7 +676,7 @@ def _read(source, time_column, time_unit, column, unit, sensitivity, fs, delimit
             raise RecordingError(f"{label}: column {column!r} is the time column")
         a_j = value_idx.index(found)
     else:
-        means = np.array([np.mean(values[:, j]) for j in candidates])
+        means = np.array([np.mean(values[j]) for j in candidates])
         g_levels = {"m/s²": GRAVITY, "g": 1.0, "mg": 1000.0}
         carrying = []
         for k, j in enumerate(candidates):
@@ -656,7 +699,7 @@ def _read(source, time_column, time_unit, column, unit, sensitivity, fs, delimit
     acc_unit = _parse_unit(unit) if unit is not None else v_units[a_j]
     if unit is not None and acc_unit is None:
         raise RecordingError(f"{label}: unit must be m/s², g, mg, mV or V, got {unit!r}")
-    raw = values[:, a_j]
+    raw = values[a_j]
     mean_abs = abs(float(np.mean(raw)))
     if acc_unit is None:
         if abs(mean_abs - 1.0) < 0.15:
@@ -674,7 +717,8 @@ def _read(source, time_column, time_unit, column, unit, sensitivity, fs, delimit
                             "preamble.")
     scale, _ = _si_scale(acc_unit, sensitivity, v_names[a_j], warnings)
     # Plausibility: a car body's acceleration stays within a few g.
-    p99 = float(np.percentile(np.abs(raw), 99)) * scale
+    # (on a sample of at most ~100 000 points: a percentile sorts)
+    p99 = float(np.percentile(np.abs(raw[::max(1, raw.size // 100_000)]), 99)) * scale
     if acc_unit == "g" and (abs(mean_abs - 1000) < 150 or p99 > 50 * GRAVITY):
         warnings.append(f"Column '{v_names[a_j]}' is labelled g but its values look like "
                         f"milli-g (mean {mean_abs:.4g}); check the unit (unit='mg').")
@@ -702,14 +746,14 @@ def _read(source, time_column, time_unit, column, unit, sensitivity, fs, delimit
         u = v_units[j] if j != a_j else acc_unit
         if u in ("m/s²", "g", "mg", "mV", "V"):
             s, si = _si_scale(u, sensitivity, n, warnings if j != a_j else [])
-            channels[n], units[n] = values[:, j] * s, si
+            channels[n], units[n] = (values[j] * s if s != 1.0 else values[j]), si
         else:
-            channels[n] = values[:, j]
+            channels[n] = values[j]
             units[n] = u[1:] if u and u.startswith("?") else (u or "unknown")
     meta.update({"delimiter": _DELIMITERS[delim], "decimal": dec, "encoding": encoding,
                  "header": header is not None and not header[0].startswith("column "),
                  "columns": names, "time_column": names[t_idx] if t_idx is not None else None,
                  "time_unit": t_desc, "acc_unit": acc_unit, "first_data_line": first + 1,
-                 "rows": int(table.shape[0])})
+                 "rows": n_rows})
     return Recording(name=label, fs=float(rate), t=t_grid, acc=acc, acc_column=v_names[a_j],
                      channels=channels, units=units, metadata=meta, warnings=warnings)

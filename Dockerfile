@@ -1,0 +1,41 @@
+# FullCar dashboard for a lab's own server.
+#   docker build -t fullcar .
+#   docker run -p 5006:5006 -v fullcar-data:/data fullcar
+# Settings (environment): FULLCAR_ALLOW_WEBSOCKET_ORIGIN (comma-separated host[:port] the
+# browsers use), FULLCAR_NUM_PROCS, FULLCAR_BASIC_AUTH (a password, or a JSON file of
+# user: password), FULLCAR_COOKIE_SECRET (signs the login cookie). See README, "Docker".
+
+# -- build: resolve and install the pinned dependencies into a virtual environment --------
+FROM python:3.12-slim AS build
+ENV PIP_NO_CACHE_DIR=1 PIP_DISABLE_PIP_VERSION_CHECK=1
+WORKDIR /src
+COPY constraints.txt pyproject.toml README.md ./
+COPY fullcar ./fullcar
+RUN python -m venv /opt/venv \
+ && /opt/venv/bin/pip install --upgrade pip \
+ && /opt/venv/bin/pip install -c constraints.txt . \
+ && /opt/venv/bin/pip uninstall -y pip
+
+# -- run: the venv, the dashboard and its static files; no compilers, no pip -------------
+FROM python:3.12-slim
+RUN useradd --create-home --uid 10001 --shell /usr/sbin/nologin fullcar \
+ && mkdir -p /data \
+ && chown fullcar:fullcar /data
+COPY --from=build /opt/venv /opt/venv
+COPY app /srv/fullcar/app
+COPY static /srv/fullcar/static
+ENV PATH=/opt/venv/bin:$PATH \
+    PYTHONUNBUFFERED=1 \
+    FULLCAR_APP_DIR=/srv/fullcar/app \
+    FULLCAR_DATA_DIR=/data \
+    FULLCAR_ADDRESS=0.0.0.0 \
+    FULLCAR_PORT=5006 \
+    FULLCAR_NUM_PROCS=1 \
+    FULLCAR_ALLOW_WEBSOCKET_ORIGIN=localhost:5006,127.0.0.1:5006
+VOLUME ["/data"]
+WORKDIR /srv/fullcar
+USER fullcar
+EXPOSE 5006
+HEALTHCHECK --interval=30s --timeout=5s --start-period=20s --retries=3 \
+  CMD ["python", "-c", "import sys, urllib.request; sys.exit(0 if urllib.request.urlopen('http://127.0.0.1:5006/liveness', timeout=4).status == 200 else 1)"]
+CMD ["fullcar", "serve"]
