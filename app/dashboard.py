@@ -60,7 +60,8 @@ class Dashboard(pn.viewable.Viewer):
         self.traces = TracesPlot()
         self.spectrograms = SpectrogramPanel()
         self.energy = EnergyBars()
-        self.modes_pane = pn.pane.Markdown("", sizing_mode="stretch_width",
+        # Fixed heights: a pane whose text changes then never re-lays-out the whole page.
+        self.modes_pane = pn.pane.Markdown("", sizing_mode="stretch_width", height=300,
                                            css_classes=["modes-table"])
         self.result: Result | None = None
         self.last_compute_ms = float("nan")
@@ -70,9 +71,9 @@ class Dashboard(pn.viewable.Viewer):
         self.error_pane = pn.pane.Alert("", alert_type="danger", visible=False,
                                         sizing_mode="stretch_width",
                                         css_classes=["model-error"])
-        self.table_pane = pn.pane.Markdown("", sizing_mode="stretch_width",
+        self.table_pane = pn.pane.Markdown("", sizing_mode="stretch_width", height=230,
                                            css_classes=["energy-table"])
-        self.metrics_pane = pn.pane.Markdown("", sizing_mode="stretch_width",
+        self.metrics_pane = pn.pane.Markdown("", sizing_mode="stretch_width", height=80,
                                              css_classes=["comparison-metrics"])
         self.settings.param.watch(self._changed, list(SCENARIO_PARAMS))
         self.vehicle_settings.param.watch(self._changed, list(self.vehicle_settings.param)[1:])
@@ -280,6 +281,7 @@ class Dashboard(pn.viewable.Viewer):
             "STFT and energy against the standard-pressure baseline.",
             sizing_mode="stretch_width")
         status = pn.pane.Str(self.param.status, styles={"color": "#777", "font-size": "11px"},
+                             height=24, sizing_mode="stretch_width",
                              css_classes=["update-status"])
         specs = pn.Row(*self.spectrograms.figures.values(), sizing_mode="stretch_width")
         main = pn.Column(header, self.error_pane, self.warning_pane,

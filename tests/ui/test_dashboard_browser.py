@@ -111,3 +111,16 @@ def test_two_sessions_do_not_share_settings(browser, server):
     assert _slider_value(a.page, "FL") == 1.5
     assert _slider_value(b.page, "FL") == 2.3
     assert b.source("energy_bars", "delta")[6] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_a_copied_link_reproduces_the_setting(browser, server):
+    page = browser.new_context().new_page()
+    page.goto(server + "/app?pressure_FL=1.5&speed_kmh=20.0&bump_shape=plank")
+    page.wait_for_function("() => window.Bokeh && Bokeh.documents.length > 0 && "
+                           "Bokeh.documents[0].get_model_by_name('trace_current')", timeout=30000)
+    page.wait_for_timeout(1500)
+    assert _slider_value(page, "FL") == 1.5
+    # and moving a control writes the setting back into the address bar
+    page.locator(".preset-C button").click()
+    page.wait_for_function("() => window.location.search.includes('pressure_FR=1.5')",
+                           timeout=15000)
