@@ -97,6 +97,78 @@ def _simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _sweep(args: argparse.Namespace) -> int:
+    import json
+
+    from .sweep import sweep, text_progress
+    try:
+        config = json.loads(Path(args.config).read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ValueError(f"{args.config}: cannot read ({exc.strerror})") from None
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{args.config}: line {exc.lineno}, column {exc.colno}: {exc.msg}") \
+            from None
+    base, grid, options = sweep_config(config, source=args.config)
+    client = None
+    if args.scheduler:
+        from dask.distributed import Client
+        client = Client(args.scheduler)
+    table = sweep(base, grid, client=client, progress=None if args.quiet else text_progress(),
+                  **options)
+    table.to_csv(args.output, index=False)
+    print(f"{len(table):,} scenarios → {args.output} (delta_pct against the base; "
+          f"{int(table['lift_off'].sum()):,} with a wheel leaving the ground)")
+    return 0
+
+
+def sweep_config(config: dict, source: str = "config") -> tuple:
+    """Parse a sweep config: {"base": {...}, "grid": {...}, "samples", "signal", "fs",
+    "duration", "low_band_hz", "seed"}. Grid values are lists or {"start", "stop", "num"}."""
+    import numpy as np
+
+    from .sweep import GRID_NAMES
+    if not isinstance(config, dict):
+        raise ValueError(f"{source}: expected a JSON object with 'base' and 'grid'")
+    known = {"base", "grid", "samples", "signal", "fs", "duration", "low_band_hz", "seed",
+             "chunk_size"}
+    unknown = sorted(set(config) - known)
+    if unknown:
+        raise ValueError(f"{source}: unknown key(s) {', '.join(unknown)}; expected some of "
+                         f"{', '.join(sorted(known))}")
+    b = config.get("base", {})
+    base_known = {"pressures", "speed_kmh", "bump", "vehicle", "t_start"}
+    if not isinstance(b, dict) or set(b) - base_known:
+        raise ValueError(f"{source}: 'base' takes {', '.join(sorted(base_known))}")
+    vehicle = b.get("vehicle")
+    if isinstance(vehicle, str):
+        vehicle = Vehicle.load(Path(source).parent / vehicle)
+    elif isinstance(vehicle, dict):
+        vehicle = Vehicle.from_dict(vehicle, source=f"{source}: base.vehicle")
+    else:
+        vehicle = Vehicle()
+    bump = b.get("bump", {})
+    if not isinstance(bump, dict):
+        raise ValueError(f"{source}: base.bump must be an object of Bump fields")
+    base = Scenario(vehicle=vehicle, pressures=tuple(b.get("pressures", (2.3,) * 4)),
+                    speed_kmh=float(b.get("speed_kmh", DEFAULT_SPEED_KMH)), road=Bump(**bump),
+                    t_start=float(b.get("t_start", 0.5)))
+    grid = {}
+    for name, values in dict(config.get("grid", {})).items():
+        if name not in GRID_NAMES:
+            raise ValueError(f"{source}: grid name {name!r} is not one of "
+                             f"{', '.join(GRID_NAMES)}")
+        if isinstance(values, dict):
+            try:
+                values = np.linspace(float(values["start"]), float(values["stop"]),
+                                     int(values["num"]))
+            except (KeyError, TypeError, ValueError):
+                raise ValueError(f"{source}: grid.{name} needs start, stop and num") from None
+        grid[name] = values
+    options = {k: config[k] for k in ("samples", "signal", "fs", "duration", "low_band_hz",
+                                      "seed", "chunk_size") if k in config}
+    return base, grid, options
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="fullcar", description="FullCar: how tyre pressure "
                                  "changes a car's ride (7-DOF full-car model).")
@@ -138,6 +210,17 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--low-band-hz", type=float, default=DEFAULT_LOW_BAND_HZ)
     m.add_argument("-o", "--output", help="CSV file for the signals")
     m.set_defaults(func=_simulate)
+
+    w = sub.add_parser("sweep", help="simulate a grid of scenarios; write the metrics to CSV",
+                       description="Run a sweep described by a JSON config: {\"base\": "
+                       "{\"pressures\": [...], \"speed_kmh\": 15, \"bump\": {...}}, "
+                       "\"grid\": {\"pressure_FL\": {\"start\": 1.2, \"stop\": 3.0, "
+                       "\"num\": 10}, ...}, \"samples\": null, \"signal\": \"body_acc_FL\"}")
+    w.add_argument("config", help="JSON sweep config")
+    w.add_argument("-o", "--output", required=True, help="CSV file for the results")
+    w.add_argument("--scheduler", help="Dask scheduler address (runs on the cluster)")
+    w.add_argument("--quiet", action="store_true", help="no progress bar")
+    w.set_defaults(func=_sweep)
 
     sub.add_parser("reproduce", help="Table 3 cases A–D beside the seed's reported values "
                    "(fullcar reproduce --help)")

@@ -14,7 +14,7 @@ import numpy as np
 from .model import SIGNAL_UNITS, SIGNALS, modes, output_matrices, state_space_full
 from .road import Bump, RoadFeature, wheel_inputs
 from .solver import simulate_lti
-from .tyre import ContactPatch, MagicFormula, TyreLaw, check_pressures
+from .tyre import P_MAX_BAR, ContactPatch, MagicFormula, TyreLaw, check_pressures
 from .vehicle import CORNERS, Vehicle
 
 DEFAULT_SPEED_KMH = 15.0
@@ -70,23 +70,30 @@ class Scenario:
     def __post_init__(self) -> None:
         if not isinstance(self.vehicle, Vehicle):
             raise ValueError(f"Scenario.vehicle must be a Vehicle, got {type(self.vehicle)}")
-        p = tuple(np.asarray(self.pressures, dtype=float).ravel()) \
-            if np.ndim(self.pressures) else ()
+        try:
+            p = tuple(float(x) for x in self.pressures)
+        except (TypeError, ValueError):
+            p = ()
         if len(p) != 4:
             raise ValueError("Scenario.pressures must be four pressures in bar (FL, FR, RL, RR), "
                              f"got {self.pressures!r}")
         for corner, value in zip(CORNERS, p):
-            check_pressures(value, field=f"Scenario.pressures[{corner}]")
-        object.__setattr__(self, "pressures", tuple(float(v) for v in p))
+            if not (math.isfinite(value) and 0 < value <= P_MAX_BAR):
+                check_pressures(value, field=f"Scenario.pressures[{corner}]")  # raises
+        object.__setattr__(self, "pressures", p)
         v = self.speed_kmh
         if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)) \
                 or not math.isfinite(v) or not 0 < v <= 250:
             raise ValueError(f"Scenario.speed_kmh must be > 0 and ≤ 250 km/h, got {v!r}")
         if not math.isfinite(self.t_start) or not 0 <= self.t_start <= 600:
             raise ValueError(f"Scenario.t_start must be between 0 and 600 s, got {self.t_start!r}")
-        if not isinstance(self.road, RoadFeature):
+        # (duck-typed: isinstance on a runtime Protocol costs more than the rest together)
+        if not (hasattr(self.road, "elevation") and hasattr(self.road, "support")):
             raise ValueError(f"Scenario.road must be a road feature, got {type(self.road)}")
-        self.tyre_law.factor(np.asarray(p), self.vehicle.p_nom_bar)  # raises if out of range
+        # Computing the stiffness validates the law's range; cached for tyre_stiffness.
+        v = self.vehicle
+        self.__dict__["tyre_stiffness"] = self.tyre_law.stiffness(
+            np.array(p), v.nominal_tyre_stiffness, v.p_nom_bar)
 
     @property
     def speed(self) -> float:

@@ -1,0 +1,179 @@
+"""Pressure sweeps at scale: grids (or random samples) of scenarios, reduced chunk by chunk.
+
+``sweep`` builds one scenario per grid point from a base scenario, simulates them in chunks
+(each a batch on the leading axis; only the requested signal is kept) and reduces every chunk
+to a row of metrics, so memory stays bounded however large the grid. With a
+``dask.distributed.Client`` the same chunks run on the cluster and the rows come back in order:
+the results equal the local run.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import sys
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+import scipy.fft
+
+from .comfort import wk_response
+from .road import Bump
+from .simulation import Scenario, simulate
+from .spectral import DEFAULT_LOW_BAND_HZ
+from .vehicle import CORNERS
+
+GRID_NAMES = ("pressure_FL", "pressure_FR", "pressure_RL", "pressure_RR", "speed_kmh",
+              "bump_height", "bump_length")
+"""What a grid may vary."""
+DEFAULT_CHUNK = 500
+MAX_SCENARIOS = 2_000_000
+
+
+def _apply(base: Scenario, point: Mapping[str, float]) -> Scenario:
+    pressures = list(base.pressures)
+    changes: dict[str, Any] = {}
+    road = base.road
+    for name, value in point.items():
+        if name.startswith("pressure_"):
+            pressures[CORNERS.index(name.split("_", 1)[1])] = float(value)
+        elif name == "speed_kmh":
+            changes["speed_kmh"] = float(value)
+        elif name in ("bump_height", "bump_length"):
+            if not isinstance(road, Bump):
+                raise ValueError(f"sweep: {name} needs a Bump road, the base has "
+                                 f"{type(road).__name__}")
+            road = replace(road, **{name.split("_", 1)[1]: float(value)})
+    return replace(base, pressures=tuple(pressures), road=road, **changes)
+
+
+def grid_points(grid: Mapping[str, Sequence[float]], *, samples: int | None = None,
+                seed: int = 0) -> list[dict[str, float]]:
+    """The full grid (a Cartesian product, last name fastest), or ``samples`` points drawn
+    uniformly within each name's [min, max] (reproducible from ``seed``)."""
+    unknown = [k for k in grid if k not in GRID_NAMES]
+    if unknown:
+        raise ValueError(f"sweep: unknown grid name(s) {', '.join(unknown)}; expected some of "
+                         f"{', '.join(GRID_NAMES)}")
+    if not grid:
+        raise ValueError("sweep: the grid is empty; give at least one name and its values")
+    values = {k: np.atleast_1d(np.asarray(v, dtype=float)) for k, v in grid.items()}
+    for k, v in values.items():
+        if v.size == 0 or not np.all(np.isfinite(v)):
+            raise ValueError(f"sweep: {k} needs finite values, got {grid[k]!r}")
+    if samples is not None:
+        if samples < 1 or samples > MAX_SCENARIOS:
+            raise ValueError(f"sweep: samples must be 1 … {MAX_SCENARIOS:,}, got {samples}")
+        rng = np.random.default_rng(seed)
+        draws = {k: rng.uniform(v.min(), v.max(), samples) for k, v in values.items()}
+        return [{k: float(draws[k][i]) for k in values} for i in range(samples)]
+    total = math.prod(v.size for v in values.values())
+    if total > MAX_SCENARIOS:
+        raise ValueError(f"sweep: the grid has {total:,} points, more than "
+                         f"{MAX_SCENARIOS:,}; sample it (samples=) or coarsen it")
+    names = list(values)
+    return [dict(zip(names, combo)) for combo in itertools.product(*values.values())]
+
+
+def _metrics(y: np.ndarray, fs: float, low_band_hz: float) -> dict[str, np.ndarray]:
+    """Energy (full, low band), peak, RMS and ISO 2631-1 a_w for each row of y (N, T).
+
+    The band energy and a_w come from one FFT per signal at the record's own resolution
+    (1/duration): a_w² = (1/T_rec) Σ |Wk(f) X(f)|² / (fs N) (Parseval), the weighted record's
+    mean square.
+    """
+    sq = np.einsum("ij,ij->i", y, y)                    # Σ y², no (N, T) temporary
+    energy = sq / fs
+    n = scipy.fft.next_fast_len(y.shape[1], real=True)  # zero-padded to a fast length
+    spec = scipy.fft.rfft(y, n, axis=1, workers=-1)
+    f = np.fft.rfftfreq(n, 1 / fs)
+    weight = np.full(f.size, 2.0)
+    weight[0] = 1.0
+    if n % 2 == 0:
+        weight[-1] = 1.0
+    power = weight * (spec.real ** 2 + spec.imag ** 2) / (fs * n)   # energy per bin
+    low = power[:, f <= low_band_hz].sum(axis=1)
+    wk2 = np.abs(wk_response(f)) ** 2
+    a_w = np.sqrt((power * wk2).sum(axis=1) / (y.shape[1] / fs))
+    return {"energy": energy, "energy_low": low, "peak": np.max(np.abs(y), axis=1),
+            "rms": np.sqrt(sq / y.shape[1]), "iso_aw": a_w}
+
+
+def _run_chunk(scenarios: list[Scenario], signal: str, fs: float, duration: float,
+               low_band_hz: float) -> dict[str, np.ndarray]:
+    r = simulate(scenarios, fs=fs, duration=duration, outputs=[signal])
+    out = _metrics(r[signal], r.fs, low_band_hz)
+    out["lift_off"] = r.lifted
+    return out
+
+
+def sweep(base_scenario: Scenario, grid: Mapping[str, Sequence[float]], *,
+          signal: str = "body_acc_FL", fs: float = 1000.0, duration: float | None = None,
+          client: Any = None, samples: int | None = None, seed: int = 0,
+          low_band_hz: float = DEFAULT_LOW_BAND_HZ, chunk_size: int = DEFAULT_CHUNK,
+          progress: Callable[[int, int], None] | None = None):
+    """Simulate every grid point and tabulate the seed's metrics, one row per scenario.
+
+    Args:
+        base_scenario: the scenario each point modifies (and the reference of ``delta_pct``).
+        grid: name → values, names from :data:`GRID_NAMES` (pressures in bar, speed in km/h,
+            bump height and length in m).
+        signal: the output analysed (default the seed's sensor).
+        fs: sampling rate (Hz). duration: s; default the base scenario's default duration.
+        client: a ``dask.distributed.Client`` to run the chunks on a cluster, or None.
+        samples: draw this many random points instead of the full grid.
+        low_band_hz: edge of the low band (Hz).
+        chunk_size: scenarios per batch.
+        progress: called as progress(done, total) after each chunk.
+
+    Returns:
+        pandas DataFrame: the grid values, ``energy`` and ``energy_low`` ((m/s²)²·s),
+        ``delta_pct`` and ``delta_low_pct`` against the base, ``peak`` and ``rms`` (m/s²),
+        ``iso_aw`` (ISO 2631-1 weighted RMS, m/s²) and ``lift_off``.
+    """
+    import pandas as pd
+
+    points = grid_points(grid, samples=samples, seed=seed)
+    scenarios = [_apply(base_scenario, p) for p in points]
+    if duration is None:
+        # One time base for all: long enough for the slowest crossing in the grid.
+        slowest = min(scenarios, key=lambda s: s.speed)
+        duration = max(base_scenario.default_duration(), slowest.default_duration())
+    chunks = [scenarios[i:i + chunk_size] for i in range(0, len(scenarios), chunk_size)]
+    base = _run_chunk([base_scenario], signal, fs, duration, low_band_hz)
+    parts: list[dict[str, np.ndarray]] = []
+    if client is not None:
+        futures = client.map(_run_chunk, chunks, signal=signal, fs=fs, duration=duration,
+                             low_band_hz=low_band_hz, pure=False)
+        for i, fut in enumerate(futures):
+            parts.append(fut.result())
+            if progress:
+                progress(min((i + 1) * chunk_size, len(scenarios)), len(scenarios))
+    else:
+        for i, chunk in enumerate(chunks):
+            parts.append(_run_chunk(chunk, signal, fs, duration, low_band_hz))
+            if progress:
+                progress(min((i + 1) * chunk_size, len(scenarios)), len(scenarios))
+    table = pd.DataFrame(points)
+    for key in ("energy", "energy_low", "peak", "rms", "iso_aw", "lift_off"):
+        table[key] = np.concatenate([p[key] for p in parts])
+    table.insert(len(points[0]) + 1, "delta_pct",
+                 100 * (table["energy"] / base["energy"][0] - 1))
+    table.insert(len(points[0]) + 3, "delta_low_pct",
+                 100 * (table["energy_low"] / base["energy_low"][0] - 1))
+    table.attrs.update({"signal": signal, "fs": fs, "duration_s": duration,
+                        "low_band_hz": low_band_hz, "base_energy": float(base["energy"][0])})
+    return table
+
+
+def text_progress(stream=sys.stderr, width: int = 30) -> Callable[[int, int], None]:
+    """A progress bar for the command line: [#####.....] done/total."""
+    def show(done: int, total: int) -> None:
+        filled = int(width * done / max(total, 1))
+        stream.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {done:,}/{total:,}")
+        if done >= total:
+            stream.write("\n")
+        stream.flush()
+    return show

@@ -1,0 +1,92 @@
+"""Sweeps against scenarios run one by one, and on a Dask LocalCluster."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import fullcar
+from fullcar.sweep import grid_points, sweep
+
+
+def test_rows_match_scenarios_run_one_by_one():
+    base = fullcar.Scenario()
+    grid = {"pressure_FL": [1.5, 2.3, 3.0], "speed_kmh": [10.0, 25.0]}
+    table = sweep(base, grid, duration=4.0, chunk_size=2)
+    assert list(table["pressure_FL"]) == [1.5, 1.5, 2.3, 2.3, 3.0, 3.0]
+    e_base = fullcar.signal_energy(fullcar.simulate(base, duration=4.0,
+                                                    outputs=["body_acc_FL"])["body_acc_FL"],
+                                   1000.0)[0]
+    for _, row in table.iterrows():
+        sc = base.with_(pressures=(row.pressure_FL, 2.3, 2.3, 2.3), speed_kmh=row.speed_kmh)
+        r = fullcar.simulate(sc, duration=4.0, outputs=["body_acc_FL"])
+        y = r["body_acc_FL"][0]
+        e = fullcar.signal_energy(y, r.fs)
+        assert row.energy == pytest.approx(e, rel=1e-10)
+        assert row.delta_pct == pytest.approx(100 * (e / e_base - 1), rel=1e-9)
+        assert row.peak == pytest.approx(np.abs(y).max()) and row.rms == pytest.approx(
+            np.sqrt(np.mean(y ** 2)))
+        assert row.iso_aw == pytest.approx(fullcar.ride_comfort(y, r.fs).a_w, rel=0.05)
+        assert row.lift_off == bool(r.lifted[0])
+    at_base = table[(table.pressure_FL == 2.3)]
+    assert at_base.shape[0] == 2
+
+
+def test_bump_grid_and_random_samples():
+    base = fullcar.Scenario(road=fullcar.Bump(height=0.02))
+    t = sweep(base, {"bump_height": [0.01, 0.02, 0.04]}, duration=3.0)
+    # Linear model: energy scales with the square of the bump height.
+    np.testing.assert_allclose(t.energy / t.energy[1], [0.25, 1.0, 4.0], rtol=1e-9)
+    assert t.delta_pct[1] == pytest.approx(0.0, abs=1e-9)
+    pts = grid_points({"pressure_FL": [1.0, 3.0], "speed_kmh": [5, 40]}, samples=50, seed=4)
+    assert len(pts) == 50 and all(1.0 <= p["pressure_FL"] <= 3.0 for p in pts)
+    assert pts == grid_points({"pressure_FL": [1.0, 3.0], "speed_kmh": [5, 40]}, samples=50,
+                              seed=4)
+
+
+@pytest.mark.parametrize("grid, words", [
+    ({"pressure_XX": [1.0]}, "unknown grid name"), ({}, "empty"),
+    ({"pressure_FL": []}, "finite values"), ({"pressure_FL": [0.0]}, "tyre pressure"),
+])
+def test_sweep_validation(grid, words):
+    with pytest.raises(ValueError, match=words):
+        sweep(fullcar.Scenario(), grid, duration=1.0)
+
+
+def test_bump_names_need_a_bump():
+    base = fullcar.Scenario(road=fullcar.Profile((0, 1), (0, 0.01)))
+    with pytest.raises(ValueError, match="needs a Bump"):
+        sweep(base, {"bump_height": [0.01]}, duration=1.0)
+
+
+def test_dask_local_cluster_gives_identical_results():
+    distributed = pytest.importorskip("distributed")
+    base = fullcar.Scenario()
+    grid = {"pressure_FL": np.linspace(1.2, 3.0, 6), "pressure_FR": [1.5, 2.3]}
+    local = sweep(base, grid, duration=3.0, chunk_size=4)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        remote = sweep(base, grid, duration=3.0, chunk_size=4, client=client)
+    assert remote.equals(local)
+
+
+def test_cli_sweep_writes_csv(tmp_path):
+    cfg = tmp_path / "sweep.json"
+    cfg.write_text(json.dumps({"base": {"speed_kmh": 15, "bump": {"height": 0.03}},
+                               "grid": {"pressure_FL": {"start": 1.5, "stop": 2.3, "num": 3}},
+                               "duration": 3.0}))
+    out = tmp_path / "results.csv"
+    done = subprocess.run([sys.executable, "-m", "fullcar", "sweep", str(cfg), "-o", str(out)],
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    lines = out.read_text().splitlines()
+    assert lines[0].startswith("pressure_FL,energy,delta_pct") and len(lines) == 4
+    assert "3/3" in done.stderr
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"grid": {"pressure_ZZ": [1]}}')
+    done = subprocess.run([sys.executable, "-m", "fullcar", "sweep", str(bad), "-o", str(out)],
+                          capture_output=True, text=True)
+    assert done.returncode == 2 and "pressure_ZZ" in done.stderr
