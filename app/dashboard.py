@@ -27,6 +27,7 @@ from app.state import (
     corner_labels,
     scenario_json,
 )
+from app.sweeps import SweepViews
 from app.uploads import Uploads
 from fullcar.cli import csv_safe
 from fullcar.seed import table3_cases
@@ -64,6 +65,16 @@ class Dashboard(pn.viewable.Viewer):
         self.modes_pane = pn.pane.Markdown("", sizing_mode="stretch_width", height=300,
                                            css_classes=["modes-table"])
         self.result: Result | None = None
+        self.sweeps = SweepViews()
+        self.sweeps.button.on_click(lambda _e: self.compute_sweeps())
+        self.estimate_pane = pn.pane.Markdown("", sizing_mode="stretch_width", height=110,
+                                              css_classes=["estimate-result"])
+        self.estimate_wheels = pn.widgets.MultiChoice(label="Wheels to estimate",
+                                                      options=list(fullcar.CORNERS),
+                                                      value=["FL"])
+        self.estimate_button = pn.widgets.Button(label="Estimate pressures", color="primary",
+                                                 css_classes=["estimate-button"])
+        self.estimate_button.on_click(lambda _e: self.estimate())
         self.last_compute_ms = float("nan")
         self.warning_pane = pn.pane.Alert("", alert_type="warning", visible=False,
                                           sizing_mode="stretch_width",
@@ -147,8 +158,8 @@ class Dashboard(pn.viewable.Viewer):
         vehicle = pn.Card(vehicle_widgets, pn.pane.Markdown("Load a vehicle JSON:"),
                           self.vehicle_file, vehicle_save, title="Vehicle (Table 1)",
                           collapsed=True, sizing_mode="stretch_width")
-        measured = pn.Card(self.uploads.widgets(), title="Measured recordings",
-                           sizing_mode="stretch_width")
+        measured = pn.Card(self.uploads.widgets(), self.estimate_wheels, self.estimate_button,
+                           title="Measured recordings", sizing_mode="stretch_width")
         downloads = pn.Card(
             pn.widgets.FileDownload(callback=self._signals_csv, filename="fullcar_signals.csv",
                                     label="Signals (CSV)", color="light"),
@@ -218,6 +229,7 @@ class Dashboard(pn.viewable.Viewer):
         else:
             self.traces.clear_measured()
         self.traces.update(result.t, traces, f"{result.signal} ({result.unit})")
+        self.sweeps.mark(self.settings.pressure_FL, self.settings.pressure_FR)
         self.spectrograms.update(result.spectrograms)
         self.energy.update(result.deltas, result.reported)
         self.modes_pane.object = modes_markdown(result.modes)
@@ -238,6 +250,42 @@ class Dashboard(pn.viewable.Viewer):
         self.warning_pane.param.update(object="\n".join(f"- {w}" for w in warnings) or " ",
                                        visible=bool(warnings))
         self.error_pane.visible = False
+
+    # -- beyond the seed: sweeps and estimation --------------------------------------------
+    def compute_sweeps(self) -> None:
+        """Fill the sweep views at the current speed, bump, car and law."""
+        if self.result is None:
+            return
+        try:
+            self.sweeps.compute(self.result.scenarios["current"], self.settings.drive,
+                                self.settings.signal)
+        except ValueError as exc:
+            self._show_error(f"Sweep not computed: {exc}")
+
+    def estimate(self) -> None:
+        """Fit the chosen wheels' pressures to the active recording; overlay the fitted trace."""
+        rec = self.uploads.recording
+        if rec is None:
+            self.estimate_pane.object = "Upload a recording (or load the example) first."
+            return
+        wheels = list(self.estimate_wheels.value) or ["FL"]
+        base = self.result.scenarios["current"]
+        try:
+            est = fullcar.estimate_pressures(rec, base, wheels=wheels,
+                                             signal=self.settings.signal)
+        except ValueError as exc:
+            self.estimate_pane.object = f"Not estimated: {exc}"
+            return
+        parts = [f"{w} {e.value:.2f} bar (95 %: {e.interval[0]:.2f}–{e.interval[1]:.2f})"
+                 for w, e in est.estimates.items()]
+        text = (f"**Estimated from {rec.name}** (other settings from the current scenario): "
+                + "; ".join(parts) + f". Residual RMS {est.residual_rms:.3g} m/s², lag "
+                f"{est.lag_s:.3f} s.")
+        if est.warnings:
+            text += "\n" + "\n".join(f"- {w}" for w in est.warnings)
+        self.estimate_pane.object = text
+        self.traces.show_fitted(est.t, est.fitted)
+        self.last_estimate = est
 
     # -- downloads ------------------------------------------------------------------------
     def _signals_csv(self) -> io.StringIO:
@@ -291,7 +339,8 @@ class Dashboard(pn.viewable.Viewer):
                                 pn.Column(pn.pane.Markdown("### Modes of the current car"),
                                           self.modes_pane, sizing_mode="stretch_width"),
                                 sizing_mode="stretch_width"),
-                         self.table_pane, self.metrics_pane, status,
+                         self.table_pane, self.metrics_pane, self.estimate_pane,
+                         self.sweeps.panel(), status,
                          sizing_mode="stretch_width")
         raw_css = [CSS.read_text()] if CSS.is_file() else []
         return pn.Row(self.sidebar, main, sizing_mode="stretch_width", stylesheets=raw_css)

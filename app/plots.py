@@ -23,7 +23,7 @@ from bokeh.plotting import figure
 from bokeh.transform import factor_cmap
 
 CASE_COLOURS = {"A": "#444444", "B": "#1f77b4", "C": "#2ca02c", "D": "#9467bd",
-                "current": "#d62728", "measured": "#ff7f0e"}
+                "current": "#d62728", "measured": "#ff7f0e", "fitted": "#17becf"}
 MAX_POINTS = 4000
 """Samples per displayed trace; longer traces are min–max decimated to this many."""
 DB_RANGE = 60.0
@@ -50,7 +50,7 @@ def minmax_decimate(t: np.ndarray, y: np.ndarray, max_points: int = MAX_POINTS
 class TracesPlot:
     """Time traces: baseline (A), the Table 3 cases, the current setting and the measured."""
 
-    names = ("A", "B", "C", "D", "current", "measured")
+    names = ("A", "B", "C", "D", "current", "measured", "fitted")
 
     def __init__(self) -> None:
         self.figure = figure(height=300, sizing_mode="stretch_width", title="Time traces",
@@ -59,10 +59,10 @@ class TracesPlot:
         self.sources = {n: ColumnDataSource(data={"t": [], "y": []}, name=f"trace_{n}")
                         for n in self.names}
         for n in self.names:
-            width = 2.5 if n in ("current", "measured") else 1.2
-            alpha = 1.0 if n in ("current", "measured", "A") else 0.6
-            label = {"A": "A baseline", "current": "current setting",
-                     "measured": "measured"}.get(n, n)
+            width = 2.5 if n in ("current", "measured", "fitted") else 1.2
+            alpha = 1.0 if n in ("current", "measured", "fitted", "A") else 0.6
+            label = {"A": "A baseline", "current": "current setting", "measured": "measured",
+                     "fitted": "fitted to measured"}.get(n, n)
             self.figure.line("t", "y", source=self.sources[n], color=CASE_COLOURS[n],
                              line_width=width, alpha=alpha, legend_label=label)
         self.figure.legend.click_policy = "hide"
@@ -72,15 +72,19 @@ class TracesPlot:
     def update(self, t: np.ndarray, traces: dict[str, np.ndarray], y_label: str) -> None:
         for n in self.names:
             if n in traces and traces[n] is not None:
-                tt, yy = minmax_decimate(t if n != "measured" else traces["measured_t"],
-                                         traces[n])
+                tt, yy = minmax_decimate(traces.get(f"{n}_t", t), traces[n])
                 self.sources[n].data = {"t": tt, "y": yy}
-            elif n in self.sources and n != "measured":
+            elif n not in ("measured", "fitted"):
                 self.sources[n].data = {"t": [], "y": []}
         self.figure.yaxis.axis_label = y_label
 
     def clear_measured(self) -> None:
         self.sources["measured"].data = {"t": [], "y": []}
+        self.sources["fitted"].data = {"t": [], "y": []}
+
+    def show_fitted(self, t: np.ndarray, y: np.ndarray) -> None:
+        tt, yy = minmax_decimate(t, y)
+        self.sources["fitted"].data = {"t": tt, "y": yy}
 
 
 class SpectrogramPanel:

@@ -5,6 +5,7 @@ The library is numpy + scipy only; the dashboard in ``app/`` is built on it.
 
 from .comfort import Comfort, ride_comfort, wk_response, wk_weight
 from .compare import Comparison, compare
+from .estimate import Estimation, PressureEstimate, estimate_pressures
 from .model import SIGNAL_UNITS, SIGNALS, Modes, modes, output_matrices, state_space
 from .recording import Recording, RecordingError, read_recording
 from .road import BUMP_SHAPES, Bump, Profile, RandomRoad, RoadFeature
@@ -19,6 +20,7 @@ from .spectral import (
     signal_energy,
     spectrogram,
 )
+from .sweep import sweep
 from .tyre import ContactPatch, MagicFormula, MeasuredTable, Proportional, tyre_stiffness
 from .vehicle import CORNERS, GRAVITY, Vehicle
 
@@ -34,9 +36,11 @@ __all__ = [
     "Comfort",
     "Comparison",
     "ContactPatch",
+    "Estimation",
     "MagicFormula",
     "MeasuredTable",
     "Modes",
+    "PressureEstimate",
     "Profile",
     "Proportional",
     "RandomRoad",
@@ -52,6 +56,7 @@ __all__ = [
     "crest_factor",
     "energy_delta_pct",
     "energy_table",
+    "estimate_pressures",
     "modes",
     "output_matrices",
     "peak",
@@ -62,6 +67,7 @@ __all__ = [
     "simulate",
     "spectrogram",
     "state_space",
+    "sweep",
     "tyre_stiffness",
     "wk_response",
     "wk_weight",

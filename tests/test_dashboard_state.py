@@ -107,3 +107,24 @@ def test_csv_cells_are_escaped():
     from fullcar.cli import csv_safe
     assert csv_safe("=HYPERLINK(1)") == "'=HYPERLINK(1)" and csv_safe("-x") == "'-x"
     assert csv_safe(-1.5) == -1.5 and csv_safe("B") == "B"
+
+
+def test_estimate_and_sweep_views(dash):
+    dash.estimate()
+    assert "first" in dash.estimate_pane.object  # no recording yet
+    dash.uploads.load_example()  # synthetic: 2.3 bar at 14 km/h
+    dash.settings.speed_kmh = 14.0
+    dash.estimate()
+    est = dash.last_estimate
+    assert abs(est["FL"].value - 2.3) < 0.15
+    assert len(dash.traces.sources["fitted"].data["y"]) > 100
+    dash.compute_sweeps()
+    heat = dash.sweeps.heat.data
+    assert len(heat["delta"]) == 169
+    i = [k for k, (a, b) in enumerate(zip(heat["fl"], heat["fr"])) if a == 2.2 and b == 2.2]
+    e, _ = _energy([fullcar.Scenario(speed_kmh=14.0),
+                    fullcar.Scenario(speed_kmh=14.0, pressures=(2.2, 2.2, 2.3, 2.3))])
+    assert heat["delta"][i[0]] == pytest.approx(100 * (e[1] / e[0] - 1), rel=1e-6)
+    assert len(dash.sweeps.speed["B"].data["delta"]) == 11
+    dash.settings.pressure_FL = 1.6
+    assert dash.sweeps.marker.data["fl"] == [1.6]

@@ -124,3 +124,22 @@ def test_a_copied_link_reproduces_the_setting(browser, server):
     page.locator(".preset-C button").click()
     page.wait_for_function("() => window.location.search.includes('pressure_FR=1.5')",
                            timeout=15000)
+
+
+def test_estimate_and_sweeps_in_the_browser(dashboard: DashboardPage):
+    page = dashboard.page
+    page.get_by_text("Load the example recording").click()
+    page.wait_for_function(
+        "() => Bokeh.documents[0].get_model_by_name('trace_measured').data.y.length > 0",
+        timeout=30000)
+    page.locator(".estimate-button button").click()
+    page.wait_for_function(
+        "() => Bokeh.documents[0].get_model_by_name('trace_fitted').data.y.length > 0",
+        timeout=30000)
+    page.get_by_text(re.compile(r"Estimated from example_drive\.csv")).wait_for(timeout=10000)
+    page.locator(".sweep-compute button").click()
+    page.wait_for_function(
+        "() => Bokeh.documents[0].get_model_by_name('sweep_heat').data.delta.length === 169",
+        timeout=60000)
+    assert len(dashboard.source("sweep_speed_B", "delta")) == 11
+    assert _real_errors(dashboard.errors) == []

@@ -1,0 +1,101 @@
+"""Sweep views: the energy change over FL × FR pressure, and against speed for Table 3.
+
+Computed on request (a sweep is hundreds of scenarios, too many for every slider move), with
+progress shown; the current setting's marker follows the sliders without recomputing.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import panel as pn
+from bokeh.models import ColorBar, ColumnDataSource, LinearColorMapper
+from bokeh.palettes import RdBu11
+from bokeh.plotting import figure
+
+import fullcar
+from app.plots import CASE_COLOURS
+from fullcar.seed import table3_cases
+from fullcar.sweep import sweep
+
+HEATMAP_PRESSURES = np.round(np.linspace(1.0, 3.4, 13), 2)
+SPEEDS_KMH = np.array([5, 7.5, 10, 12.5, 15, 20, 25, 30, 40, 50, 60], dtype=float)
+
+
+class SweepViews:
+    """The two sweep figures, their sources, a compute button and a progress bar."""
+
+    def __init__(self) -> None:
+        self.mapper = LinearColorMapper(palette=list(reversed(RdBu11)), low=-50, high=50)
+        self.heat = ColumnDataSource(data={"fl": [], "fr": [], "delta": []}, name="sweep_heat")
+        self.marker = ColumnDataSource(data={"fl": [2.3], "fr": [2.3]}, name="sweep_marker")
+        step = float(HEATMAP_PRESSURES[1] - HEATMAP_PRESSURES[0])
+        self.heat_fig = figure(height=320, sizing_mode="stretch_width",
+                               title="Energy change against all-standard (%), FL × FR",
+                               x_axis_label="FL pressure (bar)", y_axis_label="FR pressure (bar)",
+                               tools="hover,save", tooltips=[("FL", "@fl"), ("FR", "@fr"),
+                                                             ("Δ", "@delta{+0.0} %")],
+                               name="sweep_heatmap")
+        self.heat_fig.rect("fl", "fr", width=step, height=step, source=self.heat,
+                           fill_color={"field": "delta", "transform": self.mapper},
+                           line_color=None)
+        self.heat_fig.scatter("fl", "fr", source=self.marker, marker="x", size=16,
+                              line_width=3, color="black", legend_label="current setting")
+        self.heat_fig.add_layout(ColorBar(color_mapper=self.mapper, width=10), "right")
+        self.speed = {c: ColumnDataSource(data={"v": [], "delta": []}, name=f"sweep_speed_{c}")
+                      for c in ("B", "C", "D")}
+        self.speed_fig = figure(height=320, sizing_mode="stretch_width",
+                                title="Energy change against A by speed (%)",
+                                x_axis_label="speed (km/h)", y_axis_label="Δ energy (%)",
+                                tools="save,hover", name="sweep_speed")
+        for c, src in self.speed.items():
+            self.speed_fig.line("v", "delta", source=src, color=CASE_COLOURS[c], line_width=2,
+                                legend_label=c)
+            self.speed_fig.scatter("v", "delta", source=src, color=CASE_COLOURS[c], size=6)
+        self.speed_fig.line([0, 60], [0, 0], color="#999", line_dash="dashed")
+        self.button = pn.widgets.Button(label="Compute the sweep views", color="primary",
+                                        css_classes=["sweep-compute"])
+        self.progress = pn.indicators.Progress(value=0, max=100, visible=False,
+                                               sizing_mode="stretch_width")
+        self.note = pn.pane.Markdown("Not computed yet: the heat map needs 169 simulations and "
+                                     "the speed curves 44.", sizing_mode="stretch_width")
+
+    def mark(self, fl: float, fr: float) -> None:
+        self.marker.data = {"fl": [fl], "fr": [fr]}
+
+    def compute(self, base: fullcar.Scenario, drive: str, signal: str) -> None:
+        """Fill both figures for ``base`` (its speed, bump, car and law)."""
+        self.progress.param.update(value=0, visible=True)
+        standard = base.vehicle.p_nom_bar
+        ref = base.with_(pressures=(standard,) * 4)
+        g = sweep(ref, {"pressure_FL": HEATMAP_PRESSURES, "pressure_FR": HEATMAP_PRESSURES},
+                  signal=signal, chunk_size=50,
+                  progress=lambda done, total: setattr(self.progress, "value",
+                                                       int(70 * done / total)))
+        lim = float(np.nanmax(np.abs(g["delta_pct"]))) or 1.0
+        self.mapper.update(low=-lim, high=lim)
+        self.heat.data = {"fl": g["pressure_FL"].to_numpy(), "fr": g["pressure_FR"].to_numpy(),
+                          "delta": g["delta_pct"].to_numpy()}
+        cases = table3_cases(drive, standard_bar=standard)
+        scen = [ref.with_(pressures=c.pressures, speed_kmh=float(v))
+                for v in SPEEDS_KMH for c in cases]
+        duration = max(s.default_duration() for s in scen[:len(cases)])
+        r = fullcar.simulate(scen, outputs=[signal], duration=duration)
+        e = fullcar.signal_energy(r[signal], r.fs).reshape(SPEEDS_KMH.size, len(cases))
+        delta = 100 * (e / e[:, :1] - 1)
+        for j, c in enumerate(cases[1:], start=1):
+            self.speed[c.label].data = {"v": SPEEDS_KMH, "delta": delta[:, j]}
+        flips = [f"{c.label}: {SPEEDS_KMH[k]:g}→{SPEEDS_KMH[k + 1]:g} km/h"
+                 for j, c in enumerate(cases[1:], start=1)
+                 for k in np.flatnonzero(np.diff(np.sign(delta[:, j])) != 0)]
+        self.progress.param.update(value=100, visible=False)
+        self.note.object = (f"At {base.speed_kmh:g} km/h over the current bump, {signal}. "
+                            + ("The sign of the change flips between " + "; ".join(flips) + "."
+                               if flips else "No sign change over 5–60 km/h."))
+
+    def panel(self) -> pn.Card:
+        return pn.Card(pn.Row(self.button, self.progress),
+                       pn.Row(pn.pane.Bokeh(self.heat_fig, sizing_mode="stretch_width"),
+                              pn.pane.Bokeh(self.speed_fig, sizing_mode="stretch_width"),
+                              sizing_mode="stretch_width"),
+                       self.note, title="Sweeps", sizing_mode="stretch_width",
+                       collapsed=False)

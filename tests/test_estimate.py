@@ -1,0 +1,56 @@
+"""Pressure estimation on synthetic recordings with known pressures, noise and start times."""
+
+import numpy as np
+import pytest
+
+import fullcar
+from fullcar.recording import Recording
+
+
+def _synthetic(truth, *, start, noise=0.05, fs=500.0, seed=0, signal="body_acc_FL",
+               speed=15.0):
+    sc = fullcar.Scenario(pressures=truth, speed_kmh=speed, t_start=start)
+    r = fullcar.simulate(sc, fs=fs, duration=start + 4.0, outputs=[signal])
+    y = r[signal][0]
+    crossing = (r.t > start) & (r.t < start + 1.5)
+    rms = np.sqrt(np.mean(y[crossing] ** 2))
+    y = y + 9.81 + noise * rms * np.random.default_rng(seed).normal(size=y.size)
+    return Recording(name="synthetic.csv", fs=fs, t=r.t, acc=y, acc_column="acc",
+                     channels={"acc": y}, units={"acc": "m/s²"})
+
+
+@pytest.mark.parametrize("truth, start, seed", [(1.2, 1.13, 1), (1.8, 0.87, 2), (2.7, 2.41, 3)])
+def test_recovers_fl_within_0_15_bar_at_5_percent_noise(truth, start, seed):
+    rec = _synthetic((truth, 2.3, 2.3, 2.3), start=start, seed=seed)
+    est = fullcar.estimate_pressures(rec, fullcar.Scenario(speed_kmh=15.0), wheels=("FL",))
+    fl = est["FL"]
+    assert abs(fl.value - truth) <= 0.15
+    lo, hi = fl.interval
+    assert lo < fl.value < hi and hi - lo < 0.5
+    # The start time was not given: the fit found it (base t_start is 0.5 s).
+    assert est.lag_s == pytest.approx(start - 0.5, abs=2e-3)
+    assert est.fitted.shape == est.measured.shape
+    assert not est.warnings
+
+
+def test_two_wheels_and_a_warning_when_the_data_cannot_separate_them():
+    rec = _synthetic((1.7, 2.1, 2.3, 2.3), start=1.0, seed=5)
+    est = fullcar.estimate_pressures(rec, fullcar.Scenario(), wheels=("FL", "FR"))
+    assert abs(est["FL"].value - 1.7) <= 0.15 and abs(est["FR"].value - 2.1) <= 0.3
+    # Heave is symmetric in FL and FR over a full-width bump: they trade off exactly.
+    sym = _synthetic((1.7, 1.7, 2.3, 2.3), start=1.0, seed=6, signal="heave_acc")
+    est = fullcar.estimate_pressures(sym, fullcar.Scenario(), wheels=("FL", "FR"),
+                                     signal="heave_acc")
+    assert any("cannot tell FL and FR apart" in w for w in est.warnings)
+
+
+def test_a_mismatched_base_scenario_is_reported_not_hidden():
+    rec = _synthetic((1.8, 2.3, 2.3, 2.3), start=1.0, noise=1.5, seed=7)
+    est = fullcar.estimate_pressures(rec, fullcar.Scenario(), wheels=("FL",))
+    assert any("unexplained" in w for w in est.warnings)
+
+
+def test_wheel_names_validated():
+    rec = _synthetic((2.3,) * 4, start=1.0)
+    with pytest.raises(ValueError, match="wheels must be some of"):
+        fullcar.estimate_pressures(rec, fullcar.Scenario(), wheels=("XX",))
