@@ -5,8 +5,9 @@ bump), find the pressures of the chosen wheels for which the simulated signal be
 the measured one. Least squares (``scipy.optimize.least_squares``, bounded) on the aligned,
 high-passed acceleration; the time alignment is found by cross-correlation, not given, and
 refined as a fitted parameter (the bump's arrival time, continuous). The 95 % intervals come
-from the Jacobian, cov = s² (JᵀJ)⁻¹, with s² inflated for the residuals' lag-1 autocorrelation (their effective
-number is n (1 − ρ)/(1 + ρ)), so coloured noise does not give falsely tight intervals.
+from the Jacobian, cov = s² (JᵀJ)⁻¹, with s² inflated for the residuals' lag-1
+autocorrelation (their effective number is n (1 − ρ)/(1 + ρ)), so coloured noise does not
+give falsely tight intervals.
 """
 
 from __future__ import annotations
