@@ -17,6 +17,7 @@ import param
 from panel.io import hold
 
 import fullcar
+from app.library import LibraryView
 from app.plots import EnergyBars, SpectrogramPanel, TracesPlot, modes_markdown
 from app.state import (
     SCENARIO_PARAMS,
@@ -58,6 +59,7 @@ class Dashboard(pn.viewable.Viewer):
         self.settings = Settings()
         self.vehicle_settings = VehicleSettings()
         self.uploads = Uploads()
+        self.library = LibraryView(self.uploads)
         self.traces = TracesPlot()
         self.spectrograms = SpectrogramPanel()
         self.energy = EnergyBars()
@@ -168,7 +170,8 @@ class Dashboard(pn.viewable.Viewer):
             pn.widgets.FileDownload(callback=self._scenario_json, filename="fullcar_scenario.json",
                                     label="Scenario (JSON)", color="light"),
             title="Downloads", collapsed=True, sizing_mode="stretch_width")
-        self.sidebar = pn.Column(pressures, road, tyre, analysis, vehicle, measured, downloads,
+        self.sidebar = pn.Column(pressures, road, tyre, analysis, vehicle, measured,
+                                 self.library.panel(), downloads,
                                  width=340, css_classes=["fullcar-sidebar"])
 
     def _relabel(self, *_events) -> None:

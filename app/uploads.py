@@ -8,6 +8,7 @@ options as set. A broken file shows the importer's message and changes nothing e
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import panel as pn
@@ -22,6 +23,15 @@ _DELIMS = {"auto": None, "comma": ",", "semicolon": ";", "tab": "\t", "whitespac
 _UNITS = ["auto", "m/s²", "g", "mg", "mV", "V"]
 
 
+def upload_limit_bytes() -> int:
+    """The upload limit: ``$FULLCAR_UPLOAD_LIMIT_MB`` (MiB) or 200 MiB."""
+    raw = os.environ.get("FULLCAR_UPLOAD_LIMIT_MB")
+    try:
+        return int(float(raw) * 1024 * 1024) if raw else UPLOAD_LIMIT_BYTES
+    except ValueError:
+        return UPLOAD_LIMIT_BYTES
+
+
 class Uploads(param.Parameterized):
     """The session's recordings and the active one's import options."""
 
@@ -31,12 +41,12 @@ class Uploads(param.Parameterized):
     message_kind = param.String(default="light")
     revision = param.Integer(default=0, doc="Bumped whenever the active recording changes.")
 
-    def __init__(self, max_bytes: int = UPLOAD_LIMIT_BYTES, **params) -> None:
+    def __init__(self, max_bytes: int | None = None, **params) -> None:
         super().__init__(**params)
-        self.max_bytes = max_bytes
+        self.max_bytes = max_bytes if max_bytes is not None else upload_limit_bytes()
         self._raw: dict[str, bytes] = {}
         self._recordings: dict[str, Recording] = {}
-        mb = max_bytes // (1024 * 1024)
+        mb = max(1, self.max_bytes // (1024 * 1024))
         self.dropper = pn.widgets.FileDropper(
             multiple=True, max_file_size=f"{mb}MB", max_total_file_size=f"{mb * 2}MB",
             max_files=MAX_FILES, accepted_filetypes=[".csv", ".txt", ".tsv", ".dat", "text/*"],
@@ -63,6 +73,12 @@ class Uploads(param.Parameterized):
         self.reimport = pn.widgets.Button(label="Re-import with these options",
                                           color="primary")
         self.reimport.on_click(lambda _event: self.reimport_active())
+
+    def active_bytes(self) -> tuple[str | None, bytes | None]:
+        """The active recording's name and its bytes exactly as uploaded."""
+        if self.active is None:
+            return None, None
+        return self.active, self._raw.get(self.active)
 
     def clear(self) -> None:
         """Free the session's bytes and recordings (called when the session ends)."""

@@ -169,6 +169,36 @@ def sweep_config(config: dict, source: str = "config") -> tuple:
     return base, grid, options
 
 
+def _library(args: argparse.Namespace) -> int:
+    import json
+
+    from .store import RecordingStore
+    store = RecordingStore(args.data_dir)
+    if args.action == "list":
+        for e in store.list(text=args.filter, case=args.case):
+            print(f"#{e.id}\t{e.name}\t{e.summary.get('duration_s', 0):.2f} s at "
+                  f"{e.summary.get('fs', 0):g} Hz\t{json.dumps(e.metadata, ensure_ascii=False)}")
+    elif args.action == "add":
+        meta = dict(kv.split("=", 1) for kv in args.meta or [])
+        for path in args.files:
+            p = Path(path)
+            try:
+                data = p.read_bytes()
+            except OSError as exc:
+                raise ValueError(f"{p}: cannot read ({exc.strerror})") from None
+            entry, added = store.add(p.name, data, metadata=meta)
+            print(f"#{entry.id} {entry.name}: {'added' if added else 'already in the library'}")
+    elif args.action == "export":
+        data = store.original(args.id)
+        Path(args.output).write_bytes(data)
+        print(f"#{args.id}: {len(data):,} bytes, exactly as uploaded → {args.output}")
+    elif args.action == "delete":
+        store.delete(args.id)
+        print(f"#{args.id} deleted")
+    print(f"(library: {store.path})", file=sys.stderr)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="fullcar", description="FullCar: how tyre pressure "
                                  "changes a car's ride (7-DOF full-car model).")
@@ -222,6 +252,26 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--quiet", action="store_true", help="no progress bar")
     w.set_defaults(func=_sweep)
 
+    lib = sub.add_parser("library", help="the recordings library (list, add, export, delete)",
+                         description="The shared recordings library the dashboard uses, in "
+                         "$FULLCAR_DATA_DIR (default ~/.local/share/fullcar).")
+    lib.add_argument("--data-dir", default=None, help="the library's folder")
+    lsub = lib.add_subparsers(dest="action", required=True)
+    ls = lsub.add_parser("list", help="list the recordings")
+    ls.add_argument("--filter", default=None, help="text in the name or metadata")
+    ls.add_argument("--case", default=None, help="Table 3 case A–D")
+    la = lsub.add_parser("add", help="store recordings (original bytes kept)")
+    la.add_argument("files", nargs="+")
+    la.add_argument("--meta", action="append", metavar="FIELD=VALUE",
+                    help="test metadata: date, vehicle, pressure_FL…RR, speed_kmh, bump, case, "
+                    "notes (repeatable)")
+    le = lsub.add_parser("export", help="write a recording's original bytes")
+    le.add_argument("id", type=int)
+    le.add_argument("-o", "--output", required=True)
+    ld = lsub.add_parser("delete", help="remove a recording")
+    ld.add_argument("id", type=int)
+    lib.set_defaults(func=_library)
+
     sub.add_parser("reproduce", help="Table 3 cases A–D beside the seed's reported values "
                    "(fullcar reproduce --help)")
     return ap
@@ -237,7 +287,7 @@ def main(argv: list[str] | None = None) -> int:
         args.signal = ["body_acc_FL"]
     try:
         return int(args.func(args) or 0)
-    except ValueError as exc:  # bad parameters: one clear line, no traceback
+    except (ValueError, KeyError) as exc:  # bad input: one clear line, no traceback
         print(f"fullcar {args.command}: {exc}", file=sys.stderr)
         return 2
 

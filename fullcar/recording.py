@@ -32,6 +32,8 @@ DEFAULT_FS_HZ = 100.0
 MAX_BYTES = 1024 * 1024 * 1024
 """Largest file :func:`read_recording` reads by default (1 GiB; its ``max_bytes`` setting).
 The dashboard's upload limit is separate and lower (200 MB, see ``app/uploads.py``)."""
+MAX_ROWS = 100_000_000
+"""Most samples a recording may have (100 M: 10 kHz for 2.7 hours)."""
 UPLOAD_LIMIT_BYTES = 200 * 1024 * 1024
 """Default upload limit of the dashboard (200 MiB)."""
 
@@ -613,6 +615,9 @@ def _read(source, time_column, time_unit, column, unit, sensitivity, fs, delimit
         raise RecordingError(f"{label}: only {table[0].size} row of data; expected at least "
                              "two samples")
     n_rows = int(table[0].size)
+    if n_rows > MAX_ROWS:
+        raise RecordingError(f"{label}: {n_rows:,} rows is more than the limit of "
+                             f"{MAX_ROWS:,} samples; split the recording")
 
     value_idx = [i for i in range(len(names)) if i != t_idx]
     # Rows whose time is missing cannot be placed; drop them.

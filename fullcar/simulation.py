@@ -33,6 +33,9 @@ MAX_SETTLE_S = 10.0
 MAX_SAMPLES_PER_SCENARIO = 20_000_000
 """Guard against absurd duration × rate (a typing error, not a simulation): 20 M samples."""
 
+MAX_OUTPUT_BYTES = 4 * 2**30
+"""Largest result simulate() builds (4 GiB); bigger studies go through fullcar.sweep."""
+
 _DEFAULT_WORKERS = max(1, min(4, os.cpu_count() or 1))
 _CHUNK_ELEMENTS = 2_500_000  # complex modal samples per chunk (~40 MB per working array)
 
@@ -244,8 +247,15 @@ def simulate(scenarios: Scenario | Sequence[Scenario], fs: float = 1000.0,
     if unknown:
         raise ValueError(f"simulate: unknown output signal(s) {', '.join(unknown)}; "
                          f"expected names from {', '.join(SIGNALS)}")
-    t = np.arange(n_t) / fs
     n = len(items)
+    out_bytes = 8 * n * n_t * len(names)
+    if out_bytes > MAX_OUTPUT_BYTES:
+        raise ValueError(f"simulate: {n:,} scenarios × {n_t:,} samples × {len(names)} signals "
+                         f"would need {out_bytes / 2**30:.1f} GiB, over the limit of "
+                         f"{MAX_OUTPUT_BYTES / 2**30:.0f} GiB; ask for fewer outputs "
+                         "(outputs=[...]), a shorter run, or use fullcar.sweep, which keeps "
+                         "only the metrics")
+    t = np.arange(n_t) / fs
     signals = {name: np.empty((n, n_t)) for name in names}
     min_load = np.empty((n, 4))
     if chunk_size is None:
@@ -256,6 +266,12 @@ def simulate(scenarios: Scenario | Sequence[Scenario], fs: float = 1000.0,
     def run(start: int) -> None:
         chunk = items[start:start + chunk_size]
         y = _simulate_chunk(chunk, t, fs, rows)
+        finite = np.isfinite(y).all(axis=(1, 2))
+        if not finite.all():
+            bad = start + int(np.flatnonzero(~finite)[0])
+            raise ValueError(f"simulate: scenario {bad} ({items[bad].name or 'unnamed'}) gave "
+                             "non-finite values: its parameters are outside what the model "
+                             "can integrate (check masses, stiffnesses and fs)")
         sl = slice(start, start + len(chunk))
         for j, name in enumerate(names):
             signals[name][sl] = y[:, j]

@@ -9,6 +9,12 @@ import fullcar
 RECORDINGS = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "recordings"
 
 
+@pytest.fixture(autouse=True)
+def _private_data_dir(tmp_path, monkeypatch):
+    """Each test gets its own recordings library, never the user's."""
+    monkeypatch.setenv("FULLCAR_DATA_DIR", str(tmp_path / "fullcar-data"))
+
+
 @pytest.fixture
 def table1() -> fullcar.Vehicle:
     return fullcar.Vehicle()

@@ -128,3 +128,26 @@ def test_estimate_and_sweep_views(dash):
     assert len(dash.sweeps.speed["B"].data["delta"]) == 11
     dash.settings.pressure_FL = 1.6
     assert dash.sweeps.marker.data["fl"] == [1.6]
+
+
+def test_library_shared_between_sessions(dash):
+    other = Dashboard()  # a second session on the same server (same data directory)
+    dash.uploads.load_example()
+    dash.library.case.value = "A"
+    dash.library.date.value = "2026-12-01"
+    dash.library.pressures["FL"].value = 2.3
+    dash.library.save_active()
+    assert "Saved as #1" in dash.library.message.object
+    dash.library.save_active()
+    assert "Already in the library as #1" in dash.library.message.object
+    other.library.refresh()
+    assert list(other.library.entries.options.values()) == [1]
+    other.library.entries.value = 1
+    other.library.open_selected()
+    assert other.uploads.recording is not None and other.result.comparison is not None
+    rows = list(csv.reader(other.library._export_list()))
+    assert rows[1][1] == "example_drive.csv" and rows[1][rows[0].index("case")] == "A"
+    assert other.library._export_original().read() == \
+        (dash.uploads.active_bytes()[1])
+    other.library.delete_selected()
+    assert other.library.entries.options == {}

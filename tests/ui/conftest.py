@@ -7,6 +7,7 @@ import os
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 import urllib.request
 from pathlib import Path
@@ -32,10 +33,12 @@ def server():
     """The dashboard exactly as the README starts it, on a free port."""
     port = _free_port()
     log = open(ARTIFACTS.mkdir(exist_ok=True) or ARTIFACTS / "panel-serve.log", "w")
+    data_dir = tempfile.mkdtemp(prefix="fullcar-ui-data-")
+    env = {**os.environ, "FULLCAR_DATA_DIR": data_dir}
     proc = subprocess.Popen(
         [sys.executable, "-m", "panel", "serve", "app/", "--port", str(port), "--address",
          "127.0.0.1", "--allow-websocket-origin", f"127.0.0.1:{port}", "--liveness"],
-        cwd=ROOT, stdout=log, stderr=subprocess.STDOUT)
+        cwd=ROOT, stdout=log, stderr=subprocess.STDOUT, env=env)
     url = f"http://127.0.0.1:{port}"
     deadline = time.time() + 60
     while time.time() < deadline:

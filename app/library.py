@@ -1,0 +1,149 @@
+"""The shared recordings library in the dashboard: save, list, filter, open, export, delete.
+
+Every session sees the same library (one SQLite file under the data directory); a session's
+own uploads stay private until it saves them. Exports are named by the entry's number, never
+by a name a user chose.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+
+import panel as pn
+
+from app.uploads import Uploads
+from fullcar.cli import csv_safe
+from fullcar.recording import RecordingError
+from fullcar.store import METADATA_FIELDS, RecordingStore
+
+
+class LibraryView:
+    """Widgets over a :class:`fullcar.store.RecordingStore`."""
+
+    def __init__(self, uploads: Uploads, store: RecordingStore | None = None) -> None:
+        self.uploads = uploads
+        self.store = store or RecordingStore()
+        self.date = pn.widgets.TextInput(label="Date", placeholder="2026-12-01")
+        self.vehicle = pn.widgets.TextInput(label="Vehicle", placeholder="2003 VW Polo")
+        self.pressures = {c: pn.widgets.FloatInput(label=f"{c} (bar)", value=None, width=70)
+                          for c in ("FL", "FR", "RL", "RR")}
+        self.speed = pn.widgets.FloatInput(label="Speed (km/h)", value=None)
+        self.bump = pn.widgets.TextInput(label="Bump", placeholder="campus bump, 0.45 × 0.05 m")
+        self.case = pn.widgets.Select(label="Table 3 case", options=["", "A", "B", "C", "D"])
+        self.notes = pn.widgets.TextAreaInput(label="Notes", height=60)
+        self.save = pn.widgets.Button(label="Save the recording to the library", color="primary",
+                                      css_classes=["library-save"])
+        self.save.on_click(lambda _e: self.save_active())
+        self.filter = pn.widgets.TextInput(label="Filter", placeholder="name, vehicle, notes…")
+        self.filter_case = pn.widgets.Select(label="Case", options=["", "A", "B", "C", "D"])
+        self.entries = pn.widgets.Select(label="Library", options={}, size=6,
+                                         css_classes=["library-entries"])
+        self.refresh_button = pn.widgets.Button(label="Refresh", width=80)
+        self.open_button = pn.widgets.Button(label="Open", width=70, css_classes=["library-open"])
+        self.delete_button = pn.widgets.Button(label="Delete", color="danger", width=70)
+        self.export = pn.widgets.FileDownload(callback=self._export_original,
+                                              filename="recording.csv", label="Original",
+                                              width=90)
+        self.export_list = pn.widgets.FileDownload(callback=self._export_list,
+                                                   filename="fullcar_library.csv",
+                                                   label="List (CSV)", width=90)
+        self.message = pn.pane.Alert("", alert_type="light", visible=False,
+                                     css_classes=["library-message"])
+        self.refresh_button.on_click(lambda _e: self.refresh())
+        self.open_button.on_click(lambda _e: self.open_selected())
+        self.delete_button.on_click(lambda _e: self.delete_selected())
+        self.filter.param.watch(lambda _e: self.refresh(), "value")
+        self.filter_case.param.watch(lambda _e: self.refresh(), "value")
+        self.entries.param.watch(self._on_select, "value")
+        self.refresh()
+
+    def _say(self, text: str, kind: str = "success") -> None:
+        self.message.param.update(object=text, alert_type=kind, visible=True)
+
+    def metadata(self) -> dict:
+        meta = {"date": self.date.value, "vehicle": self.vehicle.value, "bump": self.bump.value,
+                "case": self.case.value, "notes": self.notes.value,
+                "speed_kmh": self.speed.value,
+                **{f"pressure_{c}": w.value for c, w in self.pressures.items()}}
+        return {k: v for k, v in meta.items() if v not in (None, "") and k in METADATA_FIELDS}
+
+    def save_active(self) -> None:
+        name, data = self.uploads.active_bytes()
+        if data is None:
+            self._say("Upload a recording (or load the example) first.", "warning")
+            return
+        try:
+            entry, added = self.store.add(name, data, options=self.uploads.options(),
+                                          metadata=self.metadata())
+        except (RecordingError, ValueError) as exc:
+            self._say(str(exc), "danger")
+            return
+        self._say(f"Saved as #{entry.id}." if added else
+                  f"Already in the library as #{entry.id} (same bytes); not stored twice.")
+        self.refresh()
+        self.entries.value = entry.id
+
+    def refresh(self) -> None:
+        entries = self.store.list(text=self.filter.value or None,
+                                  case=self.filter_case.value or None)
+        self.entries.options = {e.label(): e.id for e in entries}
+
+    def _on_select(self, event) -> None:
+        if event.new is not None:
+            self.export.filename = f"recording_{event.new}.csv"
+
+    def open_selected(self) -> None:
+        entry_id = self.entries.value
+        if entry_id is None:
+            self._say("Choose a recording in the list.", "warning")
+            return
+        try:
+            entry = self.store.get(entry_id)
+            rec = self.uploads.add(f"#{entry.id} {entry.name}", self.store.original(entry_id),
+                                   **entry.options)
+        except KeyError as exc:
+            self._say(str(exc), "danger")
+            self.refresh()
+            return
+        if rec is not None:
+            self._say(f"Opened #{entry.id} {entry.name}.")
+
+    def delete_selected(self) -> None:
+        entry_id = self.entries.value
+        if entry_id is None:
+            return
+        try:
+            self.store.delete(entry_id)
+        except KeyError as exc:
+            self._say(str(exc), "danger")
+        else:
+            self._say(f"Deleted #{entry_id}.")
+        self.refresh()
+
+    def _export_original(self) -> io.BytesIO:
+        entry_id = self.entries.value
+        return io.BytesIO(self.store.original(entry_id) if entry_id is not None else b"")
+
+    def _export_list(self) -> io.StringIO:
+        buf = io.StringIO()
+        w = csv.writer(buf)
+        w.writerow(["id", "name", "sha256", "size", "created_at", "fs", "duration_s",
+                    *METADATA_FIELDS])
+        for e in self.store.list():
+            w.writerow([csv_safe(x) for x in [e.id, e.name, e.sha256, e.size, e.created_at,
+                                               e.summary.get("fs"), e.summary.get("duration_s"),
+                                               *[e.metadata.get(k, "") for k in METADATA_FIELDS]]])
+        buf.seek(0)
+        return buf
+
+    def panel(self) -> pn.Card:
+        return pn.Card(
+            pn.pane.Markdown("**Test metadata** for the active recording:"),
+            self.date, self.vehicle, pn.Row(*self.pressures.values()), self.speed, self.bump,
+            self.case, self.notes, self.save,
+            pn.layout.Divider(),
+            self.filter, self.filter_case, self.entries,
+            pn.Row(self.open_button, self.delete_button, self.refresh_button),
+            pn.Row(self.export, self.export_list), self.message,
+            title="Recordings library", collapsed=True, sizing_mode="stretch_width")

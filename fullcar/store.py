@@ -1,0 +1,255 @@
+"""The recordings library: measured drives kept in an embedded SQLite database.
+
+Every upload is stored with its original bytes unchanged (so nothing is lost to a parser's
+guess), its SHA-256 (a re-upload of the same bytes is recognised, not duplicated), the import
+settings and the parsed summary, and the test's metadata entered by the user. The database
+runs in WAL mode; every change is one transaction, so a process killed in the middle of a
+write leaves the file readable and every record committed before it intact. File names are
+only ever labels: nothing is written to disk under a name a user chose.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import hashlib
+import json
+import os
+import sqlite3
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from .recording import Recording, read_recording
+
+DATA_DIR_ENV = "FULLCAR_DATA_DIR"
+DB_NAME = "recordings.sqlite"
+METADATA_FIELDS = ("date", "vehicle", "pressure_FL", "pressure_FR", "pressure_RL",
+                   "pressure_RR", "speed_kmh", "bump", "case", "notes")
+"""What a user records about a test drive (all optional)."""
+IMPORT_OPTIONS = ("time_column", "time_unit", "column", "unit", "sensitivity", "fs",
+                  "delimiter", "decimal")
+
+_SCHEMA = """
+CREATE TABLE IF NOT EXISTS recordings (
+    id          INTEGER PRIMARY KEY AUTOINCREMENT,
+    name        TEXT NOT NULL,
+    sha256      TEXT NOT NULL UNIQUE,
+    size        INTEGER NOT NULL,
+    original    BLOB NOT NULL,
+    options     TEXT NOT NULL,
+    summary     TEXT NOT NULL,
+    metadata    TEXT NOT NULL,
+    created_at  TEXT NOT NULL
+);
+CREATE INDEX IF NOT EXISTS recordings_created ON recordings(created_at);
+"""
+
+
+def default_data_dir() -> Path:
+    """``$FULLCAR_DATA_DIR``, else ``~/.local/share/fullcar`` (Docker sets /data)."""
+    env = os.environ.get(DATA_DIR_ENV)
+    if env:
+        return Path(env)
+    return Path.home() / ".local" / "share" / "fullcar"
+
+
+@dataclass(frozen=True)
+class Entry:
+    """One library record without its bytes."""
+
+    id: int
+    name: str
+    sha256: str
+    size: int
+    options: dict[str, Any]
+    summary: dict[str, Any]
+    metadata: dict[str, Any]
+    created_at: str
+
+    def label(self) -> str:
+        m = self.metadata
+        bits = [f"#{self.id} {self.name}"]
+        if m.get("date"):
+            bits.append(str(m["date"]))
+        if m.get("case"):
+            bits.append(f"case {m['case']}")
+        return " · ".join(bits)
+
+
+def _check_metadata(metadata: dict[str, Any] | None) -> dict[str, Any]:
+    meta = dict(metadata or {})
+    unknown = sorted(set(meta) - set(METADATA_FIELDS))
+    if unknown:
+        raise ValueError(f"unknown metadata field(s) {', '.join(unknown)}; expected some of "
+                         f"{', '.join(METADATA_FIELDS)}")
+    for key in ("pressure_FL", "pressure_FR", "pressure_RL", "pressure_RR", "speed_kmh"):
+        if meta.get(key) not in (None, ""):
+            try:
+                meta[key] = float(meta[key])
+            except (TypeError, ValueError):
+                raise ValueError(f"metadata {key} must be a number, got {meta[key]!r}") from None
+    for key in ("date", "vehicle", "bump", "case", "notes"):
+        if key in meta and meta[key] is not None:
+            meta[key] = str(meta[key])[:2000]
+    return meta
+
+
+def _check_options(options: dict[str, Any] | None) -> dict[str, Any]:
+    opts = {k: v for k, v in (options or {}).items() if v is not None}
+    unknown = sorted(set(opts) - set(IMPORT_OPTIONS))
+    if unknown:
+        raise ValueError(f"unknown import option(s) {', '.join(unknown)}; expected some of "
+                         f"{', '.join(IMPORT_OPTIONS)}")
+    return opts
+
+
+def summarise(rec: Recording) -> dict[str, Any]:
+    """What the library shows of a parsed recording."""
+    return {"fs": rec.fs, "duration_s": rec.duration, "samples": int(rec.t.size),
+            "acc_column": rec.acc_column, "channels": list(rec.channels),
+            "warnings": list(rec.warnings),
+            "time_unit": rec.metadata.get("time_unit"), "acc_unit": rec.metadata.get("acc_unit")}
+
+
+class RecordingStore:
+    """The shared recordings library in ``data_dir/recordings.sqlite``.
+
+    Safe to use from several threads and processes: each call opens its own connection,
+    SQLite serialises the writers, WAL lets readers go on while one writes.
+    """
+
+    def __init__(self, data_dir: str | os.PathLike[str] | None = None) -> None:
+        self.data_dir = Path(data_dir) if data_dir is not None else default_data_dir()
+        self.data_dir.mkdir(parents=True, exist_ok=True)
+        self.path = self.data_dir / DB_NAME
+        with self._connect() as db:
+            db.execute("PRAGMA journal_mode=WAL")
+            db.executescript(_SCHEMA)
+
+    @contextmanager
+    def _connect(self) -> Iterator[sqlite3.Connection]:
+        db = sqlite3.connect(self.path, timeout=30.0, isolation_level=None)
+        try:
+            db.execute("PRAGMA foreign_keys=ON")
+            db.execute("PRAGMA synchronous=NORMAL")  # with WAL: durable at each commit's end
+            yield db
+        finally:
+            db.close()
+
+    # -- writing ----------------------------------------------------------------------------
+    def add(self, name: str, data: bytes, *, options: dict[str, Any] | None = None,
+            metadata: dict[str, Any] | None = None) -> tuple[Entry, bool]:
+        """Import and store a recording. Returns (entry, added); ``added`` is False when the
+        same bytes are already in the library (the existing entry is returned).
+
+        Raises :class:`fullcar.RecordingError` when the bytes cannot be read with these
+        options (nothing is stored), ValueError for bad metadata.
+        """
+        opts = _check_options(options)
+        meta = _check_metadata(metadata)
+        sha = hashlib.sha256(data).hexdigest()
+        existing = self.find(sha)
+        if existing is not None:
+            return existing, False
+        rec = read_recording(data, name=name, **opts)
+        now = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
+        with self._connect() as db:
+            db.execute("BEGIN IMMEDIATE")
+            try:
+                row = db.execute("SELECT id FROM recordings WHERE sha256 = ?", (sha,)).fetchone()
+                if row is None:
+                    cur = db.execute(
+                        "INSERT INTO recordings (name, sha256, size, original, options, summary,"
+                        " metadata, created_at) VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
+                        (str(name)[:255], sha, len(data), sqlite3.Binary(data),
+                         json.dumps(opts), json.dumps(summarise(rec)), json.dumps(meta), now))
+                    new_id, added = cur.lastrowid, True
+                else:
+                    new_id, added = row[0], False
+                db.execute("COMMIT")
+            except BaseException:
+                db.execute("ROLLBACK")
+                raise
+        return self.get(new_id), added
+
+    def update_metadata(self, entry_id: int, **metadata: Any) -> Entry:
+        """Merge ``metadata`` into the entry's test metadata."""
+        entry = self.get(entry_id)
+        merged = _check_metadata({**entry.metadata, **metadata})
+        with self._connect() as db:
+            db.execute("UPDATE recordings SET metadata = ? WHERE id = ?",
+                       (json.dumps(merged), entry_id))
+        return self.get(entry_id)
+
+    def reimport(self, entry_id: int, **options: Any) -> tuple[Entry, Recording]:
+        """Parse the stored original again with other import options and keep them."""
+        opts = _check_options(options)
+        rec = read_recording(self.original(entry_id), name=self.get(entry_id).name, **opts)
+        with self._connect() as db:
+            db.execute("UPDATE recordings SET options = ?, summary = ? WHERE id = ?",
+                       (json.dumps(opts), json.dumps(summarise(rec)), entry_id))
+        return self.get(entry_id), rec
+
+    def delete(self, entry_id: int) -> None:
+        with self._connect() as db:
+            cur = db.execute("DELETE FROM recordings WHERE id = ?", (entry_id,))
+        if cur.rowcount == 0:
+            raise KeyError(f"no recording #{entry_id} in the library")
+
+    # -- reading ----------------------------------------------------------------------------
+    def _entry(self, row: tuple) -> Entry:
+        return Entry(id=row[0], name=row[1], sha256=row[2], size=row[3],
+                     options=json.loads(row[4]), summary=json.loads(row[5]),
+                     metadata=json.loads(row[6]), created_at=row[7])
+
+    _COLUMNS = "id, name, sha256, size, options, summary, metadata, created_at"
+
+    def get(self, entry_id: int) -> Entry:
+        with self._connect() as db:
+            row = db.execute(f"SELECT {self._COLUMNS} FROM recordings WHERE id = ?",
+                             (int(entry_id),)).fetchone()
+        if row is None:
+            raise KeyError(f"no recording #{entry_id} in the library")
+        return self._entry(row)
+
+    def find(self, sha256: str) -> Entry | None:
+        with self._connect() as db:
+            row = db.execute(f"SELECT {self._COLUMNS} FROM recordings WHERE sha256 = ?",
+                             (sha256,)).fetchone()
+        return None if row is None else self._entry(row)
+
+    def list(self, text: str | None = None, case: str | None = None) -> list[Entry]:
+        """Entries, newest first; ``text`` filters on name and metadata, ``case`` on the
+        Table 3 case."""
+        with self._connect() as db:
+            rows = db.execute(f"SELECT {self._COLUMNS} FROM recordings ORDER BY id DESC"
+                              ).fetchall()
+        out = [self._entry(r) for r in rows]
+        if text:
+            low = text.lower()
+            out = [e for e in out if low in e.name.lower() or
+                   low in json.dumps(e.metadata, ensure_ascii=False).lower()]
+        if case:
+            out = [e for e in out if str(e.metadata.get("case", "")).upper() == case.upper()]
+        return out
+
+    def original(self, entry_id: int) -> bytes:
+        """The bytes exactly as uploaded."""
+        with self._connect() as db:
+            row = db.execute("SELECT original FROM recordings WHERE id = ?",
+                             (int(entry_id),)).fetchone()
+        if row is None:
+            raise KeyError(f"no recording #{entry_id} in the library")
+        return bytes(row[0])
+
+    def open(self, entry_id: int) -> Recording:
+        """The recording parsed with its stored import options."""
+        entry = self.get(entry_id)
+        return read_recording(self.original(entry_id), name=entry.name, **entry.options)
+
+    def check(self) -> str:
+        """SQLite's integrity check ('ok' when the file is sound)."""
+        with self._connect() as db:
+            return db.execute("PRAGMA integrity_check").fetchone()[0]

@@ -1,0 +1,41 @@
+"""Random and hostile parameters: a finite result or a ValueError, never NaN, a hang or a crash.
+
+The budget here is small so CI stays quick; FULLCAR_FUZZ_EXAMPLES raises it for a longer run
+(e.g. FULLCAR_FUZZ_EXAMPLES=5000 pytest tests/test_hostile.py tests/test_recording.py).
+"""
+
+import os
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import fullcar
+
+EXAMPLES = int(os.environ.get("FULLCAR_FUZZ_EXAMPLES", "60"))
+floats = st.one_of(st.floats(allow_nan=True, allow_infinity=True),
+                   st.floats(min_value=1e-3, max_value=1e7))
+FIELDS = list(fullcar.Vehicle().to_dict())
+
+
+@settings(max_examples=EXAMPLES, deadline=None, suppress_health_check=list(HealthCheck))
+@given(st.dictionaries(st.sampled_from(FIELDS), floats, max_size=6),
+       st.lists(st.floats(allow_nan=True, allow_infinity=True), min_size=4, max_size=4),
+       st.floats(allow_nan=True, allow_infinity=True), st.floats(min_value=1.0, max_value=5e3))
+def test_random_vehicle_and_scenario_give_finite_results_or_value_error(fields, pressures,
+                                                                        speed, fs):
+    try:
+        sc = fullcar.Scenario(vehicle=fullcar.Vehicle(**fields), pressures=tuple(pressures),
+                              speed_kmh=speed)
+        r = fullcar.simulate(sc, fs=fs, duration=2.0, outputs=["body_acc_FL", "heave"])
+    except ValueError:
+        return
+    assert np.all(np.isfinite(r["body_acc_FL"])) and np.all(np.isfinite(r["heave"]))
+
+
+def test_absurd_sizes_are_refused_with_a_message():
+    with pytest.raises(ValueError, match="GiB"):
+        fullcar.simulate([fullcar.Scenario()] * 2000, fs=20000.0, duration=30.0)
+    with pytest.raises(ValueError, match="limit"):
+        fullcar.simulate(fullcar.Scenario(), fs=1e6, duration=100.0)
