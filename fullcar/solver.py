@@ -61,7 +61,7 @@ def _direct(a: np.ndarray, b: np.ndarray, b_rate: np.ndarray, c: np.ndarray, u: 
 
 def _block_length(d: np.ndarray, n_steps: int) -> int:
     """Steps per block of the prefix-sum scan: |d|^{-L} ≤ _MAX_GROWTH, at most _MAX_BLOCK."""
-    decay = -np.log(np.abs(d)).max(initial=1e-300)
+    decay = float(np.max(-np.log(np.abs(d)), initial=1e-300))  # the fastest-decaying mode
     block = int(np.clip(np.log(_MAX_GROWTH) / max(decay, 1e-300), 1, _MAX_BLOCK))
     return min(block, max(n_steps, 1))
 
@@ -150,7 +150,9 @@ def _modal(a, b, b_rate, c, u, x0, fs, lam, vec, vinv) -> np.ndarray:
     p0 = (g1 - g2)[:, :, None] * beta - g1[:, :, None] * beta_r / h
     p1 = g2[:, :, None] * beta + g1[:, :, None] * beta_r / h
     n_s, _m, n_t = u.shape
-    d_pole = np.exp(lh)
+    # A mode decaying by more than e^-700 per step has no memory worth keeping; flooring its
+    # pole there (instead of underflowing to 0) keeps log(d) finite, at an error of 1e-304.
+    d_pole = np.exp(np.maximum(lh.real, -700.0) + 1j * lh.imag)
     cv = (c @ vec_k) * weight[:, None, :]                        # (N, p, M)
     z0 = (vinv_k @ x0[:, :, None])[..., 0]
     # Where the road is level (constant input) the modal states are known in closed form:

@@ -14,15 +14,22 @@ from hypothesis import strategies as st
 import fullcar
 
 EXAMPLES = int(os.environ.get("FULLCAR_FUZZ_EXAMPLES", "60"))
-floats = st.one_of(st.floats(allow_nan=True, allow_infinity=True),
-                   st.floats(min_value=1e-3, max_value=1e7))
-FIELDS = list(fullcar.Vehicle().to_dict())
+TABLE1 = fullcar.Vehicle().to_dict()
+FIELDS = list(TABLE1)
+# Mostly plausible-to-absurd scalings of Table 1 (10⁻³ … 10³), sometimes garbage.
+factors = st.one_of(st.floats(min_value=-3, max_value=3).map(lambda e: 10.0 ** e),
+                    st.floats(allow_nan=True, allow_infinity=True))
 
 
 @settings(max_examples=EXAMPLES, deadline=None, suppress_health_check=list(HealthCheck))
-@given(st.dictionaries(st.sampled_from(FIELDS), floats, max_size=6),
-       st.lists(st.floats(allow_nan=True, allow_infinity=True), min_size=4, max_size=4),
-       st.floats(allow_nan=True, allow_infinity=True), st.floats(min_value=1.0, max_value=5e3))
+@given(st.dictionaries(st.sampled_from(FIELDS), factors, max_size=6).map(
+           lambda d: {k: TABLE1[k] * v if TABLE1[k] else v for k, v in d.items()}),
+       st.lists(st.one_of(st.floats(min_value=0.5, max_value=4.0),
+                          st.floats(allow_nan=True, allow_infinity=True)),
+                min_size=4, max_size=4),
+       st.one_of(st.floats(min_value=0.5, max_value=200.0),
+                 st.floats(allow_nan=True, allow_infinity=True)),
+       st.floats(min_value=1.0, max_value=5e3))
 def test_random_vehicle_and_scenario_give_finite_results_or_value_error(fields, pressures,
                                                                         speed, fs):
     try:

@@ -217,3 +217,17 @@ def test_scenario_validation(kwargs, field):
 def test_simulate_validation(kwargs, field):
     with pytest.raises(ValueError, match=field):
         fullcar.simulate(fullcar.Scenario(), **kwargs)
+
+
+def test_stiff_fast_modes_against_lsim():
+    # A wheel mode decaying by far more than e^-100 per sample (found by the fuzz test):
+    # the blocked scan must size its blocks by the fastest mode, not the slowest.
+    v = fullcar.Vehicle(mf=0.05, mr=0.05, ktf=5e7, ktr=5e7, kf=1e6)
+    sc = fullcar.Scenario(vehicle=v)
+    r = fullcar.simulate(sc, fs=200.0, duration=3.0, outputs=["body_acc_FL", "road_FL",
+                                                             "road_FR", "road_RL", "road_RR"])
+    a, b = fullcar.state_space(v, sc.tyre_stiffness)
+    c, d, _ = output_matrices(v, sc.tyre_stiffness[None], ["body_acc_FL"])
+    u = np.stack([r[f"road_{k}"][0] for k in fullcar.CORNERS], 1)
+    _, y, _ = scipy.signal.lsim((a, b, c[0], d[0]), u, r.t, interp=True)
+    np.testing.assert_allclose(r["body_acc_FL"][0], y, atol=1e-8 * np.abs(y).max())
