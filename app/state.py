@@ -8,7 +8,7 @@ the cases on screen and the numbers every view draws.
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import param
@@ -142,7 +142,6 @@ class Result:
     scenarios: dict[str, fullcar.Scenario]
     comparison: Comparison | None = None
     measured_error: str | None = None
-    extra: dict = field(default_factory=dict)
 
 
 def scenarios_on_screen(s: Settings, vehicle: fullcar.Vehicle) -> dict[str, fullcar.Scenario]:

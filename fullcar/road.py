@@ -250,17 +250,6 @@ def smoothed_elevation(road: RoadFeature, x: np.ndarray, y: float,
     return (antiderivative(x + safe) - antiderivative(x - safe)) / (2 * safe)
 
 
-def wheel_distances(t: np.ndarray, speed: np.ndarray, t_start: np.ndarray,
-                    wheelbase: np.ndarray) -> np.ndarray:
-    """Distance (m) of each wheel past the feature's start: ``v (t − t_start) − d_i``.
-
-    ``t`` (T,) s; ``speed`` (N,) m/s; ``t_start`` (N,) s; ``wheelbase`` (N,) m → (N, 4, T), with
-    d = [0, 0, l1 + l2, l1 + l2] (the rear wheels reach the feature a wheelbase later).
-    """
-    lag = np.stack([np.zeros_like(wheelbase), np.zeros_like(wheelbase), wheelbase, wheelbase], 1)
-    return speed[:, None, None] * (t[None, None, :] - t_start[:, None, None]) - lag[:, :, None]
-
-
 def wheel_inputs(roads: list[RoadFeature], lateral: np.ndarray, speed: np.ndarray,
                  t_start: np.ndarray, wheelbase: np.ndarray, t: np.ndarray,
                  contact_length: np.ndarray | None = None) -> np.ndarray:
