@@ -56,6 +56,10 @@ def _serve(args: argparse.Namespace) -> int:
     shown = [("***" if i > 0 and cmd[i - 1] in ("--basic-auth", "--cookie-secret") else c)
              for i, c in enumerate(cmd)]
     print("fullcar serve:", " ".join(shown), flush=True)
+    if os.name == "posix":
+        # Become the server, so signals (docker stop, Ctrl-C, a test's terminate) reach it
+        # and no orphaned child is left behind.
+        os.execv(sys.executable, cmd)
     return subprocess.call(cmd)
 
 
