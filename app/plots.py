@@ -19,8 +19,17 @@ from bokeh.models import (
     Range1d,
 )
 from bokeh.palettes import Viridis256
-from bokeh.plotting import figure
+from bokeh.plotting import figure as _figure
 from bokeh.transform import factor_cmap
+
+
+def figure(**kwargs):
+    """A Bokeh figure without the toolbar's logo: it links to an outside site, which a lab's
+    offline server cannot reach (a stray click then fills the console with errors)."""
+    fig = _figure(**kwargs)
+    fig.toolbar.logo = None
+    return fig
+
 
 CASE_COLOURS = {"A": "#444444", "B": "#1f77b4", "C": "#2ca02c", "D": "#9467bd",
                 "current": "#d62728", "measured": "#ff7f0e", "fitted": "#17becf"}

@@ -10,10 +10,9 @@ import numpy as np
 import panel as pn
 from bokeh.models import ColorBar, ColumnDataSource, LinearColorMapper
 from bokeh.palettes import RdBu11
-from bokeh.plotting import figure
 
 import fullcar
-from app.plots import CASE_COLOURS
+from app.plots import CASE_COLOURS, figure
 from fullcar.seed import table3_cases
 from fullcar.sweep import sweep
 
