@@ -18,12 +18,9 @@ from __future__ import annotations
 import argparse
 import os
 import platform
-import socket
 import statistics
-import subprocess
 import sys
 import time
-import urllib.request
 from pathlib import Path
 
 import numpy as np
@@ -31,18 +28,14 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-CHROMIUM = os.environ.get("FULLCAR_CHROMIUM", "/usr/bin/chromium")
-ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking",
-        "--disable-component-update", "--disable-sync", "--no-first-run"]
-
-WATCH_JS = """() => {
-  const doc = Bokeh.documents[0];
-  window.__changed = {};
-  for (const name of ['trace_current', 'energy_bars', 'spec_current']) {
-    const src = doc.get_model_by_name(name);
-    src.properties.data.change.connect(() => { window.__changed[name] = performance.now(); });
-  }
-}"""
+from serving import (  # noqa: E402
+    CHROMIUM,
+    CHROMIUM_ARGS,
+    READY_JS,
+    WATCH_JS,
+    dashboard_server,
+    drag_and_time,
+)
 
 
 def server_side(changes: int) -> tuple[list[float], float]:
@@ -71,57 +64,22 @@ def server_side(changes: int) -> tuple[list[float], float]:
     return times, lsim_ms
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def browser_side(changes: int) -> list[float]:
     from playwright.sync_api import sync_playwright
 
-    port = _free_port()
-    proc = subprocess.Popen([sys.executable, "-m", "panel", "serve", "app/", "--port", str(port),
-                             "--address", "127.0.0.1", "--allow-websocket-origin",
-                             f"127.0.0.1:{port}", "--liveness"], cwd=ROOT,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    try:
-        for _ in range(120):
-            try:
-                urllib.request.urlopen(f"http://127.0.0.1:{port}/liveness", timeout=1)
-                break
-            except OSError:
-                time.sleep(0.5)
-        lat = []
-        with sync_playwright() as p:
-            b = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
-            page = b.new_page(viewport={"width": 1500, "height": 1100})
-            page.goto(f"http://127.0.0.1:{port}/app")
-            page.wait_for_function("() => window.Bokeh && Bokeh.documents.length && "
-                                   "Bokeh.documents[0].get_model_by_name('trace_current')",
-                                   timeout=60000)
-            page.wait_for_timeout(1500)
-            page.evaluate(WATCH_JS)
-            handle = page.locator(".slider-pressure_FL .noUi-handle").first
-            for i in range(changes):
-                box = handle.bounding_box()
-                x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
-                page.evaluate("() => { window.__changed = {}; }")
-                page.mouse.move(x, y)
-                page.mouse.down()
-                page.mouse.move(x + (25 if i % 2 else -25), y, steps=3)
-                t_up = page.evaluate("() => performance.now()")
-                page.mouse.up()
-                page.wait_for_function("() => Object.keys(window.__changed).length === 3",
-                                       timeout=10000)
-                done = page.evaluate("() => Math.max(...Object.values(window.__changed))")
-                lat.append(done - t_up)
-                page.wait_for_timeout(200)
-            b.close()
-        return lat
-    finally:
-        proc.terminate()
-        proc.wait(10)
+    lat = []
+    with dashboard_server() as (_proc, url), sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        page = b.new_page(viewport={"width": 1500, "height": 1100})
+        page.goto(url)
+        page.wait_for_function(READY_JS, timeout=60000)
+        page.wait_for_timeout(1500)
+        page.evaluate(WATCH_JS)
+        for i in range(changes):
+            lat.append(drag_and_time(page, 25 if i % 2 else -25))
+            page.wait_for_timeout(200)
+        b.close()
+    return lat
 
 
 def main(argv=None) -> int:
