@@ -171,7 +171,8 @@ class EnergyBars:
         self.figure.scatter(x="x", y="delta", source=self.reported, marker="diamond", size=14,
                             color="#d62728", legend_label="seed reported")
         self.figure.add_tools(HoverTool(tooltips=[("case", "@x"), ("Δ", "@delta{+0.0} %")]))
-        self.figure.legend.location = "top_left"
+        # Outside the plot: inside it would sit on the seed's markers.
+        self.figure.add_layout(self.figure.legend[0], "right")
         self.figure.xgrid.grid_line_color = None
 
     def update(self, deltas: dict[str, tuple[float, float]],
