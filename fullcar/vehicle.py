@@ -174,4 +174,8 @@ class Vehicle:
     def load(cls, path: str | os.PathLike[str]) -> Vehicle:
         """Read parameters saved by :meth:`save` (or written by hand)."""
         p = Path(path)
-        return cls.from_json(p.read_bytes(), source=str(p))
+        try:
+            data = p.read_bytes()
+        except OSError as exc:
+            raise ValueError(f"{p}: cannot read the vehicle file ({exc.strerror})") from None
+        return cls.from_json(data, source=str(p))

@@ -1,0 +1,58 @@
+"""The `fullcar` command as a user runs it."""
+
+import csv
+import subprocess
+import sys
+
+import pytest
+
+import fullcar
+
+
+def run(*args):
+    return subprocess.run([sys.executable, "-m", "fullcar", *args], capture_output=True,
+                          text=True, timeout=120)
+
+
+def test_version_and_help_on_every_command():
+    done = run("--version")
+    assert done.returncode == 0 and done.stdout.strip() == f"fullcar {fullcar.__version__}"
+    for cmd in ("serve", "simulate", "sweep", "library", "reproduce"):
+        done = run(cmd, "--help")
+        assert done.returncode == 0 and "usage: fullcar" in done.stdout, cmd
+
+
+def test_simulate_prints_the_energy_table_and_writes_signals(tmp_path):
+    out = tmp_path / "signals.csv"
+    done = run("simulate", "--pressures", "1.5", "2.3", "2.3", "2.3", "--speed-kmh", "12",
+               "--bump-height", "0.03", "--duration", "3", "--signal", "body_acc_FL",
+               "--signal", "heave", "-o", str(out))
+    assert done.returncode == 0, done.stderr
+    assert "baseline (all standard)" in done.stdout and "1.5/2.3/2.3/2.3 bar" in done.stdout
+    rows = list(csv.reader(out.open()))
+    assert rows[0] == ["t (s)", "body_acc_FL baseline", "body_acc_FL case", "heave baseline",
+                       "heave case"]
+    assert len(rows) == 3001 + 1
+    # The printed delta is the library's own energy change for the same runs.
+    base = fullcar.Scenario(speed_kmh=12, road=fullcar.Bump(height=0.03))
+    r = fullcar.simulate([base, base.with_(pressures=(1.5, 2.3, 2.3, 2.3))], duration=3.0,
+                         outputs=["body_acc_FL"])
+    e = fullcar.signal_energy(r["body_acc_FL"], r.fs)
+    assert f"{100 * (e[1] / e[0] - 1):+.2f}" in done.stdout
+
+
+@pytest.mark.parametrize("args, words", [
+    (("simulate", "--pressures", "0", "2", "2", "2"), "tyre pressure must be > 0"),
+    (("simulate", "--bump-height", "-1"), "Bump.height"),
+    (("simulate", "--vehicle", "/nonexistent/car.json"), "car.json"),
+])
+def test_bad_parameters_are_one_clear_line(args, words):
+    done = run(*args)
+    assert done.returncode == 2 and words in done.stderr and "Traceback" not in done.stderr
+
+
+def test_reproduce_prints_the_seed_beside_the_model():
+    done = run("reproduce", "--speeds-kmh", "10", "20")
+    assert done.returncode == 0, done.stderr
+    assert "+30.5 %" in done.stdout and "+27.0 %" in done.stdout and "+28.2 %" in done.stdout
+    assert "| 10 |" in done.stdout and "| 20 |" in done.stdout
