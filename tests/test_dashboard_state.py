@@ -151,3 +151,17 @@ def test_library_shared_between_sessions(dash):
         (dash.uploads.active_bytes()[1])
     other.library.delete_selected()
     assert other.library.entries.options == {}
+
+
+def test_vehicle_json_load_and_contact_patch(dash):
+    class Event:
+        new = fullcar.Vehicle(ms=1300.0).to_json().encode()
+    dash._load_vehicle(Event())
+    assert dash.vehicle_settings.ms == 1300.0 and dash.result.scenarios["A"].vehicle.ms == 1300.0
+    Event.new = b'{"ms": 1000, "wings": 2}'
+    dash._load_vehicle(Event())
+    assert dash.error_pane.visible and "wings" in dash.error_pane.object
+    before = dash.result.table[0]["energy"]
+    dash.settings.contact_patch = True
+    assert dash.result.scenarios["current"].contact_patch is not None
+    assert dash.result.table[0]["energy"] < before  # the patch smooths the bump's edges
