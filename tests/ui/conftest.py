@@ -32,7 +32,8 @@ def _free_port() -> int:
 def server():
     """The dashboard exactly as the README starts it, on a free port."""
     port = _free_port()
-    log = open(ARTIFACTS.mkdir(exist_ok=True) or ARTIFACTS / "panel-serve.log", "w")
+    ARTIFACTS.mkdir(exist_ok=True)
+    log = open(ARTIFACTS / "panel-serve.log", "w")  # the server's output, kept for debugging
     data_dir = tempfile.mkdtemp(prefix="fullcar-ui-data-")
     env = {**os.environ, "FULLCAR_DATA_DIR": data_dir}
     proc = subprocess.Popen(
