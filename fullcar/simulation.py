@@ -11,7 +11,7 @@ from functools import cached_property
 
 import numpy as np
 
-from .model import SIGNAL_UNITS, SIGNALS, modes, output_matrices, state_space_full
+from .model import SIGNAL_UNITS, SIGNALS, output_matrices, state_space_full
 from .road import Bump, RoadFeature, wheel_inputs
 from .solver import simulate_lti
 from .tyre import P_MAX_BAR, ContactPatch, MagicFormula, TyreLaw, check_pressures
@@ -123,13 +123,28 @@ class Scenario:
 
     def default_duration(self) -> float:
         """Pre-roll + both axles over the feature + settling of the slowest mode (s)."""
-        _lo, hi = self.road.support
-        cross = self.t_start + (self.vehicle.wheelbase + max(hi, 0.0)) / self.speed
-        m = modes(self.vehicle, self.tyre_stiffness)
-        sigma = float(np.min(m.damping_ratio * 2 * np.pi * m.frequency_hz))
-        settle = MAX_SETTLE_S if sigma <= 0 else min(math.log(1 / SETTLE_TOLERANCE) / sigma,
-                                                     MAX_SETTLE_S)
-        return cross + settle
+        return float(default_durations([self])[0])
+
+
+def default_durations(scenarios: Sequence[Scenario], chunk: int = 2048) -> np.ndarray:
+    """:meth:`Scenario.default_duration` for many scenarios at once, (N,) s.
+
+    The settling time is ln(1/tol)/σ with σ = min −Re λ over the eigenvalues of A (the slowest
+    decay rate; ζω for an underdamped mode), capped at :data:`MAX_SETTLE_S`. The eigenvalues
+    come from one batched call per chunk, not a named-mode analysis per scenario.
+    """
+    out = np.empty(len(scenarios))
+    for start in range(0, len(scenarios), chunk):
+        part = scenarios[start:start + chunk]
+        a, _, _ = state_space_full([s.vehicle for s in part],
+                                   np.stack([s.tyre_stiffness for s in part]))
+        sigma = np.min(-np.linalg.eigvals(a).real, axis=1)
+        settle = np.where(sigma > 0, np.log(1 / SETTLE_TOLERANCE) / np.maximum(sigma, 1e-300),
+                          MAX_SETTLE_S)
+        cross = np.array([s.t_start + (s.vehicle.wheelbase + max(s.road.support[1], 0.0))
+                          / s.speed for s in part])
+        out[start:start + len(part)] = cross + np.minimum(settle, MAX_SETTLE_S)
+    return out
 
 
 @dataclass
@@ -232,7 +247,7 @@ def simulate(scenarios: Scenario | Sequence[Scenario], fs: float = 1000.0,
             or not math.isfinite(fs) or not 1.0 <= fs <= 1e6:
         raise ValueError(f"simulate: fs must be between 1 Hz and 1 MHz, got {fs!r}")
     if duration is None:
-        duration = max(s.default_duration() for s in items)
+        duration = float(np.max(default_durations(items)))
     elif not isinstance(duration, (int, float, np.floating, np.integer)) \
             or not math.isfinite(duration) or duration <= 0:
         raise ValueError(f"simulate: duration must be > 0 s, got {duration!r}")
