@@ -80,13 +80,20 @@ def _check_kt(kt: np.ndarray, name: str = "kt") -> tuple[np.ndarray, bool]:
     return kt2, single
 
 
-def matrices(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray
+def matrices(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray,
+             contact: np.ndarray | None = None, stop_stiffness: np.ndarray | None = None
              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Second-order matrices for N scenarios: M, C, K (N, 7, 7) and K_r, C_r (N, 7, 4).
 
     ``kt`` (N, 4) N/m are the four tyre stiffnesses; ``vehicle`` is one Vehicle or N.
+    ``contact`` (N, 4) of 0/1 removes the tyre of a wheel that is off the road (its k_t and
+    c_t terms, MODEL.md "Tyre contact"); ``stop_stiffness`` (N, 4) N/m adds an engaged
+    suspension stop's stiffness in parallel with the corner's spring (the constant forces of
+    both live in :mod:`fullcar.contact`). Defaults: every tyre on the road, no stop engaged.
     """
     kt2, _ = _check_kt(kt)
+    ct_scale = np.ones_like(kt2) if contact is None else np.asarray(contact, dtype=float)
+    kt2 = kt2 * ct_scale
     n = kt2.shape[0]
     vs = _as_vehicles(vehicle, n)
     ms, ip, ir = _field(vs, "ms"), _field(vs, "Ip"), _field(vs, "Ir")
@@ -99,8 +106,10 @@ def matrices(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray
     a = np.stack([l1, l1, -l2, -l2], 1)
     b = np.stack([wf / 2, -wf / 2, wr / 2, -wr / 2], 1)
     k = np.stack([kf, kf, kr, kr], 1)
+    if stop_stiffness is not None:
+        k = k + stop_stiffness
     c = np.stack([cf, cf, cr, cr], 1)
-    ct = np.stack([ctf, ctf, ctr, ctr], 1)
+    ct = np.stack([ctf, ctf, ctr, ctr], 1) * ct_scale
 
     tmat = np.zeros((n, 4, N_DOF))
     tmat[:, :, 0] = 1.0
@@ -124,13 +133,16 @@ def matrices(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray
     return mass, damp, stiff, k_road, c_road
 
 
-def state_space_full(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray
+def state_space_full(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray,
+                     contact: np.ndarray | None = None,
+                     stop_stiffness: np.ndarray | None = None
                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(A, B, B_rate) for N scenarios: (N, 14, 14), (N, 14, 4), (N, 14, 4).
 
     ``B_rate`` multiplies the road's vertical velocity ż_r and is zero for undamped tyres.
+    ``contact`` and ``stop_stiffness`` as in :func:`matrices`.
     """
-    mass, damp, stiff, k_road, c_road = matrices(vehicle, kt)
+    mass, damp, stiff, k_road, c_road = matrices(vehicle, kt, contact, stop_stiffness)
     n = mass.shape[0]
     minv = 1.0 / np.diagonal(mass, axis1=1, axis2=2)  # M is diagonal
     a_mat = np.zeros((n, N_STATE, N_STATE))
@@ -175,6 +187,21 @@ def output_matrices(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray,
     Returns C (N, n_out, 14), D (N, n_out, 4), D_rate (N, n_out, 4). Accelerations are rows
     of A and B: they have a direct feed-through of the road.
     """
+    c_out, d_out, r_out, _ = output_rows(vehicle, kt, names)
+    return c_out, d_out, r_out
+
+
+def output_rows(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray, names: Sequence[str],
+                contact: np.ndarray | None = None, stop_stiffness: np.ndarray | None = None,
+                force: np.ndarray | None = None
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Rows of y = C x + D u + D_rate u̇ + e for one contact state of the piecewise model.
+
+    ``contact``, ``stop_stiffness`` as in :func:`matrices`; ``force`` (N, 7) is the constant
+    generalised force of that state (N, N·m): −F0 on a wheel off the road, a stop's preload.
+    Returns C (N, n_out, 14), D, D_rate (N, n_out, 4) and e (N, n_out). A wheel off the road
+    has the dynamic tyre force −F0 (its total load is zero).
+    """
     unknown = [s for s in names if s not in SIGNALS]
     if unknown:
         raise ValueError(f"unknown output signal(s) {', '.join(unknown)}; "
@@ -182,14 +209,20 @@ def output_matrices(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray,
     kt2, _ = _check_kt(kt)
     n = kt2.shape[0]
     vs = _as_vehicles(vehicle, n)
-    a_mat, b_mat, b_rate = state_space_full(vs, kt2)
+    a_mat, b_mat, b_rate = state_space_full(vs, kt2, contact, stop_stiffness)
+    on = np.ones((n, 4)) if contact is None else np.asarray(contact, dtype=float)
+    kt_on = kt2 * on
+    static = np.stack([v.static_wheel_loads() for v in vs])
+    acc_f = np.zeros((n, N_DOF)) if force is None else \
+        force / np.stack([[v.ms, v.Ip, v.Ir, *v.unsprung_masses] for v in vs])
     arm_x = np.stack([v.corner_x for v in vs])
     arm_y = np.stack([v.corner_y for v in vs])
-    ct = np.stack([v.tyre_damping for v in vs])
+    ct = np.stack([v.tyre_damping for v in vs]) * on
     n_out = len(names)
     c_out = np.zeros((n, n_out, N_STATE))
     d_out = np.zeros((n, n_out, N_INPUT))
     r_out = np.zeros((n, n_out, N_INPUT))
+    e_out = np.zeros((n, n_out))
     acc_x, acc_u, acc_r = a_mat[:, N_DOF:], b_mat[:, N_DOF:], b_rate[:, N_DOF:]
     for j, name in enumerate(names):
         kind, _, corner = name.rpartition("_")
@@ -199,9 +232,11 @@ def output_matrices(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray,
             c_out[:, j] = (w * acc_x[:, :3]).sum(1)
             d_out[:, j] = (w * acc_u[:, :3]).sum(1)
             r_out[:, j] = (w * acc_r[:, :3]).sum(1)
+            e_out[:, j] = (w[:, :, 0] * acc_f[:, :3]).sum(1)
         elif name in ("heave_acc", "pitch_acc", "roll_acc"):
             dof = ("heave_acc", "pitch_acc", "roll_acc").index(name)
             c_out[:, j], d_out[:, j], r_out[:, j] = acc_x[:, dof], acc_u[:, dof], acc_r[:, dof]
+            e_out[:, j] = acc_f[:, dof]
         elif name in ("heave", "pitch", "roll"):
             c_out[:, j, ("heave", "pitch", "roll").index(name)] = 1.0
         elif kind == "body_disp":
@@ -210,18 +245,20 @@ def output_matrices(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray,
             c_out[:, j, 0], c_out[:, j, 1], c_out[:, j, 2] = -1.0, -arm_x[:, i], -arm_y[:, i]
             c_out[:, j, 3 + i] = 1.0
         elif kind == "tyre_force":
-            c_out[:, j, 3 + i] = -kt2[:, i]
+            c_out[:, j, 3 + i] = -kt_on[:, i]
             c_out[:, j, N_DOF + 3 + i] = -ct[:, i]
-            d_out[:, j, i] = kt2[:, i]
+            d_out[:, j, i] = kt_on[:, i]
             r_out[:, j, i] = ct[:, i]
+            e_out[:, j] = -(1 - on[:, i]) * static[:, i]
         elif kind == "wheel_acc":
             c_out[:, j], d_out[:, j], r_out[:, j] = (acc_x[:, 3 + i], acc_u[:, 3 + i],
                                                      acc_r[:, 3 + i])
+            e_out[:, j] = acc_f[:, 3 + i]
         elif kind == "wheel_disp":
             c_out[:, j, 3 + i] = 1.0
         elif kind == "road":
             d_out[:, j, i] = 1.0
-    return c_out, d_out, r_out
+    return c_out, d_out, r_out, e_out
 
 
 # -- modal analysis ---------------------------------------------------------------------

@@ -11,9 +11,11 @@ from functools import cached_property
 
 import numpy as np
 
+from .contact import CONTACT_MODELS, ContactModel, guards
 from .model import SIGNAL_UNITS, SIGNALS, output_matrices, state_space_full
 from .road import Bump, RoadFeature, wheel_inputs
-from .solver import simulate_lti
+from .solver import LinearTrajectory, simulate_lti
+from .switching import PiecewiseRun
 from .tyre import P_MAX_BAR, ContactPatch, MagicFormula, TyreLaw, check_pressures
 from .vehicle import CORNERS, Vehicle
 
@@ -58,6 +60,9 @@ class Scenario:
         tyre_law: pressure → stiffness law (default :class:`MagicFormula`).
         contact_patch: :class:`ContactPatch` to smooth the road over the contact length, or None
             (point contact, the default, as in the seed).
+        contact: ``"unilateral"`` (default): a tyre only pushes, the wheel leaves the road
+            where its load would go below zero and lands where the road catches up
+            (MODEL.md, "Tyre contact"); ``"linear"``: the seed's tyre, which may pull.
         name: a label for tables and plots.
     """
 
@@ -68,6 +73,7 @@ class Scenario:
     t_start: float = DEFAULT_PRE_ROLL_S
     tyre_law: TyreLaw = field(default_factory=MagicFormula)
     contact_patch: ContactPatch | None = None
+    contact: ContactModel = "unilateral"
     name: str = ""
 
     def __post_init__(self) -> None:
@@ -88,6 +94,9 @@ class Scenario:
         if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)) \
                 or not math.isfinite(v) or not 0 < v <= 250:
             raise ValueError(f"Scenario.speed_kmh must be > 0 and ≤ 250 km/h, got {v!r}")
+        if self.contact not in CONTACT_MODELS:
+            raise ValueError(f"Scenario.contact must be one of {', '.join(CONTACT_MODELS)}, "
+                             f"got {self.contact!r}")
         if not math.isfinite(self.t_start) or not 0 <= self.t_start <= 600:
             raise ValueError(f"Scenario.t_start must be between 0 and 600 s, got {self.t_start!r}")
         # (duck-typed: isinstance on a runtime Protocol costs more than the rest together)
@@ -155,10 +164,15 @@ class Response:
         t: (T,) time in s from 0. fs: sampling rate (Hz).
         scenarios: the N scenarios, in order.
         signals: name → (N, T) array (units in :data:`fullcar.model.SIGNAL_UNITS`).
-        min_tyre_load: (N, 4) lowest total tyre load (static + dynamic) in N over the run.
-        lift_off: (N, 4) True where a tyre's load would have gone tensile: the wheel leaves
-            the ground, which this linear model cannot represent, so those results are
-            flagged, not trusted.
+        min_tyre_load: (N, 4) lowest total tyre load (static + dynamic) in N over the run:
+            0 where a wheel left the road (unilateral), negative where the seed's linear tyre
+            pulled it down (linear).
+        lift_off: (N, 4) True where the wheel left the road (unilateral contact), or where
+            the linear tyre would have pulled on it (linear contact).
+        airborne_s: (N, 4) time (s) each wheel spent off the road (unilateral), or with a
+            tensile linear tyre load (linear; counted in whole samples).
+        lift_offs: (N, 4) how many times each wheel left the road (or went tensile).
+        stop_hits: (N, 4) how many times each corner's bump or rebound stop engaged.
     """
 
     t: np.ndarray
@@ -167,6 +181,9 @@ class Response:
     signals: dict[str, np.ndarray]
     min_tyre_load: np.ndarray
     lift_off: np.ndarray
+    airborne_s: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
+    lift_offs: np.ndarray = field(default_factory=lambda: np.zeros((0, 4), dtype=int))
+    stop_hits: np.ndarray = field(default_factory=lambda: np.zeros((0, 4), dtype=int))
 
     def __getitem__(self, name: str) -> np.ndarray:
         try:
@@ -185,15 +202,27 @@ class Response:
         return self.lift_off.any(axis=1)
 
     def warnings(self) -> list[str]:
-        """Plain sentences about the run (wheel lift-off)."""
+        """Plain sentences of fact about the run: wheels off the road, stops reached."""
         out = []
         for s, sc in enumerate(self.scenarios):
+            label = sc.name or f"scenario {s}"
             wheels = [c for c, lifted in zip(CORNERS, self.lift_off[s]) if lifted]
-            if wheels:
-                label = sc.name or f"scenario {s}"
-                out.append(f"{label}: the {', '.join(wheels)} tyre{'s' if len(wheels) > 1 else ''}"
-                           " would pull on the road (the wheel leaves the ground); the linear "
-                           "model is not valid there.")
+            if wheels and sc.contact == "unilateral":
+                parts = [f"{c} airborne for {1000 * self.airborne_s[s, j]:.0f} ms"
+                         + (f" ({self.lift_offs[s, j]} lift-offs)"
+                            if self.lift_offs[s, j] > 1 else "")
+                         for j, c in enumerate(CORNERS) if self.lift_off[s, j]]
+                out.append(f"{label}: {', '.join(parts)}.")
+            elif wheels:
+                parts = [f"{c} for {1000 * self.airborne_s[s, j]:.0f} ms "
+                         f"(down to {self.min_tyre_load[s, j] / 1000:.2f} kN)"
+                         for j, c in enumerate(CORNERS) if self.lift_off[s, j]]
+                out.append(f"{label}: the linear tyre pulls the wheel down (a real tyre would "
+                           f"leave the road): {', '.join(parts)}.")
+            hits = [f"{c} ×{self.stop_hits[s, j]}" for j, c in enumerate(CORNERS)
+                    if self.stop_hits[s, j]]
+            if hits:
+                out.append(f"{label}: suspension stop reached at {', '.join(hits)}.")
         return out
 
     @staticmethod
@@ -272,15 +301,14 @@ def simulate(scenarios: Scenario | Sequence[Scenario], fs: float = 1000.0,
                          "only the metrics")
     t = np.arange(n_t) / fs
     signals = {name: np.empty((n, n_t)) for name in names}
-    min_load = np.empty((n, 4))
+    stats = {key: np.zeros((n, 4), dtype=int if key in ("lift_offs", "stop_hits") else float)
+             for key in ("min_tyre_load", "airborne_s", "lift_offs", "stop_hits")}
     if chunk_size is None:
         chunk_size = max(1, _CHUNK_ELEMENTS // (8 * n_t))
-    force_names = [f"tyre_force_{c}" for c in CORNERS]
-    rows = names + [f for f in force_names if f not in names]
 
     def run(start: int) -> None:
         chunk = items[start:start + chunk_size]
-        y = _simulate_chunk(chunk, t, fs, rows)
+        y, chunk_stats = _simulate_chunk(chunk, t, fs, names)
         finite = np.isfinite(y).all(axis=(1, 2))
         if not finite.all():
             bad = start + int(np.flatnonzero(~finite)[0])
@@ -290,9 +318,8 @@ def simulate(scenarios: Scenario | Sequence[Scenario], fs: float = 1000.0,
         sl = slice(start, start + len(chunk))
         for j, name in enumerate(names):
             signals[name][sl] = y[:, j]
-        static = np.stack([s.vehicle.static_wheel_loads() for s in chunk])
-        for i, f in enumerate(force_names):
-            min_load[sl, i] = static[:, i] + y[:, rows.index(f)].min(axis=1)
+        for key, value in chunk_stats.items():
+            stats[key][sl] = value
 
     starts = range(0, n, chunk_size)
     if workers is None:
@@ -306,16 +333,22 @@ def simulate(scenarios: Scenario | Sequence[Scenario], fs: float = 1000.0,
         for start in starts:
             run(start)
     return Response(t=t, fs=float(fs), scenarios=tuple(items), signals=signals,
-                    min_tyre_load=min_load, lift_off=min_load < 0)
+                    lift_off=stats["lift_offs"] > 0, **stats)
 
 
-def _simulate_chunk(chunk: list[Scenario], t: np.ndarray, fs: float, rows: list[str]
-                    ) -> np.ndarray:
-    """(n, len(rows), T) outputs for a chunk of scenarios."""
+def _simulate_chunk(chunk: list[Scenario], t: np.ndarray, fs: float, names: list[str]
+                    ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """(n, len(names), T) outputs for a chunk of scenarios, and the contact statistics.
+
+    The linear solution comes first (exact, :mod:`fullcar.solver`); it carries the guards of
+    :mod:`fullcar.contact` (tyre loads; stop clearances where a car has stops) as extra rows,
+    and :class:`fullcar.switching.PiecewiseRun` corrects every scenario whose wheels leave the
+    road or whose stops engage. A scenario that does neither keeps the linear result.
+    """
     vehicles = [s.vehicle for s in chunk]
     kt = np.stack([s.tyre_stiffness for s in chunk])
     a, b, b_rate = state_space_full(vehicles, kt)
-    c, d, d_rate = output_matrices(vehicles, kt, rows)
+    c, d, d_rate = output_matrices(vehicles, kt, names)
     lateral = np.stack([v.corner_y for v in vehicles])
     speed = np.array([s.speed for s in chunk])
     t_start = np.array([s.t_start for s in chunk])
@@ -324,4 +357,29 @@ def _simulate_chunk(chunk: list[Scenario], t: np.ndarray, fs: float, rows: list[
     contact = None if all(x is None for x in lengths) else \
         np.stack([np.full(4, 1e-9) if x is None else x for x in lengths])
     u = wheel_inputs([s.road for s in chunk], lateral, speed, t_start, wheelbase, t, contact)
-    return simulate_lti(a, b, b_rate, c, d, d_rate, u, fs)
+    g = guards(vehicles, kt)
+    unilateral = np.array([s.contact == "unilateral" for s in chunk])
+    g.enabled[:, :4] = unilateral[:, None]
+    n_g = 12 if g.enabled[:, 4:].any() else 4     # stop guards only where a car has stops
+    g = g.rows(n_g)
+    c_all = np.concatenate([c, g.h], axis=1)
+    d_all = np.concatenate([d, g.j], axis=1)
+    r_all = np.concatenate([d_rate, np.zeros_like(g.j)], axis=1)
+    trajectory = LinearTrajectory(len(chunk), a.shape[1]) if g.enabled.any() else None
+    y = simulate_lti(a, b, b_rate, c_all, d_all, r_all, u, fs, trajectory)
+    n_out = len(names)
+    piecewise = PiecewiseRun(y, n_out, names, c, g, trajectory, u, fs, vehicles, kt)
+    if trajectory is not None:
+        piecewise.run()
+    load = piecewise.tyre_loads()                         # (n, 4, T) total tyre load, N
+    stats = {"min_tyre_load": np.where(unilateral[:, None], np.maximum(load.min(axis=2), 0.0),
+                                       load.min(axis=2)),
+             "airborne_s": piecewise.airborne, "lift_offs": piecewise.lift_offs,
+             "stop_hits": piecewise.stop_hits}
+    linear = np.flatnonzero(~unilateral)
+    if linear.size:
+        pulls = load[linear] < 0
+        stats["airborne_s"][linear] = pulls.sum(axis=2) / fs
+        stats["lift_offs"][linear] = (pulls[:, :, 1:] & ~pulls[:, :, :-1]).sum(axis=2) \
+            + pulls[:, :, 0]
+    return y[:, :n_out], stats

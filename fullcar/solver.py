@@ -93,8 +93,75 @@ def _scan(d: np.ndarray, z: np.ndarray, n_steps: int, block: int) -> np.ndarray:
     return z[:, :, :1 + n_steps]
 
 
+class LinearTrajectory:
+    """The states of :func:`simulate_lti`'s solution, readable at any sample afterwards.
+
+    Kept in modal coordinates (the scan's buffer over the samples where the road changes,
+    closed form before and after), so reading a state costs one small product; scenarios on
+    the direct fallback keep their full state history. ``modal`` (N,) says which is which;
+    for those, ``vectors`` (N, 14, M) (columns of V, conjugate pairs doubled), ``inverse``
+    (N, M, 14) (rows of V⁻¹) and ``poles`` (N, M) = e^{λh} describe the free response.
+    """
+
+    def __init__(self, n: int, n_state: int) -> None:
+        self.modal = np.ones(n, dtype=bool)
+        self.n_state = n_state
+        self._parts: list[tuple[np.ndarray, dict]] = []
+        self.vectors = np.zeros((n, n_state, 0), dtype=complex)
+        self.inverse = np.zeros((n, 0, n_state), dtype=complex)
+        self.poles = np.zeros((n, 0), dtype=complex)
+
+    def add_modal(self, rows: np.ndarray, data: dict) -> None:
+        self._parts.append((rows, data))
+        m = data["vec"].shape[2]
+        if self.vectors.shape[2] < m:
+            pad = m - self.vectors.shape[2]
+            self.vectors = np.concatenate([self.vectors, np.zeros(self.vectors.shape[:2]
+                                                                  + (pad,), complex)], 2)
+            self.inverse = np.concatenate([self.inverse, np.zeros((self.inverse.shape[0],
+                                                                   pad, self.n_state),
+                                                                  complex)], 1)
+            self.poles = np.concatenate([self.poles, np.ones((self.poles.shape[0], pad),
+                                                             complex)], 1)
+        self.vectors[rows, :, :m] = data["vec"] * data["weight"][:, None, :]
+        self.inverse[rows, :m] = data["vinv"]
+        self.poles[rows, :m] = data["d"]
+
+    def add_direct(self, rows: np.ndarray, x: np.ndarray) -> None:
+        self.modal[rows] = False
+        self._parts.append((rows, {"x": x}))
+
+    def state(self, idx: np.ndarray, k: np.ndarray) -> np.ndarray:
+        """States (len(idx), 14) of scenarios ``idx`` at samples ``k`` (one each)."""
+        idx, k = np.asarray(idx), np.asarray(k)
+        out = np.empty((idx.size, self.n_state))
+        for rows, data in self._parts:
+            local = np.searchsorted(rows, idx)
+            hit = (local < rows.size) & (rows[np.minimum(local, rows.size - 1)] == idx)
+            if not hit.any():
+                continue
+            li, kk = local[hit], k[hit]
+            if "x" in data:
+                out[hit] = data["x"][li, :, kk]
+                continue
+            z = np.broadcast_to(data["z0"][li], (li.size, data["z0"].shape[1])).copy()
+            if data["z"] is not None:
+                k0, k1 = data["k_first"], data["k_last"] + 1
+                inside = (kk >= k0) & (kk <= k1)
+                z[inside] = data["z"][li[inside], :, kk[inside] - k0]
+                after = kk > k1
+                if after.any():
+                    la = li[after]
+                    power = np.exp(np.log(data["d"][la]) * (kk[after] - k1)[:, None])
+                    z[after] = data["z_fixed"][la] + power * data["start"][la]
+            out[hit] = np.einsum("nsm,nm->ns", data["vec"][li] * data["weight"][li][:, None],
+                                 z).real
+        return out
+
+
 def simulate_lti(a: np.ndarray, b: np.ndarray, b_rate: np.ndarray, c: np.ndarray,
-                 d: np.ndarray, d_rate: np.ndarray, u: np.ndarray, fs: float) -> np.ndarray:
+                 d: np.ndarray, d_rate: np.ndarray, u: np.ndarray, fs: float,
+                 trajectory: LinearTrajectory | None = None) -> np.ndarray:
     """Outputs y = C x + D u + D_rate u̇ of N linear systems driven by sampled inputs.
 
     Args:
@@ -107,6 +174,7 @@ def simulate_lti(a: np.ndarray, b: np.ndarray, b_rate: np.ndarray, c: np.ndarray
     Returns:
         (N, p, T) outputs. u̇ in the output's direct term is the central difference of u
         (one-sided at the ends); inside the solver it is the exact slope of each hold segment.
+        With ``trajectory`` given, the solution's states are recorded in it for later reads.
     """
     n_s, _m, n_t = u.shape
     h = 1.0 / fs
@@ -117,21 +185,29 @@ def simulate_lti(a: np.ndarray, b: np.ndarray, b_rate: np.ndarray, c: np.ndarray
     cond = np.abs(vec).sum(1).max(1) * np.abs(vinv).sum(1).max(1)
     good = np.isfinite(cond) & (cond < _COND_LIMIT)
     if np.all(good):
-        y = _modal(a, b, b_rate, c, u, x0, fs, lam, vec, vinv)
+        y = _modal(a, b, b_rate, c, u, x0, fs, lam, vec, vinv, trajectory,
+                   np.arange(n_s))
     else:
         y = np.empty((n_s, c.shape[1], n_t))
         bad = ~good
-        y[bad] = _direct(a[bad], b[bad], b_rate[bad], c[bad], u[bad], x0[bad], fs)
+        if trajectory is not None:
+            x_bad = _direct(a[bad], b[bad], b_rate[bad], np.broadcast_to(
+                np.eye(a.shape[1]), (int(bad.sum()),) + a.shape[1:]), u[bad], x0[bad], fs)
+            trajectory.add_direct(np.flatnonzero(bad), x_bad)
+            y[bad] = c[bad] @ x_bad
+        else:
+            y[bad] = _direct(a[bad], b[bad], b_rate[bad], c[bad], u[bad], x0[bad], fs)
         if np.any(good):
             y[good] = _modal(a[good], b[good], b_rate[good], c[good], u[good], x0[good], fs,
-                             lam[good], vec[good], vinv[good])
+                             lam[good], vec[good], vinv[good], trajectory, np.flatnonzero(good))
     y += d @ u
     if np.any(d_rate):
         y += d_rate @ np.gradient(u, h, axis=2)
     return y
 
 
-def _modal(a, b, b_rate, c, u, x0, fs, lam, vec, vinv) -> np.ndarray:
+def _modal(a, b, b_rate, c, u, x0, fs, lam, vec, vinv, trajectory=None, rows=None
+           ) -> np.ndarray:
     h = 1.0 / fs
     # Keep one of each complex-conjugate pair (doubled at the output) and every real mode.
     order = np.argsort(-lam.imag, axis=1, kind="stable")
@@ -159,6 +235,10 @@ def _modal(a, b, b_rate, c, u, x0, fs, lam, vec, vinv) -> np.ndarray:
     # at rest before the first change, and a fixed point plus free decay after the last. Only
     # the samples in between need the scan — for a bump, a small share of the run.
     varies = np.flatnonzero(np.any(u[:, :, 1:] != u[:, :, :-1], axis=(0, 1)))
+    record = {"vec": vec_k, "weight": weight, "vinv": vinv_k, "d": d_pole, "z0": z0,
+              "z": None}
+    if trajectory is not None:
+        trajectory.add_modal(rows, record)
     if varies.size == 0:
         return np.repeat((cv @ z0[:, :, None]).real, n_t, axis=2)
     k_first, k_last = int(varies[0]), int(varies[-1])
@@ -179,10 +259,11 @@ def _modal(a, b, b_rate, c, u, x0, fs, lam, vec, vinv) -> np.ndarray:
     np.matmul(pm.imag, u2, out=z.imag[:, :, 1:1 + steps])
     z = _scan(d_pole, z, steps, block)
     y[:, :, k_first:k_last + 2] = (cv @ z).real
+    u_end = u[:, :, -1:]
+    z_fixed = ((p0 + p1) @ u_end)[..., 0] / (1 - d_pole)
+    start = z[:, :, -1] - z_fixed
+    record.update(z=z, k_first=k_first, k_last=k_last, z_fixed=z_fixed, start=start)
     if n_tail > 0:
-        u_end = u[:, :, -1:]
-        z_fixed = ((p0 + p1) @ u_end)[..., 0] / (1 - d_pole)
-        start = z[:, :, -1] - z_fixed
         tail = y[:, :, k_last + 2:]
         _free_response(cv * start[:, None, :], d_pole, tail_block, out=tail)
         tail += (cv @ z_fixed[:, :, None]).real

@@ -25,13 +25,16 @@ CORNERS = ("FL", "FR", "RL", "RR")
 """Corner names in MODEL.md's order; the seed's wheels 1, 2, 3, 4."""
 
 _POSITIVE = ("ms", "mf", "mr", "Ir", "Ip", "l1", "l2", "kf", "kr", "ktf", "ktr", "wf", "wr",
-             "p_nom_bar")
-_NON_NEGATIVE = ("cf", "cr", "ctf", "ctr")
+             "p_nom_bar", "bump_travel_f", "bump_travel_r", "rebound_travel_f",
+             "rebound_travel_r")
+_NON_NEGATIVE = ("cf", "cr", "ctf", "ctr", "k_stop_f", "k_stop_r")
 
 _UNITS = {
     "ms": "kg", "mf": "kg", "mr": "kg", "Ir": "kg·m²", "Ip": "kg·m²", "l1": "m", "l2": "m",
     "kf": "N/m", "kr": "N/m", "ktf": "N/m", "ktr": "N/m", "cf": "N·s/m", "cr": "N·s/m",
     "wf": "m", "wr": "m", "ctf": "N·s/m", "ctr": "N·s/m", "p_nom_bar": "bar",
+    "bump_travel_f": "m", "bump_travel_r": "m", "rebound_travel_f": "m", "rebound_travel_r": "m",
+    "k_stop_f": "N/m", "k_stop_r": "N/m",
 }
 
 
@@ -49,6 +52,17 @@ class Vehicle:
         wf, wr: front / rear track width (m); the roll lever arm is half of it.
         ctf, ctr: front / rear tyre vertical damping (N·s/m); Table 1 has none, so 0.
         p_nom_bar: nominal (standard) tyre pressure (bar) at which ktf, ktr hold.
+        k_stop_f, k_stop_r: stiffness (N/m) of the front / rear suspension stops, one per
+            corner; 0 (the default, as in the seed) means no stops. A stop is a spring in
+            parallel with the corner's spring that acts only beyond its travel:
+            F = k_stop (δ − bump_travel) for δ > bump_travel (compression, bump stop) and
+            F = k_stop (δ + rebound_travel) for δ < −rebound_travel (extension, rebound stop),
+            δ = z_u − z_s the suspension deflection from the static ride height.
+        bump_travel_f, bump_travel_r: compression travel (m) from the static ride height to
+            the bump stop; rebound_travel_f, rebound_travel_r: extension travel (m) to the
+            rebound stop. The defaults (0.07/0.08 m bump, 0.08/0.10 m rebound) are typical of
+            a small hatchback, not the seed's (it has no stops); a measured car's own values
+            belong here.
     """
 
     ms: float = 1136.0
@@ -69,6 +83,12 @@ class Vehicle:
     ctf: float = 0.0
     ctr: float = 0.0
     p_nom_bar: float = 2.3
+    k_stop_f: float = 0.0
+    k_stop_r: float = 0.0
+    bump_travel_f: float = 0.07
+    bump_travel_r: float = 0.08
+    rebound_travel_f: float = 0.08
+    rebound_travel_r: float = 0.10
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -116,6 +136,23 @@ class Vehicle:
     def tyre_damping(self) -> np.ndarray:
         """[ctf, ctf, ctr, ctr] (N·s/m), shape (4,)."""
         return np.array([self.ctf, self.ctf, self.ctr, self.ctr])
+
+    @property
+    def stop_stiffness(self) -> np.ndarray:
+        """[k_stop_f, k_stop_f, k_stop_r, k_stop_r] (N/m), shape (4,); 0 where no stop."""
+        return np.array([self.k_stop_f, self.k_stop_f, self.k_stop_r, self.k_stop_r])
+
+    @property
+    def bump_travel(self) -> np.ndarray:
+        """Compression travel to the bump stop per corner (m), shape (4,)."""
+        return np.array([self.bump_travel_f, self.bump_travel_f, self.bump_travel_r,
+                         self.bump_travel_r])
+
+    @property
+    def rebound_travel(self) -> np.ndarray:
+        """Extension travel to the rebound stop per corner (m), shape (4,)."""
+        return np.array([self.rebound_travel_f, self.rebound_travel_f, self.rebound_travel_r,
+                         self.rebound_travel_r])
 
     def static_wheel_loads(self) -> np.ndarray:
         """Static vertical load on each tyre (N), shape (4,).

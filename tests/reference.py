@@ -6,9 +6,22 @@ out corner by corner, as in the seed's Eqs. (1)–(7) with the errata applied.
 
 import numpy as np
 
+G_N = 9.80665  # standard gravity, m/s²
 
-def accelerations(v, kt, q, qd, zr, zrd=(0.0, 0.0, 0.0, 0.0)):
-    """q̈ (7,) from the scalar equations of motion for a Vehicle ``v``."""
+
+def static_loads(v):
+    """Static tyre loads (N) by the lever rule, written out: front l2/(l1+l2), rear l1/(l1+l2)
+    of the sprung weight, half per side, plus the wheel's own weight."""
+    front = v.ms * G_N * v.l2 / (v.l1 + v.l2) / 2 + v.mf * G_N
+    rear = v.ms * G_N * v.l1 / (v.l1 + v.l2) / 2 + v.mr * G_N
+    return (front, front, rear, rear)
+
+
+def accelerations(v, kt, q, qd, zr, zrd=(0.0, 0.0, 0.0, 0.0), unilateral=False):
+    """q̈ (7,) from the scalar equations of motion for a Vehicle ``v``.
+
+    ``unilateral``: the tyre only pushes, total load max(0, F0 + k_t(z_r − z_u) + c_t(ż_r − ż_u))
+    (MODEL.md, "Tyre contact"); the equations carry that load minus F0."""
     zs, th, ph, zu1, zu2, zu3, zu4 = q
     zsd, thd, phd, zu1d, zu2d, zu3d, zu4d = qd
     l1, l2, bf, br = v.l1, v.l2, v.wf / 2, v.wr / 2
@@ -25,6 +38,10 @@ def accelerations(v, kt, q, qd, zr, zrd=(0.0, 0.0, 0.0, 0.0)):
     ft2 = kt[1] * (zr[1] - zu2) + v.ctf * (zrd[1] - zu2d)
     ft3 = kt[2] * (zr[2] - zu3) + v.ctr * (zrd[2] - zu3d)
     ft4 = kt[3] * (zr[3] - zu4) + v.ctr * (zrd[3] - zu4d)
+    if unilateral:
+        f0 = static_loads(v)
+        ft1, ft2, ft3, ft4 = (max(0.0, f0[i] + f) - f0[i]
+                              for i, f in enumerate((ft1, ft2, ft3, ft4)))
     return np.array([
         (f1 + f2 + f3 + f4) / v.ms,
         (l1 * f1 + l1 * f2 - l2 * f3 - l2 * f4) / v.Ip,

@@ -16,7 +16,7 @@ TABLE3 = [(2.3, 2.3, 2.3, 2.3), (1.5, 2.3, 2.3, 2.3), (2.3, 1.5, 2.3, 2.3), (1.5
 
 
 def test_body_acc_fl_against_solve_ivp_on_scalar_equations(table1):
-    sc = fullcar.Scenario(pressures=(1.5, 2.3, 2.3, 2.0), speed_kmh=15.0)
+    sc = fullcar.Scenario(pressures=(1.5, 2.3, 2.3, 2.0), speed_kmh=15.0, contact="linear")
     kt = sc.tyre_stiffness
     v, h, length = sc.speed, 0.05, 0.45
     lag = np.array([0, 0, table1.wheelbase, table1.wheelbase])
@@ -52,7 +52,8 @@ def test_body_acc_fl_against_solve_ivp_on_scalar_equations(table1):
 
 def test_against_scipy_lsim(table1):
     sc = fullcar.Scenario(pressures=(1.5, 1.5, 2.3, 2.3), speed_kmh=12.0,
-                          road=fullcar.Bump(shape="trapezoid", height=0.04, length=1.0))
+                          road=fullcar.Bump(shape="trapezoid", height=0.04, length=1.0),
+                          contact="linear")
     r = fullcar.simulate(sc, fs=500.0, duration=4.0)
     a, b = fullcar.state_space(table1, sc.tyre_stiffness)
     names = ["body_acc_FL", "pitch_acc", "susp_defl_RR", "tyre_force_FR"]
@@ -145,7 +146,7 @@ def test_chunking_does_not_change_results():
 
 
 def test_direct_fallback_agrees_with_modal_path(table1):
-    sc = fullcar.Scenario(vehicle=fullcar.Vehicle(ctf=200.0, ctr=200.0))
+    sc = fullcar.Scenario(vehicle=fullcar.Vehicle(ctf=200.0, ctr=200.0), contact="linear")
     r = fullcar.simulate(sc, duration=2.0)
     kt = sc.tyre_stiffness[None]
     a, b, br = state_space_full(sc.vehicle, kt)
@@ -161,10 +162,15 @@ def test_direct_fallback_agrees_with_modal_path(table1):
 def test_lift_off_flagged_for_a_harsh_bump_not_a_gentle_one():
     harsh = fullcar.Scenario(road=fullcar.Bump(height=0.1, length=0.3), speed_kmh=40.0)
     gentle = fullcar.Scenario(road=fullcar.Bump(height=0.01, length=2.0), speed_kmh=10.0)
-    r = fullcar.simulate([harsh, gentle], outputs=["body_acc_FL"])
-    assert r.lift_off[0].any() and not r.lift_off[1].any()
+    r = fullcar.simulate([harsh, gentle, harsh.with_(contact="linear")], outputs=["body_acc_FL"])
+    assert r.lift_off[0].any() and not r.lift_off[1].any() and r.lift_off[2].any()
     assert r.min_tyre_load[1].min() > 0
-    assert any("leaves the ground" in w for w in r.warnings())
+    assert r.min_tyre_load[0].min() == 0.0 and r.min_tyre_load[2].min() < 0
+    assert (r.airborne_s[1] == 0).all() and (r.airborne_s[0] > 0.01).all()
+    w = r.warnings()
+    assert any(x.startswith("scenario 0: FL airborne for") for x in w)
+    assert any(x.startswith("scenario 2: the linear tyre pulls") for x in w)
+    assert not any(x.startswith("scenario 1") for x in w)
 
 
 def test_default_duration_covers_decay(table1):
@@ -223,7 +229,7 @@ def test_stiff_fast_modes_against_lsim():
     # A wheel mode decaying by far more than e^-100 per sample (found by the fuzz test):
     # the blocked scan must size its blocks by the fastest mode, not the slowest.
     v = fullcar.Vehicle(mf=0.05, mr=0.05, ktf=5e7, ktr=5e7, kf=1e6)
-    sc = fullcar.Scenario(vehicle=v)
+    sc = fullcar.Scenario(vehicle=v, contact="linear")
     r = fullcar.simulate(sc, fs=200.0, duration=3.0, outputs=["body_acc_FL", "road_FL",
                                                              "road_FR", "road_RL", "road_RR"])
     a, b = fullcar.state_space(v, sc.tyre_stiffness)

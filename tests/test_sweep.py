@@ -35,7 +35,7 @@ def test_rows_match_scenarios_run_one_by_one():
 
 
 def test_bump_grid_and_random_samples():
-    base = fullcar.Scenario(road=fullcar.Bump(height=0.02))
+    base = fullcar.Scenario(road=fullcar.Bump(height=0.02), contact="linear")
     t = sweep(base, {"bump_height": [0.01, 0.02, 0.04]}, duration=3.0)
     # Linear model: energy scales with the square of the bump height.
     np.testing.assert_allclose(t.energy / t.energy[1], [0.25, 1.0, 4.0], rtol=1e-9)

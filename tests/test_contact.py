@@ -1,0 +1,150 @@
+"""The unilateral tyre (and suspension stops) against independent integrators and analysis."""
+
+import itertools
+
+import numpy as np
+import pytest
+import scipy.integrate
+
+import fullcar
+from tests.reference import accelerations, body_acc_fl, static_loads
+
+TABLE3 = [(2.3, 2.3, 2.3, 2.3), (1.5, 2.3, 2.3, 2.3), (2.3, 1.5, 2.3, 2.3), (1.5, 1.5, 2.3, 2.3)]
+
+
+def reference_body_acc_fl(sc: fullcar.Scenario, t: np.ndarray, unilateral: bool = True):
+    """body_acc_FL from solve_ivp (DOP853, tight tolerances, small max_step) on the scalar
+    equations with the max(0, ·) tyre, over the continuous half-sine bump."""
+    v_car, bump = sc.vehicle, sc.road
+    kt, speed = sc.tyre_stiffness, sc.speed
+    lag = np.array([0.0, 0.0, v_car.wheelbase, v_car.wheelbase])
+
+    def road(tk):
+        x = speed * (tk - sc.t_start) - lag
+        on = (x >= 0) & (x <= bump.length)
+        z = np.where(on, bump.height * np.sin(np.pi * np.clip(x, 0, bump.length) / bump.length),
+                     0.0)
+        zd = np.where(on, bump.height * np.pi / bump.length * speed
+                      * np.cos(np.pi * np.clip(x, 0, bump.length) / bump.length), 0.0)
+        return z, zd
+
+    def rhs(tk, s):
+        z, zd = road(tk)
+        return np.concatenate([s[7:], accelerations(v_car, kt, s[:7], s[7:], z, zd,
+                                                    unilateral)])
+
+    kinks = sorted({sc.t_start + (d + e) / speed for d in (0, v_car.wheelbase)
+                    for e in (0, bump.length)})
+    edges = [0.0, *[k for k in kinks if k < t[-1]], t[-1]]
+    state = np.zeros(14)
+    out = np.empty_like(t)
+    for lo, hi in itertools.pairwise(edges):
+        sel = (t >= lo) & (t <= hi)
+        sol = scipy.integrate.solve_ivp(rhs, (lo, hi), state, method="DOP853", rtol=1e-9,
+                                        atol=1e-11, max_step=5e-3, dense_output=True)
+        for k in np.flatnonzero(sel):
+            s = sol.sol(t[k])
+            z, zd = road(t[k])
+            out[k] = body_acc_fl(v_car, s[:7], accelerations(v_car, kt, s[:7], s[7:], z, zd,
+                                                             unilateral))
+        state = sol.sol(hi)
+    return out
+
+
+@pytest.mark.parametrize("speed_kmh", [10.0, 20.0, 30.0])
+@pytest.mark.parametrize("ct", [0.0, 500.0])
+def test_unilateral_against_solve_ivp_table3(speed_kmh, ct):
+    vehicle = fullcar.Vehicle(ctf=ct, ctr=ct)
+    scenarios = [fullcar.Scenario(vehicle=vehicle, pressures=p, speed_kmh=speed_kmh)
+                 for p in TABLE3]
+    duration = 0.5 + (vehicle.wheelbase + 0.45) / (speed_kmh / 3.6) + 0.6
+    r = fullcar.simulate(scenarios, fs=1000.0, duration=duration, outputs=["body_acc_FL"])
+    assert r.lift_off.all(), "the seed's bump should lift every wheel at these speeds"
+    for j, sc in enumerate(scenarios):
+        ref = reference_body_acc_fl(sc, r.t)
+        peak = np.abs(ref).max()
+        err = np.abs(r["body_acc_FL"][j] - ref).max()
+        # Measured: 0.4e-4 (10 km/h) … 3.4e-4 (30 km/h) of the peak, the first-order hold of
+        # the sampled road; the goal is 2e-3. The linear tyre is 8–50 % off here.
+        assert err <= 1e-3 * peak, f"case {j}: max error {err:.3g} vs peak {peak:.3g} m/s²"
+
+
+def test_small_bump_never_leaves_the_road_and_equals_the_linear_model():
+    sc = fullcar.Scenario(road=fullcar.Bump(height=0.01, length=0.45), speed_kmh=15.0)
+    r = fullcar.simulate([sc, sc.with_(contact="linear")], outputs=["body_acc_FL",
+                                                                    "tyre_force_RR"])
+    assert not r.lift_off.any() and (r.min_tyre_load > 1000).all()
+    for name in r.names:
+        np.testing.assert_array_equal(r[name][0], r[name][1])
+
+
+def test_wheel_dropped_off_a_step_flies_and_lands_at_the_analytic_time():
+    # A soft, undamped suspension (k = 1 N/m): the flying wheel's only force is −F0, so it
+    # falls at a = F0/m_u and lands where the road (D below) meets the tyre's free radius,
+    # z = −D + F0/k_t: after √(2 (D − F0/k_t) / a).
+    v = fullcar.Vehicle(kf=1.0, kr=1.0, cf=0.0, cr=0.0)
+    depth, fs = 0.05, 10_000.0
+    drop = fullcar.Profile(distance=(0.0, 1e-4), height=(0.0, -depth), width=1.0,
+                           offset=v.wf / 2)
+    sc = fullcar.Scenario(vehicle=v, road=drop, speed_kmh=10.0)
+    r = fullcar.simulate(sc, fs=fs, duration=0.6, outputs=["tyre_force_FL", "wheel_disp_FL"])
+    f0 = static_loads(v)[0]
+    a = f0 / v.mf
+    flight = np.sqrt(2 * (depth - f0 / sc.tyre_stiffness[0]) / a)
+    off = np.flatnonzero(r["tyre_force_FL"][0] == -f0)   # a flying wheel carries no load
+    first_run = off[:np.argmax(np.diff(off) > 1)] if np.any(np.diff(off) > 1) else off
+    t_lift, t_land = r.t[first_run[0]], r.t[first_run[-1]]
+    assert abs((t_land - t_lift) - flight) <= 2 / fs, (t_land - t_lift, flight)
+    z = r["wheel_disp_FL"][0, first_run]
+    # The 1 N/m spring's own force over the 30 mm fall: 7e-6 of a (measured).
+    np.testing.assert_allclose(np.diff(z, 2) * fs ** 2, -a, rtol=2e-5)
+    assert r.lift_offs[0, 0] >= 1 and r.lift_offs[0, 1:].sum() == 0
+    assert r.airborne_s[0, 0] >= flight - 1 / fs
+
+
+def test_bump_stop_adds_its_stiffness_in_a_slow_ramp():
+    # Quasi-static: the wheel's tyre force balances the suspension force, so the slope of
+    # tyre force against deflection is k_f below the stop's travel and k_f + k_stop beyond.
+    k_stop, travel = 2e5, 0.006
+    v = fullcar.Vehicle(k_stop_f=k_stop, k_stop_r=k_stop, bump_travel_f=travel)
+    ramp = fullcar.Bump(shape="trapezoid", height=0.15, length=10.0, ramp=5.0, width=1.0,
+                        offset=v.wf / 2)
+    sc = fullcar.Scenario(vehicle=v, road=ramp, speed_kmh=1.0)
+    r = fullcar.simulate(sc, fs=200.0, duration=19.0, outputs=["tyre_force_FL",
+                                                               "susp_defl_FL"])
+    up = slice(int(1.0 * r.fs), int(18.0 * r.fs))                 # the rising ramp
+    defl, force = r["susp_defl_FL"][0, up], r["tyre_force_FL"][0, up]
+    below = defl < travel - 1e-3
+    beyond = defl > travel + 1e-3
+    assert below.sum() > 50 and beyond.sum() > 50 and r.stop_hits[0, 0] == 1
+    slope_below = np.polyfit(defl[below], force[below], 1)[0]
+    slope_beyond = np.polyfit(defl[beyond], force[beyond], 1)[0]
+    assert slope_below == pytest.approx(v.kf, rel=0.02)
+    assert slope_beyond == pytest.approx(v.kf + k_stop, rel=0.02)
+    without = fullcar.simulate(sc.with_(vehicle=v.replace(k_stop_f=0.0, k_stop_r=0.0)),
+                               fs=200.0, duration=19.0, outputs=["susp_defl_FL"])
+    assert without.stop_hits.sum() == 0
+    assert np.max(without["susp_defl_FL"]) > np.max(r["susp_defl_FL"]) + 1e-3
+
+
+def test_forced_direct_path_matches_the_closed_form_path(monkeypatch):
+    # The stretches on the road use the closed form; on the fallback (no modal basis) they
+    # are stepped like the flights. Both are exact, so they agree to rounding.
+    sc = [fullcar.Scenario(pressures=p, vehicle=fullcar.Vehicle(ctf=300.0, ctr=300.0))
+          for p in TABLE3[:2]]
+    r1 = fullcar.simulate(sc, duration=2.5, outputs=["body_acc_FL", "wheel_acc_RR"])
+    monkeypatch.setattr(fullcar.solver, "_COND_LIMIT", 0.0)
+    r2 = fullcar.simulate(sc, duration=2.5, outputs=["body_acc_FL", "wheel_acc_RR"])
+    for name in r1.names:
+        scale = np.abs(r1[name]).max()
+        np.testing.assert_allclose(r2[name], r1[name], atol=1e-8 * scale, err_msg=name)
+    np.testing.assert_allclose(r2.airborne_s, r1.airborne_s, atol=1e-9)
+
+
+def test_contact_setting_is_validated():
+    with pytest.raises(ValueError, match="Scenario.contact must be one of unilateral, linear"):
+        fullcar.Scenario(contact="sticky")
+    with pytest.raises(ValueError, match="k_stop_f must be ≥ 0"):
+        fullcar.Vehicle(k_stop_f=-1.0)
+    with pytest.raises(ValueError, match="bump_travel_r must be > 0"):
+        fullcar.Vehicle(bump_travel_r=0.0)
