@@ -144,7 +144,8 @@ class Dashboard(pn.viewable.Viewer):
         road = pn.Card(widget("speed_kmh"), widget("bump_shape"), widget("bump_height"),
                        widget("bump_length"), widget("bump_width"), widget("bump_offset"),
                        title="Speed and bump", sizing_mode="stretch_width")
-        tyre = pn.Card(widget("tyre_law"), widget("p_fz1"), widget("contact_patch"),
+        tyre = pn.Card(widget("contact"), widget("tyre_law"), widget("p_fz1"),
+                       widget("contact_patch"),
                        title="Tyre model", collapsed=True, sizing_mode="stretch_width")
         analysis = pn.Card(widget("signal"), widget("window_s"), widget("overlap"),
                            widget("f_max"), widget("low_band_hz"), title="Analysis",

@@ -30,7 +30,8 @@ from fullcar.vehicle import CORNERS
 PRESSURE_BOUNDS = (0.8, 3.5)
 SCENARIO_PARAMS = ("pressure_FL", "pressure_FR", "pressure_RL", "pressure_RR", "drive",
                    "speed_kmh", "bump_shape", "bump_height", "bump_length", "bump_width",
-                   "bump_offset", "tyre_law", "p_fz1", "contact_patch", "signal", "window_s",
+                   "bump_offset", "contact", "tyre_law", "p_fz1", "contact_patch", "signal",
+                   "window_s",
                    "overlap", "f_max", "low_band_hz")
 
 
@@ -63,6 +64,12 @@ class Settings(param.Parameterized):
                               doc="Across the road; the seed's bump: 5.80 m (under both tracks).")
     bump_offset = param.Number(0.0, bounds=(-3.0, 3.0), step=0.05, label="Bump offset (m)",
                                doc="Lateral position of the bump's centre, left positive.")
+    contact = param.Selector(objects=list(fullcar.contact.CONTACT_MODELS), default="unilateral",
+                             label="Tyre contact",
+                             doc="Unilateral (default): a tyre only pushes, so a wheel leaves "
+                                 "the road where its load would go below zero and lands where "
+                                 "the road catches up. Linear: the seed's tyre, which may pull "
+                                 "the wheel down (MODEL.md, 'Tyre contact').")
     tyre_law = param.Selector(objects=["magic-formula", "proportional"], default="magic-formula",
                               label="Tyre-pressure law",
                               doc="Magic Formula 6.1 pressure term (default) or k_t ∝ p.")
@@ -116,6 +123,12 @@ class VehicleSettings(param.Parameterized):
     ctf = param.Number(0.0, bounds=(0, None), label="ctf front tyre damping (N·s/m)")
     ctr = param.Number(0.0, bounds=(0, None), label="ctr rear tyre damping (N·s/m)")
     p_nom_bar = param.Number(2.3, bounds=(0.5, 6.0), label="p_nom standard pressure (bar)")
+    k_stop_f = param.Number(0.0, bounds=(0, None), label="k_stop_f front stops (N/m, 0 = none)")
+    k_stop_r = param.Number(0.0, bounds=(0, None), label="k_stop_r rear stops (N/m, 0 = none)")
+    bump_travel_f = param.Number(0.07, bounds=(0.001, None), label="front bump travel (m)")
+    bump_travel_r = param.Number(0.08, bounds=(0.001, None), label="rear bump travel (m)")
+    rebound_travel_f = param.Number(0.08, bounds=(0.001, None), label="front rebound travel (m)")
+    rebound_travel_r = param.Number(0.10, bounds=(0.001, None), label="rear rebound travel (m)")
 
     def vehicle(self) -> fullcar.Vehicle:
         return fullcar.Vehicle(**{k: getattr(self, k) for k in fullcar.Vehicle().to_dict()})
@@ -152,7 +165,7 @@ def scenarios_on_screen(s: Settings, vehicle: fullcar.Vehicle) -> dict[str, full
                         width=s.bump_width, offset=s.bump_offset)
     contact = fullcar.ContactPatch() if s.contact_patch else None
     common = dict(vehicle=vehicle, speed_kmh=s.speed_kmh, road=bump, tyre_law=law,
-                  contact_patch=contact)
+                  contact_patch=contact, contact=s.contact)
     # Table 3's "standard" is the car's nominal pressure; the low pressure stays 1.5 bar.
     out = {c.label: fullcar.Scenario(pressures=c.pressures, name=c.label, **common)
            for c in table3_cases(s.drive, standard_bar=vehicle.p_nom_bar)}
@@ -177,9 +190,8 @@ def compute(s: Settings, vehicle: fullcar.Vehicle, recording: fullcar.Recording 
              "measured": None}
     modes = fullcar.modes(vehicle, sc["current"].tyre_stiffness).table()
     warnings = [w for w in r.warnings() if w.startswith("current")]
-    if r.lifted[:-1].any():
-        warnings.append("In the Table 3 cases too, a wheel leaves the ground over this bump "
-                        "at this speed; compare deltas with care.")
+    warnings += table3_contact_facts(labels[:-1], r.lift_off[:-1], r.airborne_s[:-1],
+                                     s.contact)
     result = Result(t=r.t, fs=r.fs, signal=s.signal, unit=fullcar.SIGNAL_UNITS[s.signal],
                     traces=traces, table=table, deltas=deltas, reported=reported,
                     spectrograms=specs, modes=modes, warnings=warnings, scenarios=sc)
@@ -193,6 +205,20 @@ def compute(s: Settings, vehicle: fullcar.Vehicle, recording: fullcar.Recording 
         except ValueError as exc:
             result.measured_error = f"{recording.name}: {exc}"
     return result
+
+
+def table3_contact_facts(labels: list[str], lift_off: np.ndarray, airborne_s: np.ndarray,
+                         contact: str) -> list[str]:
+    """One sentence on which Table 3 cases leave the road (or pull, linear) and for how long."""
+    cases = [label for label, lifted in zip(labels, lift_off) if lifted.any()]
+    if not cases:
+        return []
+    longest = 1000 * float(np.max(airborne_s))
+    if contact == "unilateral":
+        return [f"Table 3 cases {', '.join(cases)}: wheels leave the road (longest flight "
+                f"{longest:.0f} ms)."]
+    return [f"Table 3 cases {', '.join(cases)}: the linear tyre pulls a wheel down for up to "
+            f"{longest:.0f} ms (a real tyre would leave the road)."]
 
 
 def scenario_json(s: Settings, vehicle: fullcar.Vehicle) -> str:

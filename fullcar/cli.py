@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 from . import __version__
+from .contact import CONTACT_MODELS
 from .model import SIGNALS
 from .road import BUMP_SHAPES, Bump
 from .simulation import DEFAULT_SPEED_KMH, Scenario, simulate
@@ -67,7 +68,8 @@ def _simulate(args: argparse.Namespace) -> int:
     vehicle = Vehicle.load(args.vehicle) if args.vehicle else Vehicle()
     bump = Bump(shape=args.bump_shape, height=args.bump_height, length=args.bump_length,
                 width=args.bump_width, offset=args.bump_offset)
-    base = Scenario(vehicle=vehicle, speed_kmh=args.speed_kmh, road=bump, name="baseline")
+    base = Scenario(vehicle=vehicle, speed_kmh=args.speed_kmh, road=bump, name="baseline",
+                    contact=args.contact)
     case = base.with_(pressures=tuple(args.pressures), name="case")
     r = simulate([base, case], fs=args.fs, duration=args.duration,
                  outputs=sorted(set(args.signal) | {args.energy_signal}))
@@ -75,7 +77,8 @@ def _simulate(args: argparse.Namespace) -> int:
                         "/".join(f"{p:g}" for p in args.pressures) + " bar"],
                         low_band_hz=args.low_band_hz)
     print(f"{args.energy_signal} over a {bump.shape} bump {bump.height:g} m × {bump.length:g} m "
-          f"at {args.speed_kmh:g} km/h, fs {r.fs:g} Hz, {r.t[-1]:.2f} s")
+          f"at {args.speed_kmh:g} km/h, fs {r.fs:g} Hz, {r.t[-1]:.2f} s, {args.contact} tyre "
+          "contact")
     low = f"energy<{args.low_band_hz:g}Hz"
     print(f"{'case':<28} {'energy':>12} {'Δ %':>8} {low:>13}"
           f" {'Δ low %':>8} {'rms':>8} {'peak':>8}")
@@ -140,7 +143,7 @@ def sweep_config(config: dict, source: str = "config") -> tuple:
         raise ValueError(f"{source}: unknown key(s) {', '.join(unknown)}; expected some of "
                          f"{', '.join(sorted(known))}")
     b = config.get("base", {})
-    base_known = {"pressures", "speed_kmh", "bump", "vehicle", "t_start"}
+    base_known = {"pressures", "speed_kmh", "bump", "vehicle", "t_start", "contact"}
     if not isinstance(b, dict) or set(b) - base_known:
         raise ValueError(f"{source}: 'base' takes {', '.join(sorted(base_known))}")
     vehicle = b.get("vehicle")
@@ -155,7 +158,8 @@ def sweep_config(config: dict, source: str = "config") -> tuple:
         raise ValueError(f"{source}: base.bump must be an object of Bump fields")
     base = Scenario(vehicle=vehicle, pressures=tuple(b.get("pressures", (2.3,) * 4)),
                     speed_kmh=float(b.get("speed_kmh", DEFAULT_SPEED_KMH)), road=Bump(**bump),
-                    t_start=float(b.get("t_start", 0.5)))
+                    t_start=float(b.get("t_start", 0.5)),
+                    contact=b.get("contact", "unilateral"))
     grid = {}
     for name, values in dict(config.get("grid", {})).items():
         if name not in GRID_NAMES:
@@ -236,6 +240,9 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--bump-width", type=float, default=5.8, help="m")
     m.add_argument("--bump-offset", type=float, default=0.0, help="m, left positive")
     m.add_argument("--vehicle", help="vehicle JSON (default Table 1)")
+    m.add_argument("--contact", choices=CONTACT_MODELS, default="unilateral",
+                   help="tyre contact: unilateral (a tyre only pushes; the wheel may leave the "
+                   "road; default) or linear (the seed's tyre, which may pull)")
     m.add_argument("--fs", type=float, default=1000.0, help="Hz")
     m.add_argument("--duration", type=float, default=None, help="s (default: until decayed)")
     m.add_argument("--signal", action="append", choices=SIGNALS, default=None,

@@ -1,7 +1,9 @@
 """Make the example recording shipped in ``static/``: a synthetic drive, honestly labelled.
 
-It is not a measurement: the model's own response to the seed's bump at 14 km/h, plus an
-ISO 8608 class A road under all four wheels, sensor noise and gravity, written the way an
+It is not a measurement: the model's own response to the seed's bump at 14 km/h (unilateral
+tyre contact, the default: the wheels leave the road over it), plus the response to an ISO 8608
+class A road under all four wheels (added: that road alone never lifts a wheel, so its share is
+linear), sensor noise and gravity, written the way an
 IEPE accelerometer's DAQ export looks (a preamble, semicolons, decimal commas, millivolts at
 the seed's 4.986 mV per m/s²). It lets a new user try the whole measured-data path.
 

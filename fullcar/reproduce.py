@@ -10,6 +10,7 @@ import argparse
 
 import numpy as np
 
+from .contact import ContactModel
 from .road import BUMP_SHAPES, Bump
 from .seed import table3_cases
 from .simulation import DEFAULT_SPEED_KMH, Scenario, simulate
@@ -21,18 +22,26 @@ from .vehicle import Vehicle
 def table3_report(speed_kmh: float = DEFAULT_SPEED_KMH, bump: Bump | None = None,
                   signal: str = "body_acc_FL", fs: float = 1000.0,
                   low_band_hz: float = DEFAULT_LOW_BAND_HZ, drive: str = "RHD",
-                  tyre_law=None, vehicle: Vehicle | None = None) -> list[dict]:
-    """Rows for cases A–D: the model's energies and deltas and the seed's reported delta."""
+                  tyre_law=None, vehicle: Vehicle | None = None,
+                  contact: ContactModel = "unilateral") -> list[dict]:
+    """Rows for cases A–D: the model's energies and deltas and the seed's reported delta.
+
+    ``contact``: ``"unilateral"`` (a tyre that only pushes, the default) or ``"linear"`` (the
+    seed's tyre). Each row also says whether a wheel left the road and for how long (ms, the
+    longest of the four wheels)."""
     cases = table3_cases(drive)
     law = tyre_law or MagicFormula()
     sc = [Scenario(vehicle=vehicle or Vehicle(), pressures=c.pressures, speed_kmh=speed_kmh,
-                   road=bump or Bump(), tyre_law=law, name=c.label) for c in cases]
+                   road=bump or Bump(), tyre_law=law, name=c.label, contact=contact)
+          for c in cases]
     r = simulate(sc, fs=fs, outputs=[signal])
     rows = energy_table(r[signal], r.fs, [c.label for c in cases], low_band_hz=low_band_hz)
-    for row, case, lifted in zip(rows, cases, r.lifted):
+    for row, case, lifted, airborne in zip(rows, cases, r.lifted, r.airborne_s):
         row["description"] = case.description
         row["reported_delta_pct"] = case.reported_delta_pct
         row["lift_off"] = bool(lifted)
+        row["airborne_ms"] = float(1000 * airborne.max())
+        row["contact"] = contact
     return rows
 
 
@@ -70,24 +79,35 @@ def main(argv=None) -> int:
           f"{args.drive} (driver's wheel {'FR' if args.drive == 'RHD' else 'FL'}); "
           "vehicle Table 1; point contact")
     print()
-    rows = table3_report(speed_kmh=args.speed_kmh, **kw)
-    print("| case | pressures | energy (m/s²)²·s | Δ full | Δ low band | seed reported Δ |")
-    print("|---|---|---:|---:|---:|---:|")
-    for row, case in zip(rows, table3_cases(args.drive)):
-        p = "/".join(f"{x:g}" for x in case.pressures)
-        print(f"| {row['case']} {row['description']} | {p} | {row['energy']:.4g} | "
-              f"{_fmt(row['delta_pct'] if row['case'] != 'A' else None)} | "
-              f"{_fmt(row['delta_low_pct'] if row['case'] != 'A' else None)} | "
-              f"{_fmt(row['reported_delta_pct'])} |")
-    if any(r["lift_off"] for r in rows):
-        print("\nNote: a wheel leaves the ground in at least one case (the linear model "
-              "lets the tyre pull); treat those numbers with care.")
+    uni = table3_report(speed_kmh=args.speed_kmh, contact="unilateral", **kw)
+    lin = table3_report(speed_kmh=args.speed_kmh, contact="linear", **kw)
+    print("Table 3 at the speed above: the model with a tyre that only pushes (unilateral, the "
+          "default) and with the seed's linear tyre, beside the seed's reported change:")
     print()
-    print("Energy change of the full band against case A, by speed:")
-    print("| speed km/h | B | C | D |")
-    print("|---:|---:|---:|---:|")
-    for v, rs in speed_sweep(np.asarray(args.speeds_kmh), **kw).items():
-        print(f"| {v:g} | " + " | ".join(_fmt(r["delta_pct"]) for r in rs[1:]) + " |")
+    print("| case | pressures | energy, unilateral (m/s²)²·s | Δ unilateral | Δ low band "
+          "unilateral | longest flight | energy, linear | Δ linear | seed reported Δ |")
+    print("|---|---|---:|---:|---:|---:|---:|---:|---:|")
+    for u_row, l_row, case in zip(uni, lin, table3_cases(args.drive)):
+        p = "/".join(f"{x:g}" for x in case.pressures)
+        base = u_row["case"] == "A"
+        print(f"| {u_row['case']} {u_row['description']} | {p} | {u_row['energy']:.4g} | "
+              f"{_fmt(None if base else u_row['delta_pct'])} | "
+              f"{_fmt(None if base else u_row['delta_low_pct'])} | "
+              f"{u_row['airborne_ms']:.0f} ms | {l_row['energy']:.4g} | "
+              f"{_fmt(None if base else l_row['delta_pct'])} | "
+              f"{_fmt(u_row['reported_delta_pct'])} |")
+    if any(r["lift_off"] for r in uni):
+        print("\nThe wheels leave the road over this bump (longest flight in the table); the "
+              "unilateral rows follow them off the road, the linear rows let the tyre pull.")
+    print()
+    print("Energy change of the full band against case A, by speed (unilateral | linear):")
+    print("| speed km/h | B | C | D | B linear | C linear | D linear |")
+    print("|---:|---:|---:|---:|---:|---:|---:|")
+    speeds = np.asarray(args.speeds_kmh)
+    by_speed_lin = speed_sweep(speeds, contact="linear", **kw)
+    for v, rs in speed_sweep(speeds, contact="unilateral", **kw).items():
+        print(f"| {v:g} | " + " | ".join(_fmt(r["delta_pct"]) for r in rs[1:]) + " | "
+              + " | ".join(_fmt(r["delta_pct"]) for r in by_speed_lin[v][1:]) + " |")
     print("\nThe model is not tuned to the seed's figures; see README, 'Reproducing the seed'.")
     return 0
 

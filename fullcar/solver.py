@@ -114,15 +114,14 @@ class LinearTrajectory:
     def add_modal(self, rows: np.ndarray, data: dict) -> None:
         self._parts.append((rows, data))
         m = data["vec"].shape[2]
-        if self.vectors.shape[2] < m:
+        if self.vectors.shape[2] < m:   # a chunk part with more kept modes: widen
             pad = m - self.vectors.shape[2]
-            self.vectors = np.concatenate([self.vectors, np.zeros(self.vectors.shape[:2]
-                                                                  + (pad,), complex)], 2)
-            self.inverse = np.concatenate([self.inverse, np.zeros((self.inverse.shape[0],
-                                                                   pad, self.n_state),
-                                                                  complex)], 1)
-            self.poles = np.concatenate([self.poles, np.ones((self.poles.shape[0], pad),
-                                                             complex)], 1)
+            n = self.vectors.shape[0]
+            self.vectors = np.concatenate(
+                [self.vectors, np.zeros((n, self.n_state, pad), complex)], 2)
+            self.inverse = np.concatenate(
+                [self.inverse, np.zeros((n, pad, self.n_state), complex)], 1)
+            self.poles = np.concatenate([self.poles, np.ones((n, pad), complex)], 1)
         self.vectors[rows, :, :m] = data["vec"] * data["weight"][:, None, :]
         self.inverse[rows, :m] = data["vinv"]
         self.poles[rows, :m] = data["d"]
@@ -192,7 +191,7 @@ def simulate_lti(a: np.ndarray, b: np.ndarray, b_rate: np.ndarray, c: np.ndarray
         bad = ~good
         if trajectory is not None:
             x_bad = _direct(a[bad], b[bad], b_rate[bad], np.broadcast_to(
-                np.eye(a.shape[1]), (int(bad.sum()),) + a.shape[1:]), u[bad], x0[bad], fs)
+                np.eye(a.shape[1]), (int(bad.sum()), *a.shape[1:])), u[bad], x0[bad], fs)
             trajectory.add_direct(np.flatnonzero(bad), x_bad)
             y[bad] = c[bad] @ x_bad
         else:

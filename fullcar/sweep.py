@@ -106,6 +106,8 @@ def _run_chunk(scenarios: list[Scenario], signal: str, fs: float, duration: floa
     r = simulate(scenarios, fs=fs, duration=duration, outputs=[signal])
     out = _metrics(r[signal], r.fs, low_band_hz)
     out["lift_off"] = r.lifted
+    for j, corner in enumerate(CORNERS):
+        out[f"airborne_s_{corner}"] = r.airborne_s[:, j]
     return out
 
 
@@ -131,7 +133,10 @@ def sweep(base_scenario: Scenario, grid: Mapping[str, Sequence[float]], *,
     Returns:
         pandas DataFrame: the grid values, ``energy`` and ``energy_low`` ((m/s²)²·s),
         ``delta_pct`` and ``delta_low_pct`` against the base, ``peak`` and ``rms`` (m/s²),
-        ``iso_aw`` (ISO 2631-1 weighted RMS, m/s²) and ``lift_off``.
+        ``iso_aw`` (ISO 2631-1 weighted RMS, m/s²), ``lift_off`` (a wheel left the road, or,
+        with ``contact="linear"``, its tyre pulled) and ``airborne_s_FL`` … ``_RR`` (s off the
+        road per wheel). The base scenario's ``contact`` (unilateral by default) applies to
+        every point.
     """
     import pandas as pd
 
@@ -157,14 +162,16 @@ def sweep(base_scenario: Scenario, grid: Mapping[str, Sequence[float]], *,
             if progress:
                 progress(min((i + 1) * chunk_size, len(scenarios)), len(scenarios))
     table = pd.DataFrame(points)
-    for key in ("energy", "energy_low", "peak", "rms", "iso_aw", "lift_off"):
+    for key in ("energy", "energy_low", "peak", "rms", "iso_aw", "lift_off",
+                *(f"airborne_s_{c}" for c in CORNERS)):
         table[key] = np.concatenate([p[key] for p in parts])
     table.insert(len(points[0]) + 1, "delta_pct",
                  100 * (table["energy"] / base["energy"][0] - 1))
     table.insert(len(points[0]) + 3, "delta_low_pct",
                  100 * (table["energy_low"] / base["energy_low"][0] - 1))
     table.attrs.update({"signal": signal, "fs": fs, "duration_s": duration,
-                        "low_band_hz": low_band_hz, "base_energy": float(base["energy"][0])})
+                        "low_band_hz": low_band_hz, "base_energy": float(base["energy"][0]),
+                        "contact": base_scenario.contact})
     return table
 
 

@@ -113,7 +113,7 @@ def step_matrices(a: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, np.
     sub-step is ≤ 0.5, and doubled back: Φ(2t) = Φ(t)², G1(2t) = G1(t) + Φ(t) G1(t),
     G2(2t) = G2(t) + t G1(t) + Φ(t) G2(t). Valid for defective A.
     """
-    n, m, _ = a.shape
+    _n, m, _ = a.shape
     squarings = int(np.ceil(np.log2(max(float(spectral_bound(a).max(initial=0.0)) * dt
                                         / _SERIES_RADIUS, 1.0))))
     t = dt / 2 ** squarings
@@ -212,7 +212,7 @@ class PiecewiseRun:
         self.n_g = guards.h.shape[1]
         self.c_all = np.concatenate([c_base, guards.h], axis=1)        # (N, P, 14)
         self.pieces = _Pieces(vehicles, kt, names, fs)
-        self.rho = np.diff(u, axis=2) * fs if self.n_t > 1 else np.zeros(u.shape[:2] + (1,))
+        self.rho = np.diff(u, axis=2) * fs if self.n_t > 1 else np.zeros((*u.shape[:2], 1))
         self.damped = bool(np.any(guards.r))
         static = np.stack([v.static_wheel_loads() for v in vehicles])
         self.tol = np.concatenate([1e-9 * static, np.full((len(vehicles), 8), 1e-12)],
@@ -236,7 +236,7 @@ class PiecewiseRun:
         """Road rate (n, 4, L) at samples k (n, L) by central differences (one-sided at the
         ends), as :func:`numpy.gradient` gives the linear path's outputs."""
         if self.n_t < 2:
-            return np.zeros((s.size, 4) + k.shape[1:])
+            return np.zeros((s.size, 4, *k.shape[1:]))
         lo, hi = np.maximum(k - 1, 0), np.minimum(k + 1, self.n_t - 1)
         du = (self.u[s[:, None], :, hi] - self.u[s[:, None], :, lo]).swapaxes(1, 2)
         return du / ((hi - lo)[:, None, :] * self.h)

@@ -142,7 +142,7 @@ def test_forced_direct_path_matches_the_closed_form_path(monkeypatch):
 
 
 def test_contact_setting_is_validated():
-    with pytest.raises(ValueError, match="Scenario.contact must be one of unilateral, linear"):
+    with pytest.raises(ValueError, match=r"Scenario\.contact must be one of unilateral, linear"):
         fullcar.Scenario(contact="sticky")
     with pytest.raises(ValueError, match="k_stop_f must be ≥ 0"):
         fullcar.Vehicle(k_stop_f=-1.0)
