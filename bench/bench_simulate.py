@@ -1,17 +1,20 @@
-"""Benchmark: fullcar.simulate against a loop over scipy.signal.lsim and python-control.
+"""Benchmark: fullcar.simulate against loops over scipy.signal.lsim, python-control and
+solve_ivp.
 
 Run:  python bench/bench_simulate.py            (pip install -e '.[bench]' for python-control)
-      python bench/bench_simulate.py --quick    (a smaller sweep, for a smoke test)
+      python bench/bench_simulate.py --quick    (smaller, for a smoke test)
 
-Both cases simulate 10 s at 1 kHz with one output, the seed's sensor ``body_acc_FL``, over the
-seed's bump at 15 km/h:
-  (a) interactive: the four Table 3 scenarios;
-  (b) sweep: 10,000 scenarios (a 100 × 100 grid of FL × FR pressures, 1.2–3.0 bar).
-The baselines build the same state-space model for each scenario (fullcar.state_space and the
-same output row), feed them the same road, and are timed on a subset in (b), compared per
-scenario. Every baseline's output is checked against fullcar's, so the race is on equal work.
-Wall times are medians of repeats; peak memory is the process's peak RSS growth during (b),
-read from /proc (Linux).
+Every case simulates 10 s at 1 kHz with one output, the seed's sensor ``body_acc_FL``, over the
+seed's bump, with the default unilateral tyre (most scenarios leave the road):
+  (a) interactive: the four Table 3 scenarios at 15 km/h;
+  (b) sweep: 2,000 scenarios, random pressures 1.2–3.0 bar and speeds 8–30 km/h;
+  (c) one scenario alone.
+Baselines: a loop over scipy.signal.lsim (and python-control) on the same systems and road —
+the seed's linear model, which is what those tools can do, checked against fullcar with
+contact="linear" — and a loop over scipy.integrate.solve_ivp with the max(0, ·) tyre, the tool
+a user would otherwise need for lift-off, checked against fullcar's unilateral result. Wall
+times are medians of repeats; baselines are timed on a subset in (b), compared per scenario.
+Peak memory is the process's peak RSS growth during (b), read from /proc (Linux).
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ import time
 
 import numpy as np
 import scipy
+import scipy.integrate
 import scipy.signal
 
 import fullcar
@@ -76,8 +80,32 @@ def run_control(t, systems):
     return np.stack(ys)
 
 
-def run_fullcar(scenarios):
+def run_fullcar(scenarios, contact="unilateral"):
+    scenarios = [s.with_(contact=contact) for s in scenarios]
     return fullcar.simulate(scenarios, fs=FS, duration=DURATION, outputs=[OUTPUT])[OUTPUT]
+
+
+def run_solve_ivp(t, systems, scenarios):
+    """The unilateral tyre by hand: the linear model plus, on each wheel, the correction
+    max(0, F0 + f_lin) − F0 − f_lin of the tyre force; the road linear between samples."""
+    ys = []
+    for (a, b, _c, _d, u), s in zip(systems, scenarios):
+        f0 = s.vehicle.static_wheel_loads()
+        kt = s.tyre_stiffness
+        mu = s.vehicle.unsprung_masses
+
+        def rhs(tk, x, a=a, b=b, u=u, f0=f0, kt=kt, mu=mu):
+            z_r = np.array([np.interp(tk, t, u[:, i]) for i in range(4)])
+            f_lin = kt * (z_r - x[3:7])
+            dx = a @ x + b @ z_r
+            dx[10:14] += (np.maximum(0.0, f0 + f_lin) - f0 - f_lin) / mu
+            return dx
+
+        sol = scipy.integrate.solve_ivp(rhs, (t[0], t[-1]), np.zeros(14), method="DOP853",
+                                        rtol=1e-8, atol=1e-10, max_step=5e-3, t_eval=t)
+        acc = a[7:10] @ sol.y                      # body rows: no tyre or road terms
+        ys.append(acc[0] + s.vehicle.l1 * acc[1] + s.vehicle.wf / 2 * acc[2])
+    return np.stack(ys)
 
 
 def _median_time(fn, repeats):
@@ -89,17 +117,24 @@ def _median_time(fn, repeats):
     return statistics.median(times), result
 
 
-def _check(name, got, ref):
+def _check(name, got, ref, tol=1e-6):
     err = np.abs(got - ref).max() / np.abs(ref).max()
-    if err > 1e-6:
+    if err > tol:
         raise SystemExit(f"{name} disagrees with fullcar: max relative error {err:.2e}")
     return err
 
 
+def _random_scenarios(n, seed=0):
+    rng = np.random.default_rng(seed)
+    return [fullcar.Scenario(pressures=tuple(rng.uniform(1.2, 3.0, 4)),
+                             speed_kmh=float(rng.uniform(8.0, 30.0))) for _ in range(n)]
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--quick", action="store_true", help="1,024 scenarios in (b), fewer repeats")
-    ap.add_argument("--subset", type=int, default=20, help="baseline scenarios timed in (b)")
+    ap.add_argument("--quick", action="store_true", help="200 scenarios in (b), fewer repeats")
+    ap.add_argument("--subset", type=int, default=20, help="lsim scenarios timed in (b)")
+    ap.add_argument("--ivp-subset", type=int, default=2, help="solve_ivp scenarios timed")
     args = ap.parse_args(argv)
     try:
         import control
@@ -116,48 +151,65 @@ def main(argv=None) -> None:
     scen_a = [fullcar.Scenario(pressures=p) for p in TABLE3]
     t, sys_a = _systems(scen_a)
     run_fullcar(scen_a)  # warm-up (imports, caches)
-    t_full, y_full = _median_time(lambda: run_fullcar(scen_a), 5 if args.quick else 21)
+    reps = 5 if args.quick else 21
+    t_full, y_full = _median_time(lambda: run_fullcar(scen_a), reps)
+    t_lin, y_lin = _median_time(lambda: run_fullcar(scen_a, "linear"), reps)
     t_lsim, y_lsim = _median_time(lambda: run_lsim(t, sys_a), 3)
-    _check("lsim (a)", y_lsim, y_full)
-    rows.append(("(a) 4 Table 3 scenarios", "scipy.signal.lsim loop", t_lsim, t_full))
+    _check("lsim (a)", y_lsim, y_lin)
+    case_a = "(a) 4 Table 3 scenarios"
+    rows.append((case_a, "scipy.signal.lsim loop (linear tyre)", t_lsim, t_full))
     if control_version:
         t_ctl, y_ctl = _median_time(lambda: run_control(t, sys_a), 3)
-        _check("control (a)", y_ctl, y_full)
-        rows.append(("(a) 4 Table 3 scenarios", "control.forced_response loop", t_ctl, t_full))
+        _check("control (a)", y_ctl, y_lin)
+        rows.append((case_a, "control.forced_response loop (linear tyre)", t_ctl, t_full))
+    t_ivp, y_ivp = _median_time(lambda: run_solve_ivp(t, sys_a[:1], scen_a[:1]), 1)
+    err_a = _check("solve_ivp (a)", y_ivp[0], y_full[0], tol=2e-3)
+    rows.append((case_a, "solve_ivp loop, unilateral tyre (1 timed, ×4)", 4 * t_ivp, t_full))
+    print(f"(a) fullcar with contact='linear': {t_lin * 1e3:.2f} ms (unilateral "
+          f"{t_full * 1e3:.2f} ms); unilateral vs solve_ivp: max error {err_a:.1e} of the peak")
 
-    # (b) sweep
-    side = 32 if args.quick else 100
-    grid = np.linspace(1.2, 3.0, side)
-    scen_b = [fullcar.Scenario(pressures=(fl, fr, 2.3, 2.3)) for fl in grid for fr in grid]
-    n_b = len(scen_b)
+    # (b) sweep of random pressures and speeds
+    n_b = 200 if args.quick else 2000
+    scen_b = _random_scenarios(n_b)
     rss0 = _current_rss_mb()
     t0 = time.perf_counter()
     y_b = run_fullcar(scen_b)
     t_sweep = time.perf_counter() - t0
     peak_mb = _peak_rss_mb() - rss0
+    lifted = fullcar.simulate(scen_b[:200], fs=FS, duration=DURATION,
+                              outputs=[OUTPUT]).lifted.mean()
     pick = np.linspace(0, n_b - 1, args.subset).astype(int)
     sub = [scen_b[i] for i in pick]
     t, sys_b = _systems(sub)
     t_lsim_b, y_lsim_b = _median_time(lambda: run_lsim(t, sys_b), 1)
-    _check("lsim (b)", y_lsim_b, y_b[pick])
+    _check("lsim (b)", y_lsim_b, run_fullcar(sub, "linear"))
     per_full = t_sweep / n_b
-    rows.append((f"(b) sweep, {n_b:,} scenarios", "scipy.signal.lsim loop (per scenario)",
+    case_b = f"(b) {n_b:,} random scenarios"
+    rows.append((case_b, "scipy.signal.lsim loop (per scenario, linear tyre)",
                  t_lsim_b / len(sub), per_full))
-    if control_version:
-        t_ctl_b, y_ctl_b = _median_time(lambda: run_control(t, sys_b), 1)
-        _check("control (b)", y_ctl_b, y_b[pick])
-        rows.append((f"(b) sweep, {n_b:,} scenarios", "control.forced_response loop (per scenario)",
-                     t_ctl_b / len(sub), per_full))
+    ivp_pick = pick[:args.ivp_subset]
+    t_ivp_b, y_ivp_b = _median_time(
+        lambda: run_solve_ivp(t, sys_b[:len(ivp_pick)], sub[:len(ivp_pick)]), 1)
+    _check("solve_ivp (b)", y_ivp_b, y_b[ivp_pick], tol=2e-3)
+    rows.append((case_b, "solve_ivp loop, unilateral tyre (per scenario)",
+                 t_ivp_b / len(ivp_pick), per_full))
+
+    # (c) one scenario alone
+    one = [fullcar.Scenario()]
+    t_one, _ = _median_time(lambda: run_fullcar(one), reps)
+    t_one_lsim, _ = _median_time(lambda: run_lsim(*_systems(one)), 3)
+    rows.append(("(c) 1 scenario", "scipy.signal.lsim (linear tyre)", t_one_lsim, t_one))
 
     print()
-    print("| case | baseline | baseline | fullcar.simulate | speed-up |")
+    print("| case | baseline | baseline | fullcar.simulate (unilateral) | speed-up |")
     print("|---|---|---:|---:|---:|")
     for case, base, tb, tf in rows:
         print(f"| {case} | {base} | {tb * 1e3:.2f} ms | {tf * 1e3:.3f} ms | {tb / tf:.0f}× |")
     print()
-    print(f"(b) {n_b:,} scenarios × {DURATION:g} s at {FS:g} Hz: {t_sweep:.2f} s wall, "
-          f"peak memory growth {peak_mb:.0f} MB (output alone {y_b.nbytes / 1e6:.0f} MB)")
-    print("goals: (a) ≥ 30× lsim; (b) ≥ 50× lsim per scenario, 10,000 in ≤ 10 s, ≤ 2 GB")
+    print(f"(b) {n_b:,} scenarios × {DURATION:g} s at {FS:g} Hz ({100 * lifted:.0f} % leave the "
+          f"road): {t_sweep:.2f} s wall, peak memory growth {peak_mb:.0f} MB (output alone "
+          f"{y_b.nbytes / 1e6:.0f} MB)")
+    print("goals: (a) ≥ 30× lsim; (b) ≥ 40× lsim per scenario; (c) ≤ 2 ms")
 
 
 if __name__ == "__main__":

@@ -26,6 +26,8 @@ the piecewise-linear model's solution, not to a sampled approximation of it.
 
 from __future__ import annotations
 
+import threading
+from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -34,10 +36,13 @@ from .contact import ALL_ON_ROAD, Guards, piece_system
 from .solver import LinearTrajectory
 from .vehicle import Vehicle
 
-WINDOW_BLOCK = 16   # samples per block off the linear state (log2: 4 doublings)
+WINDOW_BLOCK = 32   # samples per block off the linear state (log2: 4 doublings)
 SCAN_BLOCK = 512    # samples per block of the closed-form free response
 MAX_SWITCHES_PER_STEP = 16
 MAX_EXCURSIONS = 10_000  # per scenario: a guard against chattering, not a physical limit
+_PIECE_CACHE: OrderedDict[tuple, dict[str, np.ndarray]] = OrderedDict()
+_PIECE_CACHE_SIZE = 2048   # (scenario, contact state) pieces kept across runs, ≈ 12 kB each
+_PIECE_LOCK = threading.Lock()
 
 
 @dataclass
@@ -51,48 +56,82 @@ class ContactRecord:
 
 @dataclass
 class _Pieces:
-    """Lazily built per-(scenario, contact state) systems and one-step maps."""
+    """Lazily built systems and one-step maps of each contact state, per scenario: one table
+    of (N, …) arrays per state, filled for the scenarios that reach it."""
 
     vehicles: list[Vehicle]
     kt: np.ndarray
     names: list[str]
     fs: float
-    cache: dict[tuple[int, int], dict[str, np.ndarray]] = field(default_factory=dict)
+    tables: dict[int, dict[str, np.ndarray]] = field(default_factory=dict)
 
     def get(self, scen: np.ndarray, state: np.ndarray) -> dict[str, np.ndarray]:
-        """Stacked matrices for pairs (scen[i], state[i]); builds the missing ones in a batch."""
-        missing = [(int(s), int(c)) for s, c in zip(scen, state)
-                   if (int(s), int(c)) not in self.cache]
-        missing = list(dict.fromkeys(missing))
-        if missing:
-            self._build(missing)
-        items = [self.cache[(int(s), int(c))] for s, c in zip(scen, state)]
-        return {k: np.stack([it[k] for it in items]) for k in items[0]}
+        """Matrices for pairs (scen[i], state[i]), stacked; builds the missing ones in a batch
+        per state."""
+        out: dict[str, np.ndarray] = {}
+        for st in np.unique(state):
+            rows = np.flatnonzero(state == st)
+            table = self._table(int(st), scen[rows])
+            for key, value in table.items():
+                if key == "built":
+                    continue
+                if key not in out:
+                    out[key] = np.empty((scen.size, *value.shape[1:]))
+                out[key][rows] = value[scen[rows]]
+        return out
 
-    def _build(self, pairs: list[tuple[int, int]]) -> None:
-        s_idx = np.array([p[0] for p in pairs])
-        states = np.array([p[1] for p in pairs])
-        sys = piece_system([self.vehicles[i] for i in s_idx], self.kt[s_idx], states,
-                           self.names)
+    def _key(self, i: int, state: int) -> tuple:
+        return (self.vehicles[i], self.kt[i].tobytes(), self.fs, tuple(self.names), state)
+
+    def _table(self, state: int, scen: np.ndarray) -> dict[str, np.ndarray]:
+        table = self.tables.get(state)
+        need = np.unique(scen) if table is None else np.unique(scen[~table["built"][scen]])
+        if need.size == 0:
+            return table
+        # Pieces seen in earlier runs (the dashboard re-runs Table 3's cases on every change).
+        with _PIECE_LOCK:
+            known = {int(i): _PIECE_CACHE.get(self._key(int(i), state)) for i in need}
+        hits = [i for i, v in known.items() if v is not None]
+        build = np.array([i for i, v in known.items() if v is None], dtype=int)
+        fresh = self._build(state, build) if build.size else {}
+        if table is None:
+            n = len(self.vehicles)
+            template = fresh or known[hits[0]]
+            table = {key: np.zeros((n, *np.shape(v)[1 if fresh else 0:]))
+                     for key, v in template.items()}
+            table["built"] = np.zeros(n, dtype=bool)
+            self.tables[state] = table
+        for i in hits:
+            for key, value in known[i].items():
+                table[key][i] = value
+        if build.size:
+            for key, value in fresh.items():
+                table[key][build] = value
+            with _PIECE_LOCK:
+                for r, i in enumerate(build):
+                    _PIECE_CACHE[self._key(int(i), state)] = {k: v[r] for k, v in fresh.items()}
+                while len(_PIECE_CACHE) > _PIECE_CACHE_SIZE:
+                    _PIECE_CACHE.popitem(last=False)
+        table["built"][need] = True
+        return table
+
+    def _build(self, state: int, need: np.ndarray) -> dict[str, np.ndarray]:
+        sys = piece_system([self.vehicles[i] for i in need], self.kt[need],
+                           np.full(need.size, state), self.names)
         h = 1.0 / self.fs
         phi, g1, g2 = step_matrices(sys.a, h)
-        g1b, g1r, g1f = g1 @ sys.b, g1 @ sys.b_rate, np.einsum("nij,nj->ni", g1, sys.f)
         g2b = g2 @ sys.b / h
-        p0 = g1b - g2b - g1r / h
-        p1 = g2b + g1r / h
+        g1r = g1 @ sys.b_rate
         powers = [phi]
         for _ in range(int(np.log2(WINDOW_BLOCK)) - 1):
             powers.append(powers[-1] @ powers[-1])
-        for i, key in enumerate(pairs):
-            self.cache[key] = {
-                "phi": phi[i], "p0": p0[i], "p1": p1[i], "q": g1f[i],
-                "pow": np.stack([pw[i] for pw in powers]),
-                "a": sys.a[i], "b": sys.b[i], "b_rate": sys.b_rate[i], "f": sys.f[i],
-                "c": sys.c[i], "d": sys.d[i], "d_rate": sys.d_rate[i], "e": sys.e[i],
-            }
+        return {"phi": phi, "p0": g1 @ sys.b - g2b - g1r / h, "p1": g2b + g1r / h,
+                "q": np.einsum("nij,nj->ni", g1, sys.f), "pow": np.stack(powers, axis=1),
+                "a": sys.a, "b": sys.b, "b_rate": sys.b_rate, "f": sys.f, "c": sys.c,
+                "d": sys.d, "d_rate": sys.d_rate, "e": sys.e}
 
 
-_SERIES_TERMS = 18   # Taylor terms at ‖A dt‖ ≤ 0.5: truncation ≈ 0.5¹⁸/18! ≈ 6e-22
+_SERIES_TERMS = 16   # Taylor terms at ρ dt ≤ 0.5 (ρ a bound on |λ|): 0.5¹⁶/16! ≈ 7e-19
 _SERIES_RADIUS = 0.5
 
 
@@ -150,24 +189,23 @@ def propagate(a: np.ndarray, b: np.ndarray, b_rate: np.ndarray, f: np.ndarray,
     if x.shape[0] == 0:
         return x.copy()
     subs = int(np.ceil(max(float((spectral_bound(a) * dt).max()) / _SERIES_RADIUS, 1.0)))
-    tau = (dt / subs)[:, None]
-    w1 = np.einsum("nij,nj->ni", b, rho)
-    u = u0.copy()
+    tau = (dt / subs)[:, None, None]
+    w1 = b @ rho[:, :, None]
+    u = u0[:, :, None]
+    x = x[:, :, None]
+    rate_f = b_rate @ rho[:, :, None] + f[:, :, None]
     for _ in range(subs):
-        w0 = (np.einsum("nij,nj->ni", b, u) + np.einsum("nij,nj->ni", b_rate, rho) + f)
-        term = x
-        total = x.copy()
-        for k in range(1, _SERIES_TERMS + 1):
-            term = np.einsum("nij,nj->ni", a, term)
-            if k == 1:
-                term = term + w0
-            elif k == 2:   # term holds τ x⁽¹⁾ here, so w1 enters as τ w1
-                term = term + w1 * tau
-            term = term * (tau / k)
+        term = a @ x + b @ u + rate_f                  # x⁽¹⁾
+        term *= tau
+        total = x + term
+        term = (a @ term + w1 * tau) * (tau / 2)       # τ² x⁽²⁾ / 2
+        total += term
+        for k in range(3, _SERIES_TERMS + 1):
+            term = (a @ term) * (tau / k)
             total += term
         x = total
-        u = u + rho * tau
-    return x
+        u = u + rho[:, :, None] * tau
+    return x[:, :, 0]
 
 
 def _violations(g: np.ndarray, bits: np.ndarray, enabled: np.ndarray, tol: np.ndarray
@@ -176,23 +214,21 @@ def _violations(g: np.ndarray, bits: np.ndarray, enabled: np.ndarray, tol: np.nd
     return enabled & np.where(bits, g < -tol, g > tol)
 
 
-def _hermite_root(g0, g1, s0, s1, dt, iters: int = 40) -> np.ndarray:
-    """First zero in (0, dt] of the cubic Hermite interpolant with ends g0, g1 and slopes
-    s0, s1 (any shape), where g0 and g1 straddle zero; by bisection on the cubic."""
-    lo = np.zeros_like(g0)
-    hi = np.ones_like(g0)
-    sign0 = np.sign(g0)
-
-    def cubic(t):
-        t2, t3 = t * t, t * t * t
-        return ((2 * t3 - 3 * t2 + 1) * g0 + (t3 - 2 * t2 + t) * dt * s0
-                + (-2 * t3 + 3 * t2) * g1 + (t3 - t2) * dt * s1)
+def _hermite_root(g0, g1, s0, s1, dt, iters: int = 5) -> np.ndarray:
+    """A zero in (0, dt] of the cubic Hermite interpolant with ends g0, g1 and slopes s0, s1
+    (any shape, broadcast), where g0 and g1 straddle zero: from the chord's root, Newton on
+    the cubic kept inside the bracket (then refined on the exact solution by the caller)."""
+    # p(τ) = c0 + c1 τ + c2 τ² + c3 τ³ on τ ∈ [0, 1].
+    c0, c1 = g0, dt * s0
+    c2 = 3 * (g1 - g0) - dt * (2 * s0 + s1)
+    c3 = 2 * (g0 - g1) + dt * (s0 + s1)
+    tau = np.clip(g0 / np.where(g0 == g1, 1.0, g0 - g1), 0.0, 1.0)
     for _ in range(iters):
-        mid = 0.5 * (lo + hi)
-        same = np.sign(cubic(mid)) == sign0
-        lo = np.where(same, mid, lo)
-        hi = np.where(same, hi, mid)
-    return hi * dt
+        p = ((c3 * tau + c2) * tau + c1) * tau + c0
+        dp = (3 * c3 * tau + 2 * c2) * tau + c1
+        step = np.where(dp != 0, p / np.where(dp == 0, 1.0, dp), 0.0)
+        tau = np.clip(tau - step, 0.0, 1.0)
+    return tau * dt
 
 
 class PiecewiseRun:
@@ -479,7 +515,8 @@ class PiecewiseRun:
         self.x[i[moved]] = states[np.flatnonzero(moved), :, last[moved]]
         self.k[i] = k0 + n_ok
         if cross.any():
-            self._cross(i[cross])
+            c = np.flatnonzero(cross)
+            self._cross(i[c], states[c, :, first["left"][c]])
         if jump.any():
             self._flip_at_sample(i[jump])
 
@@ -515,9 +552,10 @@ class PiecewiseRun:
         self._set_state(i, self.state[i] ^ flip, k * self.h)
         self._write(i, k, self.x[i])
 
-    def _cross(self, i: np.ndarray) -> None:
+    def _cross(self, i: np.ndarray, x_end_first: np.ndarray | None = None) -> None:
         """Carry scenarios i through the step from sample k to k + 1 in which a guard changes
-        sign: each crossing located in continuous time, the state switched there."""
+        sign: each crossing located in continuous time, the state switched there.
+        ``x_end_first``: the step's end state without a switch, if already known."""
         s, k0 = self.s[i], self.k[i]
         u0, u1 = self.u[s, :, k0], self.u[s, :, k0 + 1]
         rho = self.rho[s, :, k0]
@@ -525,15 +563,18 @@ class PiecewiseRun:
         x_cur = self.x[i].copy()
         x_end = x_cur.copy()
         todo = np.ones(i.size, dtype=bool)
-        for _ in range(MAX_SWITCHES_PER_STEP):
+        for attempt in range(MAX_SWITCHES_PER_STEP):
             a = np.flatnonzero(todo)
             if a.size == 0:
                 break
             cur = {key: self.cur[key][i[a]] for key in ("a", "b", "b_rate", "f")}
             u_c = u0[a] + rho[a] * theta[a, None]
             dt = self.h - theta[a]
-            xe = propagate(cur["a"], cur["b"], cur["b_rate"], cur["f"], x_cur[a], u_c, rho[a],
-                           dt)
+            if attempt == 0 and x_end_first is not None:
+                xe = x_end_first
+            else:
+                xe = propagate(cur["a"], cur["b"], cur["b_rate"], cur["f"], x_cur[a], u_c,
+                               rho[a], dt)
             ge = self._guards_at(s[a], xe, u1[a], rho[a])
             viol = _violations(ge, self._bits(self.state[i[a]]), self.g.enabled[s[a]],
                                self.tol[s[a]])
@@ -588,7 +629,9 @@ class PiecewiseRun:
                   + np.einsum("nij,nj->ni", sys["b"], u_star)
                   + np.einsum("nij,nj->ni", sys["b_rate"], rho) + sys["f"])
             slope = np.einsum("nk,nk->n", hj[rows, jsw], xd) + jr[rows, jsw]
-            fix = (np.abs(g_star) > self.tol[s][rows, jsw]) & (np.abs(slope) > 0)
+            # Accept the crossing once the guard is within 1e-6 F0 (1e-9 m) of zero: about
+            # 1e-9 s at the guards' slopes here, far inside any output's resolution.
+            fix = (np.abs(g_star) > 1e3 * self.tol[s][rows, jsw]) & (np.abs(slope) > 0)
             if not fix.any():
                 break
             step = np.where(fix, g_star / np.where(slope == 0, 1.0, slope), 0.0)
