@@ -29,6 +29,7 @@ from app.state import (
     scenario_json,
 )
 from app.sweeps import SweepViews
+from app.text import md_lines, md_text
 from app.uploads import Uploads
 from fullcar.cli import csv_safe
 from fullcar.seed import table3_cases
@@ -204,7 +205,8 @@ class Dashboard(pn.viewable.Viewer):
         self.update()
 
     def _show_error(self, text: str) -> None:
-        self.error_pane.param.update(object=text, visible=True)
+        """Show a message that may carry user text (file names, values), as literal text."""
+        self.error_pane.param.update(object=md_text(text), visible=True)
 
     def update(self) -> None:
         """Recompute and push every view's data inside one hold()."""
@@ -241,17 +243,18 @@ class Dashboard(pn.viewable.Viewer):
         if c is not None:
             m = c.metrics
             self.metrics_pane.object = (
-                f"**Measured vs current setting** ({self.uploads.recording.name}, high-passed "
+                f"**Measured vs current setting** ({md_text(self.uploads.recording.name)}, "
+                "high-passed "
                 f"at 0.5 Hz, common rate {c.fs:g} Hz, lag {c.lag_s:.3f} s, overlap "
                 f"{m['overlap_s']:.2f} s): RMS error {m['rms_error']:.3g} m/s², correlation "
                 f"{m['correlation']:.3f}, peak ratio {m['peak_ratio']:.3g}, energy ratio "
                 f"{m['energy_ratio']:.3g} (low band {m['energy_ratio_low']:.3g}), mean "
                 f"spectrogram difference {m['spectrogram_difference_db']:.1f} dB.")
         else:
-            self.metrics_pane.object = result.measured_error or \
-                "No measured recording: drop a CSV in the sidebar or load the example."
+            self.metrics_pane.object = md_text(result.measured_error) if result.measured_error \
+                else "No measured recording: drop a CSV in the sidebar or load the example."
         warnings = list(result.warnings)
-        self.warning_pane.param.update(object="\n".join(f"- {w}" for w in warnings) or " ",
+        self.warning_pane.param.update(object=md_lines(warnings) or " ",
                                        visible=bool(warnings))
         self.error_pane.visible = False
 
@@ -278,15 +281,16 @@ class Dashboard(pn.viewable.Viewer):
             est = fullcar.estimate_pressures(rec, base, wheels=wheels,
                                              signal=self.settings.signal)
         except ValueError as exc:
-            self.estimate_pane.object = f"Not estimated: {exc}"
+            self.estimate_pane.object = f"Not estimated: {md_text(exc)}"
             return
         parts = [f"{w} {e.value:.2f} bar (95 %: {e.interval[0]:.2f}–{e.interval[1]:.2f})"
                  for w, e in est.estimates.items()]
-        text = (f"**Estimated from {rec.name}** (other settings from the current scenario): "
+        text = (f"**Estimated from {md_text(rec.name)}** (other settings from the current "
+                "scenario): "
                 + "; ".join(parts) + f". Residual RMS {est.residual_rms:.3g} m/s², lag "
                 f"{est.lag_s:.3f} s.")
         if est.warnings:
-            text += "\n" + "\n".join(f"- {w}" for w in est.warnings)
+            text += "\n" + md_lines(est.warnings)
         self.estimate_pane.object = text
         self.traces.show_fitted(est.t, est.fitted)
         self.last_estimate = est

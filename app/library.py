@@ -12,6 +12,7 @@ import io
 
 import panel as pn
 
+from app.text import md_text
 from app.uploads import Uploads
 from fullcar.cli import csv_safe
 from fullcar.recording import RecordingError
@@ -77,7 +78,7 @@ class LibraryView:
             entry, added = self.store.add(name, data, options=self.uploads.options(),
                                           metadata=self.metadata())
         except (RecordingError, ValueError) as exc:
-            self._say(str(exc), "danger")
+            self._say(md_text(exc), "danger")
             return
         self._say(f"Saved as #{entry.id}." if added else
                   f"Already in the library as #{entry.id} (same bytes); not stored twice.")
@@ -103,11 +104,11 @@ class LibraryView:
             rec = self.uploads.add(f"#{entry.id} {entry.name}", self.store.original(entry_id),
                                    **entry.options)
         except KeyError as exc:
-            self._say(str(exc), "danger")
+            self._say(md_text(exc), "danger")
             self.refresh()
             return
         if rec is not None:
-            self._say(f"Opened #{entry.id} {entry.name}.")
+            self._say(f"Opened #{entry.id} {md_text(entry.name)}.")
 
     def delete_selected(self) -> None:
         entry_id = self.entries.value
@@ -116,7 +117,7 @@ class LibraryView:
         try:
             self.store.delete(entry_id)
         except KeyError as exc:
-            self._say(str(exc), "danger")
+            self._say(md_text(exc), "danger")
         else:
             self._say(f"Deleted #{entry_id}.")
         self.refresh()

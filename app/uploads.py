@@ -15,6 +15,7 @@ import panel as pn
 import param
 
 import fullcar
+from app.text import md_lines, md_text
 from fullcar.recording import UPLOAD_LIMIT_BYTES, Recording, RecordingError
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "static" / "example_drive.csv"
@@ -97,17 +98,17 @@ class Uploads(param.Parameterized):
     def add(self, name: str, data: bytes, **options) -> Recording | None:
         """Import ``data`` under ``name``; on failure say why and keep everything else."""
         if len(data) > self.max_bytes:
-            self._say(f"{name}: {len(data) / 1e6:.1f} MB is over the upload limit of "
-                      f"{self.max_bytes / 1e6:.0f} MB.", "danger")
+            self._say(f"{md_text(name)}: {len(data) / 1e6:.1f} MB is over the upload limit "
+                      f"of {self.max_bytes / 1e6:.0f} MB.", "danger")
             return None
         if len(self._raw) >= MAX_FILES and name not in self._raw:
-            self._say(f"{name}: at most {MAX_FILES} recordings per session; remove one first.",
-                      "danger")
+            self._say(f"{md_text(name)}: at most {MAX_FILES} recordings per session; remove "
+                      "one first.", "danger")
             return None
         try:
             rec = fullcar.read_recording(data, name=name, max_bytes=self.max_bytes, **options)
         except RecordingError as exc:
-            self._say(str(exc), "danger")
+            self._say(md_text(exc), "danger")
             return None
         self._raw[name] = data
         self._recordings[name] = rec
@@ -121,7 +122,7 @@ class Uploads(param.Parameterized):
 
     def load_example(self) -> Recording | None:
         if not EXAMPLE.is_file():
-            self._say(f"The example recording is missing ({EXAMPLE.name}).", "danger")
+            self._say(f"The example recording is missing ({md_text(EXAMPLE.name)}).", "danger")
             return None
         return self.add(EXAMPLE.name, EXAMPLE.read_bytes())
 
@@ -154,7 +155,7 @@ class Uploads(param.Parameterized):
         try:
             rec = fullcar.read_recording(self._raw[name], name=name, **self.options())
         except RecordingError as exc:
-            self._say(str(exc), "danger")
+            self._say(md_text(exc), "danger")
             return
         self._recordings[name] = rec
         self.recording = rec
@@ -183,9 +184,10 @@ class Uploads(param.Parameterized):
         self.decimal.value = rec.metadata.get("decimal", "auto")
 
     def _say_ok(self, rec: Recording) -> None:
-        lines = [f"**{rec.name}**: {rec.duration:.2f} s at {rec.fs:.4g} Hz, vertical "
-                 f"acceleration from '{rec.acc_column}'."]
-        lines += [f"- {w}" for w in rec.warnings]
+        lines = [f"**{md_text(rec.name)}**: {rec.duration:.2f} s at {rec.fs:.4g} Hz, vertical "
+                 f"acceleration from '{md_text(rec.acc_column)}'."]
+        if rec.warnings:
+            lines.append(md_lines(rec.warnings))
         self._say("\n".join(lines), "warning" if rec.warnings else "success")
 
     def _say(self, text: str, kind: str) -> None:

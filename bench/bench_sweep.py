@@ -28,11 +28,13 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--side", type=int, default=100)
     ap.add_argument("--subset", type=int, default=10)
+    ap.add_argument("--contact", choices=("unilateral", "linear"), default="unilateral",
+                    help="tyre contact of the sweep (the default is the library's)")
     args = ap.parse_args(argv)
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores; Python "
           f"{platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}")
     g = np.linspace(1.2, 3.0, args.side)
-    base = fullcar.Scenario()
+    base = fullcar.Scenario(contact=args.contact)
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     t0 = time.perf_counter()
     table = sweep(base, {"pressure_FL": g, "pressure_FR": g}, duration=10.0)
@@ -51,7 +53,15 @@ def main(argv=None) -> int:
                          np.array([sc.t_start]), np.array([sc.vehicle.wheelbase]), t)[0]
         _, y, _ = scipy.signal.lsim((a, b, c[0], d[0]), u.T, t)
         m = _metrics(y[None], 1000.0, 5.0)
-        assert abs(m["energy"][0] / table.energy[i] - 1) < 1e-6
+        # lsim does the linear tyre's work: checked against fullcar's linear run; the sweep's
+        # own row against the same scenario simulated alone (chunking changes nothing).
+        alone = fullcar.simulate(sc, fs=1000.0, duration=10.0, outputs=["body_acc_FL"])
+        linear = fullcar.simulate(sc.with_(contact="linear"), fs=1000.0, duration=10.0,
+                                  outputs=["body_acc_FL"])
+        assert abs(m["energy"][0] / _metrics(linear["body_acc_FL"], 1000.0, 5.0)["energy"][0]
+                   - 1) < 1e-6
+        assert abs(_metrics(alone["body_acc_FL"], 1000.0, 5.0)["energy"][0]
+                   / table.energy[i] - 1) < 1e-9
     per_lsim = (time.perf_counter() - t0) / len(pick)
     print()
     print("| sweep of FL × FR pressures, 10 s at 1 kHz | wall | per scenario | speed-up |")
@@ -60,7 +70,8 @@ def main(argv=None) -> int:
     print(f"| scipy.signal.lsim loop + the same metrics ({len(pick)} scenarios) | "
           f"{per_lsim * n:.0f} s (extrapolated) | {per_lsim * 1e3:.2f} ms | "
           f"{per_lsim / (wall / n):.0f}× |")
-    print(f"\npeak memory growth {peak:.0f} MB; goal: 10,000 in ≤ 10 s")
+    print(f"\n{args.contact} tyre contact; {int(table.lift_off.sum()):,} of {n:,} leave the "
+          f"road; peak memory growth {peak:.0f} MB; goal: 10,000 in ≤ 10 s")
     return 0
 
 

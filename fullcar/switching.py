@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .contact import ALL_ON_ROAD, Guards, piece_system
+from .contact import ALL_ON_ROAD, N_GUARDS, Guards, PieceSystem, piece_system
 from .solver import LinearTrajectory
 from .vehicle import Vehicle
 
@@ -64,6 +64,7 @@ class _Pieces:
     names: list[str]
     fs: float
     tables: dict[int, dict[str, np.ndarray]] = field(default_factory=dict)
+    parts: dict[int, dict[str, np.ndarray]] = field(default_factory=dict)
 
     def get(self, scen: np.ndarray, state: np.ndarray) -> dict[str, np.ndarray]:
         """Matrices for pairs (scen[i], state[i]), stacked; builds the missing ones in a batch
@@ -115,9 +116,35 @@ class _Pieces:
         table["built"][need] = True
         return table
 
+    def system(self, state: int, need: np.ndarray) -> PieceSystem:
+        """Contact state ``state``'s system for scenarios ``need``: the all-on-road system plus
+        one difference per guard that is flipped. Each guard's terms (a tyre's k_t, c_t and
+        −F0; a stop's k_stop and preload) enter the equations additively and apart from the
+        others', so the sum is exactly :func:`fullcar.contact.piece_system` of that state."""
+        base = self._part(ALL_ON_ROAD)
+        total = {key: value[need].copy() for key, value in base.items()}
+        for j in range(N_GUARDS):
+            if (state ^ ALL_ON_ROAD) >> j & 1:
+                delta = self._part(ALL_ON_ROAD ^ (1 << j), base)
+                for key in total:
+                    total[key] += delta[key][need]
+        return PieceSystem(**total)
+
+    def _part(self, state: int, base: dict | None = None) -> dict[str, np.ndarray]:
+        """The all-on-road system (state ALL_ON_ROAD) or one guard's difference from it, for
+        every scenario of the chunk; built once per run."""
+        if state not in self.parts:
+            sys = piece_system(self.vehicles, self.kt, np.full(len(self.vehicles), state),
+                               self.names)
+            full = {k: getattr(sys, k) for k in ("a", "b", "b_rate", "f", "c", "d", "d_rate",
+                                                 "e")}
+            self.parts[state] = full if base is None else \
+                {k: v - base[k] for k, v in full.items()}
+        return self.parts[state]
+
     def _build(self, state: int, need: np.ndarray) -> dict[str, np.ndarray]:
-        sys = piece_system([self.vehicles[i] for i in need], self.kt[need],
-                           np.full(need.size, state), self.names)
+        """The system of ``state`` and its exact one-step map at fs, for scenarios ``need``."""
+        sys = self.system(state, need)
         h = 1.0 / self.fs
         phi, g1, g2 = step_matrices(sys.a, h)
         g2b = g2 @ sys.b / h
@@ -336,29 +363,11 @@ class PiecewiseRun:
             right = np.concatenate([self.rho, self.rho[:, :, -1:]], axis=2)
             slack = ct[:, :, None] * np.minimum(left, right)
         limit = -(self.g.g0[:, :4] + self.tol[:, :4])[:, :, None]
-        tyre_on = self.g.enabled[:, :4, None]
-        # Most runs stay on the road or leave it early: a min over time picks the candidates,
-        # a search in blocks then finds the first violation of each.
-        cand = ((rows[:, :4] + slack).min(axis=2, keepdims=True) < limit) & tyre_on
-        cand = cand.any(axis=(1, 2))
+        viol = ((rows[:, :4] + slack < limit) & self.g.enabled[:, :4, None]).any(axis=1)
         if self.n_g > 4:
-            stop_top = rows[:, 4:].max(axis=2) + self.g.g0[:, 4:] > self.tol[:, 4:]
-            cand |= (stop_top & self.g.enabled[:, 4:]).any(axis=1)
-        first = np.full(n, -1)
-        todo = np.flatnonzero(cand)
-        for lo in range(0, self.n_t, 1024):
-            if todo.size == 0:
-                break
-            hi = min(lo + 1024, self.n_t)
-            sl = slack[todo] if not self.damped else slack[todo, :, lo:hi]
-            sub = rows[todo, :, lo:hi]
-            v = ((sub[:, :4] + sl < limit[todo]) & tyre_on[todo]).any(axis=1)
-            if self.n_g > 4:
-                stop = sub[:, 4:] + self.g.g0[todo, 4:, None] > self.tol[todo, 4:, None]
-                v |= (stop & self.g.enabled[todo, 4:, None]).any(axis=1)
-            found = v.any(axis=1)
-            first[todo[found]] = lo + np.argmax(v[found], axis=1)
-            todo = todo[~found]
+            stop = rows[:, 4:] + self.g.g0[:, 4:, None] > self.tol[:, 4:, None]
+            viol |= (stop & self.g.enabled[:, 4:, None]).any(axis=1)
+        first = np.where(viol.any(axis=1), np.argmax(viol, axis=1), -1)
         hit = first >= 0
         return np.flatnonzero(hit), np.maximum(first[hit] - 1, 0)
 
