@@ -376,6 +376,15 @@ def _simulate_chunk(chunk: list[Scenario], t: np.ndarray, fs: float, names: list
                                        load.min(axis=2)),
              "airborne_s": piecewise.airborne, "lift_offs": piecewise.lift_offs,
              "stop_hits": piecewise.stop_hits}
+    # The outputs take the road rate by central differences (as the linear model's do), the
+    # contact logic the exact slope of each hold segment; where the two differ by a sample
+    # around a sharp edge, a damped tyre's sampled load could dip below zero. It cannot.
+    for j, name in enumerate(names):
+        if name.startswith("tyre_force_") and unilateral.any():
+            corner = CORNERS.index(name.rsplit("_", 1)[1])
+            f0 = np.array([v.static_wheel_loads()[corner] for v in vehicles])
+            floor = np.where(unilateral, -f0, -np.inf)[:, None]
+            np.maximum(y[:, j], floor, out=y[:, j])
     linear = np.flatnonzero(~unilateral)
     if linear.size:
         pulls = load[linear] < 0

@@ -402,7 +402,9 @@ class PiecewiseRun:
                     break
                 iterations += 1
                 if iterations > MAX_EXCURSIONS:
-                    raise RuntimeError("piecewise solver: too many contact changes")
+                    raise ValueError(
+                        f"simulate: more than {MAX_EXCURSIONS:,} contact changes in one run: "
+                        "the wheels or stops chatter; raise fs or soften the stops")
                 if scan.size:
                     self._scan_to(scan, block_end)
                 if window.size:
@@ -602,7 +604,11 @@ class PiecewiseRun:
             x_cur[ab] = x_star
             theta[ab] = th
         else:
-            raise RuntimeError("piecewise solver: too many contact changes in one step")
+            raise ValueError(
+                f"simulate: the contact state changed more than {MAX_SWITCHES_PER_STEP} times "
+                f"within one sample step (1/{self.fs:g} s) near t = {k0[0] * self.h:.3f} s: "
+                "the wheels or stops chatter faster than the rate resolves; raise fs, soften "
+                "the stops (k_stop_f, k_stop_r) or lower the bump")
         self.x[i] = x_end
         self.k[i] = k0 + 1
         self._write(i, self.k[i], x_end)

@@ -46,3 +46,28 @@ def test_absurd_sizes_are_refused_with_a_message():
         fullcar.simulate([fullcar.Scenario()] * 2000, fs=20000.0, duration=30.0)
     with pytest.raises(ValueError, match="limit"):
         fullcar.simulate(fullcar.Scenario(), fs=1e6, duration=100.0)
+
+
+@settings(max_examples=max(EXAMPLES // 3, 10), deadline=None,
+          suppress_health_check=list(HealthCheck))
+@given(st.floats(min_value=0.005, max_value=0.4), st.floats(min_value=0.05, max_value=3.0),
+       st.floats(min_value=2.0, max_value=150.0), st.sampled_from([100.0, 400.0, 1000.0, 3000.0]),
+       st.floats(min_value=0.0, max_value=2000.0), st.floats(min_value=0.0, max_value=5e6),
+       st.floats(min_value=0.005, max_value=0.2), st.sampled_from(list(fullcar.BUMP_SHAPES)))
+def test_contact_model_under_harsh_drives(height, length, speed, fs, ct, k_stop, travel, shape):
+    """Harsh bumps, fast drives, stiff stops: a finite result whose contact facts are
+    consistent (no tensile load, flights within the run), or a ValueError."""
+    v = fullcar.Vehicle(ctf=ct, ctr=ct, k_stop_f=k_stop, k_stop_r=k_stop, bump_travel_f=travel,
+                        bump_travel_r=travel, rebound_travel_f=travel, rebound_travel_r=travel)
+    sc = fullcar.Scenario(vehicle=v, road=fullcar.Bump(shape=shape, height=height,
+                                                       length=length), speed_kmh=speed)
+    try:
+        r = fullcar.simulate(sc, fs=fs, duration=3.0, outputs=["body_acc_FL", "tyre_force_RR"])
+    except ValueError:
+        return
+    assert np.all(np.isfinite(r["body_acc_FL"])) and np.all(np.isfinite(r["tyre_force_RR"]))
+    assert np.all(r.min_tyre_load >= 0)
+    assert np.all((r.airborne_s >= 0) & (r.airborne_s <= r.t[-1] + 1e-9))
+    # A flying wheel carries no load: its dynamic tyre force is exactly −F0 there.
+    f0 = v.static_wheel_loads()[3]
+    assert np.all(r["tyre_force_RR"][0] >= -f0 - 1e-6 * f0)
