@@ -512,10 +512,12 @@ class PiecewiseRun:
         base = self.g.h[s] @ states + self.g.j[s] @ u_e + self.g.g0[s][:, :, None]
         valid = k0[:, None] + jj + 1 <= self.n_t - 1
         first = {}
-        for side in ("left", "right"):
-            g = base + self.g.r[s] @ self._rate(s, ke, side)
+        for side in ("left", "right") if self.damped else ("left",):
+            g = base + self.g.r[s] @ self._rate(s, ke, side) if self.damped else base
             v = _violations(g, bits, en, tol).any(axis=1) & valid
             first[side] = np.where(v.any(axis=1), np.argmax(v, axis=1), length)
+        if not self.damped:   # undamped guards are continuous: no jumps at samples
+            first["right"] = np.full(i.size, length)
         cross = (first["left"] <= first["right"]) & (first["left"] < length)
         jump = (first["right"] < first["left"])
         n_ok = np.where(cross, first["left"], np.where(jump, first["right"] + 1,
@@ -597,10 +599,10 @@ class PiecewiseRun:
                 break
             ab = a[b]
             sub = {key: value[b] for key, value in cur.items()}
-            th, x_star, jsw = self._locate(i[ab], sub, x_cur[ab], u_c[b], rho[ab], theta[ab],
+            th, x_star, flips = self._locate(i[ab], sub, x_cur[ab], u_c[b], rho[ab], theta[ab],
                                            xe[b], ge[b], viol[b], u1[ab])
             t_switch = k0[ab] * self.h + th
-            self._set_state(i[ab], self.state[i[ab]] ^ (1 << jsw), t_switch)
+            self._set_state(i[ab], self.state[i[ab]] ^ flips, t_switch)
             x_cur[ab] = x_star
             theta[ab] = th
         else:
@@ -613,7 +615,7 @@ class PiecewiseRun:
         self.k[i] = k0 + 1
         self._write(i, self.k[i], x_end)
         inside = self.k[i] < self.n_t - 1
-        if inside.any():
+        if self.damped and inside.any():
             self._flip_at_sample(i[inside])
 
     def _locate(self, i, sys, x0, u0, rho, theta0, x1, g1, viol, u1):
@@ -635,6 +637,9 @@ class PiecewiseRun:
         jsw = np.argmin(roots, axis=1)
         rows = np.arange(i.size)
         th = roots[rows, jsw]
+        # Guards crossing together (a symmetric car's two front tyres) switch together.
+        together = roots <= th[:, None] + 1e-9 * self.h
+        flips = (together.astype(np.int64) << np.arange(self.n_g)).sum(axis=1)
         x_star = propagate(sys["a"], sys["b"], sys["b_rate"], sys["f"], x0, u0, rho,
                            th - theta0)
         for _ in range(2):   # Newton on the exact solution
@@ -653,4 +658,4 @@ class PiecewiseRun:
             th = np.clip(th - step, theta0, self.h)
             x_star = propagate(sys["a"], sys["b"], sys["b_rate"], sys["f"], x0, u0, rho,
                                th - theta0)
-        return th, x_star, jsw
+        return th, x_star, flips
