@@ -66,7 +66,7 @@ def test_hostile_names_stay_text_for_the_uploader_and_for_another_session(browse
     option.first.wait_for(state="attached", timeout=15000)
     entries.select_option(value=option.first.get_attribute("value"))
     b.page.locator(".library-open button").click()
-    b.page.get_by_text(f"Opened #", exact=False).first.wait_for(timeout=30000)
+    b.page.get_by_text("Opened #", exact=False).first.wait_for(timeout=30000)
     b.page.wait_for_function(
         "() => Bokeh.documents[0].get_model_by_name('trace_measured').data.y.length > 0",
         timeout=30000)
