@@ -187,9 +187,11 @@ class EnergyBars:
 
 
 def modes_markdown(rows: list[dict]) -> str:
-    """The current car's natural frequencies and damping ratios as a Markdown table."""
-    out = "| mode | natural frequency (Hz) | damped (Hz) | damping ratio |\n|---|---:|---:|---:|\n"
+    """The current car's modes as a Markdown table: the undamped natural frequency
+    (det(K − ω²M) = 0), the damped frequency Im λ/2π, the damping ratio and |λ|/2π."""
+    out = ("| mode | undamped natural (Hz) | damped, Im λ/2π (Hz) | damping ratio ζ | "
+           "\\|λ\\|/2π (Hz) |\n|---|---:|---:|---:|---:|\n")
     for r in rows:
         out += (f"| {r['mode']} | {r['frequency_hz']:.2f} | {r['damped_frequency_hz']:.2f} | "
-                f"{r['damping_ratio']:.2f} |\n")
+                f"{r['damping_ratio']:.2f} | {r['pole_frequency_hz']:.2f} |\n")
     return out

@@ -6,6 +6,7 @@ The library is numpy + scipy only; the dashboard in ``app/`` is built on it.
 from .comfort import Comfort, ride_comfort, wk_response, wk_weight
 from .compare import Comparison, compare
 from .estimate import Estimation, PressureEstimate, estimate_pressures
+from .frequency import FrequencyResponse, frequency_response
 from .model import SIGNAL_UNITS, SIGNALS, Modes, modes, output_matrices, state_space
 from .recording import Recording, RecordingError, read_recording
 from .road import BUMP_SHAPES, Bump, Profile, RandomRoad, RoadFeature
@@ -37,6 +38,7 @@ __all__ = [
     "Comparison",
     "ContactPatch",
     "Estimation",
+    "FrequencyResponse",
     "MagicFormula",
     "MeasuredTable",
     "Modes",
@@ -57,6 +59,7 @@ __all__ = [
     "energy_delta_pct",
     "energy_table",
     "estimate_pressures",
+    "frequency_response",
     "modes",
     "output_matrices",
     "peak",

@@ -269,12 +269,17 @@ class Modes:
 
     Attributes:
         names: (N, 7) mode names ("heave", "pitch", "roll", "wheel hop FL" … or, where the two
-            wheels of an axle move together, "front hop, in phase" / "front hop, anti-phase").
-        frequency_hz: undamped natural frequency |λ|/2π (Hz), (N, 7).
-        damped_frequency_hz: Im λ / 2π (Hz), (N, 7); 0 for an overdamped mode.
-        damping_ratio: −Re λ / |λ|, (N, 7).
+            wheels of an axle move together, "front hop, in phase" / "front hop, anti-phase"),
+            from the undamped mode shapes.
+        frequency_hz: undamped natural frequency (Hz), (N, 7): ω/2π from det(K − ω² M) = 0.
+        damped_frequency_hz: Im λ / 2π (Hz) of the damped system's eigenvalue λ, (N, 7); 0 for
+            an overdamped mode.
+        damping_ratio: ζ = −Re λ / |λ|, (N, 7).
+        pole_frequency_hz: |λ| / 2π (Hz), (N, 7). Equal to the undamped frequency only for
+            proportional damping; Table 1's dampers are not, so they differ by up to 25 %.
         participation: (N, 7, 7) share of each coordinate (heave, pitch, roll, z_u FL…RR) in each
-            mode's kinetic energy, rows summing to 1.
+            undamped mode's kinetic energy, rows summing to 1.
+        shapes: (N, 7, 7) undamped mode shapes, one column per mode (coordinates as in q).
     """
 
     names: tuple[tuple[str, ...], ...]
@@ -282,22 +287,29 @@ class Modes:
     damped_frequency_hz: np.ndarray
     damping_ratio: np.ndarray
     participation: np.ndarray
+    pole_frequency_hz: np.ndarray | None = None
+    shapes: np.ndarray | None = None
 
     def table(self, scenario: int = 0) -> list[dict[str, float | str]]:
-        """One scenario's modes as rows {mode, frequency_hz, damped_frequency_hz, damping_ratio}."""
+        """One scenario's modes as rows {mode, frequency_hz (undamped), damped_frequency_hz,
+        damping_ratio, pole_frequency_hz}."""
+        pole = self.pole_frequency_hz if self.pole_frequency_hz is not None \
+            else self.frequency_hz
         return [{"mode": self.names[scenario][j],
                  "frequency_hz": float(self.frequency_hz[scenario, j]),
                  "damped_frequency_hz": float(self.damped_frequency_hz[scenario, j]),
-                 "damping_ratio": float(self.damping_ratio[scenario, j])}
+                 "damping_ratio": float(self.damping_ratio[scenario, j]),
+                 "pole_frequency_hz": float(pole[scenario, j])}
                 for j in range(N_DOF)]
 
 
-def _mode_pairs(lam: np.ndarray, energy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _mode_pairs(lam: np.ndarray, energy: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Pick 7 modes from 14 eigenvalues: each complex pair once; real eigenvalues (overdamped)
-    paired by dominant coordinate. Returns (ω_n, ζ) (7,) and the energy shares (7, 7)."""
+    paired by dominant coordinate. Returns (|λ|, ζ, Im λ) (7,) and the energy shares (7, 7)."""
     cplx = np.flatnonzero(lam.imag > 0)
     omega = list(np.abs(lam[cplx]))
     zeta = list(-lam[cplx].real / np.abs(lam[cplx]))
+    damped = list(lam[cplx].imag)
     shares = [energy[j] for j in cplx]
     real = [j for j in np.flatnonzero(lam.imag == 0)]
     real.sort(key=lambda j: int(np.argmax(energy[j])))
@@ -307,17 +319,21 @@ def _mode_pairs(lam: np.ndarray, energy: np.ndarray) -> tuple[np.ndarray, np.nda
         w = np.sqrt(l1 * l2) if l1 * l2 > 0 else abs(l1) + abs(l2)
         omega.append(w)
         zeta.append(-(l1 + l2) / (2 * w))
+        damped.append(0.0)
         shares.append(0.5 * (energy[j1] + energy[j2]))
     while len(omega) < N_DOF:  # an unpaired real root (degenerate): report it as is
         j = real.pop(0)
         omega.append(abs(lam[j].real))
         zeta.append(1.0)
+        damped.append(0.0)
         shares.append(energy[j])
-    return np.array(omega[:N_DOF]), np.array(zeta[:N_DOF]), np.array(shares[:N_DOF])
+    return (np.array(omega[:N_DOF]), np.array(zeta[:N_DOF]), np.array(damped[:N_DOF]),
+            np.array(shares[:N_DOF]))
 
 
 def _name_modes(shares: np.ndarray, vectors: np.ndarray | None) -> tuple[list[int], list[str]]:
-    """Order and name 7 modes from their energy shares (7 modes × 7 coordinates)."""
+    """Order and name 7 modes from their energy shares (7 modes × 7 coordinates); ``vectors``
+    (7 modes × 7 coordinates) decide in phase / anti-phase where an axle's wheels share one."""
     body = shares[:, :3].sum(1)
     body_modes = list(np.argsort(-body)[:3])
     rows, cols = linear_sum_assignment(-shares[body_modes][:, :3])
@@ -348,16 +364,33 @@ def _name_modes(shares: np.ndarray, vectors: np.ndarray | None) -> tuple[list[in
     return order, names
 
 
+def _undamped_modes(mass: np.ndarray, stiff: np.ndarray
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """det(K − ω² M) = 0 for diagonal M: the symmetric problem M^-½ K M^-½ ψ = ω² ψ, φ = M^-½ ψ.
+    Returns ω (N, 7) rad/s ascending, shapes φ (N, 7, 7) (columns) and energy shares
+    (N, 7 modes, 7 coordinates)."""
+    mdiag = np.diagonal(mass, axis1=1, axis2=2)
+    scale = 1.0 / np.sqrt(mdiag)
+    w2, psi = np.linalg.eigh(scale[:, :, None] * stiff * scale[:, None, :])
+    phi = scale[:, :, None] * psi
+    energy = mdiag[:, :, None] * phi ** 2
+    shares = np.swapaxes(energy / energy.sum(1, keepdims=True), 1, 2)
+    return np.sqrt(np.clip(w2, 0.0, None)), phi, shares
+
+
 def modes(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray) -> Modes:
     """Natural frequencies, damping ratios and names of the 7 modes, for any tyre stiffnesses.
 
-    ``kt`` (4,) or (N, 4) N/m. Modes are named by the coordinate carrying most of their kinetic
-    energy (M_jj |v_j|², v the eigenvector's displacement part); the three body modes are
-    matched to heave, pitch and roll by an assignment, so each name appears once.
+    ``kt`` (4,) or (N, 4) N/m. The undamped natural frequencies and mode shapes come from
+    det(K − ω² M) = 0; each mode is named by the coordinate carrying most of its kinetic
+    energy (M_jj φ_j²), the three body modes matched to heave, pitch and roll by an
+    assignment, so each name appears once. The damped eigenvalues λ of A (named the same way
+    from their own shapes, then matched by name) give Im λ/2π, ζ = −Re λ/|λ| and |λ|/2π.
     """
     kt2, _ = _check_kt(kt)
     a_mat, _, _ = state_space_full(vehicle, kt2)
-    mass, *_ = matrices(vehicle, kt2)
+    mass, _, stiff, _, _ = matrices(vehicle, kt2)
+    omega_u, phi, shares_u = _undamped_modes(mass, stiff)
     lam, vec = np.linalg.eig(a_mat)
     mdiag = np.diagonal(mass, axis1=1, axis2=2)
     disp = vec[:, :N_DOF, :]  # (N, 7 coords, 14 modes)
@@ -365,15 +398,27 @@ def modes(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray) -> Modes:
     energy = np.swapaxes(energy / energy.sum(1, keepdims=True), 1, 2)  # (N, 14, 7)
     n = kt2.shape[0]
     freq = np.zeros((n, N_DOF))
+    pole = np.zeros((n, N_DOF))
+    damped = np.zeros((n, N_DOF))
     zeta = np.zeros((n, N_DOF))
     part = np.zeros((n, N_DOF, N_DOF))
+    shapes = np.zeros((n, N_DOF, N_DOF))
     names = []
     for s in range(n):  # bookkeeping per scenario; not a hot path
-        omega, z, sh = _mode_pairs(lam[s], energy[s])
+        order_u, names_u = _name_modes(shares_u[s], phi[s].T)
+        freq[s] = omega_u[s, order_u] / (2 * np.pi)
+        part[s] = shares_u[s, order_u]
+        shapes[s] = phi[s][:, order_u]
+        names.append(tuple(names_u))
+        w_abs, z, w_d, sh = _mode_pairs(lam[s], energy[s])
         cplx = np.flatnonzero(lam[s].imag > 0)
         vecs = disp[s][:, cplx].T if cplx.size == N_DOF else None
-        order, nm = _name_modes(sh, vecs)
-        freq[s], zeta[s], part[s] = omega[order] / (2 * np.pi), z[order], sh[order]
-        names.append(tuple(nm))
-    damped = freq * np.sqrt(np.clip(1 - zeta ** 2, 0, None))
-    return Modes(tuple(names), freq, damped, zeta, part)
+        order_d, names_d = _name_modes(sh, vecs)
+        # Match the damped modes to the undamped ones by name, else by position.
+        by_name = {nm: j for nm, j in zip(names_d, order_d)}
+        picks = [by_name.get(nm, order_d[k]) for k, nm in enumerate(names_u)]
+        if len(set(picks)) < N_DOF:
+            picks = order_d
+        pole[s], zeta[s], damped[s] = w_abs[picks] / (2 * np.pi), z[picks], \
+            w_d[picks] / (2 * np.pi)
+    return Modes(tuple(names), freq, damped, zeta, part, pole, shapes)
