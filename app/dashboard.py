@@ -18,7 +18,7 @@ from panel.io import hold
 
 import fullcar
 from app.library import LibraryView
-from app.plots import EnergyBars, SpectrogramPanel, TracesPlot, modes_markdown
+from app.plots import EnergyBars, FrequencyPlot, SpectrogramPanel, TracesPlot, modes_markdown
 from app.state import (
     SCENARIO_PARAMS,
     Result,
@@ -64,6 +64,7 @@ class Dashboard(pn.viewable.Viewer):
         self.traces = TracesPlot()
         self.spectrograms = SpectrogramPanel()
         self.energy = EnergyBars()
+        self.frequency = FrequencyPlot()
         # Fixed heights: a pane whose text changes then never re-lays-out the whole page.
         self.modes_pane = pn.pane.Markdown("", sizing_mode="stretch_width", height=300,
                                            css_classes=["modes-table"])
@@ -238,6 +239,8 @@ class Dashboard(pn.viewable.Viewer):
         self.sweeps.mark(self.settings.pressure_FL, self.settings.pressure_FR)
         self.spectrograms.update(result.spectrograms)
         self.energy.update(result.deltas, result.reported)
+        if result.frf is not None:
+            self.frequency.update(result.frf)
         self.modes_pane.object = modes_markdown(result.modes)
         self.table_pane.object = _rows_markdown(result)
         if c is not None:
@@ -347,6 +350,8 @@ class Dashboard(pn.viewable.Viewer):
                                 pn.Column(pn.pane.Markdown("### Modes of the current car"),
                                           self.modes_pane, sizing_mode="stretch_width"),
                                 sizing_mode="stretch_width"),
+                         pn.pane.Bokeh(self.frequency.magnitude, sizing_mode="stretch_width"),
+                         pn.pane.Bokeh(self.frequency.change, sizing_mode="stretch_width"),
                          self.table_pane, self.metrics_pane, self.estimate_pane,
                          self.sweeps.panel(), status,
                          sizing_mode="stretch_width")

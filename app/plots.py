@@ -186,6 +186,58 @@ class EnergyBars:
         self.reported.data = {"x": xs, "delta": [reported[c] for c, _ in xs]}
 
 
+class FrequencyPlot:
+    """|H| of the chosen signal to the FL road input for A–D and the current setting (log
+    axes, the current car's undamped natural frequencies marked), and below it the current
+    setting's change against A beside the bump's own energy spectrum at the current speed."""
+
+    cases = ("A", "B", "C", "D", "current")
+
+    def __init__(self) -> None:
+        self.sources = {c: ColumnDataSource(data={"f": [], "mag": []}, name=f"frf_{c}")
+                        for c in self.cases}
+        self.modes = ColumnDataSource(data={"f": [], "top": [], "bottom": [], "mode": []},
+                                      name="frf_modes")
+        self.magnitude = figure(height=280, sizing_mode="stretch_width", x_axis_type="log",
+                                y_axis_type="log", title="Frequency response to the FL road "
+                                "input (all tyres on the road)", x_axis_label="f (Hz)",
+                                y_axis_label="|H|", tools="pan,wheel_zoom,box_zoom,reset,save",
+                                name="frf")
+        for c in self.cases:
+            self.magnitude.line("f", "mag", source=self.sources[c], color=CASE_COLOURS[c],
+                                line_width=2.5 if c == "current" else 1.5, legend_label=c)
+        self.magnitude.segment(x0="f", x1="f", y0="bottom", y1="top", source=self.modes,
+                               color="#999999", line_dash="dotted")
+        self.magnitude.add_tools(HoverTool(tooltips=[("f", "@f{0.00} Hz"), ("|H|", "@mag")]))
+        self.magnitude.add_layout(self.magnitude.legend[0], "right")
+        self.ratio = ColumnDataSource(data={"f": [], "change": []}, name="frf_ratio")
+        self.bump = ColumnDataSource(data={"f": [], "share": []}, name="frf_bump")
+        self.change = figure(height=200, sizing_mode="stretch_width", x_axis_type="log",
+                             x_range=self.magnitude.x_range, x_axis_label="f (Hz)",
+                             y_axis_label="%", tools="save", name="frf_change",
+                             title="Current against A: |H| change (%), and the bump's energy "
+                                   "spectrum at this speed (% of its peak)")
+        self.change.varea(x="f", y1=0, y2="share", source=self.bump, color="#cccccc",
+                          alpha=0.6, legend_label="bump energy (% of peak)")
+        self.change.line("f", "change", source=self.ratio, color=CASE_COLOURS["current"],
+                         line_width=2, legend_label="|H| change, current vs A")
+        self.change.add_layout(self.change.legend[0], "right")
+
+    def update(self, frf: dict) -> None:
+        f = frf["f"]
+        for c in self.cases:
+            mag = frf["magnitude"].get(c)
+            self.sources[c].data = {"f": f, "mag": mag if mag is not None else np.full_like(f,
+                                                                                          np.nan)}
+        top = float(np.nanmax([np.nanmax(m) for m in frf["magnitude"].values()]))
+        bottom = float(np.nanmin([np.nanmin(m) for m in frf["magnitude"].values()]))
+        modes = frf["modes_hz"]
+        self.modes.data = {"f": modes, "top": [top] * len(modes), "bottom": [bottom] * len(modes),
+                           "mode": frf["mode_names"]}
+        self.ratio.data = {"f": f, "change": frf["change_pct"]}
+        self.bump.data = {"f": f, "share": frf["bump_share_pct"]}
+
+
 def modes_markdown(rows: list[dict]) -> str:
     """The current car's modes as a Markdown table: the undamped natural frequency
     (det(K − ω²M) = 0), the damped frequency Im λ/2π, the damping ratio and |λ|/2π."""

@@ -7,6 +7,7 @@ the cases on screen and the numbers every view draws.
 
 from __future__ import annotations
 
+import functools
 import json
 from dataclasses import dataclass
 
@@ -155,6 +156,7 @@ class Result:
     scenarios: dict[str, fullcar.Scenario]
     comparison: Comparison | None = None
     measured_error: str | None = None
+    frf: dict | None = None
 
 
 def scenarios_on_screen(s: Settings, vehicle: fullcar.Vehicle) -> dict[str, fullcar.Scenario]:
@@ -194,7 +196,8 @@ def compute(s: Settings, vehicle: fullcar.Vehicle, recording: fullcar.Recording 
                                      s.contact)
     result = Result(t=r.t, fs=r.fs, signal=s.signal, unit=fullcar.SIGNAL_UNITS[s.signal],
                     traces=traces, table=table, deltas=deltas, reported=reported,
-                    spectrograms=specs, modes=modes, warnings=warnings, scenarios=sc)
+                    spectrograms=specs, modes=modes, warnings=warnings, scenarios=sc,
+                    frf=frequency_view(sc, s.signal, modes))
     if recording is not None:
         try:
             c = compare(recording, y[-1], r.fs, offset_s=offset_s, align=align,
@@ -205,6 +208,48 @@ def compute(s: Settings, vehicle: fullcar.Vehicle, recording: fullcar.Recording 
         except ValueError as exc:
             result.measured_error = f"{recording.name}: {exc}"
     return result
+
+
+FRF_HZ = np.logspace(np.log10(0.3), np.log10(30.0), 240)
+"""Frequencies of the dashboard's frequency-response view (Hz)."""
+
+
+@functools.lru_cache(maxsize=64)
+def _bump_share(road: fullcar.RoadFeature, speed_kmh: float, y: float) -> np.ndarray:
+    return bump_energy_share(road, speed_kmh, FRF_HZ, y)
+
+
+def bump_energy_share(road: fullcar.RoadFeature, speed_kmh: float, f: np.ndarray,
+                      y: float = 0.0) -> np.ndarray:
+    """The road feature's energy spectral density under a wheel at lateral position ``y`` at
+    ``speed_kmh``, as % of its peak over ``f`` (Hz): |Z(f)|², Z the Fourier transform of the
+    height over time, evaluated directly on 1 000 points over the support."""
+    lo, hi = road.support
+    x = np.linspace(lo, hi, 1000)
+    z = road.elevation(x, y)
+    v = speed_kmh / 3.6
+    t = x / v
+    dt = t[1] - t[0]
+    spectrum = np.abs(np.exp(-2j * np.pi * f[:, None] * t[None, :]) @ z * dt) ** 2
+    peak = spectrum.max()
+    return 100 * spectrum / peak if peak > 0 else np.zeros_like(f)
+
+
+def frequency_view(sc: dict[str, fullcar.Scenario], signal: str, modes: list[dict]) -> dict:
+    """What the frequency-response view draws: |H| to the FL road input per case, the change
+    of the current setting against A, the bump's spectrum, the undamped natural frequencies."""
+    labels = list(sc)
+    fr = fullcar.frequency_response(list(sc.values()), FRF_HZ, outputs=[signal])
+    mag = np.abs(fr[signal][:, 0])
+    base = mag[labels.index("A")]
+    current = mag[labels.index("current")]
+    cur = sc["current"]
+    y_fl = float(cur.vehicle.corner_y[0])
+    return {"f": FRF_HZ, "magnitude": dict(zip(labels, mag)),
+            "change_pct": 100 * (current / np.where(base > 0, base, np.nan) - 1),
+            "bump_share_pct": _bump_share(cur.road, float(cur.speed_kmh), y_fl),
+            "modes_hz": [r["frequency_hz"] for r in modes],
+            "mode_names": [str(r["mode"]) for r in modes]}
 
 
 def table3_contact_facts(labels: list[str], lift_off: np.ndarray, airborne_s: np.ndarray,

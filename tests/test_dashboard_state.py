@@ -165,3 +165,27 @@ def test_vehicle_json_load_and_contact_patch(dash):
     dash.settings.contact_patch = True
     assert dash.result.scenarios["current"].contact_patch is not None
     assert dash.result.table[0]["energy"] < before  # the patch smooths the bump's edges
+
+
+def test_frequency_view_draws_the_library_response_and_the_bump_spectrum(dash):
+    from app.state import FRF_HZ, bump_energy_share
+    dash.settings.pressure_FL = 1.5
+    src = dash.frequency.sources
+    fr = fullcar.frequency_response([fullcar.Scenario(), fullcar.Scenario(
+        pressures=(1.5, 2.3, 2.3, 2.3))], FRF_HZ)
+    mag = np.abs(fr["body_acc_FL"][:, 0])
+    np.testing.assert_allclose(src["A"].data["mag"], mag[0], rtol=1e-12)
+    np.testing.assert_allclose(src["current"].data["mag"], mag[1], rtol=1e-12)
+    change = np.array(dash.frequency.ratio.data["change"])
+    at = np.argmin(np.abs(FRF_HZ - 8.5))
+    assert change[at] == pytest.approx(-27, abs=2)          # MODEL.md: ≈ −27 % at 8.5 Hz
+    assert len(dash.frequency.modes.data["f"]) == 7
+    # The half-sine's energy spectrum, closed form: |Z| ∝ |cos(π f T) / (1 − 4 f² T²)|.
+    bump = fullcar.Bump()
+    duration = bump.length / (15.0 / 3.6)
+    share = bump_energy_share(bump, 15.0, FRF_HZ)
+    x = FRF_HZ * duration
+    ref = np.abs(np.cos(np.pi * x) / np.where(np.abs(1 - 4 * x ** 2) < 1e-12, 1e-12,
+                                               1 - 4 * x ** 2)) ** 2
+    ref = 100 * ref / ref.max()
+    np.testing.assert_allclose(share, ref, atol=0.5)

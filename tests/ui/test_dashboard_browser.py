@@ -143,3 +143,18 @@ def test_estimate_and_sweeps_in_the_browser(dashboard: DashboardPage):
         timeout=60000)
     assert len(dashboard.source("sweep_speed_B", "delta")) == 11
     assert _real_errors(dashboard.errors) == []
+
+
+def test_frequency_response_view_follows_the_pressure(dashboard: DashboardPage):
+    page = dashboard.page
+    page.wait_for_function(
+        "() => Bokeh.documents[0].get_model_by_name('frf_current').data.mag.length > 100",
+        timeout=30000)
+    before = dashboard.source("frf_ratio", "change")
+    page.locator(".preset-B button").click()
+    dashboard.wait_source_change("frf_ratio", "change", before)
+    change = dashboard.source("frf_ratio", "change")
+    f = dashboard.source("frf_ratio", "f")
+    at = min(range(len(f)), key=lambda i: abs(f[i] - 8.5))
+    assert change[at] == pytest.approx(-27, abs=2)
+    assert len(dashboard.source("frf_modes", "f")) == 7
