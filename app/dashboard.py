@@ -131,6 +131,9 @@ class Dashboard(pn.viewable.Viewer):
 
         def widget(name, **kw):
             p = s.param[name]
+            if isinstance(p, param.Integer):
+                return self._with_help(pn.widgets.IntInput.from_param(
+                    p, label=p.label, sizing_mode="stretch_width"), p.doc)
             if isinstance(p, param.Number):
                 return self._with_help(self._slider(name), p.doc)
             if isinstance(p, param.Selector):
@@ -143,9 +146,10 @@ class Dashboard(pn.viewable.Viewer):
                             pn.pane.Markdown("Table 3 presets:", margin=(0, 10)),
                             pn.Row(*preset_buttons, reset), widget("drive"), title="Tyre pressures",
                             sizing_mode="stretch_width")
-        road = pn.Card(widget("speed_kmh"), widget("bump_shape"), widget("bump_height"),
-                       widget("bump_length"), widget("bump_width"), widget("bump_offset"),
-                       title="Speed and bump", sizing_mode="stretch_width")
+        road = pn.Card(widget("speed_kmh"), widget("road"), widget("bump_shape"),
+                       widget("bump_height"), widget("bump_length"), widget("bump_width"),
+                       widget("bump_offset"), widget("iso_class"), widget("road_length"),
+                       widget("road_seed"), title="Speed and road", sizing_mode="stretch_width")
         tyre = pn.Card(widget("contact"), widget("tyre_law"), widget("p_fz1"),
                        widget("contact_patch"),
                        title="Tyre model", collapsed=True, sizing_mode="stretch_width")

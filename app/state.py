@@ -30,8 +30,9 @@ from fullcar.vehicle import CORNERS
 
 PRESSURE_BOUNDS = (0.8, 3.5)
 SCENARIO_PARAMS = ("pressure_FL", "pressure_FR", "pressure_RL", "pressure_RR", "drive",
-                   "speed_kmh", "bump_shape", "bump_height", "bump_length", "bump_width",
-                   "bump_offset", "contact", "tyre_law", "p_fz1", "contact_patch", "signal",
+                   "speed_kmh", "road", "bump_shape", "bump_height", "bump_length",
+                   "bump_width", "bump_offset", "iso_class", "road_length", "road_seed",
+                   "contact", "tyre_law", "p_fz1", "contact_patch", "signal",
                    "window_s",
                    "overlap", "f_max", "low_band_hz")
 
@@ -54,6 +55,21 @@ class Settings(param.Parameterized):
     speed_kmh = param.Number(fullcar.simulation.DEFAULT_SPEED_KMH, bounds=(1.0, 120.0), step=0.5,
                              label="Speed (km/h)",
                              doc="Constant speed over the bump; the seed does not give it.")
+    road = param.Selector(objects=["bump", "random road (ISO 8608)"], default="bump",
+                          label="Road",
+                          doc="The seed's bump (shape and size below), or an ISO 8608 random "
+                              "road of the class below under both tracks (independent left "
+                              "and right profiles, the rear wheels on the front's track).")
+    iso_class = param.Selector(objects=list("ABCDEFGH"), default="C",
+                               label="ISO 8608 class",
+                               doc="Road class A (very good) … H (very poor): the displacement "
+                                   "PSD G_d(0.1 cycles/m) = 16·4^k × 10⁻⁶ m³ (waviness 2).")
+    road_length = param.Number(60.0, bounds=(5.0, 500.0), step=5.0, label="Road length (m)",
+                               doc="Length of the random road; the run lasts while the car "
+                                   "crosses it.")
+    road_seed = param.Integer(0, bounds=(0, 10_000), label="Road seed",
+                              doc="The random road's realisation (the same seed, the same "
+                                  "road for every case on screen).")
     bump_shape = param.Selector(objects=list(BUMP_SHAPES), default="half-sine",
                                 label="Bump shape", doc="The seed gives no shape; half-sine "
                                 "is the natural default (MODEL.md).")
@@ -159,14 +175,26 @@ class Result:
     frf: dict | None = None
 
 
+@functools.lru_cache(maxsize=16)
+def _random_road(iso_class: str, length: float, seed: int) -> fullcar.RandomRoad:
+    return fullcar.RandomRoad(iso_class, length=length, seed=seed)
+
+
+def road_of(s: Settings) -> fullcar.RoadFeature:
+    """The road the settings describe: the bump, or the (cached) ISO 8608 random road."""
+    if s.road == "bump":
+        return fullcar.Bump(shape=s.bump_shape, height=s.bump_height, length=s.bump_length,
+                            width=s.bump_width, offset=s.bump_offset)
+    return _random_road(s.iso_class, float(s.road_length), int(s.road_seed))
+
+
 def scenarios_on_screen(s: Settings, vehicle: fullcar.Vehicle) -> dict[str, fullcar.Scenario]:
     """Table 3's A–D and the current setting, sharing speed, bump, law and smoothing."""
     law = fullcar.MagicFormula(s.p_fz1) if s.tyre_law == "magic-formula" \
         else fullcar.Proportional()
-    bump = fullcar.Bump(shape=s.bump_shape, height=s.bump_height, length=s.bump_length,
-                        width=s.bump_width, offset=s.bump_offset)
+    road = road_of(s)
     contact = fullcar.ContactPatch() if s.contact_patch else None
-    common = dict(vehicle=vehicle, speed_kmh=s.speed_kmh, road=bump, tyre_law=law,
+    common = dict(vehicle=vehicle, speed_kmh=s.speed_kmh, road=road, tyre_law=law,
                   contact_patch=contact, contact=s.contact)
     # Table 3's "standard" is the car's nominal pressure; the low pressure stays 1.5 bar.
     out = {c.label: fullcar.Scenario(pressures=c.pressures, name=c.label, **common)
@@ -223,9 +251,10 @@ def bump_energy_share(road: fullcar.RoadFeature, speed_kmh: float, f: np.ndarray
                       y: float = 0.0) -> np.ndarray:
     """The road feature's energy spectral density under a wheel at lateral position ``y`` at
     ``speed_kmh``, as % of its peak over ``f`` (Hz): |Z(f)|², Z the Fourier transform of the
-    height over time, evaluated directly on 1 000 points over the support."""
+    height over time, evaluated directly over the support every 2 cm (1 000 points at least,
+    25 000 at most)."""
     lo, hi = road.support
-    x = np.linspace(lo, hi, 1000)
+    x = np.linspace(lo, hi, int(np.clip((hi - lo) / 0.02, 1000, 25_000)))
     z = road.elevation(x, y)
     v = speed_kmh / 3.6
     t = x / v

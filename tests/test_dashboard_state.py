@@ -8,6 +8,7 @@ import pytest
 
 import fullcar
 from app.dashboard import Dashboard
+from app import state as fullcar_state
 from app.plots import minmax_decimate
 
 
@@ -189,3 +190,18 @@ def test_frequency_view_draws_the_library_response_and_the_bump_spectrum(dash):
                                                1 - 4 * x ** 2)) ** 2
     ref = 100 * ref / ref.max()
     np.testing.assert_allclose(share, ref, atol=0.5)
+
+
+def test_random_road_choice_reaches_every_case(dash):
+    dash.settings.param.update(road="random road (ISO 8608)", iso_class="D", road_length=40.0,
+                               road_seed=7, speed_kmh=30.0)
+    scen = dash.result.scenarios
+    roads = {sc.road for sc in scen.values()}
+    assert len(roads) == 1                      # one road for every case on screen
+    road = roads.pop()
+    assert isinstance(road, fullcar.RandomRoad)
+    assert (road.iso_class, road.length, road.seed) == ("D", 40.0, 7)
+    e, _ = _energy([fullcar.Scenario(road=road, speed_kmh=30.0)])
+    row = next(r for r in dash.result.table if r["case"] == "A")
+    assert row["energy"] == pytest.approx(e[0], rel=1e-9)
+    assert "road" in fullcar_state.SCENARIO_PARAMS and "iso_class" in fullcar_state.SCENARIO_PARAMS
