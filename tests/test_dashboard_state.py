@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 import fullcar
-from app.dashboard import Dashboard
 from app import state as fullcar_state
+from app.dashboard import Dashboard
 from app.plots import minmax_decimate
 
 

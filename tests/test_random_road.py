@@ -1,6 +1,8 @@
 """Random roads: the simulated output's PSD against |H_road(f)|² S_road(f) from the frequency
 response and ISO 8608's displacement PSD, and sweeps on a random road."""
 
+import itertools
+
 import numpy as np
 import pytest
 import scipy.signal
@@ -38,7 +40,7 @@ def test_output_psd_equals_frequency_response_times_road_psd(tracks):
     h = fullcar.frequency_response(cases[0], f[1:])["body_acc_FL"][0]
     pred = _predicted(h, f[1:], tracks, cases[0].vehicle.wheelbase, v, "B")
     edges = 0.5 * 2 ** (np.arange(17) / 3)                 # third-octave bands 0.5–20 Hz
-    for lo, hi in zip(edges[:-1], edges[1:]):
+    for lo, hi in itertools.pairwise(edges):
         band = (f[1:] >= lo) & (f[1:] < hi)
         ratio = psd[1:][band].mean() / pred[band].mean()
         assert ratio == pytest.approx(1.0, abs=0.10), f"{lo:.2f}–{hi:.2f} Hz: {ratio:.3f}"
