@@ -19,6 +19,7 @@ from panel.io import hold
 import fullcar
 from app.library import LibraryView
 from app.plots import EnergyBars, FrequencyPlot, SpectrogramPanel, TracesPlot, modes_markdown
+from app.seed_view import SeedView
 from app.state import (
     SCENARIO_PARAMS,
     Result,
@@ -70,6 +71,8 @@ class Dashboard(pn.viewable.Viewer):
                                            css_classes=["modes-table"])
         self.result: Result | None = None
         self.sweeps = SweepViews()
+        self.seed_view = SeedView()
+        self.seed_view.button.on_click(lambda _e: self.compute_seed_explorer())
         self.sweeps.button.on_click(lambda _e: self.compute_sweeps())
         self.estimate_pane = pn.pane.Markdown("", sizing_mode="stretch_width", height=110,
                                               css_classes=["estimate-result"])
@@ -276,6 +279,14 @@ class Dashboard(pn.viewable.Viewer):
         except ValueError as exc:
             self._show_error(f"Sweep not computed: {exc}")
 
+    def compute_seed_explorer(self) -> None:
+        """Fill the seed explorer at the current speed, driving side and car."""
+        try:
+            self.seed_view.compute(self.settings.speed_kmh, self.settings.drive,
+                                   self.vehicle_settings.vehicle())
+        except ValueError as exc:
+            self._show_error(f"Seed explorer not computed: {exc}")
+
     def estimate(self) -> None:
         """Fit the chosen wheels' pressures to the active recording; overlay the fitted trace."""
         rec = self.uploads.recording
@@ -357,7 +368,7 @@ class Dashboard(pn.viewable.Viewer):
                          pn.pane.Bokeh(self.frequency.magnitude, sizing_mode="stretch_width"),
                          pn.pane.Bokeh(self.frequency.change, sizing_mode="stretch_width"),
                          self.table_pane, self.metrics_pane, self.estimate_pane,
-                         self.sweeps.panel(), status,
+                         self.sweeps.panel(), self.seed_view.panel(), status,
                          sizing_mode="stretch_width")
         raw_css = [CSS.read_text()] if CSS.is_file() else []
         return pn.Row(self.sidebar, main, sizing_mode="stretch_width", stylesheets=raw_css)

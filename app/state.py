@@ -146,6 +146,8 @@ class VehicleSettings(param.Parameterized):
     bump_travel_r = param.Number(0.08, bounds=(0.001, None), label="rear bump travel (m)")
     rebound_travel_f = param.Number(0.08, bounds=(0.001, None), label="front rebound travel (m)")
     rebound_travel_r = param.Number(0.10, bounds=(0.001, None), label="rear rebound travel (m)")
+    roll_arm = param.Number(0.5, bounds=(0.01, 1.0),
+                            label="roll arm (track widths; 0.5 corrected, 1 = eq. (3) as printed)")
 
     def vehicle(self) -> fullcar.Vehicle:
         return fullcar.Vehicle(**{k: getattr(self, k) for k in fullcar.Vehicle().to_dict()})
@@ -273,7 +275,7 @@ def frequency_view(sc: dict[str, fullcar.Scenario], signal: str, modes: list[dic
     base = mag[labels.index("A")]
     current = mag[labels.index("current")]
     cur = sc["current"]
-    y_fl = float(cur.vehicle.corner_y[0])
+    y_fl = float(cur.vehicle.wheel_y[0])
     return {"f": FRF_HZ, "magnitude": dict(zip(labels, mag)),
             "change_pct": 100 * (current / np.where(base > 0, base, np.nan) - 1),
             "bump_share_pct": _bump_share(cur.road, float(cur.speed_kmh), y_fl),

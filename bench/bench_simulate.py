@@ -60,7 +60,7 @@ def _systems(scenarios):
         kt = s.tyre_stiffness
         a, b = fullcar.state_space(s.vehicle, kt)
         c, d, _ = output_matrices(s.vehicle, kt[None], [OUTPUT])
-        u = wheel_inputs([s.road], s.vehicle.corner_y[None], np.array([s.speed]),
+        u = wheel_inputs([s.road], s.vehicle.wheel_y[None], np.array([s.speed]),
                          np.array([s.t_start]), np.array([s.vehicle.wheelbase]), t)[0]
         out.append((a, b, c[0], d[0], u.T.copy()))
     return t, out

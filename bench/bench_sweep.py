@@ -49,7 +49,7 @@ def main(argv=None) -> int:
         kt = sc.tyre_stiffness
         a, b = fullcar.state_space(sc.vehicle, kt)
         c, d, _ = output_matrices(sc.vehicle, kt[None], ["body_acc_FL"])
-        u = wheel_inputs([sc.road], sc.vehicle.corner_y[None], np.array([sc.speed]),
+        u = wheel_inputs([sc.road], sc.vehicle.wheel_y[None], np.array([sc.speed]),
                          np.array([sc.t_start]), np.array([sc.vehicle.wheelbase]), t)[0]
         _, y, _ = scipy.signal.lsim((a, b, c[0], d[0]), u.T, t)
         m = _metrics(y[None], 1000.0, 5.0)

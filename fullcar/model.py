@@ -36,12 +36,14 @@ SIGNALS: tuple[str, ...] = (
     *(f"tyre_force_{c}" for c in CORNERS),
     *(f"wheel_acc_{c}" for c in CORNERS),
     *(f"wheel_disp_{c}" for c in CORNERS),
+    *(f"tyre_defl_{c}" for c in CORNERS),
     *(f"road_{c}" for c in CORNERS),
 )
 """Every named output. Units: ``*_acc`` m/s² (pitch_acc, roll_acc rad/s²); heave, ``*_disp``
 m; pitch, roll rad; ``susp_defl`` m, positive in compression (z_u,i − z_s,i); ``tyre_force``
 N, the dynamic tyre force k_t (z_r − z_u) + c_t (ż_r − ż_u), positive pushing the wheel up;
-``road`` m."""
+``tyre_defl`` m, the tyre's deflection from static z_r − z_u, positive in compression (below
+−F0/k_t the wheel is off the road); ``road`` m."""
 
 SIGNAL_UNITS = {
     **{f"body_acc_{c}": "m/s²" for c in CORNERS},
@@ -52,6 +54,7 @@ SIGNAL_UNITS = {
     **{f"tyre_force_{c}": "N" for c in CORNERS},
     **{f"wheel_acc_{c}": "m/s²" for c in CORNERS},
     **{f"wheel_disp_{c}": "m" for c in CORNERS},
+    **{f"tyre_defl_{c}": "m" for c in CORNERS},
     **{f"road_{c}": "m" for c in CORNERS},
 }
 
@@ -104,7 +107,8 @@ def matrices(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray,
     ctf, ctr = _field(vs, "ctf"), _field(vs, "ctr")
 
     a = np.stack([l1, l1, -l2, -l2], 1)
-    b = np.stack([wf / 2, -wf / 2, wr / 2, -wr / 2], 1)
+    arm = _field(vs, "roll_arm")
+    b = np.stack([wf * arm, -wf * arm, wr * arm, -wr * arm], 1)
     k = np.stack([kf, kf, kr, kr], 1)
     if stop_stiffness is not None:
         k = k + stop_stiffness
@@ -256,6 +260,9 @@ def output_rows(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray, names: Seq
             e_out[:, j] = acc_f[:, 3 + i]
         elif kind == "wheel_disp":
             c_out[:, j, 3 + i] = 1.0
+        elif kind == "tyre_defl":
+            c_out[:, j, 3 + i] = -1.0
+            d_out[:, j, i] = 1.0
         elif kind == "road":
             d_out[:, j, i] = 1.0
     return c_out, d_out, r_out, e_out

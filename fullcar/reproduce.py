@@ -15,6 +15,7 @@ from .road import BUMP_SHAPES, Bump
 from .seed import table3_cases
 from .simulation import DEFAULT_SPEED_KMH, Scenario, simulate
 from .spectral import DEFAULT_LOW_BAND_HZ, energy_table
+from .study import NEAR_PCT, explorer_markdown, seed_explorer
 from .tyre import MagicFormula, Proportional
 from .vehicle import Vehicle
 
@@ -108,6 +109,13 @@ def main(argv=None) -> int:
     for v, rs in speed_sweep(speeds, contact="unilateral", **kw).items():
         print(f"| {v:g} | " + " | ".join(_fmt(r["delta_pct"]) for r in rs[1:]) + " | "
               + " | ".join(_fmt(r["delta_pct"]) for r in by_speed_lin[v][1:]) + " |")
+    print()
+    print(f"Seed explorer at {args.speed_kmh:g} km/h: each variant changes one assumption "
+          "(fullcar/study.py); 'near the seed' marks deltas within ±"
+          f"{NEAR_PCT:g} points of the seed's (either tyre):")
+    print()
+    print(explorer_markdown(seed_explorer(speed_kmh=args.speed_kmh, fs=args.fs,
+                                          drive=args.drive), args.drive), end="")
     print("\nThe model is not tuned to the seed's figures; see README, 'Reproducing the seed'.")
     return 0
 

@@ -349,7 +349,7 @@ def _simulate_chunk(chunk: list[Scenario], t: np.ndarray, fs: float, names: list
     kt = np.stack([s.tyre_stiffness for s in chunk])
     a, b, b_rate = state_space_full(vehicles, kt)
     c, d, d_rate = output_matrices(vehicles, kt, names)
-    lateral = np.stack([v.corner_y for v in vehicles])
+    lateral = np.stack([v.wheel_y for v in vehicles])
     speed = np.array([s.speed for s in chunk])
     t_start = np.array([s.t_start for s in chunk])
     wheelbase = np.array([v.wheelbase for v in vehicles])

@@ -26,7 +26,7 @@ CORNERS = ("FL", "FR", "RL", "RR")
 
 _POSITIVE = ("ms", "mf", "mr", "Ir", "Ip", "l1", "l2", "kf", "kr", "ktf", "ktr", "wf", "wr",
              "p_nom_bar", "bump_travel_f", "bump_travel_r", "rebound_travel_f",
-             "rebound_travel_r")
+             "rebound_travel_r", "roll_arm")
 _NON_NEGATIVE = ("cf", "cr", "ctf", "ctr", "k_stop_f", "k_stop_r")
 
 _UNITS = {
@@ -34,7 +34,7 @@ _UNITS = {
     "kf": "N/m", "kr": "N/m", "ktf": "N/m", "ktr": "N/m", "cf": "N·s/m", "cr": "N·s/m",
     "wf": "m", "wr": "m", "ctf": "N·s/m", "ctr": "N·s/m", "p_nom_bar": "bar",
     "bump_travel_f": "m", "bump_travel_r": "m", "rebound_travel_f": "m", "rebound_travel_r": "m",
-    "k_stop_f": "N/m", "k_stop_r": "N/m",
+    "k_stop_f": "N/m", "k_stop_r": "N/m", "roll_arm": "track widths",
 }
 
 
@@ -63,6 +63,10 @@ class Vehicle:
             rebound stop. The defaults (0.07/0.08 m bump, 0.08/0.10 m rebound) are typical of
             a small hatchback, not the seed's (it has no stops); a measured car's own values
             belong here.
+        roll_arm: the roll lever arm as a fraction of the track width: 0.5 (MODEL.md's
+            correction, the default: the arm is half of each track) or 1.0 (the seed's eq. (3)
+            exactly as printed, the full track; roll then lands near wheel hop). Only the
+            equations' arm changes; the wheels stay at ±track/2 on the road.
     """
 
     ms: float = 1136.0
@@ -89,6 +93,7 @@ class Vehicle:
     bump_travel_r: float = 0.08
     rebound_travel_f: float = 0.08
     rebound_travel_r: float = 0.10
+    roll_arm: float = 0.5
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -102,6 +107,8 @@ class Vehicle:
                 raise ValueError(f"Vehicle.{f.name} must be finite, got {value!r}")
             if f.name in _POSITIVE and value <= 0:
                 raise ValueError(f"Vehicle.{f.name} must be > 0 {_UNITS[f.name]}, got {value!r}")
+            if f.name == "roll_arm" and value > 1:
+                raise ValueError(f"Vehicle.roll_arm must be ≤ 1 track width, got {value!r}")
             if f.name in _NON_NEGATIVE and value < 0:
                 raise ValueError(f"Vehicle.{f.name} must be ≥ 0 {_UNITS[f.name]}, got {value!r}")
             object.__setattr__(self, f.name, value)
@@ -119,7 +126,14 @@ class Vehicle:
 
     @property
     def corner_y(self) -> np.ndarray:
-        """Lateral arms b = [+wf/2, −wf/2, +wr/2, −wr/2] (m), y to the left, shape (4,)."""
+        """Lateral lever arms b = [+wf, −wf, +wr, −wr] × roll_arm (m; ±track/2 by default), y to
+        the left, shape (4,): what the equations of motion use."""
+        a = self.roll_arm
+        return np.array([self.wf * a, -self.wf * a, self.wr * a, -self.wr * a])
+
+    @property
+    def wheel_y(self) -> np.ndarray:
+        """Lateral positions of the wheels on the road [+wf/2, −wf/2, +wr/2, −wr/2] (m)."""
         return np.array([self.wf / 2, -self.wf / 2, self.wr / 2, -self.wr / 2])
 
     @property

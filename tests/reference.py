@@ -17,14 +17,15 @@ def static_loads(v):
     return (front, front, rear, rear)
 
 
-def accelerations(v, kt, q, qd, zr, zrd=(0.0, 0.0, 0.0, 0.0), unilateral=False):
+def accelerations(v, kt, q, qd, zr, zrd=(0.0, 0.0, 0.0, 0.0), unilateral=False, arm=0.5):
     """q̈ (7,) from the scalar equations of motion for a Vehicle ``v``.
 
     ``unilateral``: the tyre only pushes, total load max(0, F0 + k_t(z_r − z_u) + c_t(ż_r − ż_u))
-    (MODEL.md, "Tyre contact"); the equations carry that load minus F0."""
+    (MODEL.md, "Tyre contact"); the equations carry that load minus F0. ``arm``: the roll
+    lever arm in track widths (0.5 corrected; 1.0 the seed's eq. (3) as printed)."""
     zs, th, ph, zu1, zu2, zu3, zu4 = q
     zsd, thd, phd, zu1d, zu2d, zu3d, zu4d = qd
-    l1, l2, bf, br = v.l1, v.l2, v.wf / 2, v.wr / 2
+    l1, l2, bf, br = v.l1, v.l2, v.wf * arm, v.wr * arm
     # Body height and velocity over each corner: z_s,i = z_s + a_i θ + b_i φ.
     zs1, zs2 = zs + l1 * th + bf * ph, zs + l1 * th - bf * ph
     zs3, zs4 = zs - l2 * th + br * ph, zs - l2 * th - br * ph

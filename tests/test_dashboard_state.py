@@ -205,3 +205,15 @@ def test_random_road_choice_reaches_every_case(dash):
     row = next(r for r in dash.result.table if r["case"] == "A")
     assert row["energy"] == pytest.approx(e[0], rel=1e-9)
     assert "road" in fullcar_state.SCENARIO_PARAMS and "iso_class" in fullcar_state.SCENARIO_PARAMS
+
+
+def test_seed_explorer_card(dash):
+    assert "Not computed yet" in dash.seed_view.table.object
+    dash.settings.speed_kmh = 20.0
+    dash.compute_seed_explorer()
+    text = dash.seed_view.table.object
+    assert text.startswith("At 20 km/h, RHD")
+    from fullcar.study import seed_explorer
+    rows = {r["variant"]: r for r in seed_explorer(speed_kmh=20.0)}
+    line = next(x for x in text.splitlines() if x.startswith("| eq. (3) as printed"))
+    assert f"{rows['eq. (3) as printed']['delta_linear']['B']:+.1f} %" in line

@@ -1,0 +1,35 @@
+"""The dashboard's "Seed explorer" card: which assumption would bring the model near the seed's
+reported figures, at the current speed, driving side and car (fullcar.study, computed on
+request: 80 simulations)."""
+
+from __future__ import annotations
+
+import panel as pn
+
+import fullcar
+from fullcar.study import NEAR_PCT, explorer_markdown, seed_explorer
+
+
+class SeedView:
+    """A button, the explorer's table and a line saying what it was computed for."""
+
+    def __init__(self) -> None:
+        self.button = pn.widgets.Button(label="Compute the seed explorer", color="primary",
+                                        css_classes=["seed-compute"])
+        self.table = pn.pane.Markdown(
+            "Not computed yet: each variant changes one assumption the seed leaves open (tyre "
+            "contact, contact patch, tyre damping, band, signal, a long speed hump, eq. (3) as "
+            "printed) and reruns Table 3 with both tyre models.",
+            sizing_mode="stretch_width", css_classes=["seed-table"])
+
+    def compute(self, speed_kmh: float, drive: str, vehicle: fullcar.Vehicle) -> list[dict]:
+        rows = seed_explorer(speed_kmh=speed_kmh, drive=drive, vehicle=vehicle)
+        self.table.object = (
+            f"At {speed_kmh:g} km/h, {drive}, over the seed's bump; 'near the seed' marks a "
+            f"delta within ±{NEAR_PCT:g} points of the seed's (either tyre). The defaults never "
+            "change to match the seed.\n\n" + explorer_markdown(rows, drive))
+        return rows
+
+    def panel(self) -> pn.Card:
+        return pn.Card(self.button, self.table, title="Seed explorer", collapsed=True,
+                       sizing_mode="stretch_width")
