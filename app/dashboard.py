@@ -366,6 +366,7 @@ class Dashboard(pn.viewable.Viewer):
                                           self.modes_pane, sizing_mode="stretch_width"),
                                 sizing_mode="stretch_width"),
                          pn.pane.Bokeh(self.frequency.magnitude, sizing_mode="stretch_width"),
+                         pn.pane.Bokeh(self.frequency.phase, sizing_mode="stretch_width"),
                          pn.pane.Bokeh(self.frequency.change, sizing_mode="stretch_width"),
                          self.table_pane, self.metrics_pane, self.estimate_pane,
                          self.sweeps.panel(), self.seed_view.panel(), status,

@@ -194,8 +194,8 @@ class FrequencyPlot:
     cases = ("A", "B", "C", "D", "current")
 
     def __init__(self) -> None:
-        self.sources = {c: ColumnDataSource(data={"f": [], "mag": []}, name=f"frf_{c}")
-                        for c in self.cases}
+        self.sources = {c: ColumnDataSource(data={"f": [], "mag": [], "phase": []},
+                                            name=f"frf_{c}") for c in self.cases}
         self.modes = ColumnDataSource(data={"f": [], "top": [], "bottom": [], "mode": []},
                                       name="frf_modes")
         self.magnitude = figure(height=280, sizing_mode="stretch_width", x_axis_type="log",
@@ -210,6 +210,13 @@ class FrequencyPlot:
                                color="#999999", line_dash="dotted")
         self.magnitude.add_tools(HoverTool(tooltips=[("f", "@f{0.00} Hz"), ("|H|", "@mag")]))
         self.magnitude.add_layout(self.magnitude.legend[0], "right")
+        self.phase = figure(height=180, sizing_mode="stretch_width", x_axis_type="log",
+                            x_range=self.magnitude.x_range, x_axis_label="f (Hz)",
+                            y_axis_label="phase (°)", tools="save", name="frf_phase",
+                            title="Phase of the same responses (°)")
+        for c in self.cases:
+            self.phase.line("f", "phase", source=self.sources[c], color=CASE_COLOURS[c],
+                            line_width=2.5 if c == "current" else 1.5)
         self.ratio = ColumnDataSource(data={"f": [], "change": []}, name="frf_ratio")
         self.bump = ColumnDataSource(data={"f": [], "share": []}, name="frf_bump")
         self.change = figure(height=200, sizing_mode="stretch_width", x_axis_type="log",
@@ -225,10 +232,11 @@ class FrequencyPlot:
 
     def update(self, frf: dict) -> None:
         f = frf["f"]
+        blank = np.full_like(f, np.nan)
         for c in self.cases:
-            mag = frf["magnitude"].get(c)
-            self.sources[c].data = {"f": f, "mag": mag if mag is not None else np.full_like(f,
-                                                                                          np.nan)}
+            mag, phase = frf["magnitude"].get(c), frf["phase_deg"].get(c)
+            self.sources[c].data = {"f": f, "mag": blank if mag is None else mag,
+                                    "phase": blank if phase is None else phase}
         top = float(np.nanmax([np.nanmax(m) for m in frf["magnitude"].values()]))
         bottom = float(np.nanmin([np.nanmin(m) for m in frf["magnitude"].values()]))
         modes = frf["modes_hz"]

@@ -272,11 +272,13 @@ def frequency_view(sc: dict[str, fullcar.Scenario], signal: str, modes: list[dic
     labels = list(sc)
     fr = fullcar.frequency_response(list(sc.values()), FRF_HZ, outputs=[signal])
     mag = np.abs(fr[signal][:, 0])
+    phase = np.degrees(np.unwrap(np.angle(fr[signal][:, 0]), axis=1))
     base = mag[labels.index("A")]
     current = mag[labels.index("current")]
     cur = sc["current"]
     y_fl = float(cur.vehicle.wheel_y[0])
     return {"f": FRF_HZ, "magnitude": dict(zip(labels, mag)),
+            "phase_deg": dict(zip(labels, phase)),
             "change_pct": 100 * (current / np.where(base > 0, base, np.nan) - 1),
             "bump_share_pct": _bump_share(cur.road, float(cur.speed_kmh), y_fl),
             "modes_hz": [r["frequency_hz"] for r in modes],

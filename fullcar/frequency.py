@@ -26,6 +26,7 @@ import numpy as np
 from .model import SIGNALS, output_matrices, state_space_full
 
 _COND_LIMIT = 1e8
+_CHUNK_ELEMENTS = 400_000   # complex resolvent entries per chunk (6.4 MB)
 
 
 @dataclass(frozen=True)
@@ -97,7 +98,10 @@ def frequency_response(scenarios, f: Sequence[float] | np.ndarray,
     a, b, b_rate = state_space_full(vehicles, kt)
     c, d, d_rate = output_matrices(vehicles, kt, names)
     jw = 2j * np.pi * freq                                              # (F,)
-    h = _modal_response(a, b, b_rate, c, jw)
+    # In chunks of scenarios: the resolvent (n, 14, F) stays a few MB (no page-fault storm).
+    step = max(1, _CHUNK_ELEMENTS // (a.shape[1] * freq.size))
+    h = np.concatenate([_modal_response(a[i:i + step], b[i:i + step], b_rate[i:i + step],
+                                        c[i:i + step], jw) for i in range(0, len(items), step)])
     h += d[..., None] + d_rate[..., None] * jw                          # (N, p, 4, F)
     return FrequencyResponse(f=freq, responses={n: h[:, j] for j, n in enumerate(names)},
                              wheelbase=np.array([v.wheelbase for v in vehicles]))

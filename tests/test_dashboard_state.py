@@ -217,3 +217,10 @@ def test_seed_explorer_card(dash):
     rows = {r["variant"]: r for r in seed_explorer(speed_kmh=20.0)}
     line = next(x for x in text.splitlines() if x.startswith("| eq. (3) as printed"))
     assert f"{rows['eq. (3) as printed']['delta_linear']['B']:+.1f} %" in line
+
+
+def test_frequency_view_phase(dash):
+    from app.state import FRF_HZ
+    h = fullcar.frequency_response(fullcar.Scenario(), FRF_HZ)["body_acc_FL"][0, 0]
+    phase = np.array(dash.frequency.sources["A"].data["phase"])
+    np.testing.assert_allclose(np.exp(1j * np.radians(phase)), h / np.abs(h), atol=1e-9)
