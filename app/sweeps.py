@@ -62,7 +62,7 @@ class SweepViews:
         self.marker.data = {"fl": [fl], "fr": [fr]}
 
     def compute(self, base: fullcar.Scenario, drive: str, signal: str) -> None:
-        """Fill both figures for ``base`` (its speed, bump, car and law)."""
+        """Fill both figures for ``base`` (its speed, road, car, law and tyre contact)."""
         self.progress.param.update(value=0, visible=True)
         standard = base.vehicle.p_nom_bar
         ref = base.with_(pressures=(standard,) * 4)
@@ -87,7 +87,7 @@ class SweepViews:
                  for j, c in enumerate(cases[1:], start=1)
                  for k in np.flatnonzero(np.diff(np.sign(delta[:, j])) != 0)]
         self.progress.param.update(value=100, visible=False)
-        self.note.object = (f"At {base.speed_kmh:g} km/h over the current bump, {signal}. "
+        self.note.object = (f"At {base.speed_kmh:g} km/h over the current road, {signal}. "
                             + ("The sign of the change flips between " + "; ".join(flips) + "."
                                if flips else "No sign change over 5–60 km/h."))
 

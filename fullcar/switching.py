@@ -26,213 +26,16 @@ the piecewise-linear model's solution, not to a sampled approximation of it.
 
 from __future__ import annotations
 
-import threading
-from collections import OrderedDict
-from dataclasses import dataclass, field
-
 import numpy as np
 
-from .contact import ALL_ON_ROAD, N_GUARDS, Guards, PieceSystem, piece_system
+from .contact import ALL_ON_ROAD, Guards
 from .solver import LinearTrajectory
+from .stepping import WINDOW_BLOCK, PieceTables, hermite_root, propagate
 from .vehicle import Vehicle
 
-WINDOW_BLOCK = 32   # samples per block off the linear state (log2: 4 doublings)
 SCAN_BLOCK = 512    # samples per block of the closed-form free response
 MAX_SWITCHES_PER_STEP = 16
 MAX_EXCURSIONS = 10_000  # per scenario: a guard against chattering, not a physical limit
-_PIECE_CACHE: OrderedDict[tuple, dict[str, np.ndarray]] = OrderedDict()
-_PIECE_CACHE_SIZE = 2048   # (scenario, contact state) pieces kept across runs, ≈ 12 kB each
-_PIECE_LOCK = threading.Lock()
-
-
-@dataclass
-class ContactRecord:
-    """What happened at the wheels: per scenario and wheel, time off the road (s), lift-offs."""
-
-    airborne_s: np.ndarray
-    lift_offs: np.ndarray
-    stop_hits: np.ndarray = field(default_factory=lambda: np.zeros((0, 4), dtype=int))
-
-
-@dataclass
-class _Pieces:
-    """Lazily built systems and one-step maps of each contact state, per scenario: one table
-    of (N, …) arrays per state, filled for the scenarios that reach it."""
-
-    vehicles: list[Vehicle]
-    kt: np.ndarray
-    names: list[str]
-    fs: float
-    tables: dict[int, dict[str, np.ndarray]] = field(default_factory=dict)
-    parts: dict[int, dict[str, np.ndarray]] = field(default_factory=dict)
-
-    def get(self, scen: np.ndarray, state: np.ndarray) -> dict[str, np.ndarray]:
-        """Matrices for pairs (scen[i], state[i]), stacked; builds the missing ones in a batch
-        per state."""
-        out: dict[str, np.ndarray] = {}
-        for st in np.unique(state):
-            rows = np.flatnonzero(state == st)
-            table = self._table(int(st), scen[rows])
-            for key, value in table.items():
-                if key == "built":
-                    continue
-                if key not in out:
-                    out[key] = np.empty((scen.size, *value.shape[1:]))
-                out[key][rows] = value[scen[rows]]
-        return out
-
-    def _key(self, i: int, state: int) -> tuple:
-        return (self.vehicles[i], self.kt[i].tobytes(), self.fs, tuple(self.names), state)
-
-    def _table(self, state: int, scen: np.ndarray) -> dict[str, np.ndarray]:
-        table = self.tables.get(state)
-        need = np.unique(scen) if table is None else np.unique(scen[~table["built"][scen]])
-        if need.size == 0:
-            return table
-        # Pieces seen in earlier runs (the dashboard re-runs Table 3's cases on every change).
-        with _PIECE_LOCK:
-            known = {int(i): _PIECE_CACHE.get(self._key(int(i), state)) for i in need}
-        hits = [i for i, v in known.items() if v is not None]
-        build = np.array([i for i, v in known.items() if v is None], dtype=int)
-        fresh = self._build(state, build) if build.size else {}
-        if table is None:
-            n = len(self.vehicles)
-            template = fresh or known[hits[0]]
-            table = {key: np.zeros((n, *np.shape(v)[1 if fresh else 0:]))
-                     for key, v in template.items()}
-            table["built"] = np.zeros(n, dtype=bool)
-            self.tables[state] = table
-        for i in hits:
-            for key, value in known[i].items():
-                table[key][i] = value
-        if build.size:
-            for key, value in fresh.items():
-                table[key][build] = value
-            with _PIECE_LOCK:
-                for r, i in enumerate(build):
-                    _PIECE_CACHE[self._key(int(i), state)] = {k: v[r] for k, v in fresh.items()}
-                while len(_PIECE_CACHE) > _PIECE_CACHE_SIZE:
-                    _PIECE_CACHE.popitem(last=False)
-        table["built"][need] = True
-        return table
-
-    def system(self, state: int, need: np.ndarray) -> PieceSystem:
-        """Contact state ``state``'s system for scenarios ``need``: the all-on-road system plus
-        one difference per guard that is flipped. Each guard's terms (a tyre's k_t, c_t and
-        −F0; a stop's k_stop and preload) enter the equations additively and apart from the
-        others', so the sum is exactly :func:`fullcar.contact.piece_system` of that state."""
-        base = self._part(ALL_ON_ROAD)
-        total = {key: value[need].copy() for key, value in base.items()}
-        for j in range(N_GUARDS):
-            if (state ^ ALL_ON_ROAD) >> j & 1:
-                delta = self._part(ALL_ON_ROAD ^ (1 << j), base)
-                for key in total:
-                    total[key] += delta[key][need]
-        return PieceSystem(**total)
-
-    def _part(self, state: int, base: dict | None = None) -> dict[str, np.ndarray]:
-        """The all-on-road system (state ALL_ON_ROAD) or one guard's difference from it, for
-        every scenario of the chunk; built once per run."""
-        if state not in self.parts:
-            sys = piece_system(self.vehicles, self.kt, np.full(len(self.vehicles), state),
-                               self.names)
-            full = {k: getattr(sys, k) for k in ("a", "b", "b_rate", "f", "c", "d", "d_rate",
-                                                 "e")}
-            self.parts[state] = full if base is None else \
-                {k: v - base[k] for k, v in full.items()}
-        return self.parts[state]
-
-    def _build(self, state: int, need: np.ndarray) -> dict[str, np.ndarray]:
-        """The system of ``state`` and its exact one-step map at fs, for scenarios ``need``."""
-        sys = self.system(state, need)
-        h = 1.0 / self.fs
-        phi, g1, g2 = step_matrices(sys.a, h)
-        g2b = g2 @ sys.b / h
-        g1r = g1 @ sys.b_rate
-        powers = [phi]
-        for _ in range(int(np.log2(WINDOW_BLOCK)) - 1):
-            powers.append(powers[-1] @ powers[-1])
-        return {"phi": phi, "p0": g1 @ sys.b - g2b - g1r / h, "p1": g2b + g1r / h,
-                "q": np.einsum("nij,nj->ni", g1, sys.f), "pow": np.stack(powers, axis=1),
-                "a": sys.a, "b": sys.b, "b_rate": sys.b_rate, "f": sys.f, "c": sys.c,
-                "d": sys.d, "d_rate": sys.d_rate, "e": sys.e}
-
-
-_SERIES_TERMS = 16   # Taylor terms at ρ dt ≤ 0.5 (ρ a bound on |λ|): 0.5¹⁶/16! ≈ 7e-19
-_SERIES_RADIUS = 0.5
-
-
-def spectral_bound(a: np.ndarray) -> np.ndarray:
-    """An upper bound (1/s) on |λ| for A = [[0, I], [−K̃, −C̃]] (N,): ‖C̃‖∞ + √‖K̃‖∞, since an
-    eigenvalue of the second-order system satisfies |λ|² ≤ ‖C̃‖ |λ| + ‖K̃‖."""
-    n2 = a.shape[1] // 2
-    k_norm = np.abs(a[:, n2:, :n2]).sum(axis=2).max(axis=1)
-    c_norm = np.abs(a[:, n2:, n2:]).sum(axis=2).max(axis=1)
-    return c_norm + np.sqrt(k_norm)
-
-
-def step_matrices(a: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Φ = e^{A dt}, G1 = ∫₀^dt e^{Aσ} dσ, G2 = ∫₀^dt e^{Aσ} (dt − σ) dσ for N matrices.
-
-    Horner on S2 = Σ A^k dt^{k+2}/(k+2)!, then G1 = dt I + A S2, Φ = I + A G1 (exact
-    identities of the series), at dt/2^s with s chosen so the spectral bound times the
-    sub-step is ≤ 0.5, and doubled back: Φ(2t) = Φ(t)², G1(2t) = G1(t) + Φ(t) G1(t),
-    G2(2t) = G2(t) + t G1(t) + Φ(t) G2(t). Valid for defective A.
-    """
-    _n, m, _ = a.shape
-    squarings = int(np.ceil(np.log2(max(float(spectral_bound(a).max(initial=0.0)) * dt
-                                        / _SERIES_RADIUS, 1.0))))
-    t = dt / 2 ** squarings
-    eye = np.broadcast_to(np.eye(m), a.shape)
-    at = a * t
-    fact = [1.0]
-    for k in range(1, _SERIES_TERMS + 3):
-        fact.append(fact[-1] * k)
-    poly = eye / fact[_SERIES_TERMS + 1]
-    for k in range(_SERIES_TERMS - 1, -1, -1):
-        poly = eye / fact[k + 2] + at @ poly
-    g2 = poly * t * t
-    g1 = eye * t + a @ g2
-    phi = eye + a @ g1
-    for _ in range(squarings):
-        g2 = g2 + t * g1 + phi @ g2
-        g1 = g1 + phi @ g1
-        phi = phi @ phi
-        t *= 2
-    return phi, g1, g2
-
-
-def propagate(a: np.ndarray, b: np.ndarray, b_rate: np.ndarray, f: np.ndarray,
-              x: np.ndarray, u0: np.ndarray, rho: np.ndarray, dt: np.ndarray) -> np.ndarray:
-    """Exact solution of ẋ = A x + B (u0 + ρ t) + B_rate ρ + f at t = dt, for N systems.
-
-    a (N, 14, 14), b and b_rate (N, 14, 4), f (N, 14), x (N, 14), u0 and rho (N, 4) (m, m/s),
-    dt (N,) s. The Taylor series of the solution, whose derivatives are x⁽¹⁾ = A x + w0,
-    x⁽²⁾ = A x⁽¹⁾ + w1, x⁽ᵏ⁺¹⁾ = A x⁽ᵏ⁾ (w0 = B u0 + B_rate ρ + f, w1 = B ρ), summed over
-    sub-steps short enough that the spectral bound times the sub-step is ≤ 0.5; valid for
-    defective A.
-    """
-    dt = np.asarray(dt, dtype=float)
-    if x.shape[0] == 0:
-        return x.copy()
-    subs = int(np.ceil(max(float((spectral_bound(a) * dt).max()) / _SERIES_RADIUS, 1.0)))
-    tau = (dt / subs)[:, None, None]
-    w1 = b @ rho[:, :, None]
-    u = u0[:, :, None]
-    x = x[:, :, None]
-    rate_f = b_rate @ rho[:, :, None] + f[:, :, None]
-    for _ in range(subs):
-        term = a @ x + b @ u + rate_f                  # x⁽¹⁾
-        term *= tau
-        total = x + term
-        term = (a @ term + w1 * tau) * (tau / 2)       # τ² x⁽²⁾ / 2
-        total += term
-        for k in range(3, _SERIES_TERMS + 1):
-            term = (a @ term) * (tau / k)
-            total += term
-        x = total
-        u = u + rho[:, :, None] * tau
-    return x[:, :, 0]
 
 
 def _violations(g: np.ndarray, bits: np.ndarray, enabled: np.ndarray, tol: np.ndarray
@@ -240,22 +43,6 @@ def _violations(g: np.ndarray, bits: np.ndarray, enabled: np.ndarray, tol: np.nd
     """Where a guard has left its state's side: set and below −tol, or clear and above tol."""
     return enabled & np.where(bits, g < -tol, g > tol)
 
-
-def _hermite_root(g0, g1, s0, s1, dt, iters: int = 5) -> np.ndarray:
-    """A zero in (0, dt] of the cubic Hermite interpolant with ends g0, g1 and slopes s0, s1
-    (any shape, broadcast), where g0 and g1 straddle zero: from the chord's root, Newton on
-    the cubic kept inside the bracket (then refined on the exact solution by the caller)."""
-    # p(τ) = c0 + c1 τ + c2 τ² + c3 τ³ on τ ∈ [0, 1].
-    c0, c1 = g0, dt * s0
-    c2 = 3 * (g1 - g0) - dt * (2 * s0 + s1)
-    c3 = 2 * (g0 - g1) + dt * (s0 + s1)
-    tau = np.clip(g0 / np.where(g0 == g1, 1.0, g0 - g1), 0.0, 1.0)
-    for _ in range(iters):
-        p = ((c3 * tau + c2) * tau + c1) * tau + c0
-        dp = (3 * c3 * tau + 2 * c2) * tau + c1
-        step = np.where(dp != 0, p / np.where(dp == 0, 1.0, dp), 0.0)
-        tau = np.clip(tau - step, 0.0, 1.0)
-    return tau * dt
 
 
 class PiecewiseRun:
@@ -274,7 +61,7 @@ class PiecewiseRun:
         self.g, self.traj = guards, trajectory
         self.n_g = guards.h.shape[1]
         self.c_all = np.concatenate([c_base, guards.h], axis=1)        # (N, P, 14)
-        self.pieces = _Pieces(vehicles, kt, names, fs)
+        self.pieces = PieceTables(vehicles, kt, names, fs)
         self.rho = np.diff(u, axis=2) * fs if self.n_t > 1 else np.zeros((*u.shape[:2], 1))
         self.damped = bool(np.any(guards.r))
         static = np.stack([v.static_wheel_loads() for v in vehicles])
@@ -632,7 +419,7 @@ class PiecewiseRun:
         jr = np.einsum("ngk,nk->ng", self.g.j[s], rho)
         sl0 = np.einsum("ngk,nk->ng", hj, xd0) + jr
         sl1 = np.einsum("ngk,nk->ng", hj, xd1) + jr
-        roots = theta0[:, None] + _hermite_root(g0, g1, sl0, sl1, dt[:, None])
+        roots = theta0[:, None] + hermite_root(g0, g1, sl0, sl1, dt[:, None])
         roots = np.where(viol, roots, np.inf)
         jsw = np.argmin(roots, axis=1)
         rows = np.arange(i.size)

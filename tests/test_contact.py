@@ -154,12 +154,12 @@ def test_contact_state_systems_are_the_base_plus_one_difference_per_guard():
     # The solver builds any contact state from the all-on-road system and one difference per
     # flipped guard; here against piece_system of that state directly.
     from fullcar.contact import piece_system
-    from fullcar.switching import _Pieces
+    from fullcar.stepping import PieceTables
     v = fullcar.Vehicle(ctf=300.0, k_stop_f=1e5, k_stop_r=2e5)
     scen = [fullcar.Scenario(vehicle=v, pressures=p) for p in TABLE3]
     kt = np.stack([s.tyre_stiffness for s in scen])
     names = ["body_acc_FL", "wheel_acc_RR", "tyre_force_FR", "susp_defl_RL"]
-    pieces = _Pieces([v] * 4, kt, names, 1000.0)
+    pieces = PieceTables([v] * 4, kt, names, 1000.0)
     for state in (0b0000_0000_0110, 0b0001_0010_0011, 0b1000_0100_1110, 0):
         direct = piece_system([v] * 4, kt, np.full(4, state), names)
         summed = pieces.system(state, np.arange(4))
