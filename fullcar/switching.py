@@ -10,15 +10,18 @@ linear solution in three kinds of stretch:
    evaluated in long blocks for all scenarios at once. A scenario that never leaves this state
    is the linear solution itself.
 2. *Any other contact state*: the exact one-step map of that state's system,
-   x[k+1] = Φ x[k] + P0 u[k] + P1 u[k+1] + q (matrix exponential of the augmented matrix, so a
-   defective system, e.g. a body pivoting about the rear axle with both front wheels in the
-   air, is no special case), applied to blocks of samples by a prefix doubling: log2(L)
-   batched products per block of L samples.
+   x[k+1] = Φ x[k] + P0 u[k] + P1 u[k+1] + q (:func:`fullcar.stepping.step_matrices`: the
+   exponential's Taylor series with scaling and squaring, so a defective system, e.g. a body
+   pivoting about the rear axle with both front wheels in the air, is no special case),
+   applied to blocks of samples by a prefix doubling: log2(L) batched products per block.
 3. *A switch*: where a guard changes sign inside a sample step, its crossing time is found on
    the cubic Hermite interpolant of the guard (values and slopes at both ends, exact), refined
-   by one Newton step on the exact solution; the state is carried to that instant and on to
-   the step's end by the exact solution of ẋ = A x + B (u + ρθ) + B_rate ρ + f, the exponential
-   of a 16 × 16 augmented matrix (the road inside a step is linear, slope ρ).
+   by Newton steps on the exact solution until the guard is within 1e-6 of its scale; the
+   state is carried to that instant and on to the step's end by the exact solution of
+   ẋ = A x + B (u + ρθ) + B_rate ρ + f (:func:`fullcar.stepping.propagate`; the road inside a
+   step is linear, slope ρ). Guards that cross at the same instant (a symmetric car's front
+   tyres) switch together; a damped tyre's load can also jump at a sample, where the hold's
+   slope changes, and switches there.
 
 Switches are located in continuous time, not at sample boundaries, so the result converges to
 the piecewise-linear model's solution, not to a sampled approximation of it.
