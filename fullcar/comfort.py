@@ -20,6 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .spectral import crest_factor, rms
+
 WK = {"f1": 0.4, "f2": 100.0, "f3": 12.5, "f4": 12.5, "q4": 0.63, "f5": 2.37, "q5": 0.91,
       "f6": 3.35, "q6": 0.91, "k": 1.0}
 """ISO 2631-1 Table A.2, weighting Wk."""
@@ -80,7 +82,7 @@ class Comfort:
 def ride_comfort(x: np.ndarray, fs: float, tau_s: float = MTVV_TAU_S) -> Comfort:
     """Weighted RMS, VDV and MTVV of vertical acceleration ``x`` (T,) or (N, T) in m/s²."""
     aw = wk_weight(x, fs)
-    a_w = np.sqrt(np.mean(aw ** 2, axis=-1))
+    a_w = rms(aw)
     vdv = (np.sum(aw ** 4, axis=-1) / fs) ** 0.25
     n_tau = max(1, int(round(tau_s * fs)))
     sq = np.cumsum(aw ** 2, axis=-1)
@@ -91,7 +93,4 @@ def ride_comfort(x: np.ndarray, fs: float, tau_s: float = MTVV_TAU_S) -> Comfort
     else:  # shorter than τ: the whole record's mean square over τ
         running = sq[..., -1:] / n_tau
     mtvv = np.sqrt(np.max(running, axis=-1))
-    peak = np.max(np.abs(aw), axis=-1)
-    crest = np.divide(peak, a_w, out=np.full_like(np.asarray(a_w, dtype=float), np.nan),
-                      where=np.asarray(a_w) > 0)
-    return Comfort(a_w=a_w, vdv=vdv, mtvv=mtvv, crest_factor=crest)
+    return Comfort(a_w=a_w, vdv=vdv, mtvv=mtvv, crest_factor=crest_factor(aw))

@@ -17,12 +17,11 @@ from dataclasses import replace
 from typing import Any
 
 import numpy as np
-import scipy.fft
 
-from .comfort import wk_response
+from .comfort import ride_comfort
 from .road import Bump
 from .simulation import Scenario, simulate
-from .spectral import DEFAULT_LOW_BAND_HZ
+from .spectral import DEFAULT_LOW_BAND_HZ, peak, rms, signal_energy
 from .vehicle import CORNERS
 
 GRID_NAMES = ("pressure_FL", "pressure_FR", "pressure_RL", "pressure_RR", "speed_kmh",
@@ -78,27 +77,12 @@ def grid_points(grid: Mapping[str, Sequence[float]], *, samples: int | None = No
 
 
 def _metrics(y: np.ndarray, fs: float, low_band_hz: float) -> dict[str, np.ndarray]:
-    """Energy (full, low band), peak, RMS and ISO 2631-1 a_w for each row of y (N, T).
-
-    The band energy and a_w come from one FFT per signal at the record's own resolution
-    (1/duration): a_w² = (1/T_rec) Σ |Wk(f) X(f)|² / (fs N) (Parseval), the weighted record's
-    mean square.
-    """
-    sq = np.einsum("ij,ij->i", y, y)                    # Σ y², no (N, T) temporary
-    energy = sq / fs
-    n = scipy.fft.next_fast_len(y.shape[1], real=True)  # zero-padded to a fast length
-    spec = scipy.fft.rfft(y, n, axis=1, workers=-1)
-    f = np.fft.rfftfreq(n, 1 / fs)
-    weight = np.full(f.size, 2.0)
-    weight[0] = 1.0
-    if n % 2 == 0:
-        weight[-1] = 1.0
-    power = weight * (spec.real ** 2 + spec.imag ** 2) / (fs * n)   # energy per bin
-    low = power[:, f <= low_band_hz].sum(axis=1)
-    wk2 = np.abs(wk_response(f)) ** 2
-    a_w = np.sqrt((power * wk2).sum(axis=1) / (y.shape[1] / fs))
-    return {"energy": energy, "energy_low": low, "peak": np.max(np.abs(y), axis=1),
-            "rms": np.sqrt(sq / y.shape[1]), "iso_aw": a_w}
+    """Energy (full, low band), peak, RMS and ISO 2631-1 a_w for each row of y (N, T), by the
+    same functions the analysis of one scenario uses (:func:`fullcar.signal_energy`,
+    :func:`fullcar.peak`, :func:`fullcar.rms`, :func:`fullcar.ride_comfort`), so a sweep's row
+    equals the analysis of the same scenario to rounding."""
+    return {"energy": signal_energy(y, fs), "energy_low": signal_energy(y, fs, (0.0, low_band_hz)),
+            "peak": peak(y), "rms": rms(y), "iso_aw": ride_comfort(y, fs).a_w}
 
 
 def _run_chunk(scenarios: list[Scenario], signal: str, fs: float, duration: float,

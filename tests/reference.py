@@ -4,7 +4,10 @@ Nothing here goes through fullcar's matrix code: the suspension and tyre forces 
 out corner by corner, as in the seed's Eqs. (1)–(7) with the errata applied.
 """
 
+import itertools
+
 import numpy as np
+import scipy.integrate
 
 G_N = 9.80665  # standard gravity, m/s²
 
@@ -57,3 +60,42 @@ def accelerations(v, kt, q, qd, zr, zrd=(0.0, 0.0, 0.0, 0.0), unilateral=False, 
 def body_acc_fl(v, q, qdd):
     """Body vertical acceleration over the FL corner from q̈."""
     return qdd[0] + v.l1 * qdd[1] + v.wf / 2 * qdd[2]
+
+
+def reference_body_acc_fl(sc, t: np.ndarray, unilateral: bool = True):
+    """body_acc_FL from solve_ivp (DOP853, tight tolerances, small max_step) on the scalar
+    equations with the max(0, ·) tyre, over the continuous half-sine bump."""
+    v_car, bump = sc.vehicle, sc.road
+    kt, speed = sc.tyre_stiffness, sc.speed
+    lag = np.array([0.0, 0.0, v_car.wheelbase, v_car.wheelbase])
+
+    def road(tk):
+        x = speed * (tk - sc.t_start) - lag
+        on = (x >= 0) & (x <= bump.length)
+        z = np.where(on, bump.height * np.sin(np.pi * np.clip(x, 0, bump.length) / bump.length),
+                     0.0)
+        zd = np.where(on, bump.height * np.pi / bump.length * speed
+                      * np.cos(np.pi * np.clip(x, 0, bump.length) / bump.length), 0.0)
+        return z, zd
+
+    def rhs(tk, s):
+        z, zd = road(tk)
+        return np.concatenate([s[7:], accelerations(v_car, kt, s[:7], s[7:], z, zd,
+                                                    unilateral)])
+
+    kinks = sorted({sc.t_start + (d + e) / speed for d in (0, v_car.wheelbase)
+                    for e in (0, bump.length)})
+    edges = [0.0, *[k for k in kinks if k < t[-1]], t[-1]]
+    state = np.zeros(14)
+    out = np.empty_like(t)
+    for lo, hi in itertools.pairwise(edges):
+        sel = (t >= lo) & (t <= hi)
+        sol = scipy.integrate.solve_ivp(rhs, (lo, hi), state, method="DOP853", rtol=1e-9,
+                                        atol=1e-11, max_step=5e-3, dense_output=True)
+        for k in np.flatnonzero(sel):
+            s = sol.sol(t[k])
+            z, zd = road(t[k])
+            out[k] = body_acc_fl(v_car, s[:7], accelerations(v_car, kt, s[:7], s[7:], z, zd,
+                                                             unilateral))
+        state = sol.sol(hi)
+    return out

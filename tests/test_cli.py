@@ -4,6 +4,7 @@ import csv
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 import fullcar
@@ -56,3 +57,27 @@ def test_reproduce_prints_the_seed_beside_the_model():
     assert done.returncode == 0, done.stderr
     assert "+30.5 %" in done.stdout and "+27.0 %" in done.stdout and "+28.2 %" in done.stdout
     assert "| 10 |" in done.stdout and "| 20 |" in done.stdout
+
+
+def test_reproduce_numbers_against_an_independent_integrator():
+    # Golden values by other means: solve_ivp (DOP853) on the scalar equations with the
+    # max(0, ·) tyre over the continuous bump, energies over the report's own duration.
+    # Measured agreement: 1.25e-4 of each energy, 4e-4 points on each delta.
+    from fullcar.reproduce import table3_report
+    from fullcar.seed import table3_cases
+    from tests.reference import reference_body_acc_fl
+    rows = table3_report()
+    scen = [fullcar.Scenario(pressures=c.pressures) for c in table3_cases()]
+    duration = max(s.default_duration() for s in scen)
+    t = np.arange(round(duration * 1000) + 1) / 1000
+    golden = [float(np.sum(reference_body_acc_fl(s, t) ** 2) / 1000) for s in scen]
+    for row, e in zip(rows, golden):
+        assert row["energy"] == pytest.approx(e, rel=4e-4), row["case"]
+        assert row["delta_pct"] == pytest.approx(100 * (e / golden[0] - 1), abs=1.5e-3)
+    out = subprocess.run([sys.executable, "-m", "fullcar", "reproduce", "--speeds-kmh", "15"],
+                         capture_output=True, text=True, check=True).stdout
+    printed = [float(line.split("|")[3]) for line in out.splitlines()
+               if line.startswith(("| A ", "| B ", "| C ", "| D "))][:4]
+    for p, e in zip(printed, golden):   # printed to 4 significant digits
+        assert abs(p - e) <= 5e-4 * e + 0.5 * 10 ** (np.floor(np.log10(e)) - 3)
+    assert "| B passenger wheel (FL) at 1.5 bar | 1.5/2.3/2.3/2.3 |" in out

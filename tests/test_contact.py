@@ -1,54 +1,12 @@
 """The unilateral tyre (and suspension stops) against independent integrators and analysis."""
 
-import itertools
-
 import numpy as np
 import pytest
-import scipy.integrate
 
 import fullcar
-from tests.reference import accelerations, body_acc_fl, static_loads
+from tests.reference import reference_body_acc_fl, static_loads
 
 TABLE3 = [(2.3, 2.3, 2.3, 2.3), (1.5, 2.3, 2.3, 2.3), (2.3, 1.5, 2.3, 2.3), (1.5, 1.5, 2.3, 2.3)]
-
-
-def reference_body_acc_fl(sc: fullcar.Scenario, t: np.ndarray, unilateral: bool = True):
-    """body_acc_FL from solve_ivp (DOP853, tight tolerances, small max_step) on the scalar
-    equations with the max(0, ·) tyre, over the continuous half-sine bump."""
-    v_car, bump = sc.vehicle, sc.road
-    kt, speed = sc.tyre_stiffness, sc.speed
-    lag = np.array([0.0, 0.0, v_car.wheelbase, v_car.wheelbase])
-
-    def road(tk):
-        x = speed * (tk - sc.t_start) - lag
-        on = (x >= 0) & (x <= bump.length)
-        z = np.where(on, bump.height * np.sin(np.pi * np.clip(x, 0, bump.length) / bump.length),
-                     0.0)
-        zd = np.where(on, bump.height * np.pi / bump.length * speed
-                      * np.cos(np.pi * np.clip(x, 0, bump.length) / bump.length), 0.0)
-        return z, zd
-
-    def rhs(tk, s):
-        z, zd = road(tk)
-        return np.concatenate([s[7:], accelerations(v_car, kt, s[:7], s[7:], z, zd,
-                                                    unilateral)])
-
-    kinks = sorted({sc.t_start + (d + e) / speed for d in (0, v_car.wheelbase)
-                    for e in (0, bump.length)})
-    edges = [0.0, *[k for k in kinks if k < t[-1]], t[-1]]
-    state = np.zeros(14)
-    out = np.empty_like(t)
-    for lo, hi in itertools.pairwise(edges):
-        sel = (t >= lo) & (t <= hi)
-        sol = scipy.integrate.solve_ivp(rhs, (lo, hi), state, method="DOP853", rtol=1e-9,
-                                        atol=1e-11, max_step=5e-3, dense_output=True)
-        for k in np.flatnonzero(sel):
-            s = sol.sol(t[k])
-            z, zd = road(t[k])
-            out[k] = body_acc_fl(v_car, s[:7], accelerations(v_car, kt, s[:7], s[7:], z, zd,
-                                                             unilateral))
-        state = sol.sol(hi)
-    return out
 
 
 @pytest.mark.parametrize("speed_kmh", [10.0, 20.0, 30.0])

@@ -20,9 +20,26 @@ def test_readme_library_example_runs(capsys):
     assert "heave" in out
 
 
+def _commands(script: str) -> list[str]:
+    """The lines a shell would run: comments and blank lines dropped (a '#' that starts a
+    line or follows whitespace starts a comment)."""
+    out = []
+    for line in script.splitlines():
+        code = re.split(r"(?:^|\s)#", line, maxsplit=1)[0].strip()
+        if code:
+            out.append(code)
+    return out
+
+
 def test_readme_quick_start_commands_are_the_ci_commands():
     text = (ROOT / "README.md").read_text(encoding="utf-8")
     ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8")
     assert "pip install -e . && panel serve app/" in text
     assert "pip install -e '.[test]' && pytest" in text
-    assert "pip install -e '.[test]' && pytest" in ci
+    # The README's test command is a command .ci/run runs, not a comment in it.
+    assert "pip install -e '.[test]' && pytest" in _commands(ci)
+
+
+def test_command_reader_ignores_comments():
+    script = "# pip install -e '.[test]' && pytest\nset -u  # strict\necho '#not a comment'\n"
+    assert _commands(script) == ["set -u", "echo '#not a comment'"]

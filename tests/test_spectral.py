@@ -89,10 +89,25 @@ def test_weighted_rms_of_a_tone_is_its_rms_times_the_weight():
     x = 1.0 * np.sin(2 * np.pi * 4.0 * t) + 9.81  # gravity is removed by the weighting
     c = fullcar.ride_comfort(x, fs)
     expect = np.abs(wk_response(4.0)) / np.sqrt(2)
-    assert c.a_w == pytest.approx(expect, rel=0.01)
-    assert c.mtvv == pytest.approx(expect, rel=0.03)
+    # Tolerances about 3× the measured error (the weighting's start-up at the record's ends):
+    # a_w 0.1 %, MTVV 0.34 %, VDV 0.08 %.
+    assert c.a_w == pytest.approx(expect, rel=3e-3)
+    assert c.mtvv == pytest.approx(expect, rel=1e-2)
     # VDV of a steady sinusoid: (∫ a⁴ dt)^¼ = a_peak (3T/8)^¼.
-    assert c.vdv == pytest.approx(np.abs(wk_response(4.0)) * (3 * 40 / 8) ** 0.25, rel=0.02)
+    assert c.vdv == pytest.approx(np.abs(wk_response(4.0)) * (3 * 40 / 8) ** 0.25, rel=2.5e-3)
+
+
+def test_crest_factor_of_a_sine_and_of_the_weighted_signal():
+    fs = 1000.0
+    t = np.arange(0, 40, 1 / fs)
+    tone = np.sin(2 * np.pi * 4.0 * t)
+    # A sine's peak over its RMS is √2 (measured error 8e-5 from the sampled peak).
+    assert fullcar.crest_factor(tone) == pytest.approx(np.sqrt(2), rel=3e-4)
+    # ISO 2631-1's crest factor is the same quantity of the Wk-weighted signal.
+    c = fullcar.ride_comfort(tone + 9.81, fs)
+    aw = fullcar.wk_weight(tone + 9.81, fs)
+    assert c.crest_factor == pytest.approx(np.abs(aw).max() / np.sqrt(np.mean(aw ** 2)),
+                                           rel=1e-12)
 
 
 def test_spectrogram_validation():

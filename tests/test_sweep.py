@@ -26,10 +26,18 @@ def test_rows_match_scenarios_run_one_by_one():
         e = fullcar.signal_energy(y, r.fs)
         assert row.energy == pytest.approx(e, rel=1e-10)
         assert row.delta_pct == pytest.approx(100 * (e / e_base - 1), rel=1e-9)
-        assert row.peak == pytest.approx(np.abs(y).max()) and row.rms == pytest.approx(
-            np.sqrt(np.mean(y ** 2)))
-        assert row.iso_aw == pytest.approx(fullcar.ride_comfort(y, r.fs).a_w, rel=0.05)
+        # Every column is the analysis of the same scenario, to rounding (one place each).
+        assert row.peak == pytest.approx(np.abs(y).max(), rel=1e-12)
+        assert row.rms == pytest.approx(np.sqrt(np.mean(y ** 2)), rel=1e-12)
+        assert row.energy_low == pytest.approx(
+            fullcar.signal_energy(y, r.fs, (0.0, 5.0)), rel=1e-9)
+        rows = fullcar.energy_table(y[None], r.fs, ["x"], low_band_hz=5.0)
+        assert row.energy_low == pytest.approx(rows[0]["energy_low"], rel=1e-9)
+        assert row.iso_aw == pytest.approx(fullcar.ride_comfort(y, r.fs).a_w, rel=1e-9)
         assert row.lift_off == bool(r.lifted[0])
+        for j, corner in enumerate(fullcar.CORNERS):
+            assert getattr(row, f"airborne_s_{corner}") == pytest.approx(r.airborne_s[0, j],
+                                                                          abs=1e-12)
     at_base = table[(table.pressure_FL == 2.3)]
     assert at_base.shape[0] == 2
 
