@@ -81,3 +81,20 @@ def test_reproduce_numbers_against_an_independent_integrator():
     for p, e in zip(printed, golden):   # printed to 4 significant digits
         assert abs(p - e) <= 5e-4 * e + 0.5 * 10 ** (np.floor(np.log10(e)) - 3)
     assert "| B passenger wheel (FL) at 1.5 bar | 1.5/2.3/2.3/2.3 |" in out
+
+
+def test_contact_setting_reaches_simulate_and_sweep_configs(tmp_path):
+    uni = run("simulate", "--pressures", "2.3", "2.3", "2.3", "2.3")
+    lin = run("simulate", "--pressures", "2.3", "2.3", "2.3", "2.3", "--contact", "linear")
+    assert uni.returncode == 0 and lin.returncode == 0
+    assert "unilateral tyre contact" in uni.stdout and "linear tyre contact" in lin.stdout
+    # MODEL.md: case A at 15 km/h, ≈ 12.0 (unilateral) and ≈ 13.95 (m/s²)²·s (linear).
+    assert " 12.03" in uni.stdout.splitlines()[2] and " 13.948" in lin.stdout.splitlines()[2]
+    assert "FL airborne for" in uni.stdout and "linear tyre pulls" in lin.stdout
+    bad = run("simulate", "--contact", "sticky")
+    assert bad.returncode == 2 and "invalid choice" in bad.stderr
+    from fullcar.cli import sweep_config
+    base, _, _ = sweep_config({"base": {"contact": "linear"}, "grid": {"pressure_FL": [2.0]}})
+    assert base.contact == "linear"
+    with pytest.raises(ValueError, match="contact"):
+        sweep_config({"base": {"contact": "sticky"}, "grid": {"pressure_FL": [2.0]}})

@@ -54,3 +54,17 @@ def test_wheel_names_validated():
     rec = _synthetic((2.3,) * 4, start=1.0)
     with pytest.raises(ValueError, match="wheels must be some of"):
         fullcar.estimate_pressures(rec, fullcar.Scenario(), wheels=("XX",))
+
+
+def test_estimate_follows_the_base_scenarios_contact_model():
+    # A recording made with the unilateral tyre (the wheels leave the road over the seed's
+    # bump at 15 km/h) is fitted well with the unilateral model, and the fit keeps the
+    # base scenario's contact setting.
+    rec = _synthetic((1.8, 2.3, 2.3, 2.3), start=1.0, seed=7)
+    est = fullcar.estimate_pressures(rec, fullcar.Scenario(speed_kmh=15.0), wheels=("FL",))
+    assert est.scenario.contact == "unilateral"
+    assert abs(est["FL"].value - 1.8) <= 0.15
+    lin = fullcar.estimate_pressures(rec, fullcar.Scenario(speed_kmh=15.0, contact="linear"),
+                                     wheels=("FL",))
+    assert lin.scenario.contact == "linear"
+    assert lin.residual_rms > est.residual_rms
