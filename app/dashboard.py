@@ -7,7 +7,6 @@ place, inside one ``hold()``.
 
 from __future__ import annotations
 
-import csv
 import io
 import time
 from pathlib import Path
@@ -32,7 +31,7 @@ from app.state import (
 from app.sweeps import SweepViews
 from app.text import md_lines, md_text
 from app.uploads import Uploads
-from fullcar.cli import csv_safe
+from fullcar.export import csv_safe, csv_writer
 from fullcar.seed import table3_cases
 
 CSS = (Path(__file__).resolve().parent.parent / "static" / "fullcar.css")
@@ -317,19 +316,20 @@ class Dashboard(pn.viewable.Viewer):
     def _signals_csv(self) -> io.StringIO:
         r = self.result
         buf = io.StringIO()
-        w = csv.writer(buf)
+        w = csv_writer(buf)
         names = list(r.traces)
         w.writerow([csv_safe(x) for x in ["t (s)", *[f"{r.signal} {n} ({r.unit})"
                                                        for n in names]]])
         for k in range(r.t.size):
-            w.writerow([f"{r.t[k]:.6f}", *[f"{r.traces[n][k]:.9g}" for n in names]])
+            w.writerow([round(float(r.t[k]), 6),
+                        *[float(f"{r.traces[n][k]:.9g}") for n in names]])
         buf.seek(0)
         return buf
 
     def _energy_csv(self) -> io.StringIO:
         buf = io.StringIO()
         rows = self.result.table
-        w = csv.writer(buf)
+        w = csv_writer(buf)
         keys = ["case", "energy", "energy_low", "delta_pct", "delta_low_pct", "rms", "peak",
                 "crest_factor"]
         w.writerow([*keys, "seed_reported_delta_pct"])

@@ -7,14 +7,14 @@ by a name a user chose.
 
 from __future__ import annotations
 
-import csv
 import io
+import sqlite3
 
 import panel as pn
 
 from app.text import md_text
 from app.uploads import Uploads
-from fullcar.cli import csv_safe
+from fullcar.export import csv_safe, csv_writer
 from fullcar.recording import RecordingError
 from fullcar.store import METADATA_FIELDS, RecordingStore
 
@@ -24,7 +24,14 @@ class LibraryView:
 
     def __init__(self, uploads: Uploads, store: RecordingStore | None = None) -> None:
         self.uploads = uploads
-        self.store = store or RecordingStore()
+        self.unavailable: str | None = None
+        try:
+            self.store: RecordingStore | None = store or RecordingStore()
+        except (OSError, sqlite3.Error) as exc:
+            # The simulations never depend on the library: the dashboard goes on without it.
+            self.store = None
+            self.unavailable = (f"The recordings library is unavailable ({exc}); simulating "
+                                "and uploading work without it.")
         self.date = pn.widgets.TextInput(label="Date", placeholder="2026-12-01")
         self.vehicle = pn.widgets.TextInput(label="Vehicle", placeholder="2003 VW Polo")
         self.pressures = {c: pn.widgets.FloatInput(label=f"{c} (bar)", value=None, width=70)
@@ -58,6 +65,10 @@ class LibraryView:
         self.filter_case.param.watch(lambda _e: self.refresh(), "value")
         self.entries.param.watch(self._on_select, "value")
         self.refresh()
+        if self.unavailable:
+            self._say(md_text(self.unavailable), "danger")
+        elif self.store is not None and self.store.notice:
+            self._say(md_text(self.store.notice), "warning")
 
     def _say(self, text: str, kind: str = "success") -> None:
         self.message.param.update(object=text, alert_type=kind, visible=True)
@@ -69,7 +80,15 @@ class LibraryView:
                 **{f"pressure_{c}": w.value for c, w in self.pressures.items()}}
         return {k: v for k, v in meta.items() if v not in (None, "") and k in METADATA_FIELDS}
 
+    def _missing(self) -> bool:
+        if self.store is None:
+            self._say(md_text(self.unavailable), "danger")
+            return True
+        return False
+
     def save_active(self) -> None:
+        if self._missing():
+            return
         name, data = self.uploads.active_bytes()
         if data is None:
             self._say("Upload a recording (or load the example) first.", "warning")
@@ -86,6 +105,9 @@ class LibraryView:
         self.entries.value = entry.id
 
     def refresh(self) -> None:
+        if self.store is None:
+            self.entries.options = {}
+            return
         entries = self.store.list(text=self.filter.value or None,
                                   case=self.filter_case.value or None)
         self.entries.options = {e.label(): e.id for e in entries}
@@ -95,6 +117,8 @@ class LibraryView:
             self.export.filename = f"recording_{event.new}.csv"
 
     def open_selected(self) -> None:
+        if self._missing():
+            return
         entry_id = self.entries.value
         if entry_id is None:
             self._say("Choose a recording in the list.", "warning")
@@ -112,7 +136,7 @@ class LibraryView:
 
     def delete_selected(self) -> None:
         entry_id = self.entries.value
-        if entry_id is None:
+        if entry_id is None or self._missing():
             return
         try:
             self.store.delete(entry_id)
@@ -124,14 +148,16 @@ class LibraryView:
 
     def _export_original(self) -> io.BytesIO:
         entry_id = self.entries.value
-        return io.BytesIO(self.store.original(entry_id) if entry_id is not None else b"")
+        if entry_id is None or self.store is None:
+            return io.BytesIO(b"")
+        return io.BytesIO(self.store.original(entry_id))
 
     def _export_list(self) -> io.StringIO:
         buf = io.StringIO()
-        w = csv.writer(buf)
+        w = csv_writer(buf)
         w.writerow(["id", "name", "sha256", "size", "created_at", "fs", "duration_s",
                     *METADATA_FIELDS])
-        for e in self.store.list():
+        for e in (self.store.list() if self.store is not None else []):
             w.writerow([csv_safe(x) for x in [e.id, e.name, e.sha256, e.size, e.created_at,
                                                e.summary.get("fs"), e.summary.get("duration_s"),
                                                *[e.metadata.get(k, "") for k in METADATA_FIELDS]]])

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import csv
 import os
 import secrets
 import subprocess
@@ -12,6 +11,7 @@ from pathlib import Path
 
 from . import __version__
 from .contact import CONTACT_MODELS
+from .export import csv_safe, csv_writer, terminal_safe
 from .model import SIGNALS
 from .road import BUMP_SHAPES, Bump
 from .simulation import DEFAULT_SPEED_KMH, Scenario, simulate
@@ -19,14 +19,6 @@ from .spectral import DEFAULT_LOW_BAND_HZ, energy_table
 from .vehicle import Vehicle
 
 APP_DIR = Path(__file__).resolve().parent.parent / "app"
-
-
-def csv_safe(cell: object) -> object:
-    """Escape a text cell a spreadsheet would run as a formula (CSV injection, OWASP):
-    a leading =, +, -, @, tab or CR gets a leading apostrophe. Numbers pass unchanged."""
-    if isinstance(cell, str) and cell[:1] in ("=", "+", "-", "@", "\t", "\r"):
-        return "'" + cell
-    return cell
 
 
 def _serve(args: argparse.Namespace) -> int:
@@ -90,15 +82,15 @@ def _simulate(args: argparse.Namespace) -> int:
         print("warning:", w)
     if args.output:
         with open(args.output, "w", newline="", encoding="utf-8") as fh:
-            w = csv.writer(fh)
+            w = csv_writer(fh)
             header = ["t (s)"]
             for name in args.signal:
                 header += [f"{name} baseline", f"{name} case"]
             w.writerow([csv_safe(h) for h in header])
-            for k in range(r.t.size):
-                row = [f"{r.t[k]:.6f}"]
+            for k in range(r.t.size):   # numbers as numbers: only the header is quoted
+                row = [round(float(r.t[k]), 6)]
                 for name in args.signal:
-                    row += [f"{r[name][0, k]:.9g}", f"{r[name][1, k]:.9g}"]
+                    row += [float(f"{r[name][0, k]:.9g}"), float(f"{r[name][1, k]:.9g}")]
                 w.writerow(row)
         print(f"signals written to {args.output}")
     return 0
@@ -182,10 +174,22 @@ def _library(args: argparse.Namespace) -> int:
 
     from .store import RecordingStore
     store = RecordingStore(args.data_dir)
+    if store.notice:
+        print(f"fullcar library: {terminal_safe(store.notice)}", file=sys.stderr)
+    if args.action == "check":
+        result = store.check()
+        print(f"{store.path}: {result}")
+        return 0 if result == "ok" else 1
+    if args.action == "recover":
+        recovered, lost = store.recover(args.file)
+        print(f"{args.file}: {recovered} recording(s) recovered into {store.path}, "
+              f"{lost} unreadable")
+        return 0
     if args.action == "list":
         for e in store.list(text=args.filter, case=args.case):
-            print(f"#{e.id}\t{e.name}\t{e.summary.get('duration_s', 0):.2f} s at "
-                  f"{e.summary.get('fs', 0):g} Hz\t{json.dumps(e.metadata, ensure_ascii=False)}")
+            print(terminal_safe(
+                f"#{e.id}\t{e.name}\t{e.summary.get('duration_s', 0):.2f} s at "
+                f"{e.summary.get('fs', 0):g} Hz\t{json.dumps(e.metadata, ensure_ascii=False)}"))
     elif args.action == "add":
         meta = dict(kv.split("=", 1) for kv in args.meta or [])
         for path in args.files:
@@ -195,7 +199,8 @@ def _library(args: argparse.Namespace) -> int:
             except OSError as exc:
                 raise ValueError(f"{p}: cannot read ({exc.strerror})") from None
             entry, added = store.add(p.name, data, metadata=meta)
-            print(f"#{entry.id} {entry.name}: {'added' if added else 'already in the library'}")
+            print(terminal_safe(f"#{entry.id} {entry.name}: "
+                                f"{'added' if added else 'already in the library'}"))
     elif args.action == "export":
         data = store.original(args.id)
         Path(args.output).write_bytes(data)
@@ -263,7 +268,8 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--quiet", action="store_true", help="no progress bar")
     w.set_defaults(func=_sweep)
 
-    lib = sub.add_parser("library", help="the recordings library (list, add, export, delete)",
+    lib = sub.add_parser("library", help="the recordings library (list, add, export, delete, "
+                         "check, recover)",
                          description="The shared recordings library the dashboard uses, in "
                          "$FULLCAR_DATA_DIR (default ~/.local/share/fullcar).")
     lib.add_argument("--data-dir", default=None, help="the library's folder")
@@ -281,6 +287,10 @@ def build_parser() -> argparse.ArgumentParser:
     le.add_argument("-o", "--output", required=True)
     ld = lsub.add_parser("delete", help="remove a recording")
     ld.add_argument("id", type=int)
+    lsub.add_parser("check", help="SQLite's integrity check of the library (exit 1 if damaged)")
+    lr = lsub.add_parser("recover", help="copy the readable rows of a damaged library file "
+                         "(one set aside as recordings.sqlite.damaged-…) into the library")
+    lr.add_argument("file")
     lib.set_defaults(func=_library)
 
     sub.add_parser("reproduce", help="Table 3 cases A–D beside the seed's reported values "

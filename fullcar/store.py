@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .recording import Recording, read_recording
+from .recording import Recording, RecordingError, read_recording
 
 DATA_DIR_ENV = "FULLCAR_DATA_DIR"
 DB_NAME = "recordings.sqlite"
@@ -123,10 +123,76 @@ class RecordingStore:
     def __init__(self, data_dir: str | os.PathLike[str] | None = None) -> None:
         self.data_dir = Path(data_dir) if data_dir is not None else default_data_dir()
         self.data_dir.mkdir(parents=True, exist_ok=True)
+        os.chmod(self.data_dir, 0o700)   # the lab's recordings: the server's user only
         self.path = self.data_dir / DB_NAME
+        self.notice: str | None = None
+        """One line for the user when the library was found damaged and set aside."""
+        self.damaged_copy: Path | None = None
+        problem = self._damage()
+        if problem is not None:
+            self.damaged_copy = self._set_aside()
+            self.notice = (f"The recordings library {self.path} was damaged ({problem}); it was "
+                           f"moved to {self.damaged_copy.name} and a new, empty library "
+                           "started. `fullcar library recover "
+                           f"{self.damaged_copy}` salvages the rows it can.")
         with self._connect() as db:
             db.execute("PRAGMA journal_mode=WAL")
             db.executescript(_SCHEMA)
+        os.chmod(self.path, 0o600)
+
+    def _damage(self) -> str | None:
+        """Why the library file is unusable, or None: a zero-length file, a file SQLite
+        cannot read, or one that fails ``PRAGMA quick_check``."""
+        if not self.path.exists():
+            return None
+        if self.path.stat().st_size == 0:
+            return "a zero-length file"
+        try:
+            with self._connect() as db:
+                result = db.execute("PRAGMA quick_check").fetchone()[0]
+                db.execute("SELECT count(*) FROM recordings").fetchone()
+        except sqlite3.DatabaseError as exc:
+            return f"SQLite: {exc}"
+        return None if result == "ok" else f"quick_check: {result}"
+
+    def _set_aside(self) -> Path:
+        """Move the damaged file (and its WAL/SHM) aside, named with the time."""
+        stamp = _dt.datetime.now(_dt.UTC).strftime("%Y%m%dT%H%M%SZ")
+        target = self.path.with_name(f"{self.path.name}.damaged-{stamp}")
+        for suffix in ("", "-wal", "-shm"):
+            src = Path(str(self.path) + suffix)
+            if src.exists():
+                os.replace(src, Path(str(target) + suffix))
+        return target
+
+    def recover(self, damaged: str | os.PathLike[str]) -> tuple[int, int]:
+        """Copy every readable row of a damaged library file into this one (originals,
+        options and metadata; re-imported as on upload). Returns (recovered, lost)."""
+        src = sqlite3.connect(f"file:{Path(damaged)}?mode=ro", uri=True)
+        recovered = lost = 0
+        try:
+            try:
+                ids = [r[0] for r in src.execute("SELECT id FROM recordings ORDER BY id")]
+            except sqlite3.DatabaseError:
+                ids = list(range(1, 10_001))   # the index is gone: try the plausible ids
+            for entry_id in ids:
+                try:
+                    row = src.execute("SELECT name, original, options, metadata FROM recordings "
+                                      "WHERE id = ?", (entry_id,)).fetchone()
+                except sqlite3.DatabaseError:
+                    lost += 1
+                    continue
+                if row is None:
+                    continue
+                try:
+                    self.add(row[0], bytes(row[1]), options=json.loads(row[2]),
+                             metadata=json.loads(row[3]))
+                    recovered += 1
+                except (ValueError, RecordingError, TypeError):
+                    lost += 1
+        finally:
+            src.close()
+        return recovered, lost
 
     @contextmanager
     def _connect(self) -> Iterator[sqlite3.Connection]:

@@ -98,3 +98,63 @@ def test_kill_9_in_the_middle_of_uploads_leaves_every_committed_record(tmp_path)
     for entry_id, sha in committed:
         assert hashlib.sha256(store.original(int(entry_id))).hexdigest() == sha
         assert store.open(int(entry_id)).t.size == 300
+
+
+def test_a_damaged_library_is_set_aside_and_a_new_one_started(tmp_path):
+    from fullcar.store import RecordingStore
+    store = RecordingStore(tmp_path)
+    data = b"time,acc\n" + b"".join(f"{i / 100:.2f},{9.81 + (i % 7) / 10:.2f}\n".encode()
+                                     for i in range(300))
+    store.add("drive.csv", data, metadata={"case": "B"})
+    store.add("drive2.csv", data.replace(b"9.81", b"9.80"))
+    assert (tmp_path / "recordings.sqlite").stat().st_mode & 0o777 == 0o600
+    assert tmp_path.stat().st_mode & 0o777 == 0o700
+    # Cut the file in half, as a crash or a full disk would.
+    path = tmp_path / "recordings.sqlite"
+    for suffix in ("-wal", "-shm"):
+        (tmp_path / f"recordings.sqlite{suffix}").unlink(missing_ok=True)
+    raw = path.read_bytes()
+    path.write_bytes(raw[: len(raw) // 2])
+    again = RecordingStore(tmp_path)
+    assert again.notice and "was damaged" in again.notice
+    assert again.damaged_copy.exists() and again.damaged_copy.name.startswith(
+        "recordings.sqlite.damaged-")
+    assert again.list() == [] and again.check() == "ok"
+    recovered, lost = again.recover(again.damaged_copy)
+    assert recovered + lost >= 1          # what the cut left readable comes back
+    assert len(again.list()) == recovered
+
+
+def test_a_zero_length_library_is_reported_not_silently_emptied(tmp_path):
+    from fullcar.store import RecordingStore
+    (tmp_path / "recordings.sqlite").write_bytes(b"")
+    store = RecordingStore(tmp_path)
+    assert store.notice and "zero-length" in store.notice
+
+
+def test_cli_library_on_a_damaged_file_says_so_in_one_line(tmp_path):
+    import subprocess
+    import sys
+    (tmp_path / "recordings.sqlite").write_bytes(b"not a database at all" * 100)
+    out = subprocess.run([sys.executable, "-m", "fullcar", "library", "--data-dir",
+                          str(tmp_path), "list"], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0 and "Traceback" not in out.stderr
+    assert "was damaged" in out.stderr
+    check = subprocess.run([sys.executable, "-m", "fullcar", "library", "--data-dir",
+                            str(tmp_path), "check"], capture_output=True, text=True, timeout=60)
+    assert check.returncode == 0 and check.stdout.strip().endswith(": ok")
+
+
+def test_exports_and_terminal_lines_are_safe():
+    import csv
+    import io
+
+    from fullcar.export import csv_safe, csv_writer, terminal_safe
+    assert csv_safe("=cmd|' /C calc'!A0") == "'=cmd|' /C calc'!A0"
+    assert csv_safe("Polo;=cmd|x") == "Polo;'=cmd|x"     # a semicolon reader splits there
+    assert csv_safe("Polo, -1") == "Polo, '-1" and csv_safe(-1.5) == -1.5
+    buf = io.StringIO()
+    csv_writer(buf).writerow(["Polo;=cmd", 2.5])
+    assert buf.getvalue().strip() == '"Polo;=cmd",2.5'
+    assert next(iter(csv.reader(io.StringIO(buf.getvalue()))))[0] == "Polo;=cmd"
+    assert terminal_safe("evil\x1b[2Jname\x07") == "evil\\x1b[2Jname\\x07"
