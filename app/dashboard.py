@@ -8,6 +8,7 @@ place, inside one ``hold()``.
 from __future__ import annotations
 
 import io
+import logging
 import time
 from pathlib import Path
 
@@ -34,6 +35,7 @@ from app.uploads import Uploads
 from fullcar.export import csv_safe, csv_writer
 from fullcar.seed import table3_cases
 
+_log = logging.getLogger("fullcar.dashboard")
 CSS = (Path(__file__).resolve().parent.parent / "static" / "fullcar.css")
 
 
@@ -225,6 +227,16 @@ class Dashboard(pn.viewable.Viewer):
                              align=bool(self.uploads.align.value))
         except ValueError as exc:  # an implausible setting: say so, keep the last views
             self._show_error(f"Not simulated: {exc}")
+            return
+        except MemoryError:
+            self._show_error("Not simulated: this setting needs more memory than the server "
+                             "has free; shorten the road or raise the speed, and try again.")
+            return
+        except Exception as exc:  # a bug, not the user's doing: say so plainly, log it
+            _log.exception("dashboard update failed")
+            self._show_error(f"Not simulated: an internal error ({type(exc).__name__}); the "
+                             "views show the last setting. Please report it with the scenario "
+                             "JSON (Downloads).")
             return
         self.result = result
         t1 = time.perf_counter()

@@ -29,6 +29,8 @@ from fullcar.spectral import (
 from fullcar.vehicle import CORNERS
 
 PRESSURE_BOUNDS = (0.8, 3.5)
+MAX_RUN_S = 600.0
+"""Longest run (s) one dashboard update simulates: 5 cases × 600 k samples at 1 kHz."""
 SCENARIO_PARAMS = ("pressure_FL", "pressure_FR", "pressure_RL", "pressure_RR", "drive",
                    "speed_kmh", "road", "bump_shape", "bump_height", "bump_length",
                    "bump_width", "bump_offset", "iso_class", "road_length", "road_seed",
@@ -210,7 +212,13 @@ def compute(s: Settings, vehicle: fullcar.Vehicle, recording: fullcar.Recording 
     """One batched simulation of every case on screen, then the analysis of each."""
     sc = scenarios_on_screen(s, vehicle)
     labels = list(sc)
-    r = fullcar.simulate(list(sc.values()), outputs=[s.signal])
+    # Bound the work before it starts: the run a setting implies, per case on screen.
+    duration = float(np.max(fullcar.simulation.default_durations(list(sc.values()))))
+    if duration > MAX_RUN_S:
+        raise ValueError(f"this setting implies a {duration:,.0f} s run per case; the "
+                         f"dashboard simulates at most {MAX_RUN_S:g} s — raise the speed or "
+                         "shorten the road (the library has no such limit)")
+    r = fullcar.simulate(list(sc.values()), outputs=[s.signal], duration=duration)
     y = r[s.signal]
     traces = dict(zip(labels, y))
     table = energy_table(y, r.fs, labels, baseline=0, low_band_hz=s.low_band_hz)

@@ -8,7 +8,6 @@ options as set. A broken file shows the importer's message and changes nothing e
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import panel as pn
@@ -16,21 +15,13 @@ import param
 
 import fullcar
 from app.text import md_lines, md_text
-from fullcar.recording import UPLOAD_LIMIT_BYTES, Recording, RecordingError
+from fullcar.config import upload_limit_bytes
+from fullcar.recording import Recording, RecordingError
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "static" / "example_drive.csv"
 MAX_FILES = 8
 _DELIMS = {"auto": None, "comma": ",", "semicolon": ";", "tab": "\t", "whitespace": " "}
 _UNITS = ["auto", "m/s²", "g", "mg", "mV", "V"]
-
-
-def upload_limit_bytes() -> int:
-    """The upload limit: ``$FULLCAR_UPLOAD_LIMIT_MB`` (MiB) or 200 MiB."""
-    raw = os.environ.get("FULLCAR_UPLOAD_LIMIT_MB")
-    try:
-        return int(float(raw) * 1024 * 1024) if raw else UPLOAD_LIMIT_BYTES
-    except ValueError:
-        return UPLOAD_LIMIT_BYTES
 
 
 class Uploads(param.Parameterized):
@@ -44,7 +35,12 @@ class Uploads(param.Parameterized):
 
     def __init__(self, max_bytes: int | None = None, **params) -> None:
         super().__init__(**params)
-        self.max_bytes = max_bytes if max_bytes is not None else upload_limit_bytes()
+        self.config_error: str | None = None
+        try:
+            self.max_bytes = max_bytes if max_bytes is not None else upload_limit_bytes()
+        except ValueError as exc:   # a misconfigured server: say so, refuse uploads, go on
+            self.config_error = f"Uploads are off on this server: {exc}."
+            self.max_bytes = 0
         self._raw: dict[str, bytes] = {}
         self._recordings: dict[str, Recording] = {}
         mb = max(1, self.max_bytes // (1024 * 1024))
@@ -97,6 +93,9 @@ class Uploads(param.Parameterized):
 
     def add(self, name: str, data: bytes, **options) -> Recording | None:
         """Import ``data`` under ``name``; on failure say why and keep everything else."""
+        if self.config_error:
+            self._say(md_text(self.config_error), "danger")
+            return None
         if len(data) > self.max_bytes:
             self._say(f"{md_text(name)}: {len(data) / 1e6:.1f} MB is over the upload limit "
                       f"of {self.max_bytes / 1e6:.0f} MB.", "danger")
@@ -195,8 +194,10 @@ class Uploads(param.Parameterized):
         self.message = text
 
     def widgets(self) -> pn.Column:
-        alert = pn.pane.Alert("Drop a CSV or TXT recording, or load the example.",
-                              alert_type="light", sizing_mode="stretch_width",
+        alert = pn.pane.Alert(md_text(self.config_error) if self.config_error else
+                              "Drop a CSV or TXT recording, or load the example.",
+                              alert_type="danger" if self.config_error else "light",
+                              sizing_mode="stretch_width",
                               css_classes=["upload-message"])
 
         def show(*_events) -> None:

@@ -35,25 +35,55 @@ def _serve(args: argparse.Namespace) -> int:
                                                               f"127.0.0.1:{args.port}"]
     for origin in origins:
         cmd += ["--allow-websocket-origin", origin]
-    if args.basic_auth:
-        secret = args.cookie_secret or os.environ.get("FULLCAR_COOKIE_SECRET") or ""
-        if not secret:
+    for flag, given in (("--basic-auth", args.basic_auth_on_argv),
+                        ("--cookie-secret", args.cookie_secret_on_argv)):
+        if given is not None:
+            env_name = "FULLCAR_BASIC_AUTH" if flag == "--basic-auth" else "FULLCAR_COOKIE_SECRET"
+            raise ValueError(f"{flag}: a secret on the command line is readable by every user "
+                             f"of the machine (ps); set {env_name} or use {flag}-file")
+    from .config import upload_limit_bytes
+    upload_limit_bytes()   # a bad FULLCAR_UPLOAD_LIMIT_MB stops the start, with its message
+    env = dict(os.environ)
+    password = _secret(args.basic_auth_file, "FULLCAR_BASIC_AUTH", "password")
+    if password:
+        cookie = _secret(args.cookie_secret_file, "FULLCAR_COOKIE_SECRET", "cookie secret")
+        if not cookie:
             # Panel's basic auth needs a cookie secret; a fresh one per start logs users out
             # on restart, which is safe. Set FULLCAR_COOKIE_SECRET to keep logins.
-            secret = secrets.token_urlsafe(32)
+            cookie = secrets.token_urlsafe(32)
             print("fullcar serve: no cookie secret set; generated one for this run",
                   file=sys.stderr)
-        cmd += ["--basic-auth", args.basic_auth, "--cookie-secret", secret]
+        elif len(cookie.encode()) < MIN_COOKIE_SECRET_BYTES:
+            raise ValueError(f"the cookie secret must be at least {MIN_COOKIE_SECRET_BYTES} "
+                             f"bytes, got {len(cookie.encode())}; e.g. python -c 'import "
+                             "secrets; print(secrets.token_urlsafe(32))'")
+        # Secrets reach Panel through its environment, never its command line: any user of
+        # the machine can read a process's arguments (ps), not its environment.
+        env.update(PANEL_BASIC_AUTH=password, PANEL_COOKIE_SECRET=cookie)
+    for key in ("FULLCAR_BASIC_AUTH", "FULLCAR_COOKIE_SECRET"):
+        env.pop(key, None)
     if args.show:
         cmd.append("--show")
-    shown = [("***" if i > 0 and cmd[i - 1] in ("--basic-auth", "--cookie-secret") else c)
-             for i, c in enumerate(cmd)]
-    print("fullcar serve:", " ".join(shown), flush=True)
+    print("fullcar serve:", " ".join(cmd), "(login required)" if password else "", flush=True)
     if os.name == "posix":
         # Become the server, so signals (docker stop, Ctrl-C, a test's terminate) reach it
         # and no orphaned child is left behind.
-        os.execv(sys.executable, cmd)
-    return subprocess.call(cmd)
+        os.execve(sys.executable, cmd, env)
+    return subprocess.call(cmd, env=env)
+
+
+MIN_COOKIE_SECRET_BYTES = 32
+
+
+def _secret(path: str | None, env_name: str, what: str) -> str:
+    """A secret from a file (its first line) or the environment; never from argv."""
+    if path:
+        try:
+            return Path(path).read_text(encoding="utf-8").splitlines()[0].strip()
+        except (OSError, IndexError) as exc:
+            raise ValueError(f"{path}: cannot read the {what} "
+                             f"({getattr(exc, 'strerror', None) or 'empty file'})") from None
+    return os.environ.get(env_name, "")
 
 
 def _simulate(args: argparse.Namespace) -> int:
@@ -226,9 +256,15 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--num-procs", type=int, default=int(os.environ.get("FULLCAR_NUM_PROCS", "1")))
     s.add_argument("--allow-websocket-origin", action="append",
                    help="host[:port] allowed to open the websocket (repeatable)")
-    s.add_argument("--basic-auth", default=os.environ.get("FULLCAR_BASIC_AUTH") or None,
-                   help="a password, or a JSON file of user: password (Panel's --basic-auth)")
-    s.add_argument("--cookie-secret", default=None, help="secret signing the login cookie")
+    for refused in ("--basic-auth", "--cookie-secret"):   # secrets on argv are readable by all
+        s.add_argument(refused, default=None, help=argparse.SUPPRESS,
+                       dest=refused.strip("-").replace("-", "_") + "_on_argv")
+    s.add_argument("--basic-auth-file", default=None,
+                   help="a file holding the login password (or set FULLCAR_BASIC_AUTH); never "
+                   "on the command line, where every user of the machine can read it")
+    s.add_argument("--cookie-secret-file", default=None,
+                   help="a file holding the secret that signs the login cookie, ≥ 32 bytes "
+                   "(or set FULLCAR_COOKIE_SECRET; generated per start when missing)")
     s.add_argument("--app-dir", default=None, help="the dashboard folder (default: app/)")
     s.add_argument("--show", action="store_true", help="open a browser")
     s.set_defaults(func=_serve)

@@ -29,6 +29,16 @@ _POSITIVE = ("ms", "mf", "mr", "Ir", "Ip", "l1", "l2", "kf", "kr", "ktf", "ktr",
              "rebound_travel_r", "roll_arm")
 _NON_NEGATIVE = ("cf", "cr", "ctf", "ctr", "k_stop_f", "k_stop_r")
 
+_UPPER = {
+    "ms": 20_000.0, "mf": 1_000.0, "mr": 1_000.0, "Ir": 1e5, "Ip": 1e5, "l1": 10.0, "l2": 10.0,
+    "kf": 1e7, "kr": 1e7, "ktf": 1e8, "ktr": 1e8, "cf": 1e6, "cr": 1e6, "wf": 5.0, "wr": 5.0,
+    "ctf": 1e5, "ctr": 1e5, "p_nom_bar": 6.0, "k_stop_f": 1e9, "k_stop_r": 1e9,
+    "bump_travel_f": 1.0, "bump_travel_r": 1.0, "rebound_travel_f": 1.0,
+    "rebound_travel_r": 1.0, "roll_arm": 1.0,
+}
+"""Physical upper bounds: a road vehicle (up to a 20 t truck) on its suspension; beyond them
+a value is a typing error, and the work it would imply is refused before it starts."""
+
 _UNITS = {
     "ms": "kg", "mf": "kg", "mr": "kg", "Ir": "kg·m²", "Ip": "kg·m²", "l1": "m", "l2": "m",
     "kf": "N/m", "kr": "N/m", "ktf": "N/m", "ktr": "N/m", "cf": "N·s/m", "cr": "N·s/m",
@@ -107,8 +117,9 @@ class Vehicle:
                 raise ValueError(f"Vehicle.{f.name} must be finite, got {value!r}")
             if f.name in _POSITIVE and value <= 0:
                 raise ValueError(f"Vehicle.{f.name} must be > 0 {_UNITS[f.name]}, got {value!r}")
-            if f.name == "roll_arm" and value > 1:
-                raise ValueError(f"Vehicle.roll_arm must be ≤ 1 track width, got {value!r}")
+            if value > _UPPER[f.name]:
+                raise ValueError(f"Vehicle.{f.name} must be ≤ {_UPPER[f.name]:g} "
+                                 f"{_UNITS[f.name]} (a physical bound), got {value!r}")
             if f.name in _NON_NEGATIVE and value < 0:
                 raise ValueError(f"Vehicle.{f.name} must be ≥ 0 {_UNITS[f.name]}, got {value!r}")
             object.__setattr__(self, f.name, value)

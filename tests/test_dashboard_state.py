@@ -224,3 +224,33 @@ def test_frequency_view_phase(dash):
     h = fullcar.frequency_response(fullcar.Scenario(), FRF_HZ)["body_acc_FL"][0, 0]
     phase = np.array(dash.frequency.sources["A"].data["phase"])
     np.testing.assert_allclose(np.exp(1j * np.radians(phase)), h / np.abs(h), atol=1e-9)
+
+
+def test_a_bad_upload_limit_turns_uploads_off_with_a_message(monkeypatch):
+    monkeypatch.setenv("FULLCAR_UPLOAD_LIMIT_MB", "inf")
+    d = Dashboard()                          # the page still builds and simulates
+    assert d.result is not None
+    assert d.uploads.add("x.csv", b"t,a\n0,1\n1,2\n") is None
+    from app.text import md_text
+    assert md_text("FULLCAR_UPLOAD_LIMIT_MB must be a number of MiB") in d.uploads.message
+
+
+def test_an_update_that_fails_says_so_and_keeps_the_last_views(dash, monkeypatch):
+    import app.dashboard as dashboard_module
+    before = dash.result
+
+    def out_of_memory(*args, **kwargs):
+        raise MemoryError
+    monkeypatch.setattr(dashboard_module, "compute", out_of_memory)
+    dash.settings.pressure_FL = 1.7            # no exception escapes the watcher
+    assert dash.error_pane.visible and "memory" in dash.error_pane.object
+    assert dash.result is before
+
+
+def test_work_per_update_is_bounded_before_it_starts(dash):
+    before = dash.result
+    dash.settings.param.update(road="random road (ISO 8608)", road_length=500.0, speed_kmh=1.0)
+    assert dash.error_pane.visible and "at most 600 s" in dash.error_pane.object
+    assert dash.result is before                 # nothing was simulated
+    dash.settings.speed_kmh = 30.0
+    assert not dash.error_pane.visible and dash.result is not before

@@ -1,0 +1,29 @@
+"""Settings a lab's server takes from its environment, checked once with a clear message."""
+
+from __future__ import annotations
+
+import math
+import os
+
+from .recording import UPLOAD_LIMIT_BYTES
+
+UPLOAD_LIMIT_ENV = "FULLCAR_UPLOAD_LIMIT_MB"
+MAX_UPLOAD_LIMIT_MB = 2048.0
+
+
+def upload_limit_bytes() -> int:
+    """The upload limit in bytes: ``$FULLCAR_UPLOAD_LIMIT_MB`` (MiB, 1 … 2048) or 200 MiB.
+
+    Raises ValueError naming the variable for anything else (``inf``, ``0``, ``abc``): a
+    limit that silently fell back, or that blanked every page, would hide the mistake."""
+    raw = os.environ.get(UPLOAD_LIMIT_ENV)
+    if raw is None or raw.strip() == "":
+        return UPLOAD_LIMIT_BYTES
+    try:
+        mib = float(raw)
+    except ValueError:
+        mib = math.nan
+    if not (math.isfinite(mib) and 1.0 <= mib <= MAX_UPLOAD_LIMIT_MB):
+        raise ValueError(f"{UPLOAD_LIMIT_ENV} must be a number of MiB from 1 to "
+                         f"{MAX_UPLOAD_LIMIT_MB:g}, got {raw!r}")
+    return int(mib * 1024 * 1024)
