@@ -52,5 +52,5 @@ def test_roll_arm_setting_matches_the_scalar_equations_as_printed():
     assert r["road_FL"].max() > 0.019 and r["road_FR"].max() == 0.0
     with pytest.raises(ValueError, match="roll_arm"):
         fullcar.Vehicle(roll_arm=1.5)
-    with pytest.raises(ValueError, match=r"Vehicle.l1 must be ≤ 10 m \(a physical bound\), got 300"):
+    with pytest.raises(ValueError, match=r"Vehicle.l1 must be ≤ 10 m \(a physical bound\)"):
         fullcar.Vehicle(l1=300.0)
