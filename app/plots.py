@@ -31,8 +31,9 @@ def figure(**kwargs):
     return fig
 
 
-CASE_COLOURS = {"A": "#444444", "B": "#1f77b4", "C": "#2ca02c", "D": "#9467bd",
-                "current": "#d62728", "measured": "#ff7f0e", "fitted": "#17becf"}
+CASE_COLOURS = {"A": "#000000", "B": "#0072B2", "C": "#009E73", "D": "#CC79A7",
+                "current": "#D55E00", "measured": "#E69F00", "fitted": "#56B4E9"}
+"""Okabe & Ito's colour-blind-safe palette (Color Universal Design, 2008)."""
 MAX_POINTS = 4000
 """Samples per displayed trace; longer traces are min–max decimated to this many."""
 DB_RANGE = 60.0
@@ -164,12 +165,12 @@ class EnergyBars:
                              sizing_mode="stretch_width", title="Energy change against A (%)",
                              y_axis_label="Δ energy (%)", tools="save", name="energy")
         self.figure.vbar(x="x", top="delta", width=0.85, source=self.source,
-                         fill_color=factor_cmap("x", palette=["#1f77b4", "#aec7e8"],
+                         fill_color=factor_cmap("x", palette=["#0072B2", "#56B4E9"],
                                                 factors=list(self.bands), start=1, end=2),
                          line_color=None, legend_field="band")
         self.figure.y_range.range_padding = 0.15
         self.figure.scatter(x="x", y="delta", source=self.reported, marker="diamond", size=14,
-                            color="#d62728", legend_label="seed reported")
+                            color="#D55E00", line_color="#000000", legend_label="seed reported")
         self.figure.add_tools(HoverTool(tooltips=[("case", "@x"), ("Δ", "@delta{+0.0} %")]))
         # Outside the plot: inside it would sit on the seed's markers.
         self.figure.add_layout(self.figure.legend[0], "right")

@@ -203,8 +203,8 @@ class Vehicle:
     def from_dict(cls, data: dict[str, Any], *, source: str = "vehicle") -> Vehicle:
         """Build from a dict; unknown keys are an error naming them; missing keys keep Table 1."""
         if not isinstance(data, dict):
-            raise ValueError(f"{source}: expected a JSON object of vehicle parameters, "
-                             f"got {type(data).__name__}")
+            raise ValueError(f"{source}: not a vehicle file (a JSON object of vehicle "
+                             f"parameters expected, got {type(data).__name__})")
         known = {f.name for f in fields(cls)}
         unknown = sorted(set(data) - known)
         if unknown:
@@ -222,8 +222,8 @@ class Vehicle:
         try:
             data = json.loads(text)
         except json.JSONDecodeError as exc:
-            raise ValueError(f"{source}: line {exc.lineno}, column {exc.colno}: {exc.msg}") \
-                from None
+            raise ValueError(f"{source}: not a vehicle file (JSON expected): line {exc.lineno}, "
+                             f"column {exc.colno}: {exc.msg}") from None
         except UnicodeDecodeError as exc:
             raise ValueError(f"{source}: not UTF-8 text ({exc.reason})") from None
         return cls.from_dict(data, source=source)

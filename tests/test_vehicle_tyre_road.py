@@ -129,3 +129,10 @@ def test_iso8608_variance_matches_psd_integral():
     assert fullcar.road.ISO8608_GD0["A"] == 16e-6 and fullcar.road.ISO8608_GD0["H"] == 262144e-6
     with pytest.raises(ValueError, match="A–H"):
         fullcar.RandomRoad("Z")
+
+
+def test_a_csv_dropped_on_the_vehicle_loader_is_named_for_what_it_is():
+    with pytest.raises(ValueError, match=r"drive.csv: not a vehicle file \(JSON expected\)"):
+        fullcar.Vehicle.from_json("t,acc\n0,9.81\n", source="drive.csv")
+    with pytest.raises(ValueError, match=r"x.json: not a vehicle file \(a JSON object"):
+        fullcar.Vehicle.from_json("[1, 2]", source="x.json")
