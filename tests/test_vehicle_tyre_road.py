@@ -46,7 +46,8 @@ def test_vehicle_json_round_trip_and_unknown_key(tmp_path, table1):
     with pytest.raises(ValueError, match=r"unknown vehicle parameter.*spring"):
         fullcar.Vehicle.load(path)
     path.write_text('{"ms": 1000,\n "kf": }')
-    with pytest.raises(ValueError, match=r"car.json: line 2, column"):
+    with pytest.raises(ValueError,
+                       match=r"car.json: not a vehicle file \(JSON expected\): line 2, column"):
         fullcar.Vehicle.load(path)
 
 
