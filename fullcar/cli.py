@@ -242,6 +242,34 @@ def _library(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_library_parser(sub: argparse._SubParsersAction) -> None:
+    """`fullcar library list | add | export | delete | check | recover`."""
+    lib = sub.add_parser("library", help="the recordings library (list, add, export, delete, "
+                         "check, recover)",
+                         description="The shared recordings library the dashboard uses, in "
+                         "$FULLCAR_DATA_DIR (default ~/.local/share/fullcar).")
+    lib.add_argument("--data-dir", default=None, help="the library's folder")
+    lsub = lib.add_subparsers(dest="action", required=True)
+    ls = lsub.add_parser("list", help="list the recordings")
+    ls.add_argument("--filter", default=None, help="text in the name or metadata")
+    ls.add_argument("--case", default=None, help="Table 3 case A–D")
+    la = lsub.add_parser("add", help="store recordings (original bytes kept)")
+    la.add_argument("files", nargs="+")
+    la.add_argument("--meta", action="append", metavar="FIELD=VALUE",
+                    help="test metadata: date, vehicle, pressure_FL…RR, speed_kmh, bump, case, "
+                    "notes (repeatable)")
+    le = lsub.add_parser("export", help="write a recording's original bytes")
+    le.add_argument("id", type=int)
+    le.add_argument("-o", "--output", required=True)
+    ld = lsub.add_parser("delete", help="remove a recording")
+    ld.add_argument("id", type=int)
+    lsub.add_parser("check", help="SQLite's integrity check of the library (exit 1 if damaged)")
+    lr = lsub.add_parser("recover", help="copy the readable rows of a damaged library file "
+                         "(one set aside as recordings.sqlite.damaged-…) into the library")
+    lr.add_argument("file")
+    lib.set_defaults(func=_library)
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="fullcar", description="FullCar: how tyre pressure "
                                  "changes a car's ride (7-DOF full-car model).")
@@ -304,30 +332,7 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--quiet", action="store_true", help="no progress bar")
     w.set_defaults(func=_sweep)
 
-    lib = sub.add_parser("library", help="the recordings library (list, add, export, delete, "
-                         "check, recover)",
-                         description="The shared recordings library the dashboard uses, in "
-                         "$FULLCAR_DATA_DIR (default ~/.local/share/fullcar).")
-    lib.add_argument("--data-dir", default=None, help="the library's folder")
-    lsub = lib.add_subparsers(dest="action", required=True)
-    ls = lsub.add_parser("list", help="list the recordings")
-    ls.add_argument("--filter", default=None, help="text in the name or metadata")
-    ls.add_argument("--case", default=None, help="Table 3 case A–D")
-    la = lsub.add_parser("add", help="store recordings (original bytes kept)")
-    la.add_argument("files", nargs="+")
-    la.add_argument("--meta", action="append", metavar="FIELD=VALUE",
-                    help="test metadata: date, vehicle, pressure_FL…RR, speed_kmh, bump, case, "
-                    "notes (repeatable)")
-    le = lsub.add_parser("export", help="write a recording's original bytes")
-    le.add_argument("id", type=int)
-    le.add_argument("-o", "--output", required=True)
-    ld = lsub.add_parser("delete", help="remove a recording")
-    ld.add_argument("id", type=int)
-    lsub.add_parser("check", help="SQLite's integrity check of the library (exit 1 if damaged)")
-    lr = lsub.add_parser("recover", help="copy the readable rows of a damaged library file "
-                         "(one set aside as recordings.sqlite.damaged-…) into the library")
-    lr.add_argument("file")
-    lib.set_defaults(func=_library)
+    _add_library_parser(sub)
 
     sub.add_parser("reproduce", help="Table 3 cases A–D beside the seed's reported values "
                    "(fullcar reproduce --help)")
