@@ -242,6 +242,40 @@ def _as_list(scenarios: Scenario | Iterable[Scenario]) -> list[Scenario]:
     return out
 
 
+def _check_run(items: list[Scenario], fs: float, duration: float | None,
+               outputs: Sequence[str] | None) -> tuple[int, list[str]]:
+    """Validate a run before any work: (samples per scenario, output names), or ValueError
+    naming the argument and its limit."""
+    if isinstance(fs, bool) or not isinstance(fs, (int, float, np.floating, np.integer)) \
+            or not math.isfinite(fs) or not 1.0 <= fs <= 1e6:
+        raise ValueError(f"simulate: fs must be between 1 Hz and 1 MHz, got {fs!r}")
+    if duration is None:
+        duration = float(np.max(default_durations(items)))
+    elif not isinstance(duration, (int, float, np.floating, np.integer)) \
+            or not math.isfinite(duration) or duration <= 0:
+        raise ValueError(f"simulate: duration must be > 0 s, got {duration!r}")
+    n_t = round(duration * fs) + 1
+    if n_t > MAX_SAMPLES_PER_SCENARIO:
+        raise ValueError(f"simulate: duration × fs = {n_t:,} samples per scenario exceeds the "
+                         f"limit of {MAX_SAMPLES_PER_SCENARIO:,}; shorten the run or lower fs")
+    names = list(SIGNALS if outputs is None else outputs)
+    if not names:
+        raise ValueError("simulate: outputs is empty; name at least one signal")
+    unknown = [s for s in names if s not in SIGNALS]
+    if unknown:
+        raise ValueError(f"simulate: unknown output signal(s) {', '.join(unknown)}; "
+                         f"expected names from {', '.join(SIGNALS)}")
+    n = len(items)
+    out_bytes = 8 * n * n_t * len(names)
+    if out_bytes > MAX_OUTPUT_BYTES:
+        raise ValueError(f"simulate: {n:,} scenarios × {n_t:,} samples × {len(names)} signals "
+                         f"would need {out_bytes / 2**30:.1f} GiB, over the limit of "
+                         f"{MAX_OUTPUT_BYTES / 2**30:.0f} GiB; ask for fewer outputs "
+                         "(outputs=[...]), a shorter run, or use fullcar.sweep, which keeps "
+                         "only the metrics")
+    return n_t, names
+
+
 def simulate(scenarios: Scenario | Sequence[Scenario], fs: float = 1000.0,
              duration: float | None = None, outputs: Sequence[str] | None = None,
              chunk_size: int | None = None, workers: int | None = None) -> Response:
@@ -272,33 +306,8 @@ def simulate(scenarios: Scenario | Sequence[Scenario], fs: float = 1000.0,
         1
     """
     items = _as_list(scenarios)
-    if isinstance(fs, bool) or not isinstance(fs, (int, float, np.floating, np.integer)) \
-            or not math.isfinite(fs) or not 1.0 <= fs <= 1e6:
-        raise ValueError(f"simulate: fs must be between 1 Hz and 1 MHz, got {fs!r}")
-    if duration is None:
-        duration = float(np.max(default_durations(items)))
-    elif not isinstance(duration, (int, float, np.floating, np.integer)) \
-            or not math.isfinite(duration) or duration <= 0:
-        raise ValueError(f"simulate: duration must be > 0 s, got {duration!r}")
-    n_t = round(duration * fs) + 1
-    if n_t > MAX_SAMPLES_PER_SCENARIO:
-        raise ValueError(f"simulate: duration × fs = {n_t:,} samples per scenario exceeds the "
-                         f"limit of {MAX_SAMPLES_PER_SCENARIO:,}; shorten the run or lower fs")
-    names = list(SIGNALS if outputs is None else outputs)
-    if not names:
-        raise ValueError("simulate: outputs is empty; name at least one signal")
-    unknown = [s for s in names if s not in SIGNALS]
-    if unknown:
-        raise ValueError(f"simulate: unknown output signal(s) {', '.join(unknown)}; "
-                         f"expected names from {', '.join(SIGNALS)}")
+    n_t, names = _check_run(items, fs, duration, outputs)
     n = len(items)
-    out_bytes = 8 * n * n_t * len(names)
-    if out_bytes > MAX_OUTPUT_BYTES:
-        raise ValueError(f"simulate: {n:,} scenarios × {n_t:,} samples × {len(names)} signals "
-                         f"would need {out_bytes / 2**30:.1f} GiB, over the limit of "
-                         f"{MAX_OUTPUT_BYTES / 2**30:.0f} GiB; ask for fewer outputs "
-                         "(outputs=[...]), a shorter run, or use fullcar.sweep, which keeps "
-                         "only the metrics")
     t = np.arange(n_t) / fs
     signals = {name: np.empty((n, n_t)) for name in names}
     stats = {key: np.zeros((n, 4), dtype=int if key in ("lift_offs", "stop_hits") else float)
