@@ -207,6 +207,17 @@ def scenarios_on_screen(s: Settings, vehicle: fullcar.Vehicle) -> dict[str, full
     return out
 
 
+@functools.lru_cache(maxsize=8)
+def _table3_run(cases: tuple[fullcar.Scenario, ...], duration: float, signal: str) -> dict:
+    """Table 3's cases simulated once per (cases, time base, signal): a pressure slider moves
+    only the current setting. Arrays are read-only so a cached run cannot be changed."""
+    r = fullcar.simulate(list(cases), outputs=[signal], duration=duration)
+    out = {"y": r[signal], "lift_off": r.lift_off, "airborne_s": r.airborne_s}
+    for value in out.values():
+        value.flags.writeable = False
+    return out
+
+
 def compute(s: Settings, vehicle: fullcar.Vehicle, recording: fullcar.Recording | None = None,
             offset_s: float = 0.0, align: bool = True) -> Result:
     """One batched simulation of every case on screen, then the analysis of each."""
@@ -218,8 +229,12 @@ def compute(s: Settings, vehicle: fullcar.Vehicle, recording: fullcar.Recording 
         raise ValueError(f"this setting implies a {duration:,.0f} s run per case; the "
                          f"dashboard simulates at most {MAX_RUN_S:g} s — raise the speed or "
                          "shorten the road (the library has no such limit)")
-    r = fullcar.simulate(list(sc.values()), outputs=[s.signal], duration=duration)
-    y = r[s.signal]
+    # Whole half-seconds, so a pressure change rarely changes the time base and Table 3's
+    # cases (unchanged by a pressure slider) come from the cache.
+    duration = float(np.ceil(duration * 2) / 2)
+    cases = _table3_run(tuple(sc[label] for label in labels[:-1]), duration, s.signal)
+    r = fullcar.simulate([sc["current"]], outputs=[s.signal], duration=duration)
+    y = np.vstack([cases["y"], r[s.signal]])
     traces = dict(zip(labels, y))
     table = energy_table(y, r.fs, labels, baseline=0, low_band_hz=s.low_band_hz)
     deltas = {row["case"]: (row["delta_pct"], row["delta_low_pct"]) for row in table}
@@ -229,8 +244,8 @@ def compute(s: Settings, vehicle: fullcar.Vehicle, recording: fullcar.Recording 
              "current": spectrogram(y[-1], r.fs, s.window_s, s.overlap, f_max),
              "measured": None}
     modes = fullcar.modes(vehicle, sc["current"].tyre_stiffness).table()
-    warnings = [w for w in r.warnings() if w.startswith("current")]
-    warnings += table3_contact_facts(labels[:-1], r.lift_off[:-1], r.airborne_s[:-1],
+    warnings = list(r.warnings())
+    warnings += table3_contact_facts(labels[:-1], cases["lift_off"], cases["airborne_s"],
                                      s.contact)
     result = Result(t=r.t, fs=r.fs, signal=s.signal, unit=fullcar.SIGNAL_UNITS[s.signal],
                     traces=traces, table=table, deltas=deltas, reported=reported,
