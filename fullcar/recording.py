@@ -391,6 +391,33 @@ def _time_unit_guess(values: np.ndarray, header_unit: str | None, name: str,
     return 1.0, "s (guessed)"
 
 
+GAP_MIN_S = 1.0
+GAP_MIN_STEPS = 100
+"""A pause in the time column longer than both (s; sample steps) is a gap: never interpolated
+across (the data there are unknown) and never allowed to inflate the grid."""
+GRID_ROWS_MULTIPLE, GRID_MARGIN = 4, 10_000
+"""The uniform grid holds at most 4× the rows read plus 10,000 samples: memory stays bounded by
+the bytes read, whatever the time column says."""
+
+
+def _refuse_gaps(t: np.ndarray, steps: np.ndarray, step: float) -> None:
+    """RecordingError naming the first gap (its data row and times) when the time column
+    pauses for longer than GAP_MIN_S and GAP_MIN_STEPS steps, or when the grid it implies
+    would outgrow the rows read."""
+    if steps.size == 0:
+        return
+    gap = np.flatnonzero(steps > max(GAP_MIN_S, GAP_MIN_STEPS * step))
+    span_samples = (t[-1] - t[0]) / step if step > 0 else np.inf
+    if gap.size == 0 and span_samples <= GRID_ROWS_MULTIPLE * t.size + GRID_MARGIN:
+        return
+    k = int(gap[0]) if gap.size else int(np.argmax(steps))
+    raise RecordingError(
+        f"the time column jumps from {t[k]:.6g} s to {t[k + 1]:.6g} s after data row {k + 1} "
+        f"(a gap of {steps[k]:.6g} s, {steps[k] / step:,.0f} sample steps of "
+        f"{step * 1e3:.4g} ms); a gap is not interpolated across. Split the file at the gap "
+        "(or drop the rows after it) and import each part")
+
+
 def _uniform_time(t: np.ndarray, data: list[np.ndarray], fs_hint: float | None,
                   warnings: list[str]) -> tuple[np.ndarray, list[np.ndarray], float]:
     """Drop duplicated and backward timestamps, then put every column on a uniform grid."""
@@ -414,6 +441,7 @@ def _uniform_time(t: np.ndarray, data: list[np.ndarray], fs_hint: float | None,
         raise RecordingError("fewer than two samples with increasing time")
     step = float(np.median(steps))
     irregular = int(np.count_nonzero(np.abs(steps - step) > 0.05 * step))
+    _refuse_gaps(t, steps, step)
     del steps
     span = float(t[-1] - t[0])
     # Regular sampling: the rate from the whole span, which a median step would miss by the

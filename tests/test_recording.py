@@ -267,3 +267,29 @@ def test_numeric_tables_with_odd_values(rows, sep):
     except RecordingError:
         return
     assert rec.acc.size == rec.t.size
+
+
+def test_a_time_jump_is_a_gap_not_a_grid_to_fill():
+    # 34 bytes whose time column jumps once (issue: 100 M samples and 2.5 GB before).
+    import time
+    import tracemalloc
+    data = b"t,a\n0,1\n0.001,2\n0.002,3\n100000,4\n"
+    read_recording(b"t,a\n0,1\n0.001,2\n0.002,3\n0.003,4\n", name="warm.csv")  # imports
+    tracemalloc.start()
+    t0 = time.perf_counter()
+    with pytest.raises(RecordingError,
+                       match=r"jump.csv: the time column jumps from 0.002 s to 100000 s after "
+                             r"data row 3 .* not interpolated across"):
+        read_recording(data, name="jump.csv")
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    assert peak < 1_000_000 and time.perf_counter() - t0 < 5.0   # measured: 38 kB
+    # A pause of 2 s inside a 100 Hz drive is a gap too; 0.3 s of jitter is not.
+    t = [i / 100 for i in range(500)] + [7.0 + i / 100 for i in range(500)]
+    rows = "".join(f"{x:.2f},{9.81 + (i % 5) / 10:.2f}\n" for i, x in enumerate(t))
+    with pytest.raises(RecordingError, match="gap of 2.01 s"):
+        read_recording(("time,acc\n" + rows).encode(), name="pause.csv")
+    t = [i / 100 for i in range(500)] + [5.3 + i / 100 for i in range(500)]
+    rows = "".join(f"{x:.2f},{9.81 + (i % 5) / 10:.2f}\n" for i, x in enumerate(t))
+    rec = read_recording(("time,acc\n" + rows).encode(), name="short.csv")
+    assert rec.fs == pytest.approx(100.0)
