@@ -287,7 +287,7 @@ def test_a_time_jump_is_a_gap_not_a_grid_to_fill():
     # A pause of 2 s inside a 100 Hz drive is a gap too; 0.3 s of jitter is not.
     t = [i / 100 for i in range(500)] + [7.0 + i / 100 for i in range(500)]
     rows = "".join(f"{x:.2f},{9.81 + (i % 5) / 10:.2f}\n" for i, x in enumerate(t))
-    with pytest.raises(RecordingError, match="gap of 2.01 s"):
+    with pytest.raises(RecordingError, match=r"gap of 2\.01 s"):
         read_recording(("time,acc\n" + rows).encode(), name="pause.csv")
     t = [i / 100 for i in range(500)] + [5.3 + i / 100 for i in range(500)]
     rows = "".join(f"{x:.2f},{9.81 + (i % 5) / 10:.2f}\n" for i, x in enumerate(t))
