@@ -90,6 +90,10 @@ class Uploads(param.Parameterized):
                 continue
             data = content.encode("utf-8") if isinstance(content, str) else bytes(content)
             self.add(name, data)
+        # A refused file leaves the widget's value too: its bytes are not kept in memory.
+        kept = {k: v for k, v in (event.new or {}).items() if k in self._raw}
+        if len(kept) != len(event.new or {}):
+            self.dropper.value = kept
 
     def add(self, name: str, data: bytes, **options) -> Recording | None:
         """Import ``data`` under ``name``; on failure say why and keep everything else."""

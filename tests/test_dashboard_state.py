@@ -254,3 +254,11 @@ def test_work_per_update_is_bounded_before_it_starts(dash):
     assert dash.result is before                 # nothing was simulated
     dash.settings.speed_kmh = 30.0
     assert not dash.error_pane.visible and dash.result is not before
+
+
+def test_a_refused_drop_leaves_the_widgets_value(dash):
+    dash.uploads.dropper.value = {"garbage.csv": b"\x00\x01 not text", "ok.csv":
+                                  b"time,acc\n" + b"".join(f"{i / 100:.2f},9.8{i % 9}\n".encode()
+                                                          for i in range(400))}
+    assert list(dash.uploads.dropper.value) == ["ok.csv"]
+    assert dash.uploads.recording is not None and dash.uploads.recording.name == "ok.csv"
