@@ -7,6 +7,7 @@ place, inside one ``hold()``.
 
 from __future__ import annotations
 
+import asyncio
 import io
 import logging
 import time
@@ -34,6 +35,7 @@ from app.text import md_lines, md_text
 from app.uploads import Uploads
 from fullcar.export import csv_safe, csv_writer
 from fullcar.seed import table3_cases
+from fullcar.study import seed_explorer
 
 _log = logging.getLogger("fullcar.dashboard")
 CSS = (Path(__file__).resolve().parent.parent / "static" / "fullcar.css")
@@ -73,8 +75,9 @@ class Dashboard(pn.viewable.Viewer):
         self.result: Result | None = None
         self.sweeps = SweepViews()
         self.seed_view = SeedView()
-        self.seed_view.button.on_click(lambda _e: self.compute_seed_explorer())
-        self.sweeps.button.on_click(lambda _e: self.compute_sweeps())
+        # Heavy work runs off the event loop, so the other sessions keep answering.
+        self.seed_view.button.on_click(self._seed_explorer_in_thread)
+        self.sweeps.button.on_click(self._sweeps_in_thread)
         self.estimate_pane = pn.pane.Markdown("", sizing_mode="stretch_width", height=110,
                                               css_classes=["estimate-result"])
         self.estimate_wheels = pn.widgets.MultiChoice(label="Wheels to estimate",
@@ -289,6 +292,45 @@ class Dashboard(pn.viewable.Viewer):
                                 self.settings.signal)
         except ValueError as exc:
             self._show_error(f"Sweep not computed: {exc}")
+
+    async def _in_thread(self, work, show, fail: str, busy) -> None:
+        """Run ``work()`` in a worker thread, then ``show(result)`` back on the session's
+        event loop under its document lock (a model changed from anywhere else would race
+        the session). ``busy(flag)`` marks the view as computing."""
+        doc = pn.state.curdoc
+        on_loop = (doc.add_next_tick_callback if doc is not None and doc.session_context
+                   else lambda fn: fn())
+        busy(True)
+        try:
+            result = await asyncio.to_thread(work)
+        except ValueError as exc:
+            message = f"{fail}: {exc}"   # exc is gone once the except block ends
+            on_loop(lambda: (self._show_error(message), busy(False)))
+            return
+        on_loop(lambda: (show(result), busy(False)))
+
+    async def _sweeps_in_thread(self, _event=None) -> None:
+        if self.result is None:
+            return
+        base, drive, signal = self.result.scenarios["current"], self.settings.drive, \
+            self.settings.signal
+
+        def busy(flag: bool) -> None:
+            self.sweeps.button.disabled = flag
+            self.sweeps.progress.param.update(value=-1, active=flag, visible=flag)
+        await self._in_thread(lambda: SweepViews.calculate(base, drive, signal),
+                              self.sweeps.show, "Sweep not computed", busy)
+
+    async def _seed_explorer_in_thread(self, _event=None) -> None:
+        speed, drive = self.settings.speed_kmh, self.settings.drive
+        vehicle = self.vehicle_settings.vehicle()
+
+        def busy(flag: bool) -> None:
+            self.seed_view.button.disabled = flag
+        await self._in_thread(
+            lambda: seed_explorer(speed_kmh=speed, drive=drive, vehicle=vehicle),
+            lambda rows: self.seed_view.show(rows, speed, drive),
+            "Seed explorer not computed", busy)
 
     def compute_seed_explorer(self) -> None:
         """Fill the seed explorer at the current speed, driving side and car."""

@@ -24,11 +24,15 @@ class SeedView:
 
     def compute(self, speed_kmh: float, drive: str, vehicle: fullcar.Vehicle) -> list[dict]:
         rows = seed_explorer(speed_kmh=speed_kmh, drive=drive, vehicle=vehicle)
+        self.show(rows, speed_kmh, drive)
+        return rows
+
+    def show(self, rows: list[dict], speed_kmh: float, drive: str) -> None:
+        """The explorer's table for rows computed at ``speed_kmh`` and ``drive``."""
         self.table.object = (
             f"At {speed_kmh:g} km/h, {drive}, over the seed's bump; 'near the seed' marks a "
             f"delta within ±{NEAR_PCT:g} points of the seed's (either tyre). The defaults never "
             "change to match the seed.\n\n" + explorer_markdown(rows, drive))
-        return rows
 
     def panel(self) -> pn.Card:
         return pn.Card(self.button, self.table, title="Seed explorer", collapsed=True,

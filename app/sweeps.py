@@ -64,16 +64,15 @@ class SweepViews:
     def compute(self, base: fullcar.Scenario, drive: str, signal: str) -> None:
         """Fill both figures for ``base`` (its speed, road, car, law and tyre contact)."""
         self.progress.param.update(value=0, visible=True)
+        self.show(self.calculate(base, drive, signal))
+
+    @staticmethod
+    def calculate(base: fullcar.Scenario, drive: str, signal: str) -> dict:
+        """The sweeps' numbers, no widgets touched (so it may run off the event loop)."""
         standard = base.vehicle.p_nom_bar
         ref = base.with_(pressures=(standard,) * 4)
         g = sweep(ref, {"pressure_FL": HEATMAP_PRESSURES, "pressure_FR": HEATMAP_PRESSURES},
-                  signal=signal, chunk_size=50,
-                  progress=lambda done, total: setattr(self.progress, "value",
-                                                       int(70 * done / total)))
-        lim = float(np.nanmax(np.abs(g["delta_pct"]))) or 1.0
-        self.mapper.update(low=-lim, high=lim)
-        self.heat.data = {"fl": g["pressure_FL"].to_numpy(), "fr": g["pressure_FR"].to_numpy(),
-                          "delta": g["delta_pct"].to_numpy()}
+                  signal=signal, chunk_size=50)
         cases = table3_cases(drive, standard_bar=standard)
         scen = [ref.with_(pressures=c.pressures, speed_kmh=float(v))
                 for v in SPEEDS_KMH for c in cases]
@@ -81,15 +80,26 @@ class SweepViews:
         r = fullcar.simulate(scen, outputs=[signal], duration=duration)
         e = fullcar.signal_energy(r[signal], r.fs).reshape(SPEEDS_KMH.size, len(cases))
         delta = 100 * (e / e[:, :1] - 1)
-        for j, c in enumerate(cases[1:], start=1):
-            self.speed[c.label].data = {"v": SPEEDS_KMH, "delta": delta[:, j]}
         flips = [f"{c.label}: {SPEEDS_KMH[k]:g}→{SPEEDS_KMH[k + 1]:g} km/h"
                  for j, c in enumerate(cases[1:], start=1)
                  for k in np.flatnonzero(np.diff(np.sign(delta[:, j])) != 0)]
+        return {"heat": {"fl": g["pressure_FL"].to_numpy(), "fr": g["pressure_FR"].to_numpy(),
+                         "delta": g["delta_pct"].to_numpy()},
+                "speed": {c.label: delta[:, j] for j, c in enumerate(cases) if j > 0},
+                "note": (f"At {base.speed_kmh:g} km/h over the current road, {signal}. "
+                         + ("The sign of the change flips between " + "; ".join(flips) + "."
+                            if flips else "No sign change over 5–60 km/h."))}
+
+    def show(self, result: dict) -> None:
+        """Push :meth:`calculate`'s numbers into the figures (on the session's event loop)."""
+        heat = result["heat"]
+        lim = float(np.nanmax(np.abs(heat["delta"]))) or 1.0
+        self.mapper.update(low=-lim, high=lim)
+        self.heat.data = heat
+        for label, delta in result["speed"].items():
+            self.speed[label].data = {"v": SPEEDS_KMH, "delta": delta}
         self.progress.param.update(value=100, visible=False)
-        self.note.object = (f"At {base.speed_kmh:g} km/h over the current road, {signal}. "
-                            + ("The sign of the change flips between " + "; ".join(flips) + "."
-                               if flips else "No sign change over 5–60 km/h."))
+        self.note.object = result["note"]
 
     def panel(self) -> pn.Card:
         return pn.Card(pn.Row(self.button, self.progress),

@@ -262,3 +262,24 @@ def test_a_refused_drop_leaves_the_widgets_value(dash):
                                                           for i in range(400))}
     assert list(dash.uploads.dropper.value) == ["ok.csv"]
     assert dash.uploads.recording is not None and dash.uploads.recording.name == "ok.csv"
+
+
+def test_heavy_work_runs_off_the_event_loop_and_fills_the_views(dash):
+    import asyncio
+    asyncio.run(dash._sweeps_in_thread())
+    assert len(dash.sweeps.heat.data["delta"]) == 169 and not dash.sweeps.button.disabled
+    asyncio.run(dash._seed_explorer_in_thread())
+    assert dash.seed_view.table.object.startswith("At 15 km/h")
+
+
+def test_heavy_work_that_fails_says_so(dash, monkeypatch):
+    import asyncio
+
+    from app.sweeps import SweepViews
+
+    def refuse(*args):
+        raise ValueError("too big")
+    monkeypatch.setattr(SweepViews, "calculate", staticmethod(refuse))
+    asyncio.run(dash._sweeps_in_thread())
+    assert dash.error_pane.visible and "Sweep not computed: too big" in dash.error_pane.object
+    assert not dash.sweeps.button.disabled

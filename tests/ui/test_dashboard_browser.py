@@ -158,3 +158,20 @@ def test_frequency_response_view_follows_the_pressure(dashboard: DashboardPage):
     at = min(range(len(f)), key=lambda i: abs(f[i] - 8.5))
     assert change[at] == pytest.approx(-27, abs=2)
     assert len(dashboard.source("frf_modes", "f")) == 7
+
+
+def test_a_sweep_in_one_session_does_not_block_another(browser, server):
+    a = DashboardPage(browser.new_context().new_page(), server)
+    b = DashboardPage(browser.new_context().new_page(), server)
+    a.page.locator(".sweep-compute button").click()
+    # While A's 169 + 44 simulations run in a thread, B's preset still updates its bars.
+    a.page.wait_for_function("() => Bokeh.documents[0].get_model_by_name('sweep_heat')"
+                             ".data.delta.length === 0", timeout=5000)
+    before = b.source("energy_bars", "delta")
+    b.page.locator(".preset-D button").click()
+    b.wait_source_change("energy_bars", "delta", before, timeout=10000)
+    swept = a.page.evaluate("() => Bokeh.documents[0].get_model_by_name('sweep_heat')"
+                            ".data.delta.length")
+    a.page.wait_for_function("() => Bokeh.documents[0].get_model_by_name('sweep_heat')"
+                             ".data.delta.length === 169", timeout=90000)
+    assert swept in (0, 169)
