@@ -85,7 +85,7 @@ class Dashboard(pn.viewable.Viewer):
                                                       value=["FL"])
         self.estimate_button = pn.widgets.Button(label="Estimate pressures", color="primary",
                                                  css_classes=["estimate-button"])
-        self.estimate_button.on_click(lambda _e: self.estimate())
+        self.estimate_button.on_click(self._estimate_in_thread)
         self.last_compute_ms = float("nan")
         self.warning_pane = pn.pane.Alert("", alert_type="warning", visible=False,
                                           sizing_mode="stretch_width",
@@ -340,31 +340,53 @@ class Dashboard(pn.viewable.Viewer):
         except ValueError as exc:
             self._show_error(f"Seed explorer not computed: {exc}")
 
+    def _estimate_inputs(self):
+        """(work, show) for an estimate of the active recording, or None (and a message)."""
+        rec = self.uploads.recording
+        if rec is None or self.result is None:
+            self.estimate_pane.object = "Upload a recording (or load the example) first."
+            return None
+        wheels = list(self.estimate_wheels.value) or ["FL"]
+        base, signal = self.result.scenarios["current"], self.settings.signal
+
+        def work():
+            return fullcar.estimate_pressures(rec, base, wheels=wheels, signal=signal)
+
+        def show(est) -> None:
+            parts = [f"{w} {e.value:.2f} bar (95 %: {e.interval[0]:.2f}–{e.interval[1]:.2f})"
+                     for w, e in est.estimates.items()]
+            text = (f"**Estimated from {md_text(rec.name)}** (other settings from the "
+                    "current scenario): " + "; ".join(parts)
+                    + f". Residual RMS {est.residual_rms:.3g} m/s², lag {est.lag_s:.3f} s.")
+            if est.warnings:
+                text += "\n" + md_lines(est.warnings)
+            self.estimate_pane.object = text
+            self.traces.show_fitted(est.t, est.fitted)
+            self.last_estimate = est
+        return work, show
+
     def estimate(self) -> None:
         """Fit the chosen wheels' pressures to the active recording; overlay the fitted trace."""
-        rec = self.uploads.recording
-        if rec is None:
-            self.estimate_pane.object = "Upload a recording (or load the example) first."
+        job = self._estimate_inputs()
+        if job is None:
             return
-        wheels = list(self.estimate_wheels.value) or ["FL"]
-        base = self.result.scenarios["current"]
+        work, show = job
         try:
-            est = fullcar.estimate_pressures(rec, base, wheels=wheels,
-                                             signal=self.settings.signal)
+            est = work()
         except ValueError as exc:
             self.estimate_pane.object = f"Not estimated: {md_text(exc)}"
             return
-        parts = [f"{w} {e.value:.2f} bar (95 %: {e.interval[0]:.2f}–{e.interval[1]:.2f})"
-                 for w, e in est.estimates.items()]
-        text = (f"**Estimated from {md_text(rec.name)}** (other settings from the current "
-                "scenario): "
-                + "; ".join(parts) + f". Residual RMS {est.residual_rms:.3g} m/s², lag "
-                f"{est.lag_s:.3f} s.")
-        if est.warnings:
-            text += "\n" + md_lines(est.warnings)
-        self.estimate_pane.object = text
-        self.traces.show_fitted(est.t, est.fitted)
-        self.last_estimate = est
+        show(est)
+
+    async def _estimate_in_thread(self, _event=None) -> None:
+        job = self._estimate_inputs()
+        if job is None:
+            return
+        work, show = job
+
+        def busy(flag: bool) -> None:
+            self.estimate_button.disabled = flag
+        await self._in_thread(work, show, "Not estimated", busy)
 
     # -- downloads ------------------------------------------------------------------------
     def _signals_csv(self) -> io.StringIO:
