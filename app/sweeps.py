@@ -13,6 +13,7 @@ from bokeh.palettes import RdBu11
 
 import fullcar
 from app.plots import CASE_COLOURS, figure
+from app.state import MAX_RUN_S
 from fullcar.seed import table3_cases
 from fullcar.sweep import sweep
 
@@ -71,12 +72,19 @@ class SweepViews:
         """The sweeps' numbers, no widgets touched (so it may run off the event loop)."""
         standard = base.vehicle.p_nom_bar
         ref = base.with_(pressures=(standard,) * 4)
+        if ref.default_duration() > MAX_RUN_S:
+            raise ValueError(f"this setting implies a {ref.default_duration():,.0f} s run; at "
+                             f"most {MAX_RUN_S:g} s — raise the speed or shorten the road")
         g = sweep(ref, {"pressure_FL": HEATMAP_PRESSURES, "pressure_FR": HEATMAP_PRESSURES},
                   signal=signal, chunk_size=50)
         cases = table3_cases(drive, standard_bar=standard)
         scen = [ref.with_(pressures=c.pressures, speed_kmh=float(v))
                 for v in SPEEDS_KMH for c in cases]
         duration = max(s.default_duration() for s in scen[:len(cases)])
+        if duration > MAX_RUN_S:   # the slowest speed of the sweep sets the run
+            raise ValueError(f"the sweep's slowest speed ({SPEEDS_KMH[0]:g} km/h) implies a "
+                             f"{duration:,.0f} s run; at most {MAX_RUN_S:g} s — shorten the "
+                             "road")
         r = fullcar.simulate(scen, outputs=[signal], duration=duration)
         e = fullcar.signal_energy(r[signal], r.fs).reshape(SPEEDS_KMH.size, len(cases))
         delta = 100 * (e / e[:, :1] - 1)

@@ -283,3 +283,4 @@ def test_heavy_work_that_fails_says_so(dash, monkeypatch):
     asyncio.run(dash._sweeps_in_thread())
     assert dash.error_pane.visible and "Sweep not computed: too big" in dash.error_pane.object
     assert not dash.sweeps.button.disabled
+
