@@ -355,6 +355,9 @@ class Dashboard(pn.viewable.Viewer):
         def show(est) -> None:
             parts = [f"{w} {e.value:.2f} bar (95 %: {e.interval[0]:.2f}–{e.interval[1]:.2f})"
                      for w, e in est.estimates.items()]
+            if est.speed is not None:
+                parts.append(f"speed {est.speed.value:.2f} km/h (95 %: "
+                             f"{est.speed.interval[0]:.2f}–{est.speed.interval[1]:.2f})")
             text = (f"**Estimated from {md_text(rec.name)}** (other settings from the "
                     "current scenario): " + "; ".join(parts)
                     + f". Residual RMS {est.residual_rms:.3g} m/s², lag {est.lag_s:.3f} s.")

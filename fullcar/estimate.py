@@ -45,7 +45,8 @@ class Estimation:
     estimates: wheel → :class:`PressureEstimate`. residual_rms: m/s² at the fit.
     lag_s: where the simulation's t = 0 falls in the recording. fs: the fit's rate.
     t, measured, fitted: the aligned, high-passed signals over the fitted window.
-    scenario: the base scenario with the fitted pressures. warnings: plain sentences.
+    scenario: the base scenario with the fitted pressures (and speed). warnings: plain
+    sentences. speed: the fitted speed (km/h, :class:`SpeedEstimate`), or None when held.
     """
 
     estimates: dict[str, PressureEstimate]
@@ -57,108 +58,205 @@ class Estimation:
     fitted: np.ndarray
     scenario: Scenario
     warnings: list[str] = field(default_factory=list)
+    speed: SpeedEstimate | None = None
 
     def __getitem__(self, wheel: str) -> PressureEstimate:
         return self.estimates[wheel]
 
 
 def estimate_pressures(recording: Recording, base_scenario: Scenario,
-                       wheels: Sequence[str] = ("FL",), *, signal: str = "body_acc_FL",
+                       wheels: Sequence[str] = ("FL",), *, fit: Sequence[str] = ("speed",),
+                       signal: str = "body_acc_FL",
                        f_highpass: float = SEED_SENSOR_HIGHPASS_HZ,
                        bounds: tuple[float, float] = PRESSURE_BOUNDS_BAR) -> Estimation:
-    """Fit the pressures of ``wheels`` so the simulated ``signal`` matches the recording.
+    """Fit the pressures of ``wheels`` (and the drive's speed) so the simulated ``signal``
+    matches the recording.
 
     Args:
         recording: the measured drive (its ``acc`` is the sensor signal, m/s²).
         base_scenario: car, speed, road and the other wheels' pressures; its pressures for
-            ``wheels`` are the starting point.
+            ``wheels`` and its speed are the starting point.
         wheels: corners to fit, from FL, FR, RL, RR.
+        fit: drive parameters fitted besides the pressures: ``("speed",)`` (the default: in a
+            lab the speed over the bump is never known to 1 km/h, and a wrong one biases the
+            pressures), or ``()`` to hold the base scenario's speed. The speed is searched
+            within ±:data:`SPEED_RANGE` of the base's.
         signal: the simulated output that the recording measured.
         f_highpass: high-pass (Hz) applied to both (gravity and drift out).
         bounds: pressure bounds (bar).
+
+    Returns:
+        :class:`Estimation`; ``.estimates[w]`` (bar), ``.speed`` (km/h, or None when held).
     """
-    wheels = list(dict.fromkeys(wheels))
-    bad = [w for w in wheels if w not in CORNERS]
-    if not wheels or bad:
-        raise ValueError(f"wheels must be some of {', '.join(CORNERS)}, got {wheels!r}")
-    fs = min(recording.fs, MAX_FIT_RATE_HZ)
-    meas = resample_to(highpass(recording.acc, recording.fs, f_highpass), recording.fs, fs)
-    duration = base_scenario.default_duration()
-    idx = [CORNERS.index(w) for w in wheels]
-    p0 = np.clip([base_scenario.pressures[i] for i in idx], *bounds)
+    problem = _FitProblem.build(recording, base_scenario, wheels, fit, signal, f_highpass,
+                                bounds)
+    result = problem.solve()
+    return problem.report(result)
 
-    def scenario_at(p: np.ndarray, shift_ms: float = 0.0) -> Scenario:
-        pressures = list(base_scenario.pressures)
-        for i, value in zip(idx, p):
+
+SPEED_RANGE = 0.3
+"""The fitted speed stays within ±30 % of the base scenario's."""
+
+
+@dataclass(frozen=True)
+class SpeedEstimate:
+    """The fitted speed over the road feature: ``value`` and a 95 % ``interval`` (km/h)."""
+
+    value: float
+    interval: tuple[float, float]
+    std: float
+
+
+@dataclass
+class _FitProblem:
+    """Least squares on the aligned, high-passed signal: x = [pressures…, arrival shift (ms),
+    speed (km/h) if fitted]."""
+
+    recording: Recording
+    base: Scenario
+    wheels: list[str]
+    fit_speed: bool
+    signal: str
+    f_highpass: float
+    bounds: tuple[float, float]
+    fs: float
+    duration: float
+    meas: np.ndarray
+
+    @classmethod
+    def build(cls, recording, base, wheels, fit, signal, f_highpass, bounds) -> _FitProblem:
+        wheels = list(dict.fromkeys(wheels))
+        bad = [w for w in wheels if w not in CORNERS]
+        if not wheels or bad:
+            raise ValueError(f"wheels must be some of {', '.join(CORNERS)}, got {wheels!r}")
+        unknown = [k for k in fit if k != "speed"]
+        if unknown:
+            raise ValueError(f"fit: unknown drive parameter(s) {', '.join(unknown)}; "
+                             "expected 'speed' or nothing")
+        fs = min(recording.fs, MAX_FIT_RATE_HZ)
+        meas = resample_to(highpass(recording.acc, recording.fs, f_highpass), recording.fs, fs)
+        fit_speed = "speed" in fit
+        # Long enough for the slowest speed searched: its rear axle crosses last.
+        slowest = base.with_(speed_kmh=base.speed_kmh * (1 - SPEED_RANGE)) if fit_speed \
+            else base
+        return cls(recording, base, wheels, fit_speed, signal, f_highpass, bounds, fs,
+                   slowest.default_duration(), meas)
+
+    @property
+    def idx(self) -> list[int]:
+        return [CORNERS.index(w) for w in self.wheels]
+
+    def scenario(self, x: np.ndarray) -> Scenario:
+        k = len(self.wheels)
+        pressures = list(self.base.pressures)
+        for i, value in zip(self.idx, x[:k]):
             pressures[i] = float(value)
-        return base_scenario.with_(pressures=tuple(pressures),
-                                   t_start=base_scenario.t_start + shift_ms / 1000)
+        changes = {"speed_kmh": float(x[k + 1])} if self.fit_speed else {}
+        return self.base.with_(pressures=tuple(pressures),
+                               t_start=self.base.t_start + float(x[k]) / 1000, **changes)
 
-    def simulated(p: np.ndarray, shift_ms: float = 0.0) -> np.ndarray:
-        r = simulate(scenario_at(p, shift_ms), fs=fs, duration=duration, outputs=[signal])
-        return highpass(r[signal][0], fs, f_highpass)
+    def simulated(self, x: np.ndarray) -> np.ndarray:
+        r = simulate(self.scenario(x), fs=self.fs, duration=self.duration,
+                     outputs=[self.signal])
+        return highpass(r[self.signal][0], self.fs, self.f_highpass)
 
-    # Whole-sample alignment by cross-correlation; the fraction of a sample (and any error of
-    # the correlation peak) is a fitted parameter: the bump's arrival time, in ms, moved in
-    # the simulation itself, where time is continuous.
-    lag = find_lag(meas, simulated(p0), fs)
-    shift = int(round(lag * fs))
-    n_sim = int(round(duration * fs)) + 1
-    k0, k1 = max(0, -shift), min(n_sim, meas.size - shift)
-    if k1 - k0 < 16:
-        raise ValueError(f"{recording.name}: the recording does not cover the simulated "
-                         f"crossing ({duration:.2f} s) at a lag of {lag:.2f} s")
-    target = meas[k0 + shift:k1 + shift]
-    reach_ms = min(50.0, 1000 * base_scenario.t_start)
+    def x0(self) -> np.ndarray:
+        p0 = np.clip([self.base.pressures[i] for i in self.idx], *self.bounds)
+        x = np.append(p0, 0.0)
+        return np.append(x, self.base.speed_kmh) if self.fit_speed else x
 
-    def residual(x: np.ndarray) -> np.ndarray:
-        return simulated(x[:-1], x[-1])[k0:k1] - target
+    def solve(self) -> dict:
+        """Align by cross-correlation (whole samples), then bounded least squares."""
+        x0 = self.x0()
+        lag = find_lag(self.meas, self.simulated(x0), self.fs)
+        shift = int(round(lag * self.fs))
+        n_sim = int(round(self.duration * self.fs)) + 1
+        k0, k1 = max(0, -shift), min(n_sim, self.meas.size - shift)
+        if k1 - k0 < 16:
+            raise ValueError(f"{self.recording.name}: the recording does not cover the "
+                             f"simulated crossing ({self.duration:.2f} s) at a lag of "
+                             f"{lag:.2f} s")
+        target = self.meas[k0 + shift:k1 + shift]
+        reach_ms = min(50.0, 1000 * self.base.t_start)
+        k = len(self.wheels)
+        lower = [self.bounds[0]] * k + [-reach_ms]
+        upper = [self.bounds[1]] * k + [reach_ms]
+        scale = [1.0] * k + [1.0]
+        if self.fit_speed:
+            v = self.base.speed_kmh
+            lower.append(v * (1 - SPEED_RANGE))
+            upper.append(v * (1 + SPEED_RANGE))
+            scale.append(0.5)
 
-    x0 = np.append(p0, 0.0)
-    lower = [bounds[0]] * len(p0) + [-reach_ms]
-    upper = [bounds[1]] * len(p0) + [reach_ms]
-    fit = scipy.optimize.least_squares(residual, x0, bounds=(lower, upper), diff_step=1e-4,
-                                       x_scale=np.append(np.ones(len(p0)), 1.0))
-    lag = shift / fs + fit.x[-1] / 1000
+        def residual(x: np.ndarray) -> np.ndarray:
+            return self.simulated(x)[k0:k1] - target
+        fit = scipy.optimize.least_squares(residual, x0, bounds=(lower, upper), diff_step=1e-4,
+                                           x_scale=np.array(scale))
+        return {"fit": fit, "shift": shift, "k0": k0, "k1": k1, "target": target}
+
+    def report(self, result: dict) -> Estimation:
+        fit, target, k0, k1 = result["fit"], result["target"], result["k0"], result["k1"]
+        k = len(self.wheels)
+        lag = result["shift"] / self.fs + fit.x[k] / 1000
+        cov, std, warnings = _covariance(fit)
+        warnings += _correlated_wheels(self.wheels, cov, std)
+        estimates = {}
+        for j, w in enumerate(self.wheels):
+            v = float(fit.x[j])
+            half = 1.96 * float(std[j])
+            # A gauge pressure is positive: the interval is cut at 0 bar.
+            estimates[w] = PressureEstimate(w, v, (max(v - half, 0.0), v + half), float(std[j]))
+            if min(abs(v - self.bounds[0]), abs(v - self.bounds[1])) < 1e-3:
+                warnings.append(f"{w}: the fit ended on the bound {v:.2f} bar; the true "
+                                "pressure may lie outside the searched range, or the model "
+                                "does not fit.")
+        speed = None
+        if self.fit_speed:
+            v, sd = float(fit.x[k + 1]), float(std[k + 1])
+            speed = SpeedEstimate(v, (v - 1.96 * sd, v + 1.96 * sd), sd)
+            base_v = self.base.speed_kmh
+            if min(abs(v - base_v * (1 - SPEED_RANGE)), abs(v - base_v * (1 + SPEED_RANGE))) \
+                    < 1e-3 * base_v:
+                warnings.append(f"The fitted speed ended on the searched range's edge "
+                                f"({v:.1f} km/h); the base scenario's speed may be far off.")
+        res = fit.fun
+        rms = float(np.sqrt(np.mean(res ** 2)))
+        scale = float(np.sqrt(np.mean(target ** 2)))
+        if scale > 0 and rms > 0.5 * scale:
+            warnings.append(f"The fit leaves {100 * rms / scale:.0f} % of the measured signal "
+                            "unexplained: the base scenario (speed, bump, car) may not match "
+                            "this drive, so the estimate says little.")
+        return Estimation(estimates=estimates, residual_rms=rms, lag_s=lag, fs=self.fs,
+                          t=np.arange(k0, k1) / self.fs, measured=target,
+                          fitted=self.simulated(fit.x)[k0:k1],
+                          scenario=self.scenario(fit.x), warnings=warnings, speed=speed)
+
+
+def _covariance(fit) -> tuple[np.ndarray, np.ndarray, list[str]]:
+    """cov = s² (JᵀJ)⁻¹, s² inflated by (1 + ρ)/(1 − ρ) for the residuals' lag-1
+    autocorrelation ρ (their effective number is n (1 − ρ)/(1 + ρ))."""
     res = fit.fun
-    n, p = res.size, len(wheels) + 1
+    n, p = res.size, fit.x.size
     s2 = float(res @ res) / max(n - p, 1)
     rho = float(np.corrcoef(res[:-1], res[1:])[0, 1]) if n > 3 and np.std(res) > 0 else 0.0
     rho = min(max(rho, 0.0), 0.999)
     inflation = (1 + rho) / (1 - rho)
-    warnings: list[str] = []
-    jtj = fit.jac.T @ fit.jac  # pressures and the arrival time, fitted together
     try:
-        cov = np.linalg.inv(jtj) * s2 * inflation
-        std = np.sqrt(np.clip(np.diag(cov), 0, None))
+        cov = np.linalg.inv(fit.jac.T @ fit.jac) * s2 * inflation
+        return cov, np.sqrt(np.clip(np.diag(cov), 0, None)), []
     except np.linalg.LinAlgError:
-        cov = np.full((p, p), np.nan)
-        std = np.full(p, np.inf)
-        warnings.append("The signal does not depend on the fitted pressures here; no interval.")
+        return (np.full((p, p), np.nan), np.full(p, np.inf),
+                ["The signal does not depend on the fitted pressures here; no interval."])
+
+
+def _correlated_wheels(wheels: list[str], cov: np.ndarray, std: np.ndarray) -> list[str]:
+    out = []
     if len(wheels) > 1 and np.all(np.isfinite(cov)):
         corr = cov / np.outer(std, std)
         for a in range(len(wheels)):
             for b in range(a + 1, len(wheels)):
                 if abs(corr[a, b]) > 0.9:
-                    warnings.append(f"The data cannot tell {wheels[a]} and {wheels[b]} apart "
-                                    f"(their estimates are {corr[a, b]:+.2f} correlated); "
-                                    "fit one of them, or fix one from a gauge reading.")
-    estimates = {}
-    for j, w in enumerate(wheels):
-        v = float(fit.x[j])
-        half = 1.96 * float(std[j])
-        # A gauge pressure is positive: the interval is cut at 0 bar.
-        estimates[w] = PressureEstimate(w, v, (max(v - half, 0.0), v + half), float(std[j]))
-        if min(abs(v - bounds[0]), abs(v - bounds[1])) < 1e-3:
-            warnings.append(f"{w}: the fit ended on the bound {v:.2f} bar; the true pressure may "
-                            "lie outside the searched range, or the model does not fit.")
-    fitted = simulated(fit.x[:-1], fit.x[-1])[k0:k1]
-    rms = float(np.sqrt(np.mean(res ** 2)))
-    scale = float(np.sqrt(np.mean(target ** 2)))
-    if scale > 0 and rms > 0.5 * scale:
-        warnings.append(f"The fit leaves {100 * rms / scale:.0f} % of the measured signal "
-                        "unexplained: the base scenario (speed, bump, car) may not match "
-                        "this drive, so the estimate says little.")
-    return Estimation(estimates=estimates, residual_rms=rms, lag_s=lag, fs=fs,
-                      t=np.arange(k0, k1) / fs, measured=target, fitted=fitted,
-                      scenario=scenario_at(fit.x[:-1]), warnings=warnings)
+                    out.append(f"The data cannot tell {wheels[a]} and {wheels[b]} apart "
+                               f"(their estimates are {corr[a, b]:+.2f} correlated); "
+                               "fit one of them, or fix one from a gauge reading.")
+    return out

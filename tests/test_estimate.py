@@ -68,3 +68,29 @@ def test_estimate_follows_the_base_scenarios_contact_model():
                                      wheels=("FL",))
     assert lin.scenario.contact == "linear"
     assert lin.residual_rms > est.residual_rms
+
+
+def test_the_drive_speed_is_fitted_when_the_assumed_one_is_off():
+    # Issue 14: a 12 km/h drive read with 13 km/h assumed gave FL 1.51 [1.40, 1.62] for 1.7.
+    rec = _synthetic((1.7, 2.3, 2.3, 2.3), start=1.0, seed=3, speed=12.0)
+    est = fullcar.estimate_pressures(rec, fullcar.Scenario(speed_kmh=13.0), wheels=("FL",))
+    assert abs(est["FL"].value - 1.7) <= 0.1
+    assert est.speed is not None and abs(est.speed.value - 12.0) <= 0.3
+    lo, hi = est["FL"].interval
+    assert lo <= 1.7 <= hi and est.scenario.speed_kmh == pytest.approx(est.speed.value)
+    held = fullcar.estimate_pressures(rec, fullcar.Scenario(speed_kmh=13.0), wheels=("FL",),
+                                      fit=())
+    assert held.speed is None and abs(held["FL"].value - 1.7) > 0.1   # why the speed is fitted
+    with pytest.raises(ValueError, match="unknown drive parameter"):
+        fullcar.estimate_pressures(rec, fullcar.Scenario(), fit=("mass",))
+
+
+def test_intervals_cover_the_truth_with_the_speed_assumed_1_kmh_high():
+    covered = 0
+    for seed in range(20):
+        rec = _synthetic((1.7, 2.3, 2.3, 2.3), start=1.0, seed=100 + seed, speed=12.0)
+        est = fullcar.estimate_pressures(rec, fullcar.Scenario(speed_kmh=13.0),
+                                         wheels=("FL",))
+        lo, hi = est["FL"].interval
+        covered += lo <= 1.7 <= hi
+    assert covered >= 18, f"{covered} of 20 intervals cover the truth"
