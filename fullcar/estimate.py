@@ -194,12 +194,30 @@ class _FitProblem:
                                            x_scale=np.array(scale))
         return {"fit": fit, "shift": shift, "k0": k0, "k1": k1, "target": target}
 
+    def _misfit(self, fit, target: np.ndarray, k0: int) -> float | None:
+        """Residual RMS over the crossing / the noise floor before it (None if unknown)."""
+        k = len(self.wheels)
+        arrival = int(round((self.base.t_start + fit.x[k] / 1000) * self.fs)) - k0
+        noise = _noise_floor(target, arrival, self.fs)
+        event = fit.fun[max(arrival, 0):]
+        if noise is None or noise <= 0 or event.size < 20:
+            return None
+        return float(np.sqrt(np.mean(event ** 2))) / noise
+
     def report(self, result: dict) -> Estimation:
         fit, target, k0, k1 = result["fit"], result["target"], result["k0"], result["k1"]
         k = len(self.wheels)
         lag = result["shift"] / self.fs + fit.x[k] / 1000
         cov, std, warnings = _covariance(fit)
         warnings += _correlated_wheels(self.wheels, cov, std)
+        misfit = self._misfit(fit, target, k0)
+        if misfit is not None and misfit > MISFIT_LIMIT:
+            # The intervals assume the model is right; where it explains the recording only
+            # to a multiple of its noise, they are widened by that multiple.
+            std = std * misfit
+            warnings.append(f"The model explains this recording only to {misfit:.1f}× its "
+                            "noise (measured before the bump): check the speed, the bump and "
+                            "the car; the intervals are widened by that factor.")
         estimates = {}
         for j, w in enumerate(self.wheels):
             v = float(fit.x[j])
@@ -230,6 +248,18 @@ class _FitProblem:
                           t=np.arange(k0, k1) / self.fs, measured=target,
                           fitted=self.simulated(fit.x)[k0:k1],
                           scenario=self.scenario(fit.x), warnings=warnings, speed=speed)
+
+
+MISFIT_LIMIT = 2.0
+"""Residual RMS over the crossing above this multiple of the quiet pre-roll's noise RMS is a
+misfit: warned about, and the intervals widened by the multiple."""
+
+
+def _noise_floor(target: np.ndarray, arrival_index: int, fs: float) -> float | None:
+    """RMS (m/s²) of the measured signal before the front wheels arrive (ending 50 ms
+    before), or None when fewer than 20 samples are that quiet."""
+    quiet = target[:max(arrival_index - int(0.05 * fs), 0)]
+    return float(np.sqrt(np.mean(quiet ** 2))) if quiet.size >= 20 else None
 
 
 def _covariance(fit) -> tuple[np.ndarray, np.ndarray, list[str]]:

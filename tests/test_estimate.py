@@ -94,3 +94,23 @@ def test_intervals_cover_the_truth_with_the_speed_assumed_1_kmh_high():
         lo, hi = est["FL"].interval
         covered += lo <= 1.7 <= hi
     assert covered >= 18, f"{covered} of 20 intervals cover the truth"
+
+
+def test_a_wrong_bump_is_warned_about_against_the_noise_floor():
+    sc = fullcar.Scenario(pressures=(1.7, 2.3, 2.3, 2.3), speed_kmh=12.0, t_start=1.0,
+                          road=fullcar.Bump(height=0.02))
+    r = fullcar.simulate(sc, fs=500.0, duration=5.0, outputs=["body_acc_FL"])
+    y = r["body_acc_FL"][0]
+    rms = np.sqrt(np.mean(y[(r.t > 1.0) & (r.t < 2.5)] ** 2))
+    y = y + 9.81 + 0.05 * rms * np.random.default_rng(0).normal(size=y.size)
+    rec = Recording(name="drive.csv", fs=500.0, t=r.t, acc=y, acc_column="acc",
+                    channels={"acc": y}, units={"acc": "m/s²"})
+    right = fullcar.estimate_pressures(rec, fullcar.Scenario(speed_kmh=12.0,
+                                                             road=fullcar.Bump(height=0.02)))
+    assert not right.warnings and abs(right["FL"].value - 1.7) <= 0.05
+    wrong = fullcar.estimate_pressures(rec, fullcar.Scenario(speed_kmh=12.0,
+                                                             road=fullcar.Bump(height=0.025)))
+    lo, hi = wrong["FL"].interval
+    warned = any("only to" in w and "× its noise" in w for w in wrong.warnings)
+    assert warned or lo <= 1.7 <= hi
+    assert warned   # measured: 2.9× the noise floor
