@@ -1,0 +1,78 @@
+"""The importer's time base: drop duplicated and backward timestamps, refuse gaps, put every
+column on a uniform grid bounded by the rows read."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import RecordingError
+
+GAP_MIN_S = 1.0
+GAP_MIN_STEPS = 100
+"""A pause in the time column longer than both (s; sample steps) is a gap: never interpolated
+across (the data there are unknown) and never allowed to inflate the grid."""
+GRID_ROWS_MULTIPLE, GRID_MARGIN = 4, 10_000
+"""The uniform grid holds at most 4× the rows read plus 10,000 samples: memory stays bounded by
+the bytes read, whatever the time column says."""
+
+
+def _refuse_gaps(t: np.ndarray, steps: np.ndarray, step: float) -> None:
+    """RecordingError naming the first gap (its data row and times) when the time column
+    pauses for longer than GAP_MIN_S and GAP_MIN_STEPS steps, or when the grid it implies
+    would outgrow the rows read."""
+    if steps.size == 0:
+        return
+    gap = np.flatnonzero(steps > max(GAP_MIN_S, GAP_MIN_STEPS * step))
+    span_samples = (t[-1] - t[0]) / step if step > 0 else np.inf
+    if gap.size == 0 and span_samples <= GRID_ROWS_MULTIPLE * t.size + GRID_MARGIN:
+        return
+    k = int(gap[0]) if gap.size else int(np.argmax(steps))
+    raise RecordingError(
+        f"the time column jumps from {t[k]:.6g} s to {t[k + 1]:.6g} s after data row {k + 1} "
+        f"(a gap of {steps[k]:.6g} s, {steps[k] / step:,.0f} sample steps of "
+        f"{step * 1e3:.4g} ms); a gap is not interpolated across. Split the file at the gap "
+        "(or drop the rows after it) and import each part")
+
+
+def uniform_time(t: np.ndarray, data: list[np.ndarray], fs_hint: float | None,
+                  warnings: list[str]) -> tuple[np.ndarray, list[np.ndarray], float]:
+    """Drop duplicated and backward timestamps, then put every column on a uniform grid."""
+    steps = np.diff(t)
+    if not np.all(steps > 0):
+        running = np.maximum.accumulate(t)
+        back = np.concatenate([[False], t[1:] < running[:-1]])
+        dup = np.concatenate([[False], t[1:] == running[:-1]])
+        if back.any():
+            warnings.append(f"{int(back.sum())} sample{'s' if back.sum() > 1 else ''} stepped "
+                            "backward in time and were dropped.")
+        if dup.any():
+            warnings.append(f"{int(dup.sum())} duplicated timestamp"
+                            f"{'s' if dup.sum() > 1 else ''} were dropped (the first sample of "
+                            "each kept).")
+        keep = ~back & ~dup
+        t = t[keep]
+        data = [c[keep] for c in data]
+        steps = np.diff(t)
+    if t.size < 2:
+        raise RecordingError("fewer than two samples with increasing time")
+    step = float(np.median(steps))
+    irregular = int(np.count_nonzero(np.abs(steps - step) > 0.05 * step))
+    _refuse_gaps(t, steps, step)
+    del steps
+    span = float(t[-1] - t[0])
+    # Regular sampling: the rate from the whole span, which a median step would miss by the
+    # clock's rounding; irregular: the median step's rate.
+    fs = float(fs_hint) if fs_hint else ((t.size - 1) / span if not irregular else 1 / step)
+    n = int(np.floor(span * fs + 1e-9)) + 1
+    grid = np.arange(n) / fs
+    # Drift builds up slowly, so every 97th sample shows it (without three full-size temps).
+    probe = np.arange(0, min(n, t.size), 97)
+    drift = n != t.size or float(np.max(np.abs((t[probe] - t[0]) - grid[probe]))) > 0.25 / fs
+    if irregular or fs_hint or drift:
+        if irregular:
+            warnings.append(f"{irregular} of {t.size - 1} sample intervals differ from the "
+                            f"median {step * 1e3:.4g} ms by more than 5 %; the signals were "
+                            f"interpolated linearly onto a uniform {fs:g} Hz grid.")
+        t0 = t - t[0]
+        return grid, [np.interp(grid, t0, c) for c in data], fs
+    return grid, [c[:n] for c in data], fs
