@@ -33,11 +33,6 @@ def csv_writer(fh: TextIO) -> Any:
     return csv.writer(fh, quoting=csv.QUOTE_NONNUMERIC)
 
 
-def write_row(writer: Any, cells: list[object]) -> None:
-    """One row, every text cell made safe."""
-    writer.writerow([csv_safe(c) for c in cells])
-
-
 def terminal_safe(text: object) -> str:
     """``text`` for a terminal: control characters (escape sequences, bells, backspaces)
     shown as \\xNN instead of acting."""

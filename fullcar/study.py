@@ -15,6 +15,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .model import SIGNALS
 from .road import Bump
 from .seed import table3_cases
 from .simulation import DEFAULT_SPEED_KMH, Scenario, simulate
@@ -89,7 +90,7 @@ def seed_explorer(speed_kmh: float = DEFAULT_SPEED_KMH, fs: float = 1000.0,
                          name=f"{variant.name} {case.label} {contact}")
                  for contact in ("unilateral", "linear") for variant in variants
                  for case in cases]
-    outputs = sorted({v.signal for v in variants if v.signal in _signals()}
+    outputs = sorted({v.signal for v in variants if v.signal in SIGNALS}
                      | {f"tyre_defl_{c}" for c in ("FL", "FR")})
     r = simulate(scenarios, fs=fs, outputs=outputs)
     reported = {c.label: c.reported_delta_pct for c in cases[1:]}
@@ -117,11 +118,6 @@ def _signal_of(variant: Variant, case) -> str:
         return variant.signal
     soft = [c for c, p in zip(("FL", "FR"), case.pressures[:2]) if p < max(case.pressures)]
     return f"tyre_defl_{soft[0] if soft else 'FL'}"
-
-
-def _signals() -> tuple[str, ...]:
-    from .model import SIGNALS
-    return SIGNALS
 
 
 def explorer_markdown(rows: list[dict], drive: str = "RHD") -> str:
