@@ -24,6 +24,57 @@ _DELIMS = {"auto": None, "comma": ",", "semicolon": ";", "tab": "\t", "whitespac
 _UNITS = ["auto", "m/s²", "g", "mg", "mV", "V"]
 
 
+UPLOAD_CHUNK_BYTES = 1024 * 1024   # the browser sends files in slices of this size
+
+
+class BoundedFileDropper(pn.widgets.FileDropper):
+    """Panel's FileDropper with the size and count limits enforced by the server as the
+    chunks stream in.
+
+    The browser's ``max_file_size`` can be lifted from the page, and Panel keeps every chunk
+    until the last one arrives; here a file is refused as soon as its chunks announce or
+    bring more than ``limit_bytes`` (or more than ``limit_files`` files arrive at once): what it
+    sent is dropped, the rest of its chunks are ignored, and ``on_refused(name, reason)``
+    says why. Peak memory per session stays near ``limit_files · limit_bytes``."""
+
+    def __init__(self, limit_bytes: int, limit_files: int, on_refused, **params) -> None:
+        super().__init__(chunk_size=UPLOAD_CHUNK_BYTES, **params)
+        self._max_bytes = limit_bytes
+        self._max_files = limit_files
+        self._on_refused = on_refused
+        self._received: dict[str, int] = {}
+        self._refused: set[str] = set()
+
+    def _refuse(self, name: str, reason: str) -> None:
+        self._file_buffer.pop(name, None)
+        self._received.pop(name, None)
+        self._refused.add(name)
+        self._on_refused(name, reason)
+
+    def _process_event(self, event) -> None:
+        data = event.data
+        if event.event_name != "upload_event":
+            return super()._process_event(event)
+        name, chunk = str(data.get("name", "")), int(data.get("chunk", 0))
+        size = len(data.get("data") or b"")
+        if chunk == 1:   # a new upload under this name starts afresh
+            self._refused.discard(name)
+            self._received[name] = 0
+            announced = (int(data.get("total_chunks", 1)) - 1) * self.chunk_size
+            if announced > self._max_bytes:
+                return self._refuse(name, f"{announced / 1e6:.1f} MB or more announced")
+            if len(self._received) > self._max_files:
+                return self._refuse(name, f"more than {self._max_files} files at once")
+        if name in self._refused or name not in self._received:
+            return None   # the rest of a refused file, or a chunk without its start
+        self._received[name] += size
+        if self._received[name] > self._max_bytes:
+            return self._refuse(name, f"{self._received[name] / 1e6:.1f} MB received")
+        if chunk >= int(data.get("total_chunks", 1)):
+            self._received.pop(name, None)
+        return super()._process_event(event)
+
+
 class Uploads(param.Parameterized):
     """The session's recordings and the active one's import options."""
 
@@ -44,8 +95,9 @@ class Uploads(param.Parameterized):
         self._raw: dict[str, bytes] = {}
         self._recordings: dict[str, Recording] = {}
         mb = max(1, self.max_bytes // (1024 * 1024))
-        self.dropper = pn.widgets.FileDropper(
-            multiple=True, max_file_size=f"{mb}MB", max_total_file_size=f"{mb * 2}MB",
+        self.dropper = BoundedFileDropper(
+            self.max_bytes, MAX_FILES, self._on_refused, multiple=True,
+            max_file_size=f"{mb}MB", max_total_file_size=f"{mb * 2}MB",
             max_files=MAX_FILES, accepted_filetypes=[".csv", ".txt", ".tsv", ".dat", "text/*"],
             label="Drop CSV recordings here", sizing_mode="stretch_width", height=110,
             css_classes=["recording-dropper"])
@@ -94,6 +146,11 @@ class Uploads(param.Parameterized):
         kept = {k: v for k, v in (event.new or {}).items() if k in self._raw}
         if len(kept) != len(event.new or {}):
             self.dropper.value = kept
+
+    def _on_refused(self, name: str, reason: str) -> None:
+        self._say(f"{md_text(name)}: refused while uploading ({md_text(reason)}); the upload "
+                  f"limit is {self.max_bytes / 1e6:.0f} MB per file, {MAX_FILES} files.",
+                  "danger")
 
     def add(self, name: str, data: bytes, **options) -> Recording | None:
         """Import ``data`` under ``name``; on failure say why and keep everything else."""

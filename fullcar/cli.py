@@ -28,7 +28,16 @@ def _serve(args: argparse.Namespace) -> int:
               "(pip install -e .) or give --app-dir", file=sys.stderr)
         return 2
     cmd = [sys.executable, "-m", "panel", "serve", str(app), "--address", args.address,
-           "--port", str(args.port), "--num-procs", str(args.num_procs), "--liveness"]
+           "--port", str(args.port), "--num-procs", str(args.num_procs), "--liveness",
+           # A browser message (one upload chunk, a vehicle file) is at most this big; a
+           # bigger one closes that connection instead of filling the server's memory.
+           "--websocket-max-message-size", str(WEBSOCKET_MAX_MESSAGE_BYTES)]
+    setup = app / "server_setup.py"
+    if setup.is_file():   # security headers, login throttle, closed routes (app/hardening.py)
+        cmd += ["--setup", str(setup)]
+    else:
+        print(f"fullcar serve: {setup} is missing; serving without FullCar's hardening",
+              file=sys.stderr)
     env_origins = [o.strip() for o in os.environ.get("FULLCAR_ALLOW_WEBSOCKET_ORIGIN",
                                                       "").split(",") if o.strip()]
     origins = args.allow_websocket_origin or env_origins or [f"localhost:{args.port}",
@@ -73,6 +82,7 @@ def _serve(args: argparse.Namespace) -> int:
 
 
 MIN_COOKIE_SECRET_BYTES = 32
+WEBSOCKET_MAX_MESSAGE_BYTES = 8 * 1024 * 1024   # uploads arrive in 1 MiB chunks (app/uploads.py)
 
 
 def _secret(path: str | None, env_name: str, what: str) -> str:

@@ -1,5 +1,7 @@
 """Access: basic auth keeps the app behind a login; `fullcar serve` binds to localhost."""
 
+import http.client
+import json
 import os
 import socket
 import subprocess
@@ -27,10 +29,14 @@ def _free_port() -> int:
 def auth_server(tmp_path_factory):
     port = _free_port()
     env = {**os.environ, "FULLCAR_DATA_DIR": str(tmp_path_factory.mktemp("data")),
-           "FULLCAR_BASIC_AUTH": "lab-secret-123", "FULLCAR_COOKIE_SECRET": COOKIE}
+           "FULLCAR_BASIC_AUTH": "lab-secret-123", "FULLCAR_COOKIE_SECRET": COOKIE,
+           "PYTHONUNBUFFERED": "1"}   # the log read by the tests is complete at each answer
+    log_path = tmp_path_factory.mktemp("log") / "serve.log"
+    log = open(log_path, "w")
     proc = subprocess.Popen([sys.executable, "-m", "fullcar", "serve", "--port", str(port),
                              "--app-dir", str(ROOT / "app")], cwd=ROOT, env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                            stdout=log, stderr=subprocess.STDOUT, text=True)
+    proc.log_path = log_path
     url = f"http://127.0.0.1:{port}"
     for _ in range(120):
         try:
@@ -43,6 +49,7 @@ def auth_server(tmp_path_factory):
     yield url, proc
     proc.terminate()
     proc.wait(10)
+    log.close()
 
 
 def test_unauthenticated_request_gets_the_login_page_not_the_app(auth_server):
@@ -76,7 +83,7 @@ def test_logging_in_reaches_the_app_and_a_wrong_password_does_not(auth_server):
 def test_serve_binds_to_localhost_by_default(auth_server):
     _, proc = auth_server
     # The command line it ran is printed first, with the secrets masked.
-    first = proc.stdout.readline()
+    first = proc.log_path.read_text().splitlines()[0]
     assert "--address 127.0.0.1" in first
     assert "lab-secret-123" not in first and "c00kie" not in first
 
@@ -109,3 +116,103 @@ def test_compose_requires_a_login_and_binds_localhost():
     text = (ROOT / "docker-compose.yml").read_text(encoding="utf-8")
     assert '"${FULLCAR_BASIC_AUTH:?' in text and '"${FULLCAR_COOKIE_SECRET:?' in text
     assert '"${FULLCAR_BIND:-127.0.0.1}:' in text
+
+
+# -- hardening (app/hardening.py, installed by `fullcar serve --setup app/server_setup.py`) --
+def _raw(url: str, path: str, method: str = "GET", form: dict | None = None,
+         cookie: str = "") -> tuple[int, http.client.HTTPMessage, str]:
+    """One request, redirects not followed: (status, headers, body)."""
+    parts = urllib.parse.urlsplit(url)
+    conn = http.client.HTTPConnection(parts.hostname, parts.port, timeout=60)
+    headers = {"Cookie": cookie} if cookie else {}
+    body = None
+    if form is not None:
+        body = urllib.parse.urlencode(form)
+        headers["Content-Type"] = "application/x-www-form-urlencoded"
+    conn.request(method, path, body=body, headers=headers)
+    r = conn.getresponse()
+    text = r.read().decode("utf-8", "replace")
+    conn.close()
+    return r.status, r.headers, text
+
+
+def _cookies(headers: http.client.HTTPMessage) -> str:
+    return "; ".join(c.split(";", 1)[0] for c in headers.get_all("Set-Cookie") or [])
+
+
+def _login(url: str, password: str, cookie: str = "") -> tuple[int, http.client.HTTPMessage]:
+    status, headers, _ = _raw(url, "/login", "POST", {"username": "lab",
+                                                      "password": password}, cookie)
+    return status, headers
+
+
+@pytest.mark.parametrize("next_url", ["///evil.example/x", "//evil.example/x",
+                                      "/\\evil.example/x", "https://evil.example/x"])
+def test_the_redirect_after_login_stays_on_this_site(auth_server, next_url):
+    url, _ = auth_server
+    status, headers, _ = _raw(url, "/login?next=" + urllib.parse.quote(next_url, safe=""))
+    cookie = _cookies(headers)
+    # Refused outright, or at least never sent off-site after a good password.
+    if status == 200:
+        status, headers = _login(url, "lab-secret-123", cookie)
+        location = headers.get("Location", "")
+        assert location.startswith("/") and not location.startswith("//") \
+            and "\\" not in location, location
+    else:
+        assert status == 400
+
+
+def test_every_response_forbids_framing_and_cookies_are_same_site(auth_server):
+    url, _ = auth_server
+    status, headers, _ = _raw(url, "/login")
+    assert status == 200
+    assert headers["X-Frame-Options"] == "DENY"
+    csp = headers["Content-Security-Policy"]
+    assert "frame-ancestors 'none'" in csp and "object-src 'none'" in csp
+    assert headers["X-Content-Type-Options"] == "nosniff"
+    status, headers = _login(url, "lab-secret-123", _cookies(headers))
+    assert status == 302
+    user = [c for c in headers.get_all("Set-Cookie") if c.startswith("user=")]
+    assert user and "SameSite=Lax" in user[0] and "HttpOnly" in user[0], user
+    status, headers, body = _raw(url, "/app", cookie=_cookies(headers))
+    assert status == 200 and "embed_items" in body
+    assert headers["X-Frame-Options"] == "DENY"
+
+
+def test_components_route_imports_no_module_and_needs_a_login(auth_server):
+    # `this` prints the Zen of Python when imported: the log shows whether the server did.
+    url, proc = auth_server
+    status, _, _ = _raw(url, "/components/this/Zen/css/zen.css")
+    assert status in (403, 404)
+    _, headers = _login(url, "lab-secret-123", _cookies(_raw(url, "/login")[1]))
+    status, _, _ = _raw(url, "/components/this/Zen/css/zen.css", cookie=_cookies(headers))
+    assert status == 404
+    assert "Beautiful is better than ugly" not in proc.log_path.read_text()
+
+
+def test_liveness_is_a_fixed_ping_without_login(auth_server):
+    url, _ = auth_server
+    status, _, body = _raw(url, "/liveness")
+    assert status == 200 and json.loads(body) == {"/liveness": True}
+    status, _, _ = _raw(url, "/liveness?endpoint=/app")   # built a dashboard per call
+    assert status == 400
+
+
+def test_failed_logins_are_logged_and_slowed(auth_server):
+    # Last in this module: it leaves 127.0.0.1 with a delay, which its final login resets.
+    url, proc = auth_server
+    elapsed = []
+    for _ in range(3):
+        t0 = time.monotonic()
+        status, headers = _login(url, "guess")
+        elapsed.append(time.monotonic() - t0)
+        assert status == 302 and "error=" in headers["Location"]
+    # After two failures the third attempt waits 1 s (0.5 s · 2): a lower bound, which a slow
+    # machine cannot break.
+    assert elapsed[2] >= 0.95, elapsed
+    status, headers = _login(url, "lab-secret-123")
+    assert status == 302 and "error" not in headers["Location"]
+    log = proc.log_path.read_text()
+    assert log.count("login failed for user 'lab' from 127.0.0.1") >= 3, log[-2000:]
+    _login(url, "guess")   # a success forgot the failures: no wait now
+    assert "(1 in a row" in proc.log_path.read_text()

@@ -16,6 +16,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 ARTIFACTS = ROOT / "test-artifacts"
+UPLOAD_LIMIT_MB = 3
 CHROMIUM = os.environ.get("FULLCAR_CHROMIUM", "/usr/bin/chromium")
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking",
                  "--disable-component-update", "--disable-sync", "--no-first-run",
@@ -35,10 +36,15 @@ def server():
     ARTIFACTS.mkdir(exist_ok=True)
     log = open(ARTIFACTS / "panel-serve.log", "w")  # the server's output, kept for debugging
     data_dir = tempfile.mkdtemp(prefix="fullcar-ui-data-")
-    env = {**os.environ, "FULLCAR_DATA_DIR": data_dir}
+    # A small upload limit, above every file the tests upload, so a test can exceed it.
+    env = {**os.environ, "FULLCAR_DATA_DIR": data_dir,
+           "FULLCAR_UPLOAD_LIMIT_MB": str(UPLOAD_LIMIT_MB)}
+    # With the server's hardening (security headers, CSP) as `fullcar serve` runs it: the
+    # tests see that the page works under that policy.
     proc = subprocess.Popen(
         [sys.executable, "-m", "panel", "serve", "app/", "--port", str(port), "--address",
-         "127.0.0.1", "--allow-websocket-origin", f"127.0.0.1:{port}", "--liveness"],
+         "127.0.0.1", "--allow-websocket-origin", f"127.0.0.1:{port}", "--liveness",
+         "--setup", "app/server_setup.py"],
         cwd=ROOT, stdout=log, stderr=subprocess.STDOUT, env=env)
     url = f"http://127.0.0.1:{port}"
     deadline = time.time() + 60

@@ -1,0 +1,96 @@
+"""The server's hardening as units: the login throttle, the next= rule, uploads refused as
+they stream in (the served behaviour is in tests/test_access.py and tests/ui)."""
+
+from types import SimpleNamespace
+
+import pytest
+from tornado.web import HTTPError
+
+from app.hardening import LoginThrottle, _password_matches, safe_next_url
+from app.uploads import UPLOAD_CHUNK_BYTES, Uploads
+
+
+def test_the_throttle_doubles_caps_forgets_and_stays_bounded():
+    t = LoginThrottle(first_delay_s=0.5, max_delay_s=4.0, window_s=100.0, max_clients=3)
+    assert t.delay_s("a", now=0.0) == 0.0
+    delays = []
+    for i in range(6):
+        t.failed("a", now=float(i))
+        delays.append(t.delay_s("a", now=float(i)))
+    assert delays == [0.5, 1.0, 2.0, 4.0, 4.0, 4.0]
+    assert t.delay_s("b", now=5.0) == 0.0          # per client
+    assert t.delay_s("a", now=5.0 + 100.5) == 0.0   # forgotten after the window
+    t.succeeded("a")
+    assert t.failures("a", now=6.0) == 0
+    for c in "bcde":
+        t.failed(c, now=7.0)
+    assert len(t._failures) == 3 and t.failures("b", now=7.0) == 0   # oldest dropped
+
+
+@pytest.mark.parametrize("bad", ["///evil.example", "//evil.example/", "/\\evil.example",
+                                 "https://evil.example/", "javascript:alert(1)", "app",
+                                 "/app\r\nSet-Cookie: x=1"])
+def test_next_urls_off_this_site_are_refused(bad):
+    with pytest.raises(HTTPError) as err:
+        safe_next_url(bad)
+    assert err.value.status_code == 400
+
+
+def test_next_urls_on_this_site_pass():
+    assert safe_next_url("/app?x=1#y") == "/app?x=1#y"
+    assert safe_next_url("/app", base_url="/fullcar/") == "/fullcar/app"
+    assert safe_next_url("") is None
+
+
+def test_passwords_are_checked_as_panel_does(tmp_path):
+    assert _password_matches("pw", "anyone", "pw")
+    assert not _password_matches("pw", "anyone", "pW")
+    users = tmp_path / "users.json"
+    users.write_text('{"ana": "one", "bo": "two"}')
+    assert _password_matches(str(users), "bo", "two")
+    assert not _password_matches(str(users), "bo", "one")
+    assert not _password_matches(str(users), "eve", "one")
+    assert not _password_matches(None, "ana", "")
+
+
+def _chunk(name: str, chunk: int, total: int, data: bytes) -> SimpleNamespace:
+    return SimpleNamespace(event_name="upload_event",
+                           data={"name": name, "chunk": chunk, "total_chunks": total,
+                                 "data": data, "type": "text/csv"})
+
+
+CSV = b"t,a\n" + b"".join(b"%.3f,%d\n" % (i / 100, i % 7) for i in range(300))
+
+
+def test_an_upload_over_the_limit_is_refused_as_it_streams_in():
+    limit = 2 * UPLOAD_CHUNK_BYTES
+    u = Uploads(max_bytes=limit)
+    d = u.dropper
+    # The page's own limit lifted, the file sent anyway: 3 chunks announced is within the
+    # bound of the announcement (2 full chunks before the last), so the bytes decide.
+    d._process_event(_chunk("big.csv", 1, 3, b"x" * UPLOAD_CHUNK_BYTES))
+    d._process_event(_chunk("big.csv", 2, 3, b"x" * UPLOAD_CHUNK_BYTES))
+    assert d._file_buffer   # within the limit so far: kept
+    d._process_event(_chunk("big.csv", 3, 3, b"x" * 10))
+    assert "big.csv" not in d.value and not d._file_buffer
+    assert "refused while uploading" in u.message and "big.csv" in u.message
+    # A tampered chunk bigger than the slices the page sends is counted as it is.
+    d._process_event(_chunk("fat.csv", 1, 1, b"x" * (limit + 1)))
+    assert "fat.csv" not in d.value and not d._file_buffer
+    # A file that announces more chunks than the limit allows is refused at its first chunk,
+    # and its later chunks are ignored.
+    d._process_event(_chunk("huge.csv", 1, 1000, b"x" * 100))
+    assert "huge.csv" in u.message and not d._file_buffer
+    d._process_event(_chunk("huge.csv", 2, 1000, b"x" * 100))
+    assert not d._file_buffer and "huge.csv" not in d.value
+    # The session goes on: a good file still imports.
+    d._process_event(_chunk("good.csv", 1, 1, CSV))
+    assert "good.csv" in d.value and u.recording is not None and u.active == "good.csv"
+
+
+def test_too_many_files_at_once_are_refused():
+    u = Uploads(max_bytes=10 * UPLOAD_CHUNK_BYTES)
+    d = u.dropper
+    for i in range(9):   # MAX_FILES = 8 in flight at most
+        d._process_event(_chunk(f"f{i}.csv", 1, 2, b"x" * 10))
+    assert len(d._file_buffer) == 8 and "f8.csv" in u.message
