@@ -229,6 +229,13 @@ def compute(s: Settings, vehicle: fullcar.Vehicle, recording: fullcar.Recording 
         raise ValueError(f"this setting implies a {duration:,.0f} s run per case; the "
                          f"dashboard simulates at most {MAX_RUN_S:g} s — raise the speed or "
                          "shorten the road (the library has no such limit)")
+    met = fullcar.road.wheels_met(sc["current"].road, vehicle.wheel_y)
+    if not met.any():   # every response would be zero and every energy change 0/0
+        raise ValueError("no wheel meets the road feature: "
+                         f"{_lateral_words(sc['current'].road)}; the wheels run at "
+                         + ", ".join(f"{c} {y:+.2f} m" for c, y in zip(CORNERS,
+                                                                        vehicle.wheel_y))
+                         + " (left positive) — widen it or move it under a wheel")
     # Whole half-seconds, so a pressure change rarely changes the time base and Table 3's
     # cases (unchanged by a pressure slider) come from the cache.
     duration = float(np.ceil(duration * 2) / 2)
@@ -261,6 +268,13 @@ def compute(s: Settings, vehicle: fullcar.Vehicle, recording: fullcar.Recording 
         except ValueError as exc:
             result.measured_error = f"{recording.name}: {exc}"
     return result
+
+
+def _lateral_words(road: fullcar.RoadFeature) -> str:
+    width, offset = getattr(road, "width", None), getattr(road, "offset", 0.0)
+    if width is None:
+        return "it covers no wheel's path"
+    return f"it is {width:.2f} m wide at offset {offset:+.2f} m"
 
 
 FRF_HZ = np.logspace(np.log10(0.3), np.log10(30.0), 240)

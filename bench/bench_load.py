@@ -7,6 +7,11 @@ Phase 1: ``--sessions`` pages in headless Chromium (Debian's, via Playwright) st
 robin, one drags its FL pressure slider and the time from release to its traces', energy
 bars' and spectrogram's data arriving is recorded; every 10th action uploads the example
 recording instead. Errors (console errors, page errors, timeouts) are counted.
+One more session is hostile (``--no-hostile`` leaves it out): on its turns it fires, without
+waiting for the answers, the heaviest legitimate setting (1 km/h over a 5 m plank, STFT windows
+of 4 s at 95 % overlap), a random road whose run would exceed the limit, a 60-byte CSV whose time
+column jumps (it would expand to 100 M samples), a file over the upload limit sent with the
+page's own limits lifted, and a sweep. Its actions are not timed; the others' p95 must hold.
 Phase 2: ``--cycles`` sessions are opened (page loaded) and closed one after another; the
 server's resident memory is read from /proc before (after a warm-up) and after (once Bokeh
 has discarded the closed sessions).
@@ -43,15 +48,61 @@ def rss_mb(pid: int) -> float:
     return float("nan")
 
 
+UPLOAD_LIMIT_MB = 20   # the server's limit in this bench; the hostile file exceeds it
+HEAVY_QUERY = ("?speed_kmh=1&bump_length=5&bump_height=0.2&window_s=4&overlap=0.95",
+               "?road=random%20road%20(ISO%208608)&road_length=500&speed_kmh=1")
+LIFT_PAGE_LIMITS = """() => { for (const m of Bokeh.documents[0].all_models)
+  if (m.constructor.__name__ === 'FileDropper') { m.max_file_size = null;
+    m.max_total_file_size = null; } }"""
+
+
+def hostile_files(folder: str) -> tuple[str, str]:
+    """An expanding CSV (one time jump) and one over the upload limit."""
+    expanding = os.path.join(folder, "expanding.csv")
+    with open(expanding, "w") as fh:
+        fh.write("t,a\n0,1\n0.001,2\n0.002,3\n100000,4\n")
+    big = os.path.join(folder, "big.csv")
+    with open(big, "w") as fh:
+        rows = UPLOAD_LIMIT_MB * 1024 * 1024 // 8 + 50_000
+        fh.write("t,a\n" + "".join(f"{i / 1000:.3f},{i % 9}\n" for i in range(rows)))
+    return expanding, big
+
+
+def hostile_action(page, url: str, turn: int, files: tuple[str, str]) -> str:
+    """One hostile action, fired without waiting for the server's answer; returns its kind."""
+    kind = ("heavy setting", "over-long road", "expanding file", "oversized file",
+            "sweep")[turn % 5]
+    dropper = page.locator(".recording-dropper input[type=file]").first
+    if kind in ("heavy setting", "over-long road"):
+        page.goto(url + HEAVY_QUERY[kind != "heavy setting"], wait_until="commit")
+    else:
+        page.wait_for_function("() => window.Bokeh && Bokeh.documents.length > 0",
+                               timeout=30000)
+        if kind == "expanding file":
+            dropper.set_input_files(files[0])
+        elif kind == "oversized file":
+            page.evaluate(LIFT_PAGE_LIMITS)
+            dropper.set_input_files(files[1])
+        else:
+            page.locator(".sweep-compute button").first.click(timeout=10000)
+    return kind
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--sessions", type=int, default=10)
     ap.add_argument("--seconds", type=float, default=120.0)
     ap.add_argument("--cycles", type=int, default=100)
+    ap.add_argument("--no-hostile", action="store_true", help="leave the hostile session out")
     args = ap.parse_args(argv)
     from playwright.sync_api import sync_playwright
 
-    env = {**os.environ, "FULLCAR_DATA_DIR": tempfile.mkdtemp(prefix="fullcar-load-")}
+    folder = tempfile.mkdtemp(prefix="fullcar-load-")
+    env = {**os.environ, "FULLCAR_DATA_DIR": folder,
+           "FULLCAR_UPLOAD_LIMIT_MB": str(UPLOAD_LIMIT_MB)}
+    files = hostile_files(folder)
+    hostile_kinds: dict[str, int] = {}
+    hostile_errors: list[str] = []
     # Bokeh discards a closed session after a second here (default: minutes), so phase 2
     # measures what is left once sessions are gone.
     with dashboard_server("--check-unused-sessions", "1000", "--unused-session-lifetime",
@@ -71,10 +122,24 @@ def main(argv=None) -> int:
             page.wait_for_function(READY_JS, timeout=90000)
             page.evaluate(WATCH_JS)
             pages.append(page)
+        hostile = None
+        if not args.no_hostile:
+            hostile = browser.new_context(viewport={"width": 1400, "height": 1000}).new_page()
+            hostile.goto(url)
+            hostile.wait_for_function(READY_JS, timeout=90000)
         t_end = time.time() + args.seconds
         k = 0
+        turns = len(pages) + (hostile is not None)
         while time.time() < t_end and k < 100_000:
-            page = pages[k % len(pages)]
+            if hostile is not None and k % turns == turns - 1:
+                try:
+                    kind = hostile_action(hostile, url, k // turns, files)
+                    hostile_kinds[kind] = hostile_kinds.get(kind, 0) + 1
+                except Exception as exc:   # the hostile page's own trouble is not counted
+                    hostile_errors.append(f"{type(exc).__name__}: {str(exc)[:100]}")
+                k += 1
+                continue
+            page = pages[k % turns]
             try:
                 if k % 10 == 9:
                     page.locator(".recording-dropper input[type=file]").first \
@@ -85,7 +150,7 @@ def main(argv=None) -> int:
             except Exception as exc:  # a timeout or a broken page counts as an error
                 errors.append(f"{k}: {type(exc).__name__}: {str(exc)[:120]}")
             k += 1
-        for page in pages:
+        for page in pages + ([hostile] if hostile is not None else []):
             page.context.close()
         # Phase 2: sessions opened and closed.
         time.sleep(5)
@@ -115,10 +180,15 @@ def main(argv=None) -> int:
         print(f"| update latency median / p95 | {statistics.median(lat):.0f} ms / "
               f"{np.percentile(lat, 95):.0f} ms | p95 ≤ 1000 ms |")
     print(f"| errors | {len(errors)} | 0 |")
+    if not args.no_hostile:
+        fired = ", ".join(f"{n} {kind}" for kind, n in hostile_kinds.items()) or "none"
+        print(f"| hostile session's actions (not timed) | {fired} | — |")
     print(f"| server memory before → after {args.cycles} sessions opened and closed | "
           f"{before:.0f} → {after:.0f} MB ({after - before:+.0f} MB) | within 50 MB |")
     for e in errors[:10]:
         print("error:", e)
+    for e in hostile_errors[:5]:
+        print("hostile session (not counted):", e)
     return 0
 
 

@@ -44,7 +44,9 @@ def dashboard_server(*extra: str, env: dict | None = None
     port = free_port()
     proc = subprocess.Popen(
         [sys.executable, "-m", "panel", "serve", "app/", "--port", str(port), "--address",
-         "127.0.0.1", "--allow-websocket-origin", f"127.0.0.1:{port}", "--liveness", *extra],
+         "127.0.0.1", "--allow-websocket-origin", f"127.0.0.1:{port}", "--liveness",
+         "--setup", "app/server_setup.py", "--websocket-max-message-size",
+         str(8 * 1024 * 1024), *extra],   # as `fullcar serve` runs it
         cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         for _ in range(120):

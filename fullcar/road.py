@@ -37,6 +37,20 @@ def _check_positive(owner: str, **values: float) -> None:
             raise ValueError(f"{owner}.{name} must be a finite number > 0, got {v!r}")
 
 
+def wheels_met(road: RoadFeature, wheel_y: np.ndarray, points: int = 2001) -> np.ndarray:
+    """Which wheels the feature lies under: for each lateral position in ``wheel_y`` (m,
+    shape (4,)), whether the elevation varies anywhere over ``road.support`` (sampled at
+    ``points`` distances). A bump narrower than the track and centred between the wheels
+    meets none of them, and every response to it is zero. Shape (len(wheel_y),), bool."""
+    lo, hi = road.support
+    x = np.linspace(lo, hi, points)
+    out = []
+    for y in np.asarray(wheel_y, dtype=float):
+        z = road.elevation(x, float(y))
+        out.append(bool(np.ptp(z) > 0))
+    return np.array(out)
+
+
 def _lateral_cover(width: float, offset: float, y: float) -> bool:
     return abs(y - offset) <= width / 2
 

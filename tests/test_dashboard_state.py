@@ -284,3 +284,15 @@ def test_heavy_work_that_fails_says_so(dash, monkeypatch):
     assert dash.error_pane.visible and "Sweep not computed: too big" in dash.error_pane.object
     assert not dash.sweeps.button.disabled
 
+
+
+def test_a_bump_under_no_wheel_is_refused_in_plain_words(dash):
+    # Found by tests/test_dashboard_fuzz.py: a 0.1 m bump centred between the wheels meets
+    # none, every response is zero and every energy change 0/0 (NaN bars, no word said).
+    before = dash.result
+    dash.settings.param.update(bump_width=0.1, bump_offset=0.0)
+    assert dash.error_pane.visible and "no wheel meets the road feature" in \
+        dash.error_pane.object and "0.10 m wide" in dash.error_pane.object
+    assert dash.result is before
+    dash.settings.bump_offset = 0.75            # under the left wheels: simulated again
+    assert not dash.error_pane.visible and np.isfinite(dash.result.deltas["D"]).all()

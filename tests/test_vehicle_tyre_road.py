@@ -137,3 +137,12 @@ def test_a_csv_dropped_on_the_vehicle_loader_is_named_for_what_it_is():
         fullcar.Vehicle.from_json("t,acc\n0,9.81\n", source="drive.csv")
     with pytest.raises(ValueError, match=r"x.json: not a vehicle file \(a JSON object"):
         fullcar.Vehicle.from_json("[1, 2]", source="x.json")
+
+
+def test_wheels_met_follows_the_bumps_lateral_extent():
+    from fullcar.road import Bump, RandomRoad, wheels_met
+    y = np.array([0.75, -0.75, 0.78, -0.78])
+    assert wheels_met(Bump(), y).all()
+    assert not wheels_met(Bump(width=0.1), y).any()
+    assert wheels_met(Bump(width=1.0, offset=0.75), y).tolist() == [True, False, True, False]
+    assert wheels_met(RandomRoad("C", length=20.0, seed=1), y).all()
