@@ -18,6 +18,7 @@ import param
 from panel.io import hold
 
 import fullcar
+from app.layout import lazy_card
 from app.library import LibraryView
 from app.plots import EnergyBars, FrequencyPlot, SpectrogramPanel, TracesPlot, modes_markdown
 from app.seed_view import SeedView
@@ -87,6 +88,7 @@ class Dashboard(pn.viewable.Viewer):
                                                  css_classes=["estimate-button"])
         self.estimate_button.on_click(self._estimate_in_thread)
         self.last_compute_ms = float("nan")
+        self._computing = self._stale = False   # the served, latest-wins update (_changed)
         self.warning_pane = pn.pane.Alert("", alert_type="warning", visible=False,
                                           sizing_mode="stretch_width",
                                           css_classes=["model-warnings"])
@@ -157,36 +159,37 @@ class Dashboard(pn.viewable.Viewer):
                        widget("bump_height"), widget("bump_length"), widget("bump_width"),
                        widget("bump_offset"), widget("iso_class"), widget("road_length"),
                        widget("road_seed"), title="Speed and road", sizing_mode="stretch_width")
-        tyre = pn.Card(widget("contact"), widget("tyre_law"), widget("p_fz1"),
-                       widget("contact_patch"),
-                       title="Tyre model", collapsed=True, sizing_mode="stretch_width")
-        analysis = pn.Card(widget("signal"), widget("window_s"), widget("overlap"),
-                           widget("f_max"), widget("low_band_hz"), title="Analysis",
-                           collapsed=True, sizing_mode="stretch_width")
-        vehicle_widgets = pn.Param(self.vehicle_settings, show_name=False,
-                                   widgets={k: {"type": pn.widgets.FloatInput}
-                                            for k in list(self.vehicle_settings.param)[1:]})
+        # Collapsed cards are filled when first opened (app/layout.py): a new session's page
+        # then builds only what it shows.
+        tyre = lazy_card("Tyre model", lambda: [widget("contact"), widget("tyre_law"),
+                                                widget("p_fz1"), widget("contact_patch")])
+        analysis = lazy_card("Analysis", lambda: [widget("signal"), widget("window_s"),
+                                                  widget("overlap"), widget("f_max"),
+                                                  widget("low_band_hz")])
         self.vehicle_file = pn.widgets.FileInput(accept=".json", label="Load vehicle JSON")
         self.vehicle_file.param.watch(self._load_vehicle, "value")
-        vehicle_save = pn.widgets.FileDownload(
-            callback=lambda: io.StringIO(self.vehicle_settings.vehicle().to_json()),
-            filename="vehicle.json", label="Save vehicle JSON", color="light")
-        vehicle = pn.Card(vehicle_widgets, pn.pane.Markdown("Load a vehicle JSON:"),
-                          self.vehicle_file, vehicle_save, title="Vehicle (Table 1)",
-                          collapsed=True, sizing_mode="stretch_width")
+
+        def vehicle_contents() -> list:
+            return [pn.Param(self.vehicle_settings, show_name=False,
+                             widgets={k: {"type": pn.widgets.FloatInput}
+                                      for k in list(self.vehicle_settings.param)[1:]}),
+                    pn.pane.Markdown("Load a vehicle JSON:"), self.vehicle_file,
+                    pn.widgets.FileDownload(
+                        callback=lambda: io.StringIO(self.vehicle_settings.vehicle().to_json()),
+                        filename="vehicle.json", label="Save vehicle JSON", color="light")]
+        vehicle = lazy_card("Vehicle (Table 1)", vehicle_contents)
         measured = pn.Card(self.uploads.widgets(), self.estimate_wheels, self.estimate_button,
                            title="Measured recordings", sizing_mode="stretch_width")
-        downloads = pn.Card(
+        downloads = lazy_card("Downloads", lambda: [
             pn.widgets.FileDownload(callback=self._signals_csv, filename="fullcar_signals.csv",
                                     label="Signals (CSV)", color="light"),
             pn.widgets.FileDownload(callback=self._energy_csv, filename="fullcar_energy.csv",
                                     label="Energy table (CSV)", color="light"),
             pn.widgets.FileDownload(callback=self._scenario_json, filename="fullcar_scenario.json",
-                                    label="Scenario (JSON)", color="light"),
-            title="Downloads", collapsed=True, sizing_mode="stretch_width")
+                                    label="Scenario (JSON)", color="light")])
         self.sidebar = pn.Column(pressures, road, tyre, analysis, vehicle, measured,
-                                 self.library.panel(), downloads,
-                                 width=340, css_classes=["fullcar-sidebar"])
+                                 lazy_card("Recordings library", self.library.contents),
+                                 downloads, width=340, css_classes=["fullcar-sidebar"])
 
     def _relabel(self, *_events) -> None:
         labels = corner_labels(self.settings.drive)
@@ -214,37 +217,87 @@ class Dashboard(pn.viewable.Viewer):
 
     # -- updating -------------------------------------------------------------------------
     def _changed(self, *_events) -> None:
-        self.update()
+        """A setting changed. Without a server (tests, notebooks) the views follow at once.
+        Served, the work runs in a worker thread and the latest setting wins: while one
+        update computes, further changes (a slider being dragged) only mark the views stale,
+        and the next update starts from the setting as it is then — no queue builds up, the
+        event loop keeps answering, and the released value is always the last one drawn."""
+        doc = pn.state.curdoc
+        if doc is None or doc.session_context is None:
+            self.update()
+            return
+        self._stale = True
+        if not self._computing:
+            self._start_update(doc)
 
     def _show_error(self, text: str) -> None:
         """Show a message that may carry user text (file names, values), as literal text."""
         self.error_pane.param.update(object=md_text(text), visible=True)
 
-    def update(self) -> None:
-        """Recompute and push every view's data inside one hold()."""
-        t0 = time.perf_counter()
+    def _snapshot(self) -> tuple:
+        """What one update reads, copied, so a worker never sees a setting change under it."""
+        values = {k: v for k, v in self.settings.param.values().items() if k != "name"}
+        return (Settings(**values), self.vehicle_settings.vehicle(), self.uploads.recording,
+                float(self.uploads.offset_s.value or 0.0), bool(self.uploads.align.value))
+
+    def _start_update(self, doc) -> None:
+        self._computing, self._stale = True, False
         try:
-            vehicle = self.vehicle_settings.vehicle()
-            result = compute(self.settings, vehicle, self.uploads.recording,
-                             offset_s=float(self.uploads.offset_s.value or 0.0),
-                             align=bool(self.uploads.align.value))
-        except ValueError as exc:  # an implausible setting: say so, keep the last views
+            snapshot = self._snapshot()
+        except ValueError as exc:   # an implausible vehicle value
+            self._computing = False
             self._show_error(f"Not simulated: {exc}")
             return
+        t0 = time.perf_counter()
+        loop = asyncio.get_running_loop()
+        job = loop.run_in_executor(None, self._compute_or_error, snapshot)
+
+        def done(fut) -> None:
+            doc.add_next_tick_callback(lambda: self._finish(fut.result(), t0, doc))
+        job.add_done_callback(done)
+
+    def _finish(self, outcome: Result | str, t0: float, doc) -> None:
+        try:
+            self._apply(outcome, t0)
+        finally:
+            self._computing = False
+            if self._stale:
+                self._start_update(doc)
+
+    @staticmethod
+    def _compute_or_error(snapshot: tuple) -> Result | str:
+        """compute() for a snapshot, or the sentence that says why not (never raises)."""
+        settings, vehicle, recording, offset_s, align = snapshot
+        try:
+            return compute(settings, vehicle, recording, offset_s=offset_s, align=align)
+        except ValueError as exc:  # an implausible setting: say so, keep the last views
+            return f"Not simulated: {exc}"
         except MemoryError:
-            self._show_error("Not simulated: this setting needs more memory than the server "
-                             "has free; shorten the road or raise the speed, and try again.")
-            return
+            return ("Not simulated: this setting needs more memory than the server has free; "
+                    "shorten the road or raise the speed, and try again.")
         except Exception as exc:  # a bug, not the user's doing: say so plainly, log it
             _log.exception("dashboard update failed")
-            self._show_error(f"Not simulated: an internal error ({type(exc).__name__}); the "
-                             "views show the last setting. Please report it with the scenario "
-                             "JSON (Downloads).")
+            return (f"Not simulated: an internal error ({type(exc).__name__}); the views show "
+                    "the last setting. Please report it with the scenario JSON (Downloads).")
+
+    def update(self) -> None:
+        """Recompute and push every view's data inside one hold(), now (on this thread)."""
+        t0 = time.perf_counter()
+        try:
+            snapshot = self._snapshot()
+        except ValueError as exc:
+            self._show_error(f"Not simulated: {exc}")
             return
-        self.result = result
+        self._apply(self._compute_or_error(snapshot), t0)
+
+    def _apply(self, outcome: Result | str, t0: float) -> None:
+        if isinstance(outcome, str):
+            self._show_error(outcome)
+            return
+        self.result = outcome
         t1 = time.perf_counter()
         with hold():
-            self._push(result)
+            self._push(outcome)
         self.last_compute_ms = (t1 - t0) * 1e3
         self.status = (f"simulated and analysed in {self.last_compute_ms:.1f} ms, "
                        f"views in {(time.perf_counter() - t1) * 1e3:.1f} ms")
@@ -437,18 +490,27 @@ class Dashboard(pn.viewable.Viewer):
                              height=24, sizing_mode="stretch_width",
                              css_classes=["update-status"])
         specs = pn.Row(*self.spectrograms.figures.values(), sizing_mode="stretch_width")
-        main = pn.Column(header, self.error_pane, self.warning_pane,
-                         pn.pane.Bokeh(self.traces.figure, sizing_mode="stretch_width"),
+        ride = pn.Column(pn.pane.Bokeh(self.traces.figure, sizing_mode="stretch_width"),
                          specs,
                          pn.Row(pn.pane.Bokeh(self.energy.figure, sizing_mode="stretch_width"),
-                                pn.Column(pn.pane.Markdown("### Modes of the current car"),
-                                          self.modes_pane, sizing_mode="stretch_width"),
+                                pn.Column(self.table_pane, self.metrics_pane,
+                                          self.estimate_pane, sizing_mode="stretch_width"),
                                 sizing_mode="stretch_width"),
-                         pn.pane.Bokeh(self.frequency.magnitude, sizing_mode="stretch_width"),
-                         pn.pane.Bokeh(self.frequency.phase, sizing_mode="stretch_width"),
-                         pn.pane.Bokeh(self.frequency.change, sizing_mode="stretch_width"),
-                         self.table_pane, self.metrics_pane, self.estimate_pane,
-                         self.sweeps.panel(), self.seed_view.panel(), status,
+                         status, sizing_mode="stretch_width")
+        frequency = pn.Column(
+            pn.pane.Bokeh(self.frequency.magnitude, sizing_mode="stretch_width"),
+            pn.pane.Bokeh(self.frequency.phase, sizing_mode="stretch_width"),
+            pn.pane.Bokeh(self.frequency.change, sizing_mode="stretch_width"),
+            pn.pane.Markdown("### Modes of the current car"), self.modes_pane,
+            sizing_mode="stretch_width")
+        # dynamic: a tab's plots reach the browser when the tab is opened, so a new session
+        # sends and lays out the first tab only.
+        self.tabs = pn.Tabs(("Ride", ride), ("Frequency response", frequency),
+                            ("Sweeps", self.sweeps.panel()),
+                            ("Seed explorer", self.seed_view.panel()),
+                            dynamic=True, sizing_mode="stretch_width",
+                            css_classes=["view-tabs"])
+        main = pn.Column(header, self.error_pane, self.warning_pane, self.tabs,
                          sizing_mode="stretch_width")
         raw_css = [CSS.read_text()] if CSS.is_file() else []
         return pn.Row(self.sidebar, main, sizing_mode="stretch_width", stylesheets=raw_css)

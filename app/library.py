@@ -165,12 +165,16 @@ class LibraryView:
         return buf
 
     def panel(self) -> pn.Card:
-        return pn.Card(
+        return pn.Card(*self.contents(), title="Recordings library", collapsed=True,
+                       sizing_mode="stretch_width")
+
+    def contents(self) -> list:
+        """The library card's objects: metadata, save, filter, entries, actions."""
+        return [
             pn.pane.Markdown("**Test metadata** for the active recording:"),
             self.date, self.vehicle, pn.Row(*self.pressures.values()), self.speed, self.bump,
             self.case, self.notes, self.save,
             pn.layout.Divider(),
             self.filter, self.filter_case, self.entries,
             pn.Row(self.open_button, self.delete_button, self.refresh_button),
-            pn.Row(self.export, self.export_list), self.message,
-            title="Recordings library", collapsed=True, sizing_mode="stretch_width")
+            pn.Row(self.export, self.export_list), self.message]

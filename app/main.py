@@ -13,7 +13,9 @@ import panel as pn  # noqa: E402
 
 from app.dashboard import Dashboard  # noqa: E402
 
-pn.extension("filedropper", throttled=True, notifications=True)  # sliders update on release
+# Sliders send their value while dragged; the dashboard draws the latest setting as fast as it
+# can compute it (Dashboard._changed), so a pressure can be felt.
+pn.extension("filedropper", throttled=False, notifications=True)
 
 dashboard = Dashboard()
 dashboard.sync_url()

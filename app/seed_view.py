@@ -34,6 +34,5 @@ class SeedView:
             f"delta within ±{NEAR_PCT:g} points of the seed's (either tyre). The defaults never "
             "change to match the seed.\n\n" + explorer_markdown(rows, drive))
 
-    def panel(self) -> pn.Card:
-        return pn.Card(self.button, self.table, title="Seed explorer", collapsed=True,
-                       sizing_mode="stretch_width")
+    def panel(self) -> pn.Column:
+        return pn.Column(self.button, self.table, sizing_mode="stretch_width")

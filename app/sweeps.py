@@ -109,10 +109,9 @@ class SweepViews:
         self.progress.param.update(value=100, visible=False)
         self.note.object = result["note"]
 
-    def panel(self) -> pn.Card:
-        return pn.Card(pn.Row(self.button, self.progress),
-                       pn.Row(pn.pane.Bokeh(self.heat_fig, sizing_mode="stretch_width"),
-                              pn.pane.Bokeh(self.speed_fig, sizing_mode="stretch_width"),
-                              sizing_mode="stretch_width"),
-                       self.note, title="Sweeps", sizing_mode="stretch_width",
-                       collapsed=False)
+    def panel(self) -> pn.Column:
+        return pn.Column(pn.Row(self.button, self.progress),
+                         pn.Row(pn.pane.Bokeh(self.heat_fig, sizing_mode="stretch_width"),
+                                pn.pane.Bokeh(self.speed_fig, sizing_mode="stretch_width"),
+                                sizing_mode="stretch_width"),
+                         self.note, sizing_mode="stretch_width")

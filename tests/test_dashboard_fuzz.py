@@ -58,7 +58,10 @@ def vehicle_values(draw) -> dict:
 def test_any_setting_gives_finite_views_or_a_plain_refusal(setting, vehicle):
     defaults = {k: v for k, v in VehicleSettings().param.values().items() if k != "name"}
     DASH.vehicle_settings.param.update(**defaults | vehicle)
-    DASH.settings.param.update(**setting)   # the watcher runs the update; nothing escapes
+    # Each example starts from the defaults (a refused setting left behind would make the
+    # next examples refusals too); the watcher runs the update, and nothing escapes it.
+    base = {k: v for k, v in Settings().param.values().items() if k != "name"}
+    DASH.settings.param.update(**base | setting)
     DASH.update()
     if DASH.error_pane.visible:
         text = DASH.error_pane.object
@@ -74,8 +77,8 @@ def test_any_setting_gives_finite_views_or_a_plain_refusal(setting, vehicle):
 
 
 def test_the_fuzz_really_simulated():
-    # Runs after the fuzz (file order). Measured over 500 examples: about 65 % reach the
-    # views, most refusals are bumps that meet no wheel; a third is 4 standard deviations
-    # below that at 30 examples, so this fails only if the fuzz stopped simulating.
+    # Runs after the fuzz (file order). Measured in six runs of 30: 20 to 26 reach the
+    # views (most refusals are bumps that meet no wheel); a third is far below that, so
+    # this fails only if the fuzz stopped simulating.
     print("dashboard fuzz:", SIMULATED)
     assert SIMULATED["views"] >= EXAMPLES // 3, SIMULATED

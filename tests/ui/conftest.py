@@ -94,6 +94,13 @@ class DashboardPage:
                                "Bokeh.documents[0].get_model_by_name('trace_current')"
                                ".data.y.length > 0", timeout=30000)
 
+    def open_tab(self, title: str, model: str) -> None:
+        """Open a view tab and wait until its plot ``model`` is in the page (tabs are
+        dynamic: a tab's plots arrive when it is opened)."""
+        self.page.locator(".view-tabs .bk-tab", has_text=title).first.click()
+        self.page.wait_for_function("(n) => Bokeh.documents[0].get_model_by_name(n)",
+                                    arg=model, timeout=30000)
+
     def source(self, name: str, column: str) -> list:
         return self.page.evaluate(
             "([n, c]) => Array.from(Bokeh.documents[0].get_model_by_name(n).data[c])",

@@ -137,6 +137,7 @@ def test_estimate_and_sweeps_in_the_browser(dashboard: DashboardPage):
         "() => Bokeh.documents[0].get_model_by_name('trace_fitted').data.y.length > 0",
         timeout=30000)
     page.get_by_text(re.compile(r"Estimated from example_drive\.csv")).wait_for(timeout=10000)
+    dashboard.open_tab("Sweeps", "sweep_heat")
     page.locator(".sweep-compute button").click()
     page.wait_for_function(
         "() => Bokeh.documents[0].get_model_by_name('sweep_heat').data.delta.length === 169",
@@ -147,6 +148,7 @@ def test_estimate_and_sweeps_in_the_browser(dashboard: DashboardPage):
 
 def test_frequency_response_view_follows_the_pressure(dashboard: DashboardPage):
     page = dashboard.page
+    dashboard.open_tab("Frequency response", "frf_current")
     page.wait_for_function(
         "() => Bokeh.documents[0].get_model_by_name('frf_current').data.mag.length > 100",
         timeout=30000)
@@ -163,6 +165,7 @@ def test_frequency_response_view_follows_the_pressure(dashboard: DashboardPage):
 def test_a_sweep_in_one_session_does_not_block_another(browser, server):
     a = DashboardPage(browser.new_context().new_page(), server)
     b = DashboardPage(browser.new_context().new_page(), server)
+    a.open_tab("Sweeps", "sweep_heat")
     a.page.locator(".sweep-compute button").click()
     # While A's 169 + 44 simulations run in a thread, B's preset still updates its bars.
     a.page.wait_for_function("() => Bokeh.documents[0].get_model_by_name('sweep_heat')"

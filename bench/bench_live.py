@@ -1,0 +1,142 @@
+"""Browser benchmark: does the dashboard feel live? First view and plots that follow a drag.
+
+Run:  python bench/bench_live.py [--sessions 5] [--drags 3] [--drag-seconds 2]
+
+Against `panel serve app/` (as `fullcar serve` runs it) on a free port, in headless Chromium
+(Debian's, via Playwright):
+(1) first view: the time from opening the page to the first simulated data in the page, for the
+    first session after the server starts (cold) and for ``--sessions`` new sessions after it
+    (warm, median); the bytes the page transferred.
+(2) live drag: the FL pressure slider is held and moved for ``--drag-seconds`` (one 0.05 bar
+    step every 50 ms, as a hand would), then released. Counted in the browser: how often
+    the traces' data changed during the drag (updates per second), and the time from the
+    release to the last change. Checked: the last drawn energy change equals the one
+    :func:`app.state.compute` gives for the released value (the released value is drawn last).
+Goals (issue 15): ≥ 10 updates/s during the drag; release → last draw ≤ 200 ms; first view
+≤ 1.5 s warm (median), ≤ 3 s cold.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import re
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from serving import CHROMIUM, CHROMIUM_ARGS, READY_JS, dashboard_server  # noqa: E402
+
+COUNT_JS = """() => {
+  const doc = Bokeh.documents[0];
+  window.__draws = [];
+  doc.get_model_by_name('trace_current').properties.data.change.connect(
+    () => { window.__draws.push(performance.now()); });
+}"""
+
+
+def first_view(browser, url: str) -> tuple[float, int]:
+    """Seconds from opening the page to the first data; bytes transferred."""
+    ctx = browser.new_context(viewport={"width": 1366, "height": 768})
+    page = ctx.new_page()
+    received = [0]
+    page.on("response", lambda r: received.__setitem__(0, received[0] + int(
+        r.headers.get("content-length", "0") or 0)))
+    t0 = time.perf_counter()
+    page.goto(url)
+    page.wait_for_function(READY_JS, timeout=90000, polling=20)
+    elapsed = time.perf_counter() - t0
+    ctx.close()
+    return elapsed, received[0]
+
+
+def slider_value(page) -> float:
+    title = page.locator(".slider-pressure_FL .bk-slider-title").first.inner_text()
+    return float(re.search(r":\s*(\d+(?:\.\d+)?)", title).group(1))
+
+
+def drag(page, seconds: float, direction: int) -> dict:
+    """Hold the FL slider and move it for ``seconds``; the browser's draw times."""
+    handle = page.locator(".slider-pressure_FL .noUi-handle").first
+    box = handle.bounding_box()
+    track = page.locator(".slider-pressure_FL .noUi-target").first.bounding_box()
+    x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    px_per_step = track["width"] * 0.05 / (3.5 - 0.8)   # one 0.05 bar step of 0.8 … 3.5 bar
+    page.evaluate(COUNT_JS)
+    page.mouse.move(x, y)
+    page.mouse.down()
+    t_down = page.evaluate("() => performance.now()")
+    steps = int(seconds / 0.05)
+    for i in range(1, steps + 1):
+        page.mouse.move(x + direction * px_per_step * i, y)
+        page.wait_for_timeout(50)   # a hand's pace, not a wait for the server
+    t_up = page.evaluate("() => performance.now()")
+    page.mouse.up()
+    # Settled: no draw for 1.5 s.
+    page.wait_for_function("() => window.__draws.length > 0 && performance.now() - "
+                           "window.__draws[window.__draws.length - 1] > 1500", timeout=30000,
+                           polling=100)
+    draws = page.evaluate("() => window.__draws")
+    during = [t for t in draws if t_down <= t <= t_up]
+    return {"updates_per_s": len(during) / ((t_up - t_down) / 1000),
+            "release_to_last_ms": max(0.0, draws[-1] - t_up), "draws": len(draws)}
+
+
+def released_value_drawn(page) -> bool:
+    """The bars' current-setting delta equals the library's for the slider's value."""
+    from app.state import Settings, VehicleSettings, compute
+
+    value = slider_value(page)
+    drawn = page.evaluate("() => Array.from(Bokeh.documents[0].get_model_by_name("
+                          "'energy_bars').data.delta)")
+    expected = compute(Settings(pressure_FL=value), VehicleSettings().vehicle()).deltas
+    want = expected["current"][0]
+    return any(abs(d - want) < 1e-6 * max(1.0, abs(want)) for d in drawn)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--sessions", type=int, default=5)
+    ap.add_argument("--drags", type=int, default=3)
+    ap.add_argument("--drag-seconds", type=float, default=2.0)
+    args = ap.parse_args(argv)
+    from playwright.sync_api import sync_playwright
+
+    env = {**os.environ, "FULLCAR_DATA_DIR": tempfile.mkdtemp(prefix="fullcar-live-")}
+    with dashboard_server(env=env) as (_server, url), sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        cold, cold_bytes = first_view(browser, url)
+        warm = [first_view(browser, url) for _ in range(args.sessions)]
+        page = browser.new_context(viewport={"width": 1366, "height": 768}).new_page()
+        page.goto(url)
+        page.wait_for_function(READY_JS, timeout=90000)
+        drags = [drag(page, args.drag_seconds, 1 if i % 2 == 0 else -1)
+                 for i in range(args.drags)]
+        last_ok = released_value_drawn(page)
+        browser.close()
+    print(f"machine: {platform.machine()}, {os.cpu_count()} cores; Python "
+          f"{platform.python_version()}")
+    print()
+    print("| measure | value | goal |")
+    print("|---|---:|---:|")
+    print(f"| first view, cold (first session after the start) | {cold:.2f} s | ≤ 3 s |")
+    print(f"| first view, warm (median of {args.sessions}) | "
+          f"{statistics.median(w[0] for w in warm):.2f} s | ≤ 1.5 s |")
+    print(f"| bytes transferred, first view | {cold_bytes / 1e6:.2f} MB | — |")
+    print(f"| updates per second during a {args.drag_seconds:g} s drag (median of "
+          f"{args.drags}) | {statistics.median(d['updates_per_s'] for d in drags):.1f} | "
+          "≥ 10 |")
+    print(f"| release → last draw (median) | "
+          f"{statistics.median(d['release_to_last_ms'] for d in drags):.0f} ms | ≤ 200 ms |")
+    print(f"| the released value drawn last | {'yes' if last_ok else 'NO'} | yes |")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
