@@ -8,6 +8,7 @@ place, inside one ``hold()``.
 from __future__ import annotations
 
 import asyncio
+import functools
 import io
 import logging
 import time
@@ -39,6 +40,7 @@ from fullcar.seed import table3_cases
 from fullcar.study import seed_explorer
 
 _log = logging.getLogger("fullcar.dashboard")
+LAZY_TABS = ("Spectrograms", "Frequency response", "Sweeps", "Seed explorer")
 CSS = (Path(__file__).resolve().parent.parent / "static" / "fullcar.css")
 
 
@@ -67,18 +69,11 @@ class Dashboard(pn.viewable.Viewer):
         self.uploads = Uploads()
         self.library = LibraryView(self.uploads)
         self.traces = TracesPlot()
-        self.spectrograms = SpectrogramPanel()
         self.energy = EnergyBars()
-        self.frequency = FrequencyPlot()
         # Fixed heights: a pane whose text changes then never re-lays-out the whole page.
         self.modes_pane = pn.pane.Markdown("", sizing_mode="stretch_width", height=300,
                                            css_classes=["modes-table"])
         self.result: Result | None = None
-        self.sweeps = SweepViews()
-        self.seed_view = SeedView()
-        # Heavy work runs off the event loop, so the other sessions keep answering.
-        self.seed_view.button.on_click(self._seed_explorer_in_thread)
-        self.sweeps.button.on_click(self._sweeps_in_thread)
         self.estimate_pane = pn.pane.Markdown("", sizing_mode="stretch_width", height=110,
                                               css_classes=["estimate-result"])
         self.estimate_wheels = pn.widgets.MultiChoice(label="Wheels to estimate",
@@ -107,6 +102,39 @@ class Dashboard(pn.viewable.Viewer):
         self.settings.param.watch(self._relabel, ["drive"])
         self._build_controls()
         self.update()
+
+    # -- views built when first shown (their tab opened, or a test asks) --------------------
+    # Each is filled with the current result when made; _push keeps it current after.
+    @functools.cached_property
+    def spectrograms(self) -> SpectrogramPanel:
+        panel = SpectrogramPanel()
+        if self.result is not None:
+            panel.update(self.result.spectrograms)
+        return panel
+
+    @functools.cached_property
+    def frequency(self) -> FrequencyPlot:
+        plot = FrequencyPlot()
+        if self.result is not None and self.result.frf is not None:
+            plot.update(self.result.frf)
+        return plot
+
+    @functools.cached_property
+    def sweeps(self) -> SweepViews:
+        views = SweepViews()
+        # Heavy work runs off the event loop, so the other sessions keep answering.
+        views.button.on_click(self._sweeps_in_thread)
+        views.mark(self.settings.pressure_FL, self.settings.pressure_FR)
+        return views
+
+    @functools.cached_property
+    def seed_view(self) -> SeedView:
+        view = SeedView()
+        view.button.on_click(self._seed_explorer_in_thread)
+        return view
+
+    def _built(self, view: str) -> bool:
+        return view in self.__dict__
 
     # -- controls -------------------------------------------------------------------------
     def _slider(self, name: str) -> pn.widgets.FloatSlider:
@@ -302,6 +330,15 @@ class Dashboard(pn.viewable.Viewer):
         self.status = (f"simulated and analysed in {self.last_compute_ms:.1f} ms, "
                        f"views in {(time.perf_counter() - t1) * 1e3:.1f} ms")
 
+    def _push_lazy(self, result: Result) -> None:
+        """The views that exist only once their tab has been opened."""
+        if self._built("sweeps"):
+            self.sweeps.mark(self.settings.pressure_FL, self.settings.pressure_FR)
+        if self._built("spectrograms"):
+            self.spectrograms.update(result.spectrograms)
+        if result.frf is not None and self._built("frequency"):
+            self.frequency.update(result.frf)
+
     def _push(self, result: Result) -> None:
         traces = dict(result.traces)
         c = result.comparison
@@ -310,11 +347,8 @@ class Dashboard(pn.viewable.Viewer):
         else:
             self.traces.clear_measured()
         self.traces.update(result.t, traces, f"{result.signal} ({result.unit})")
-        self.sweeps.mark(self.settings.pressure_FL, self.settings.pressure_FR)
-        self.spectrograms.update(result.spectrograms)
         self.energy.update(result.deltas, result.reported)
-        if result.frf is not None:
-            self.frequency.update(result.frf)
+        self._push_lazy(result)
         self.modes_pane.object = modes_markdown(result.modes)
         self.table_pane.object = _rows_markdown(result)
         if c is not None:
@@ -480,6 +514,27 @@ class Dashboard(pn.viewable.Viewer):
         if pn.state.location is not None:
             pn.state.location.sync(self.settings, {k: k for k in SCENARIO_PARAMS})
 
+    def tab_contents(self, title: str) -> list:
+        """The objects of a view tab (building its views on first use)."""
+        if title == "Spectrograms":
+            return [pn.Row(*self.spectrograms.figures.values(), sizing_mode="stretch_width")]
+        if title == "Frequency response":
+            return [pn.pane.Bokeh(self.frequency.magnitude, sizing_mode="stretch_width"),
+                    pn.pane.Bokeh(self.frequency.phase, sizing_mode="stretch_width"),
+                    pn.pane.Bokeh(self.frequency.change, sizing_mode="stretch_width"),
+                    pn.pane.Markdown("### Modes of the current car"), self.modes_pane]
+        if title == "Sweeps":
+            return [self.sweeps.panel()]
+        return [self.seed_view.panel()]
+
+    def _tab_opened(self, event) -> None:
+        column = self.tabs[event.new]
+        if event.new == 0 or len(column.objects):
+            return
+        title = LAZY_TABS[event.new - 1]
+        with hold():
+            column.objects = self.tab_contents(title)
+
     def __panel__(self) -> pn.viewable.Viewable:
         header = pn.pane.Markdown(
             "# FullCar\nHow tyre pressure changes a car's ride: the 7-DOF full-car model of "
@@ -489,27 +544,18 @@ class Dashboard(pn.viewable.Viewer):
         status = pn.pane.Str(self.param.status, styles={"color": "#777", "font-size": "11px"},
                              height=24, sizing_mode="stretch_width",
                              css_classes=["update-status"])
-        specs = pn.Row(*self.spectrograms.figures.values(), sizing_mode="stretch_width")
         ride = pn.Column(pn.pane.Bokeh(self.traces.figure, sizing_mode="stretch_width"),
-                         specs,
                          pn.Row(pn.pane.Bokeh(self.energy.figure, sizing_mode="stretch_width"),
                                 pn.Column(self.table_pane, self.metrics_pane,
                                           self.estimate_pane, sizing_mode="stretch_width"),
                                 sizing_mode="stretch_width"),
                          status, sizing_mode="stretch_width")
-        frequency = pn.Column(
-            pn.pane.Bokeh(self.frequency.magnitude, sizing_mode="stretch_width"),
-            pn.pane.Bokeh(self.frequency.phase, sizing_mode="stretch_width"),
-            pn.pane.Bokeh(self.frequency.change, sizing_mode="stretch_width"),
-            pn.pane.Markdown("### Modes of the current car"), self.modes_pane,
-            sizing_mode="stretch_width")
-        # dynamic: a tab's plots reach the browser when the tab is opened, so a new session
-        # sends and lays out the first tab only.
-        self.tabs = pn.Tabs(("Ride", ride), ("Frequency response", frequency),
-                            ("Sweeps", self.sweeps.panel()),
-                            ("Seed explorer", self.seed_view.panel()),
-                            dynamic=True, sizing_mode="stretch_width",
-                            css_classes=["view-tabs"])
+        # Tabs are dynamic (a tab's plots reach the browser when it is opened) and their
+        # views are made then too, so a new session builds and sends the first tab only.
+        self.tabs = pn.Tabs(("Time & energy", ride), *[(title, pn.Column(
+            sizing_mode="stretch_width")) for title in LAZY_TABS], dynamic=True,
+            sizing_mode="stretch_width", css_classes=["view-tabs"])
+        self.tabs.param.watch(self._tab_opened, "active")
         main = pn.Column(header, self.error_pane, self.warning_pane, self.tabs,
                          sizing_mode="stretch_width")
         raw_css = [CSS.read_text()] if CSS.is_file() else []

@@ -24,7 +24,7 @@ READY_JS = ("() => window.Bokeh && Bokeh.documents.length > 0 && "
 WATCH_JS = """() => {
   const doc = Bokeh.documents[0];
   window.__changed = {};
-  for (const name of ['trace_current', 'energy_bars', 'spec_current']) {
+  for (const name of ['trace_current', 'energy_bars']) {
     doc.get_model_by_name(name).properties.data.change.connect(
       () => { window.__changed[name] = performance.now(); });
   }
@@ -63,7 +63,8 @@ def dashboard_server(*extra: str, env: dict | None = None
 
 def drag_and_time(page, dx: float, timeout_ms: float = 15000) -> float:
     """Drag the FL pressure slider by ``dx`` px, release, and return ms from the release to
-    the last of the traces', energy bars' and spectrogram's data changes (WATCH_JS first)."""
+    the last of the traces' and energy bars' data changes (WATCH_JS first; the
+    spectrograms have a tab of their own)."""
     handle = page.locator(".slider-pressure_FL .noUi-handle").first
     box = handle.bounding_box()
     x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
@@ -73,6 +74,6 @@ def drag_and_time(page, dx: float, timeout_ms: float = 15000) -> float:
     page.mouse.move(x + dx, y, steps=3)
     t_up = page.evaluate("() => performance.now()")
     page.mouse.up()
-    page.wait_for_function("() => Object.keys(window.__changed).length === 3",
+    page.wait_for_function("() => Object.keys(window.__changed).length === 2",
                            timeout=timeout_ms)
     return page.evaluate("() => Math.max(...Object.values(window.__changed))") - t_up

@@ -38,11 +38,14 @@ def test_page_loads_without_console_errors_and_screenshot(dashboard: DashboardPa
     page = dashboard.page
     assert page.get_by_text("FullCar").first.is_visible()
     assert len(dashboard.source("trace_A", "y")) > 100
-    assert len(dashboard.source("spec_baseline", "x")) == 1
-    page.wait_for_timeout(500)
+    assert len(dashboard.source("energy_bars", "delta")) == 8   # B, C, D, current × 2 bands
     ARTIFACTS.mkdir(exist_ok=True)
     page.screenshot(path=str(ARTIFACTS / "dashboard.png"), full_page=True)
     assert (ARTIFACTS / "dashboard.png").stat().st_size > 10_000
+    # The spectrograms are made when their tab opens, with the current setting's data.
+    dashboard.open_tab("Spectrograms", "spec_baseline")
+    page.wait_for_function("() => Bokeh.documents[0].get_model_by_name('spec_baseline')"
+                           ".data.x.length === 1", timeout=15000)
     assert _real_errors(dashboard.errors) == []
 
 
@@ -82,11 +85,12 @@ def test_uploading_a_real_recording_shows_its_trace_and_spectrogram(dashboard: D
     dashboard.page.wait_for_function(
         "() => Bokeh.documents[0].get_model_by_name('trace_measured').data.y.length > 0",
         timeout=30000)
-    assert len(dashboard.source("spec_measured", "x")) == 1
     dashboard.page.get_by_text("Accelerometer.csv").first.wait_for(timeout=10000)
     assert dashboard.page.get_by_text(re.compile("Measured vs current setting")).count() == 1
     ARTIFACTS.mkdir(exist_ok=True)
     dashboard.page.screenshot(path=str(ARTIFACTS / "dashboard-measured.png"), full_page=True)
+    dashboard.open_tab("Spectrograms", "spec_measured")
+    assert len(dashboard.source("spec_measured", "x")) == 1
 
 
 def test_garbage_upload_shows_an_error_and_the_app_keeps_working(dashboard: DashboardPage,
