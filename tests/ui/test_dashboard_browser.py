@@ -182,3 +182,14 @@ def test_a_sweep_in_one_session_does_not_block_another(browser, server):
     a.page.wait_for_function("() => Bokeh.documents[0].get_model_by_name('sweep_heat')"
                              ".data.delta.length === 169", timeout=90000)
     assert swept in (0, 169)
+
+
+def test_a_slider_moves_from_the_keyboard(dashboard: DashboardPage):
+    page = dashboard.page
+    before = dashboard.source("energy_bars", "delta")
+    handle = page.locator(".slider-pressure_FL .noUi-handle").first
+    handle.focus()
+    for _ in range(3):
+        page.keyboard.press("ArrowLeft")
+    dashboard.wait_source_change("energy_bars", "delta", before)
+    assert _slider_value(page, "FL") < 2.3
