@@ -14,6 +14,7 @@ import panel as pn
 import param
 
 import fullcar
+from app.layout import lazy_card
 from app.text import md_lines, md_text
 from fullcar.config import upload_limit_bytes
 from fullcar.recording import Recording, RecordingError
@@ -265,9 +266,9 @@ class Uploads(param.Parameterized):
             alert.param.update(object=self.message or " ", alert_type=self.message_kind)
 
         self.param.watch(show, ["message", "message_kind"], onlychanged=False)
-        options = pn.Card(self.time_column, self.acc_column, self.unit, self.fs,
-                          self.sensitivity, self.delimiter, self.decimal, self.reimport,
-                          title="Import options", collapsed=True, sizing_mode="stretch_width")
+        options = lazy_card("Import options", lambda: [
+            self.time_column, self.acc_column, self.unit, self.fs, self.sensitivity,
+            self.delimiter, self.decimal, self.reimport])
         return pn.Column(self.dropper, self.example_button,
                          pn.widgets.Select.from_param(self.param.active),
                          self.offset_s, self.align, options, alert,
