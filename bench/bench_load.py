@@ -83,7 +83,8 @@ def hostile_action(page, url: str, turn: int, files: tuple[str, str]) -> str:
         elif kind == "oversized file":
             page.evaluate(LIFT_PAGE_LIMITS)
             dropper.set_input_files(files[1])
-        else:
+        else:   # the sweep views live in their own tab
+            page.locator(".view-tabs .bk-tab", has_text="Sweeps").first.click(timeout=10000)
             page.locator(".sweep-compute button").first.click(timeout=10000)
     return kind
 
