@@ -12,6 +12,7 @@ import functools
 import io
 import logging
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import panel as pn
@@ -159,7 +160,7 @@ class Dashboard(pn.viewable.Viewer):
                                   description=f"Table 3 case {case.label}: {case.description}",
                                   width=46, margin=(5, 3),
                                   css_classes=[f"preset-{case.label}"])
-            b.on_click(lambda _e, label=case.label: self.apply_preset(label))
+            b.on_click(functools.partial(self._on_preset, case.label))
             preset_buttons.append(b)
         reset = pn.widgets.Button(label="Reset", color="warning", width=64, margin=(5, 3),
                                   description="All pressures back to standard.",
@@ -172,13 +173,14 @@ class Dashboard(pn.viewable.Viewer):
                 return self._with_help(pn.widgets.IntInput.from_param(
                     p, label=p.label, sizing_mode="stretch_width"), p.doc)
             if isinstance(p, param.Number):
-                return self._with_help(self._slider(name), p.doc)
+                return self._with_help(self._slider(name), p.doc or "")
             if isinstance(p, param.Selector):
                 return pn.widgets.Select.from_param(p, label=p.label, description=p.doc,
                                                     sizing_mode="stretch_width", **kw)
-            return self._with_help(pn.widgets.Checkbox.from_param(p, label=p.label), p.doc)
+            return self._with_help(pn.widgets.Checkbox.from_param(p, label=p.label),
+                                   p.doc or "")
 
-        pressures = pn.Card(*[self._with_help(w, s.param[f"pressure_{c}"].doc)
+        pressures = pn.Card(*[self._with_help(w, s.param[f"pressure_{c}"].doc or "")
                               for c, w in self.pressure_sliders.items()],
                             pn.pane.Markdown("Table 3 presets:", margin=(0, 10)),
                             pn.Row(*preset_buttons, reset), widget("drive"), title="Tyre pressures",
@@ -223,6 +225,9 @@ class Dashboard(pn.viewable.Viewer):
         labels = corner_labels(self.settings.drive)
         for c, w in self.pressure_sliders.items():
             w.label = f"{labels[c]} pressure (bar)"
+
+    def _on_preset(self, label: str, _event: object) -> None:
+        self.apply_preset(label)
 
     def apply_preset(self, label: str) -> None:
         """Table 3 case A–D for the current driving side (A is also the reset)."""
@@ -385,16 +390,27 @@ class Dashboard(pn.viewable.Viewer):
         event loop under its document lock (a model changed from anywhere else would race
         the session). ``busy(flag)`` marks the view as computing."""
         doc = pn.state.curdoc
-        on_loop = (doc.add_next_tick_callback if doc is not None and doc.session_context
-                   else lambda fn: fn())
+        def on_loop(fn: Callable[[], None]) -> None:
+            if doc is not None and doc.session_context:
+                doc.add_next_tick_callback(fn)
+            else:
+                fn()
         busy(True)
         try:
             result = await asyncio.to_thread(work)
         except ValueError as exc:
             message = f"{fail}: {exc}"   # exc is gone once the except block ends
-            on_loop(lambda: (self._show_error(message), busy(False)))
+
+            def say() -> None:
+                self._show_error(message)
+                busy(False)
+            on_loop(say)
             return
-        on_loop(lambda: (show(result), busy(False)))
+
+        def done() -> None:
+            show(result)
+            busy(False)
+        on_loop(done)
 
     async def _sweeps_in_thread(self, _event=None) -> None:
         if self.result is None:
@@ -481,6 +497,8 @@ class Dashboard(pn.viewable.Viewer):
     # -- downloads ------------------------------------------------------------------------
     def _signals_csv(self) -> io.StringIO:
         r = self.result
+        if r is None:   # every setting so far was refused: nothing to give
+            return io.StringIO("no simulated signals: the setting was not simulated\n")
         buf = io.StringIO()
         w = csv_writer(buf)
         names = list(r.traces)
@@ -493,14 +511,17 @@ class Dashboard(pn.viewable.Viewer):
         return buf
 
     def _energy_csv(self) -> io.StringIO:
+        result = self.result
+        if result is None:
+            return io.StringIO("no energy table: the setting was not simulated\n")
         buf = io.StringIO()
-        rows = self.result.table
+        rows = result.table
         w = csv_writer(buf)
         keys = ["case", "energy", "energy_low", "delta_pct", "delta_low_pct", "rms", "peak",
                 "crest_factor"]
         w.writerow([*keys, "seed_reported_delta_pct"])
         for row in rows:
-            rep = self.result.reported.get(row["case"])
+            rep = result.reported.get(row["case"])
             w.writerow([csv_safe(row[k]) for k in keys] + ["" if rep is None else rep])
         buf.seek(0)
         return buf
@@ -528,8 +549,10 @@ class Dashboard(pn.viewable.Viewer):
         return [self.seed_view.panel()]
 
     def _tab_opened(self, event) -> None:
-        column = self.tabs[event.new]
-        if event.new == 0 or len(column.objects):
+        if event.new == 0:
+            return
+        column = self._tab_columns[event.new - 1]
+        if len(column.objects):
             return
         title = LAZY_TABS[event.new - 1]
         with hold():
@@ -552,9 +575,9 @@ class Dashboard(pn.viewable.Viewer):
                          status, sizing_mode="stretch_width")
         # Tabs are dynamic (a tab's plots reach the browser when it is opened) and their
         # views are made then too, so a new session builds and sends the first tab only.
-        self.tabs = pn.Tabs(("Time & energy", ride), *[(title, pn.Column(
-            sizing_mode="stretch_width")) for title in LAZY_TABS], dynamic=True,
-            sizing_mode="stretch_width", css_classes=["view-tabs"])
+        self._tab_columns = [pn.Column(sizing_mode="stretch_width") for _ in LAZY_TABS]
+        self.tabs = pn.Tabs(("Time & energy", ride), *zip(LAZY_TABS, self._tab_columns),
+                            dynamic=True, sizing_mode="stretch_width", css_classes=["view-tabs"])
         self.tabs.param.watch(self._tab_opened, "active")
         main = pn.Column(header, self.error_pane, self.warning_pane, self.tabs,
                          sizing_mode="stretch_width")

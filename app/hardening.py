@@ -182,9 +182,10 @@ def _install_login() -> None:
         error = "?error=" + tornado.escape.url_escape("Invalid username or password!")
         self.redirect(self.request.path + error)
 
-    auth._validate_next_url = lambda url: safe_next_url(url, state.base_url)
-    auth.BasicLoginHandler._validate = _validate
-    auth.BasicLoginHandler.post = post
+    # Deliberate patches of Panel's login (see the module doc).
+    auth._validate_next_url = lambda url: safe_next_url(url, state.base_url)  # type: ignore[assignment]
+    auth.BasicLoginHandler._validate = _validate   # type: ignore[method-assign]
+    auth.BasicLoginHandler.post = post   # type: ignore[method-assign]
 
 
 def _install_headers_and_cookies() -> None:

@@ -14,9 +14,12 @@ def lazy_card(title: str, build: Callable[[], list], **params) -> pn.Card:
     card = pn.Card(pn.pane.Markdown("…", margin=(0, 10)), title=title, collapsed=True,
                    sizing_mode="stretch_width", **params)
 
+    built = False
+
     def opened(event) -> None:
-        if not event.new and not getattr(card, "_fullcar_built", False):
-            card._fullcar_built = True
+        nonlocal built
+        if not event.new and not built:
+            built = True
             card.objects = build()
     card.param.watch(opened, "collapsed")
     return card

@@ -80,21 +80,22 @@ class LibraryView:
                 **{f"pressure_{c}": w.value for c, w in self.pressures.items()}}
         return {k: v for k, v in meta.items() if v not in (None, "") and k in METADATA_FIELDS}
 
-    def _missing(self) -> bool:
+    def _open_store(self) -> RecordingStore | None:
+        """The library, or None after saying why it is unavailable."""
         if self.store is None:
             self._say(md_text(self.unavailable), "danger")
-            return True
-        return False
+        return self.store
 
     def save_active(self) -> None:
-        if self._missing():
+        store = self._open_store()
+        if store is None:
             return
         name, data = self.uploads.active_bytes()
         if data is None:
             self._say("Upload a recording (or load the example) first.", "warning")
             return
         try:
-            entry, added = self.store.add(name, data, options=self.uploads.options(),
+            entry, added = store.add(name or "recording", data, options=self.uploads.options(),
                                           metadata=self.metadata())
         except (RecordingError, ValueError) as exc:
             self._say(md_text(exc), "danger")
@@ -117,15 +118,16 @@ class LibraryView:
             self.export.filename = f"recording_{event.new}.csv"
 
     def open_selected(self) -> None:
-        if self._missing():
+        store = self._open_store()
+        if store is None:
             return
         entry_id = self.entries.value
         if entry_id is None:
             self._say("Choose a recording in the list.", "warning")
             return
         try:
-            entry = self.store.get(entry_id)
-            rec = self.uploads.add(f"#{entry.id} {entry.name}", self.store.original(entry_id),
+            entry = store.get(entry_id)
+            rec = self.uploads.add(f"#{entry.id} {entry.name}", store.original(entry_id),
                                    **entry.options)
         except KeyError as exc:
             self._say(md_text(exc), "danger")
@@ -136,10 +138,11 @@ class LibraryView:
 
     def delete_selected(self) -> None:
         entry_id = self.entries.value
-        if entry_id is None or self._missing():
+        store = self._open_store() if entry_id is not None else None
+        if entry_id is None or store is None:
             return
         try:
-            self.store.delete(entry_id)
+            store.delete(entry_id)
         except KeyError as exc:
             self._say(md_text(exc), "danger")
         else:

@@ -20,5 +20,9 @@ pn.extension("filedropper", throttled=False, notifications=True)
 dashboard = Dashboard()
 dashboard.sync_url()
 # Free the session's uploads when its browser tab goes (bound now: module globals are gone then).
-pn.state.on_session_destroyed(lambda _ctx, d=dashboard: d.uploads.clear())
+def _free_uploads(_session_context: object, d: Dashboard = dashboard) -> None:
+    d.uploads.clear()
+
+
+pn.state.on_session_destroyed(_free_uploads)
 dashboard.servable(title="FullCar")

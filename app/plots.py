@@ -7,20 +7,23 @@ number computed (energies, metrics) uses the full-rate data.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import ClassVar
 
 import numpy as np
 from bokeh.models import (
-    ColorBar,
     ColumnDataSource,
     FactorRange,
     HoverTool,
     LinearColorMapper,
     Range1d,
 )
+from bokeh.models.annotations import ColorBar
 from bokeh.palettes import Viridis256
 from bokeh.plotting import figure as _figure
 from bokeh.transform import factor_cmap
+
+from fullcar.spectral import Spectrogram
 
 
 def figure(**kwargs):
@@ -105,8 +108,8 @@ class SpectrogramPanel:
 
     def __init__(self) -> None:
         self.mapper = LinearColorMapper(palette=Viridis256, low=-60, high=0)
-        self.x_range = Range1d(0, 1)
-        self.y_range = Range1d(0, 50)
+        self.x_range = Range1d(start=0, end=1)
+        self.y_range = Range1d(start=0, end=50)
         self.figures = {}
         self.sources = {}
         for key, title in self.titles.items():
@@ -123,7 +126,7 @@ class SpectrogramPanel:
         bar = ColorBar(color_mapper=self.mapper, title="dB re 1 (m/s²)²·s", width=10)
         self.figures["measured"].add_layout(bar, "right")
 
-    def update(self, specs: dict[str, object]) -> None:
+    def update(self, specs: Mapping[str, Spectrogram | None]) -> None:
         """``specs`` maps baseline/current/measured to a fullcar Spectrogram (or None)."""
         levels = []
         for spec in specs.values():
@@ -161,7 +164,7 @@ class EnergyBars:
                                              "band": [b for _, b in factors]},
                                        name="energy_bars")
         self.reported = ColumnDataSource(data={"x": [], "delta": []}, name="energy_reported")
-        self.figure = figure(x_range=FactorRange(*factors), height=300,
+        self.figure = figure(x_range=FactorRange(factors=factors), height=300,
                              sizing_mode="stretch_width", title="Energy change against A (%)",
                              y_axis_label="Δ energy (%)", tools="save", name="energy")
         self.figure.vbar(x="x", top="delta", width=0.85, source=self.source,

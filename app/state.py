@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import functools
 import json
+from collections.abc import Hashable
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 import param
@@ -51,18 +53,20 @@ class Settings(param.Parameterized):
                                doc="Rear-left tyre gauge pressure.")
     pressure_RR = param.Number(2.3, bounds=PRESSURE_BOUNDS, step=0.05, label="RR pressure (bar)",
                                doc="Rear-right tyre gauge pressure.")
-    drive = param.Selector(objects=["RHD", "LHD"], default="RHD", label="Driving side",
-                           doc="Right-hand drive (the seed's British car): the driver's wheel is "
-                               "FR. Left-hand drive swaps driver and passenger in Table 3.")
+    drive: param.Selector[str] = param.Selector(
+        objects=["RHD", "LHD"], default="RHD", label="Driving side",
+        doc="Right-hand drive (the seed's British car): the driver's wheel is "
+        "FR. Left-hand drive swaps driver and passenger in Table 3.")
     speed_kmh = param.Number(fullcar.simulation.DEFAULT_SPEED_KMH, bounds=(1.0, 120.0), step=0.5,
                              label="Speed (km/h)",
                              doc="Constant speed over the bump; the seed does not give it.")
-    road = param.Selector(objects=["bump", "random road (ISO 8608)"], default="bump",
-                          label="Road",
-                          doc="The seed's bump (shape and size below), or an ISO 8608 random "
-                              "road of the class below under both tracks (independent left "
-                              "and right profiles, the rear wheels on the front's track).")
-    iso_class = param.Selector(objects=list("ABCDEFGH"), default="C",
+    road: param.Selector[str] = param.Selector(
+        objects=["bump", "random road (ISO 8608)"], default="bump",
+        label="Road",
+        doc="The seed's bump (shape and size below), or an ISO 8608 random "
+        "road of the class below under both tracks (independent left "
+        "and right profiles, the rear wheels on the front's track).")
+    iso_class: param.Selector[str] = param.Selector(objects=list("ABCDEFGH"), default="C",
                                label="ISO 8608 class",
                                doc="Road class A (very good) … H (very poor): the displacement "
                                    "PSD G_d(0.1 cycles/m) = 16·4^k × 10⁻⁶ m³ (waviness 2).")
@@ -72,7 +76,7 @@ class Settings(param.Parameterized):
     road_seed = param.Integer(0, bounds=(0, 10_000), label="Road seed",
                               doc="The random road's realisation (the same seed, the same "
                                   "road for every case on screen).")
-    bump_shape = param.Selector(objects=list(BUMP_SHAPES), default="half-sine",
+    bump_shape: param.Selector[str] = param.Selector(objects=list(BUMP_SHAPES), default="half-sine",
                                 label="Bump shape", doc="The seed gives no shape; half-sine "
                                 "is the natural default (MODEL.md).")
     bump_height = param.Number(0.05, bounds=(0.005, 0.2), step=0.005, label="Bump height (m)",
@@ -83,25 +87,28 @@ class Settings(param.Parameterized):
                               doc="Across the road; the seed's bump: 5.80 m (under both tracks).")
     bump_offset = param.Number(0.0, bounds=(-3.0, 3.0), step=0.05, label="Bump offset (m)",
                                doc="Lateral position of the bump's centre, left positive.")
-    contact = param.Selector(objects=list(fullcar.contact.CONTACT_MODELS), default="unilateral",
-                             label="Tyre contact",
-                             doc="Unilateral (default): a tyre only pushes, so a wheel leaves "
-                                 "the road where its load would go below zero and lands where "
-                                 "the road catches up. Linear: the seed's tyre, which may pull "
-                                 "the wheel down (MODEL.md, 'Tyre contact').")
-    tyre_law = param.Selector(objects=["magic-formula", "proportional"], default="magic-formula",
-                              label="Tyre-pressure law",
-                              doc="Magic Formula 6.1 pressure term (default) or k_t ∝ p.")
+    contact: param.Selector[str] = param.Selector(
+        objects=list(fullcar.contact.CONTACT_MODELS), default="unilateral",
+        label="Tyre contact",
+        doc="Unilateral (default): a tyre only pushes, so a wheel leaves "
+        "the road where its load would go below zero and lands where "
+        "the road catches up. Linear: the seed's tyre, which may pull "
+        "the wheel down (MODEL.md, 'Tyre contact').")
+    tyre_law: param.Selector[str] = param.Selector(
+        objects=["magic-formula", "proportional"], default="magic-formula",
+        label="Tyre-pressure law",
+        doc="Magic Formula 6.1 pressure term (default) or k_t ∝ p.")
     p_fz1 = param.Number(0.7097, bounds=(0.0, 2.0), step=0.01, label="p_Fz1 (–)",
                          doc="Magic Formula PFZ1: stiffness change per relative pressure change "
                              "(TNO example tyre: 0.7097).")
     contact_patch = param.Boolean(False, label="Contact-patch smoothing",
                                   doc="Average the road over the tyre's contact length "
                                       "(longer at low pressure). Off in the seed.")
-    signal = param.Selector(objects=list(fullcar.SIGNALS), default="body_acc_FL",
-                            label="Output signal",
-                            doc="The seed's sensor is body_acc_FL: the body over the front-left "
-                                "shock absorber.")
+    signal: param.Selector[str] = param.Selector(
+        objects=list(fullcar.SIGNALS), default="body_acc_FL",
+        label="Output signal",
+        doc="The seed's sensor is body_acc_FL: the body over the front-left "
+        "shock absorber.")
     window_s = param.Number(DEFAULT_WINDOW_S, bounds=(0.05, 4.0), step=0.05,
                             label="STFT window (s)", doc="Hann window length.")
     overlap = param.Number(DEFAULT_OVERLAP, bounds=(0.0, 0.95), step=0.05,
@@ -317,7 +324,9 @@ def frequency_view(sc: dict[str, fullcar.Scenario], signal: str, modes: list[dic
     return {"f": FRF_HZ, "magnitude": dict(zip(labels, mag)),
             "phase_deg": dict(zip(labels, phase)),
             "change_pct": 100 * (current / np.where(base > 0, base, np.nan) - 1),
-            "bump_share_pct": _bump_share(cur.road, float(cur.speed_kmh), y_fl),
+            # Road features are frozen dataclasses: hashable, so the share is cached.
+            "bump_share_pct": _bump_share(cast(Hashable, cur.road), float(cur.speed_kmh),
+                                          y_fl),
             "modes_hz": [r["frequency_hz"] for r in modes],
             "mode_names": [str(r["mode"]) for r in modes]}
 

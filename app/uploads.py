@@ -79,7 +79,8 @@ class BoundedFileDropper(pn.widgets.FileDropper):
 class Uploads(param.Parameterized):
     """The session's recordings and the active one's import options."""
 
-    active = param.Selector(objects=[], label="Recording", doc="The recording shown.")
+    active: param.Selector[str | None] = param.Selector(
+        objects=[], label="Recording", doc="The recording shown.")
     recording = param.Parameter(default=None, doc="The active fullcar.Recording.")
     message = param.String(default="", doc="The last import's result, in words.")
     message_kind = param.String(default="light")
@@ -106,7 +107,7 @@ class Uploads(param.Parameterized):
         self.example_button = pn.widgets.Button(label="Load the example recording",
                                                 color="default",
                                                 sizing_mode="stretch_width")
-        self.example_button.on_click(lambda _event: self.load_example())
+        self.example_button.on_click(self._on_example)
         self.time_column = pn.widgets.Select(label="Time column", options=["auto"])
         self.acc_column = pn.widgets.Select(label="Vertical acceleration column",
                                             options=["auto"])
@@ -181,6 +182,9 @@ class Uploads(param.Parameterized):
         self._say_ok(rec)
         return rec
 
+    def _on_example(self, _event: object) -> None:
+        self.load_example()
+
     def load_example(self) -> Recording | None:
         if not EXAMPLE.is_file():
             self._say(f"The example recording is missing ({md_text(EXAMPLE.name)}).", "danger")
@@ -199,9 +203,10 @@ class Uploads(param.Parameterized):
             opts["unit"] = self.unit.value
         if self.fs.value:
             opts["fs"] = float(self.fs.value)
-        if self.unit.value in ("mV", "V") or self.sensitivity.value != \
-                fullcar.recording.SEED_SENSITIVITY_MV_PER_MS2:
-            opts["sensitivity"] = float(self.sensitivity.value)
+        sensitivity = self.sensitivity.value   # None when the field is cleared
+        if sensitivity is not None and (self.unit.value in ("mV", "V") or sensitivity !=
+                                        fullcar.recording.SEED_SENSITIVITY_MV_PER_MS2):
+            opts["sensitivity"] = float(sensitivity)
         if _DELIMS[self.delimiter.value] is not None:
             opts["delimiter"] = _DELIMS[self.delimiter.value]
         if self.decimal.value != "auto":
@@ -239,7 +244,7 @@ class Uploads(param.Parameterized):
         self.acc_column.options = ["auto", *[c for c in cols if c != time_col]]
         self.acc_column.value = rec.acc_column
         self.unit.value = {"m/s²": "m/s²", "g": "g", "mg": "mg", "mV": "mV", "V": "V"}.get(
-            rec.metadata.get("acc_unit"), "auto")
+            str(rec.metadata.get("acc_unit")), "auto")
         self.fs.value = round(rec.fs, 6)
         self.delimiter.value = rec.metadata.get("delimiter", "auto")
         self.decimal.value = rec.metadata.get("decimal", "auto")

@@ -105,11 +105,13 @@ def main(argv=None) -> int:
     ap.add_argument("--sessions", type=int, default=5)
     ap.add_argument("--drags", type=int, default=3)
     ap.add_argument("--drag-seconds", type=float, default=2.0)
+    ap.add_argument("--serve-args", default="", help="extra `panel serve` flags to compare")
     args = ap.parse_args(argv)
     from playwright.sync_api import sync_playwright
 
     env = {**os.environ, "FULLCAR_DATA_DIR": tempfile.mkdtemp(prefix="fullcar-live-")}
-    with dashboard_server(env=env) as (_server, url), sync_playwright() as p:
+    serve_args = args.serve_args.split()
+    with dashboard_server(*serve_args, env=env) as (_server, url), sync_playwright() as p:
         browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
         cold, cold_bytes = first_view(browser, url)
         warm = [first_view(browser, url) for _ in range(args.sessions)]

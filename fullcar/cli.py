@@ -128,10 +128,10 @@ def _simulate(args: argparse.Namespace) -> int:
                 header += [f"{name} baseline", f"{name} case"]
             w.writerow([csv_safe(h) for h in header])
             for k in range(r.t.size):   # numbers as numbers: only the header is quoted
-                row = [round(float(r.t[k]), 6)]
+                values = [round(float(r.t[k]), 6)]
                 for name in args.signal:
-                    row += [float(f"{r[name][0, k]:.9g}"), float(f"{r[name][1, k]:.9g}")]
-                w.writerow(row)
+                    values += [float(f"{r[name][0, k]:.9g}"), float(f"{r[name][1, k]:.9g}")]
+                w.writerow(values)
         print(f"signals written to {args.output}")
     return 0
 

@@ -108,7 +108,7 @@ def compare(recording: Recording, simulated: np.ndarray, fs_sim: float, *,
     corr = float(np.corrcoef(m, s)[0, 1]) if np.std(m) > 0 and np.std(s) > 0 else float("nan")
     band = (0.0, low_band_hz)
 
-    def ratio(a: float, b: float) -> float:
+    def ratio(a: float | np.ndarray, b: float | np.ndarray) -> float:
         return float(a / b) if b > 0 else float("nan")
 
     duration = (k1 - k0) / fs

@@ -230,7 +230,8 @@ def output_rows(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray, names: Seq
     acc_x, acc_u, acc_r = a_mat[:, N_DOF:], b_mat[:, N_DOF:], b_rate[:, N_DOF:]
     for j, name in enumerate(names):
         kind, _, corner = name.rpartition("_")
-        i = CORNERS.index(corner) if corner in CORNERS else None
+        # Signal names are checked against SIGNALS first: a per-corner kind has its corner.
+        i = CORNERS.index(corner) if corner in CORNERS else -1
         if kind == "body_acc":
             w = np.stack([np.ones(n), arm_x[:, i], arm_y[:, i]], 1)[:, :, None]
             c_out[:, j] = (w * acc_x[:, :3]).sum(1)
@@ -310,7 +311,8 @@ class Modes:
                 for j in range(N_DOF)]
 
 
-def _mode_pairs(lam: np.ndarray, energy: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _mode_pairs(lam: np.ndarray, energy: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Pick 7 modes from 14 eigenvalues: each complex pair once; real eigenvalues (overdamped)
     paired by dominant coordinate. Returns (|λ|, ζ, Im λ) (7,) and the energy shares (7, 7)."""
     cplx = np.flatnonzero(lam.imag > 0)

@@ -533,16 +533,17 @@ def _read(source, time_column, time_unit, column, unit, sensitivity, fs, delimit
         if len(parts) == n_cols and _numeric_fields(parts) == 0:
             header = parts
     preamble = head_lines[:header_idx if header is not None else first]
-    meta = _metadata([p for p in preamble if p.strip()])
+    meta: dict[str, Any] = dict(_metadata([p for p in preamble if p.strip()]))
     if header is None:
         header = [f"column {i + 1}" for i in range(n_cols)]
         warnings.append("No header line: columns are named by position.")
     header = [h if h else f"column {i + 1}" for i, h in enumerate(header)]
+    source_for_table: bytes | Path = data
     if big_path is not None:
-        data = big_path
+        source_for_table = big_path
         encoding = "utf-8-sig" if bom and encoding == "utf-8" else encoding
-    table = _read_table(data, encoding, first, delim, dec, n_cols, label, warnings)
-    del data
+    table = _read_table(source_for_table, encoding, first, delim, dec, n_cols, label, warnings)
+    del data, source_for_table
     # Columns that are entirely empty (e.g. after a trailing separator) carry nothing.
     cols = [i for i in range(n_cols) if not np.all(np.isnan(table[i]))]
     if not cols:
@@ -633,10 +634,10 @@ def _read(source, time_column, time_unit, column, unit, sensitivity, fs, delimit
     candidates = [j for j in accel_like if not _MAGNITUDE_NAMES.search(v_names[j])] \
         or accel_like
     if column is not None:
-        found = _find_column(column, names, "acceleration", label)
-        if found not in value_idx:
+        chosen = _find_column(column, names, "acceleration", label)
+        if chosen not in value_idx:
             raise RecordingError(f"{label}: column {column!r} is the time column")
-        a_j = value_idx.index(found)
+        a_j = value_idx.index(chosen)
     else:
         means = np.array([np.mean(values[j]) for j in candidates])
         g_levels = {"m/s²": GRAVITY, "g": 1.0, "mg": 1000.0}

@@ -103,9 +103,9 @@ class Scenario:
         if not (hasattr(self.road, "elevation") and hasattr(self.road, "support")):
             raise ValueError(f"Scenario.road must be a road feature, got {type(self.road)}")
         # Computing the stiffness validates the law's range; cached for tyre_stiffness.
-        v = self.vehicle
+        car = self.vehicle
         self.__dict__["tyre_stiffness"] = self.tyre_law.stiffness(
-            np.array(p), v.nominal_tyre_stiffness, v.p_nom_bar)
+            np.array(p), car.nominal_tyre_stiffness, car.p_nom_bar)
 
     @property
     def speed(self) -> float:
@@ -199,7 +199,7 @@ class Response:
     @property
     def lifted(self) -> np.ndarray:
         """(N,) True where any wheel lifted off."""
-        return self.lift_off.any(axis=1)
+        return np.asarray(self.lift_off.any(axis=1))
 
     def warnings(self) -> list[str]:
         """Plain sentences of fact about the run: wheels off the road, stops reached."""

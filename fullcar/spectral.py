@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import scipy.fft
@@ -182,7 +183,7 @@ def crest_factor(x: np.ndarray) -> np.ndarray:
 
 
 def energy_table(x: np.ndarray, fs: float, labels: Sequence[str], baseline: int = 0,
-                 low_band_hz: float = DEFAULT_LOW_BAND_HZ) -> list[dict[str, float | str]]:
+                 low_band_hz: float = DEFAULT_LOW_BAND_HZ) -> list[dict[str, Any]]:
     """The seed's Figure 7 as rows: total and low-band energy, their deltas against the
     baseline row, RMS, peak and crest factor.
 

@@ -59,13 +59,14 @@ class PieceTables:
     def _table(self, state: int, scen: np.ndarray) -> dict[str, np.ndarray]:
         table = self.tables.get(state)
         need = np.unique(scen) if table is None else np.unique(scen[~table["built"][scen]])
-        if need.size == 0:
+        if need.size == 0 and table is not None:
             return table
         # Pieces seen in earlier runs (the dashboard re-runs Table 3's cases on every change).
         with _PIECE_LOCK:
-            known = {int(i): _PIECE_CACHE.get(self._key(int(i), state)) for i in need}
-        hits = [i for i, v in known.items() if v is not None]
-        build = np.array([i for i, v in known.items() if v is None], dtype=int)
+            cached = {int(i): _PIECE_CACHE.get(self._key(int(i), state)) for i in need}
+        known = {i: v for i, v in cached.items() if v is not None}
+        hits = list(known)
+        build = np.array([i for i, v in cached.items() if v is None], dtype=int)
         fresh = self._build(state, build) if build.size else {}
         if table is None:
             n = len(self.vehicles)

@@ -231,7 +231,7 @@ class RecordingStore:
                         " metadata, created_at) VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
                         (str(name)[:255], sha, len(data), sqlite3.Binary(data),
                          json.dumps(opts), json.dumps(summarise(rec)), json.dumps(meta), now))
-                    new_id, added = cur.lastrowid, True
+                    new_id, added = int(cur.lastrowid or 0), True   # set after an INSERT
                 else:
                     new_id, added = row[0], False
                 db.execute("COMMIT")

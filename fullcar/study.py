@@ -93,7 +93,8 @@ def seed_explorer(speed_kmh: float = DEFAULT_SPEED_KMH, fs: float = 1000.0,
     outputs = sorted({v.signal for v in variants if v.signal in SIGNALS}
                      | {f"tyre_defl_{c}" for c in ("FL", "FR")})
     r = simulate(scenarios, fs=fs, outputs=outputs)
-    reported = {c.label: c.reported_delta_pct for c in cases[1:]}
+    reported = {c.label: c.reported_delta_pct for c in cases[1:]
+                if c.reported_delta_pct is not None}
     rows = []
     for k, variant in enumerate(variants):
         deltas = {}

@@ -44,11 +44,13 @@ def _apply(base: Scenario, point: Mapping[str, float]) -> Scenario:
             if not isinstance(road, Bump):
                 raise ValueError(f"sweep: {name} needs a Bump road, the base has "
                                  f"{type(road).__name__}")
-            road = replace(road, **{name.split("_", 1)[1]: float(value)})
-    return replace(base, pressures=tuple(pressures), road=road, **changes)
+            field: dict[str, Any] = {name.split("_", 1)[1]: float(value)}
+            road = replace(road, **field)
+    fl, fr, rl, rr = pressures
+    return replace(base, pressures=(fl, fr, rl, rr), road=road, **changes)
 
 
-def grid_points(grid: Mapping[str, Sequence[float]], *, samples: int | None = None,
+def grid_points(grid: Mapping[str, Sequence[float] | np.ndarray], *, samples: int | None = None,
                 seed: int = 0) -> list[dict[str, float]]:
     """The full grid (a Cartesian product, last name fastest), or ``samples`` points drawn
     uniformly within each name's [min, max] (reproducible from ``seed``)."""
@@ -95,7 +97,7 @@ def _run_chunk(scenarios: list[Scenario], signal: str, fs: float, duration: floa
     return out
 
 
-def sweep(base_scenario: Scenario, grid: Mapping[str, Sequence[float]], *,
+def sweep(base_scenario: Scenario, grid: Mapping[str, Sequence[float] | np.ndarray], *,
           signal: str = "body_acc_FL", fs: float = 1000.0, duration: float | None = None,
           client: Any = None, samples: int | None = None, seed: int = 0,
           low_band_hz: float = DEFAULT_LOW_BAND_HZ, chunk_size: int = DEFAULT_CHUNK,

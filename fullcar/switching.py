@@ -29,6 +29,8 @@ the piecewise-linear model's solution, not to a sampled approximation of it.
 
 from __future__ import annotations
 
+from typing import cast
+
 import numpy as np
 
 from .contact import ALL_ON_ROAD, Guards
@@ -57,11 +59,13 @@ class PiecewiseRun:
     """
 
     def __init__(self, y: np.ndarray, n_out: int, names: list[str], c_base: np.ndarray,
-                 guards: Guards, trajectory: LinearTrajectory, u: np.ndarray, fs: float,
+                 guards: Guards, trajectory: LinearTrajectory | None, u: np.ndarray, fs: float,
                  vehicles: list[Vehicle], kt: np.ndarray) -> None:
         self.y, self.n_out, self.u, self.fs, self.h = y, n_out, u, fs, 1.0 / fs
         self.n_t = u.shape[2]
-        self.g, self.traj = guards, trajectory
+        # None only where no guard is enabled: then run() finds nothing to correct and the
+        # trajectory is never read.
+        self.g, self.traj = guards, cast(LinearTrajectory, trajectory)
         self.n_g = guards.h.shape[1]
         self.c_all = np.concatenate([c_base, guards.h], axis=1)        # (N, P, 14)
         self.pieces = PieceTables(vehicles, kt, names, fs)

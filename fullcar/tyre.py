@@ -123,8 +123,8 @@ def tyre_stiffness(pressure_bar: np.ndarray | float, kt_nom: np.ndarray | float,
     ``pressure_bar`` and ``kt_nom`` broadcast (e.g. (N, 4) against (4,)). ``law`` defaults to
     :class:`MagicFormula`. At 1.5 bar, Table 1's 182470 N/m becomes 137 437 N/m (×0.753).
     """
-    return (law or MagicFormula()).stiffness(np.asarray(pressure_bar, dtype=float), kt_nom,
-                                             p_nom_bar)
+    return (law or MagicFormula()).stiffness(np.asarray(pressure_bar, dtype=float),
+                                             np.asarray(kt_nom, dtype=float), p_nom_bar)
 
 
 @dataclass(frozen=True)

@@ -38,6 +38,9 @@ def test_readme_quick_start_commands_are_the_ci_commands():
     assert "pip install -e '.[test]' && pytest" in text
     # The README's test command is a command .ci/run runs, not a comment in it.
     assert "pip install -e '.[test]' && pytest" in _commands(ci)
+    # and the type check and the linter, as commands too.
+    assert any(c.startswith("mypy ") or c == "mypy" for c in _commands(ci))
+    assert any(c.startswith("ruff check .") for c in _commands(ci))
 
 
 def test_command_reader_ignores_comments():
