@@ -23,6 +23,7 @@ from bokeh.palettes import Viridis256
 from bokeh.plotting import figure as _figure
 from bokeh.transform import factor_cmap
 
+from fullcar.metrics import to_db
 from fullcar.spectral import Spectrogram
 
 
@@ -131,7 +132,7 @@ class SpectrogramPanel:
         levels = []
         for spec in specs.values():
             if spec is not None:
-                levels.append(float(10 * np.log10(max(spec.energy.max(), 1e-300))))
+                levels.append(float(to_db(spec.energy.max())))
         top = max(levels) if levels else 0.0
         self.mapper.update(low=top - DB_RANGE, high=top)
         t_max, f_max = 1.0, 50.0
@@ -140,7 +141,7 @@ class SpectrogramPanel:
             if spec is None or spec.energy.size == 0:
                 src.data = {"image": [], "x": [], "y": [], "dw": [], "dh": []}
                 continue
-            db = 10 * np.log10(np.maximum(spec.energy[0], 1e-300))
+            db = to_db(spec.energy[0])
             dt = spec.t[1] - spec.t[0] if spec.t.size > 1 else spec.window_s
             df = spec.f[1] - spec.f[0] if spec.f.size > 1 else 1.0
             src.data = {"image": [np.maximum(db, top - DB_RANGE - 1)],

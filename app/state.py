@@ -18,16 +18,10 @@ import param
 
 import fullcar
 from fullcar.compare import Comparison, compare
+from fullcar.metrics import DEFAULT_LOW_BAND_HZ, energy_table
 from fullcar.road import BUMP_SHAPES
 from fullcar.seed import table3_cases
-from fullcar.spectral import (
-    DEFAULT_F_MAX,
-    DEFAULT_LOW_BAND_HZ,
-    DEFAULT_OVERLAP,
-    DEFAULT_WINDOW_S,
-    energy_table,
-    spectrogram,
-)
+from fullcar.spectral import DEFAULT_F_MAX, DEFAULT_OVERLAP, DEFAULT_WINDOW_S, spectrogram
 from fullcar.vehicle import CORNERS
 
 PRESSURE_BOUNDS = (0.8, 3.5)

@@ -7,20 +7,21 @@ from .comfort import Comfort, ride_comfort, wk_response, wk_weight
 from .compare import Comparison, compare
 from .estimate import Estimation, PressureEstimate, estimate_pressures
 from .frequency import FrequencyResponse, frequency_response
+from .metrics import (
+    crest_factor,
+    energy_delta_pct,
+    energy_table,
+    highpass,
+    peak,
+    rms,
+    signal_energy,
+    to_db,
+)
 from .model import SIGNAL_UNITS, SIGNALS, Modes, modes, output_matrices, state_space
 from .recording import Recording, RecordingError, read_recording
 from .road import BUMP_SHAPES, Bump, Profile, RandomRoad, RoadFeature
 from .simulation import Response, Scenario, simulate
-from .spectral import (
-    Spectrogram,
-    crest_factor,
-    energy_delta_pct,
-    energy_table,
-    peak,
-    rms,
-    signal_energy,
-    spectrogram,
-)
+from .spectral import Spectrogram, spectrogram
 from .sweep import sweep
 from .tyre import ContactPatch, MagicFormula, MeasuredTable, Proportional, tyre_stiffness
 from .vehicle import CORNERS, GRAVITY, Vehicle
@@ -60,6 +61,7 @@ __all__ = [
     "energy_table",
     "estimate_pressures",
     "frequency_response",
+    "highpass",
     "modes",
     "output_matrices",
     "peak",
@@ -71,6 +73,7 @@ __all__ = [
     "spectrogram",
     "state_space",
     "sweep",
+    "to_db",
     "tyre_stiffness",
     "wk_response",
     "wk_weight",

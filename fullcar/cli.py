@@ -12,10 +12,10 @@ from pathlib import Path
 from . import __version__
 from .contact import CONTACT_MODELS
 from .export import csv_safe, csv_writer, terminal_safe
+from .metrics import DEFAULT_LOW_BAND_HZ, energy_table
 from .model import SIGNALS
 from .road import BUMP_SHAPES, Bump
 from .simulation import DEFAULT_SPEED_KMH, Scenario, simulate
-from .spectral import DEFAULT_LOW_BAND_HZ, energy_table
 from .vehicle import Vehicle
 
 APP_DIR = Path(__file__).resolve().parent.parent / "app"

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .spectral import crest_factor, rms
+from .metrics import crest_factor, rms
 
 WK = {"f1": 0.4, "f2": 100.0, "f3": 12.5, "f4": 12.5, "q4": 0.63, "f5": 2.37, "q5": 0.91,
       "f6": 3.35, "q6": 0.91, "k": 1.0}

@@ -7,7 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.signal
 
-from .recording import SEED_SENSOR_HIGHPASS_HZ, Recording
+from .metrics import SEED_SENSOR_HIGHPASS_HZ, highpass, to_db
+from .recording import Recording
 from .spectral import DEFAULT_LOW_BAND_HZ, Spectrogram, signal_energy, spectrogram
 
 
@@ -37,15 +38,6 @@ class Comparison:
     spectrogram_measured: Spectrogram
     spectrogram_simulated: Spectrogram
     difference_db: np.ndarray
-
-
-def highpass(x: np.ndarray, fs: float, f_c: float = SEED_SENSOR_HIGHPASS_HZ) -> np.ndarray:
-    """Mean removed, then a zero-phase 2nd-order Butterworth high-pass at ``f_c`` Hz."""
-    x = np.asarray(x, dtype=float) - np.mean(x)
-    if f_c <= 0 or x.size < 16:
-        return x
-    sos = scipy.signal.butter(2, f_c, "highpass", fs=fs, output="sos")
-    return scipy.signal.sosfiltfilt(sos, x)
 
 
 def resample_to(x: np.ndarray, fs_from: float, fs_to: float) -> np.ndarray:
@@ -117,7 +109,7 @@ def compare(recording: Recording, simulated: np.ndarray, fs_sim: float, *,
     spec_s = spectrogram(s, fs, window_s=win, f_max=min(50.0, fs / 2))
     # Both on one floor 60 dB below the louder peak, so quiet cells (where the model is
     # silent and the sensor shows its noise) count as 60 dB at most, not as −200 dB.
-    top = 10 * np.log10(max(spec_m.energy.max(), spec_s.energy.max(), 1e-300))
+    top = float(to_db(max(spec_m.energy.max(), spec_s.energy.max())))
     db_m = np.maximum(spec_m.db()[0], top - 60)
     db_s = np.maximum(spec_s.db()[0], top - 60)
     diff = db_m - db_s

@@ -18,8 +18,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.optimize
 
-from .compare import find_lag, highpass, resample_to
-from .recording import SEED_SENSOR_HIGHPASS_HZ, Recording
+from .compare import find_lag, resample_to
+from .metrics import SEED_SENSOR_HIGHPASS_HZ, highpass
+from .recording import Recording
 from .simulation import Scenario, simulate
 from .vehicle import CORNERS
 

@@ -21,12 +21,12 @@ from typing import IO, Any
 import numpy as np
 
 from .errors import RecordingError
+from .metrics import SEED_SENSOR_HIGHPASS_HZ, highpass
 from .timebase import uniform_time
 from .vehicle import GRAVITY
 
 SEED_SENSITIVITY_MV_PER_MS2 = 4.986
 """The seed's IEPE accelerometer (CA-YD-185TNC, Table 2): 4.986 mV per m/s²."""
-SEED_SENSOR_HIGHPASS_HZ = 0.5
 """The seed's sensor's lower frequency limit (Table 2): the high-pass used to remove gravity
 and DC before comparing a recording with a simulation."""
 DEFAULT_FS_HZ = 100.0
@@ -93,13 +93,7 @@ class Recording:
         """``acc`` with gravity and DC removed: mean removed, then a 2nd-order Butterworth
         high-pass at ``f_highpass`` Hz run forward and backward (zero phase), like the seed's
         sensor, whose response starts at 0.5 Hz."""
-        import scipy.signal
-
-        x = self.acc - np.mean(self.acc)
-        if f_highpass <= 0 or x.size < 16:
-            return x
-        sos = scipy.signal.butter(2, f_highpass, "highpass", fs=self.fs, output="sos")
-        return scipy.signal.sosfiltfilt(sos, x)
+        return highpass(self.acc, self.fs, f_highpass)
 
 
 # -- reading ----------------------------------------------------------------------------

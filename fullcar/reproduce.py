@@ -11,10 +11,10 @@ import argparse
 import numpy as np
 
 from .contact import ContactModel
+from .metrics import DEFAULT_LOW_BAND_HZ, energy_table
 from .road import BUMP_SHAPES, Bump
 from .seed import table3_cases
 from .simulation import DEFAULT_SPEED_KMH, Scenario, simulate
-from .spectral import DEFAULT_LOW_BAND_HZ, energy_table
 from .study import NEAR_PCT, explorer_markdown, seed_explorer
 from .tyre import MagicFormula, Proportional
 from .vehicle import Vehicle

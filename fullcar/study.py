@@ -15,11 +15,11 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .metrics import signal_energy
 from .model import SIGNALS
 from .road import Bump
 from .seed import table3_cases
 from .simulation import DEFAULT_SPEED_KMH, Scenario, simulate
-from .spectral import signal_energy
 from .tyre import ContactPatch
 from .vehicle import Vehicle
 

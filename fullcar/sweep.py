@@ -19,9 +19,9 @@ from typing import Any
 import numpy as np
 
 from .comfort import ride_comfort
+from .metrics import DEFAULT_LOW_BAND_HZ, peak, rms, signal_energy
 from .road import Bump
 from .simulation import Scenario, simulate
-from .spectral import DEFAULT_LOW_BAND_HZ, peak, rms, signal_energy
 from .vehicle import CORNERS
 
 GRID_NAMES = ("pressure_FL", "pressure_FR", "pressure_RL", "pressure_RR", "speed_kmh",
