@@ -17,7 +17,7 @@ from .metrics import (
     signal_energy,
     to_db,
 )
-from .model import SIGNAL_UNITS, SIGNALS, Modes, modes, output_matrices, state_space
+from .model import SIGNAL_SPECS, SIGNAL_UNITS, SIGNALS, Modes, modes, output_matrices, state_space
 from .recording import Recording, RecordingError, read_recording
 from .road import BUMP_SHAPES, Bump, Profile, RandomRoad, RoadFeature
 from .simulation import Response, Scenario, simulate
@@ -33,6 +33,7 @@ __all__ = [
     "CORNERS",
     "GRAVITY",
     "SIGNALS",
+    "SIGNAL_SPECS",
     "SIGNAL_UNITS",
     "Bump",
     "Comfort",

@@ -27,36 +27,51 @@ N_DOF = 7
 N_STATE = 14
 N_INPUT = 4
 
-SIGNALS: tuple[str, ...] = (
-    *(f"body_acc_{c}" for c in CORNERS),
-    "heave_acc", "pitch_acc", "roll_acc",
-    "heave", "pitch", "roll",
-    *(f"body_disp_{c}" for c in CORNERS),
-    *(f"susp_defl_{c}" for c in CORNERS),
-    *(f"tyre_force_{c}" for c in CORNERS),
-    *(f"wheel_acc_{c}" for c in CORNERS),
-    *(f"wheel_disp_{c}" for c in CORNERS),
-    *(f"tyre_defl_{c}" for c in CORNERS),
-    *(f"road_{c}" for c in CORNERS),
-)
-"""Every named output. Units: ``*_acc`` m/s² (pitch_acc, roll_acc rad/s²); heave, ``*_disp``
-m; pitch, roll rad; ``susp_defl`` m, positive in compression (z_u,i − z_s,i); ``tyre_force``
-N, the dynamic tyre force k_t (z_r − z_u) + c_t (ż_r − ż_u), positive pushing the wheel up;
-``tyre_defl`` m, the tyre's deflection from static z_r − z_u, positive in compression (below
-−F0/k_t the wheel is off the road); ``road`` m."""
+@dataclass(frozen=True)
+class SignalSpec:
+    """One named output: ``kind`` selects its row of y = C x + D u + D_rate u̇ + e in
+    :func:`output_rows`, ``corner`` (FL, FR, RL, RR or None) the wheel it belongs to."""
 
-SIGNAL_UNITS = {
-    **{f"body_acc_{c}": "m/s²" for c in CORNERS},
-    "heave_acc": "m/s²", "pitch_acc": "rad/s²", "roll_acc": "rad/s²",
-    "heave": "m", "pitch": "rad", "roll": "rad",
-    **{f"body_disp_{c}": "m" for c in CORNERS},
-    **{f"susp_defl_{c}": "m" for c in CORNERS},
-    **{f"tyre_force_{c}": "N" for c in CORNERS},
-    **{f"wheel_acc_{c}": "m/s²" for c in CORNERS},
-    **{f"wheel_disp_{c}": "m" for c in CORNERS},
-    **{f"tyre_defl_{c}": "m" for c in CORNERS},
-    **{f"road_{c}": "m" for c in CORNERS},
+    name: str
+    kind: str
+    corner: str | None
+    unit: str
+    meaning: str
+
+
+# (kind, unit, meaning, per corner): the registry below is built from these rows only.
+_SIGNAL_KINDS: tuple[tuple[str, str, str, bool], ...] = (
+    ("body_acc", "m/s²", "vertical acceleration of the body above the wheel (the seed's "
+     "sensor is body_acc_FL)", True),
+    ("heave_acc", "m/s²", "heave acceleration of the body's centre of gravity", False),
+    ("pitch_acc", "rad/s²", "pitch acceleration of the body", False),
+    ("roll_acc", "rad/s²", "roll acceleration of the body", False),
+    ("heave", "m", "heave of the body's centre of gravity", False),
+    ("pitch", "rad", "pitch angle of the body", False),
+    ("roll", "rad", "roll angle of the body", False),
+    ("body_disp", "m", "vertical displacement of the body above the wheel", True),
+    ("susp_defl", "m", "suspension deflection z_u − z_s, positive in compression", True),
+    ("tyre_force", "N", "dynamic tyre force k_t (z_r − z_u) + c_t (ż_r − ż_u), positive "
+     "pushing the wheel up", True),
+    ("wheel_acc", "m/s²", "vertical acceleration of the wheel", True),
+    ("wheel_disp", "m", "vertical displacement of the wheel", True),
+    ("tyre_defl", "m", "tyre deflection from static z_r − z_u, positive in compression "
+     "(below −F0/k_t the wheel is off the road)", True),
+    ("road", "m", "road height under the wheel", True),
+)
+
+SIGNAL_SPECS: dict[str, SignalSpec] = {
+    spec.name: spec for kind, unit, meaning, per_corner in _SIGNAL_KINDS
+    for spec in ([SignalSpec(f"{kind}_{c}", kind, c, unit, meaning) for c in CORNERS]
+                 if per_corner else [SignalSpec(kind, kind, None, unit, meaning)])
 }
+"""The signal registry: every named output with its kind, wheel, unit and meaning."""
+
+SIGNALS: tuple[str, ...] = tuple(SIGNAL_SPECS)
+"""Every named output (see :data:`SIGNAL_SPECS` for units and meanings)."""
+
+SIGNAL_UNITS: dict[str, str] = {name: spec.unit for name, spec in SIGNAL_SPECS.items()}
+"""Unit of each named output."""
 
 
 def _as_vehicles(vehicle: Vehicle | Sequence[Vehicle], n: int) -> list[Vehicle]:
@@ -229,9 +244,9 @@ def output_rows(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray, names: Seq
     e_out = np.zeros((n, n_out))
     acc_x, acc_u, acc_r = a_mat[:, N_DOF:], b_mat[:, N_DOF:], b_rate[:, N_DOF:]
     for j, name in enumerate(names):
-        kind, _, corner = name.rpartition("_")
-        # Signal names are checked against SIGNALS first: a per-corner kind has its corner.
-        i = CORNERS.index(corner) if corner in CORNERS else -1
+        spec = SIGNAL_SPECS[name]   # names are checked against the registry above
+        kind = spec.kind
+        i = CORNERS.index(spec.corner) if spec.corner is not None else -1
         if kind == "body_acc":
             w = np.stack([np.ones(n), arm_x[:, i], arm_y[:, i]], 1)[:, :, None]
             c_out[:, j] = (w * acc_x[:, :3]).sum(1)

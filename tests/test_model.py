@@ -106,3 +106,12 @@ def test_kt_shape_validated(table1):
         fullcar.state_space(table1, np.ones(3))
     with pytest.raises(ValueError, match="> 0"):
         fullcar.state_space(table1, [1.0, 1.0, -1.0, 1.0])
+
+
+def test_the_signal_registry_is_one_table():
+    from fullcar.model import SIGNAL_SPECS, SIGNAL_UNITS, SIGNALS
+    assert len(SIGNALS) == 8 * 4 + 6 and SIGNALS[0] == "body_acc_FL"   # 8 per wheel, 6 body
+    assert SIGNALS == tuple(SIGNAL_SPECS) and set(SIGNAL_UNITS) == set(SIGNALS)
+    spec = SIGNAL_SPECS["tyre_force_RR"]
+    assert (spec.kind, spec.corner, spec.unit) == ("tyre_force", "RR", "N")
+    assert SIGNAL_SPECS["pitch_acc"].corner is None and SIGNAL_UNITS["pitch_acc"] == "rad/s²"
