@@ -22,7 +22,7 @@ from fullcar.metrics import DEFAULT_LOW_BAND_HZ, energy_table
 from fullcar.road import BUMP_SHAPES
 from fullcar.seed import table3_cases
 from fullcar.spectral import DEFAULT_F_MAX, DEFAULT_OVERLAP, DEFAULT_WINDOW_S, spectrogram
-from fullcar.vehicle import CORNERS
+from fullcar.vehicle import CORNERS, VehicleField, vehicle_fields
 
 PRESSURE_BOUNDS = (0.8, 3.5)
 MAX_RUN_S = 600.0
@@ -122,41 +122,27 @@ class Settings(param.Parameterized):
         return {k: getattr(self, k) for k in SCENARIO_PARAMS}
 
 
-class VehicleSettings(param.Parameterized):
+class VehicleSettingsBase(param.Parameterized):
     """Table 1, editable; ``vehicle()`` validates through :class:`fullcar.Vehicle`."""
 
-    ms = param.Number(1136.0, bounds=(1, None), label="ms sprung mass (kg)")
-    mf = param.Number(63.0, bounds=(0.1, None), label="mf front unsprung mass (kg)")
-    mr = param.Number(60.0, bounds=(0.1, None), label="mr rear unsprung mass (kg)")
-    Ir = param.Number(400.0, bounds=(0.1, None), label="Ir roll inertia (kg·m²)")
-    Ip = param.Number(2400.0, bounds=(0.1, None), label="Ip pitch inertia (kg·m²)")
-    l1 = param.Number(1.15, bounds=(0.01, None), label="l1 CG to front axle (m)")
-    l2 = param.Number(1.65, bounds=(0.01, None), label="l2 CG to rear axle (m)")
-    kf = param.Number(36297.0, bounds=(1, None), label="kf front spring (N/m)")
-    kr = param.Number(19620.0, bounds=(1, None), label="kr rear spring (N/m)")
-    ktf = param.Number(182470.0, bounds=(1, None), label="ktf front tyre at p_nom (N/m)")
-    ktr = param.Number(182470.0, bounds=(1, None), label="ktr rear tyre at p_nom (N/m)")
-    cf = param.Number(3924.0, bounds=(0, None), label="cf front damper (N·s/m)")
-    cr = param.Number(2943.0, bounds=(0, None), label="cr rear damper (N·s/m)")
-    wf = param.Number(1.505, bounds=(0.01, None), label="wf front track (m)")
-    wr = param.Number(1.557, bounds=(0.01, None), label="wr rear track (m)")
-    ctf = param.Number(0.0, bounds=(0, None), label="ctf front tyre damping (N·s/m)")
-    ctr = param.Number(0.0, bounds=(0, None), label="ctr rear tyre damping (N·s/m)")
-    p_nom_bar = param.Number(2.3, bounds=(0.5, 6.0), label="p_nom standard pressure (bar)")
-    k_stop_f = param.Number(0.0, bounds=(0, None), label="k_stop_f front stops (N/m, 0 = none)")
-    k_stop_r = param.Number(0.0, bounds=(0, None), label="k_stop_r rear stops (N/m, 0 = none)")
-    bump_travel_f = param.Number(0.07, bounds=(0.001, None), label="front bump travel (m)")
-    bump_travel_r = param.Number(0.08, bounds=(0.001, None), label="rear bump travel (m)")
-    rebound_travel_f = param.Number(0.08, bounds=(0.001, None), label="front rebound travel (m)")
-    rebound_travel_r = param.Number(0.10, bounds=(0.001, None), label="rear rebound travel (m)")
-    roll_arm = param.Number(0.5, bounds=(0.01, 1.0),
-                            label="roll arm (track widths; 0.5 corrected, 1 = eq. (3) as printed)")
-
     def vehicle(self) -> fullcar.Vehicle:
-        return fullcar.Vehicle(**{k: getattr(self, k) for k in fullcar.Vehicle().to_dict()})
+        return fullcar.Vehicle(**{f.name: getattr(self, f.name) for f in vehicle_fields()})
 
     def load(self, vehicle: fullcar.Vehicle) -> None:
         self.param.update(**vehicle.to_dict())
+
+
+def _vehicle_parameter(f: VehicleField) -> param.Number:
+    return param.Number(f.default, bounds=(0.0, f.upper),
+                        inclusive_bounds=(f.zero_allowed, True),
+                        label=f"{f.name} {f.label} ({f.unit})",
+                        doc=f"{f.label} ({f.unit}); Table 1: {f.default:g}")
+
+
+# One parameter per Vehicle field, defaults, units and bounds from fullcar.vehicle: Table 1 is
+# typed once, in the library, and a new Vehicle field appears here by itself.
+VehicleSettings = type("VehicleSettings", (VehicleSettingsBase,),
+                       {f.name: _vehicle_parameter(f) for f in vehicle_fields()})
 
 
 @dataclass

@@ -47,6 +47,20 @@ _UNITS = {
     "k_stop_f": "N/m", "k_stop_r": "N/m", "roll_arm": "track widths",
 }
 
+_LABELS = {
+    "ms": "sprung mass", "mf": "front unsprung mass (one wheel)",
+    "mr": "rear unsprung mass (one wheel)", "Ir": "roll inertia", "Ip": "pitch inertia",
+    "l1": "CG to front axle", "l2": "CG to rear axle", "kf": "front spring",
+    "kr": "rear spring", "ktf": "front tyre at p_nom", "ktr": "rear tyre at p_nom",
+    "cf": "front damper", "cr": "rear damper", "wf": "front track", "wr": "rear track",
+    "ctf": "front tyre damping", "ctr": "rear tyre damping",
+    "p_nom_bar": "standard pressure", "k_stop_f": "front stops (0 = none)",
+    "k_stop_r": "rear stops (0 = none)", "bump_travel_f": "front bump travel",
+    "bump_travel_r": "rear bump travel", "rebound_travel_f": "front rebound travel",
+    "rebound_travel_r": "rear rebound travel",
+    "roll_arm": "roll arm (0.5 corrected, 1 = eq. (3) as printed)",
+}
+
 
 @dataclass(frozen=True)
 class Vehicle:
@@ -241,3 +255,25 @@ class Vehicle:
         except OSError as exc:
             raise ValueError(f"{p}: cannot read the vehicle file ({exc.strerror})") from None
         return cls.from_json(data, source=str(p))
+
+
+@dataclass(frozen=True)
+class VehicleField:
+    """What a form needs to edit one :class:`Vehicle` parameter: Table 1's default, the unit,
+    a short label, and the accepted range (0 < value ≤ upper, or 0 ≤ value where zero is
+    allowed), the same rules ``Vehicle()`` checks."""
+
+    name: str
+    default: float
+    unit: str
+    label: str
+    upper: float
+    zero_allowed: bool
+
+
+def vehicle_fields() -> tuple[VehicleField, ...]:
+    """Every Vehicle parameter, in declaration order (the single source for forms)."""
+    table1 = Vehicle()
+    return tuple(VehicleField(f.name, float(getattr(table1, f.name)), _UNITS[f.name],
+                              _LABELS[f.name], _UPPER[f.name], f.name in _NON_NEGATIVE)
+                 for f in fields(Vehicle))

@@ -296,3 +296,16 @@ def test_a_bump_under_no_wheel_is_refused_in_plain_words(dash):
     assert dash.result is before
     dash.settings.bump_offset = 0.75            # under the left wheels: simulated again
     assert not dash.error_pane.visible and np.isfinite(dash.result.deltas["D"]).all()
+
+
+def test_the_vehicle_form_is_derived_from_the_vehicle():
+    # Table 1 is typed once (fullcar.vehicle); a field added there appears in the form.
+    from dataclasses import fields
+
+    from app.state import VehicleSettings
+    names = {f.name for f in fields(fullcar.Vehicle)}
+    assert set(VehicleSettings.param) - {"name"} == names
+    assert VehicleSettings().vehicle() == fullcar.Vehicle()
+    p = VehicleSettings.param["ms"]
+    assert p.bounds == (0.0, 20_000.0) and "kg" in p.label
+    assert VehicleSettings.param["cf"].inclusive_bounds == (True, True)   # 0 allowed
