@@ -8,6 +8,7 @@ by a name a user chose.
 from __future__ import annotations
 
 import io
+import logging
 import sqlite3
 
 import panel as pn
@@ -17,6 +18,8 @@ from app.uploads import Uploads
 from fullcar.export import csv_safe, csv_writer
 from fullcar.recording import RecordingError
 from fullcar.store import METADATA_FIELDS, RecordingStore
+
+_log = logging.getLogger("fullcar.library")
 
 
 class LibraryView:
@@ -96,9 +99,14 @@ class LibraryView:
             return
         try:
             entry, added = store.add(name or "recording", data, options=self.uploads.options(),
-                                          metadata=self.metadata())
+                                     metadata=self.metadata())
         except (RecordingError, ValueError) as exc:
             self._say(md_text(exc), "danger")
+            return
+        except Exception as exc:   # a bug (or the disk): not the recording's fault
+            _log.exception("saving %r to the library failed", name)
+            self._say(f"Not saved: an internal error ({md_text(type(exc).__name__)}); the "
+                      "recording stays open in this session.", "danger")
             return
         self._say(f"Saved as #{entry.id}." if added else
                   f"Already in the library as #{entry.id} (same bytes); not stored twice.")

@@ -8,6 +8,7 @@ options as set. A broken file shows the importer's message and changes nothing e
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 
 import panel as pn
@@ -19,6 +20,7 @@ from app.text import md_lines, md_text
 from fullcar.config import upload_limit_bytes
 from fullcar.recording import Recording, RecordingError
 
+_log = logging.getLogger("fullcar.uploads")
 EXAMPLE = Path(__file__).resolve().parent.parent / "static" / "example_drive.csv"
 MAX_FILES = 8
 _DELIMS = {"auto": None, "comma": ",", "semicolon": ";", "tab": "\t", "whitespace": " "}
@@ -172,6 +174,9 @@ class Uploads(param.Parameterized):
         except RecordingError as exc:
             self._say(md_text(exc), "danger")
             return None
+        except Exception as exc:   # an importer bug, not the file's fault: say which
+            self._internal_error(name, exc)
+            return None
         self._raw[name] = data
         self._recordings[name] = rec
         self.param.active.objects = list(self._recordings)
@@ -223,6 +228,9 @@ class Uploads(param.Parameterized):
         except RecordingError as exc:
             self._say(md_text(exc), "danger")
             return
+        except Exception as exc:
+            self._internal_error(name, exc)
+            return
         self._recordings[name] = rec
         self.recording = rec
         self.revision += 1
@@ -255,6 +263,12 @@ class Uploads(param.Parameterized):
         if rec.warnings:
             lines.append(md_lines(rec.warnings))
         self._say("\n".join(lines), "warning" if rec.warnings else "success")
+
+    def _internal_error(self, name: str, exc: Exception) -> None:
+        _log.exception("importing %r failed", name)
+        self._say(f"{md_text(name)}: FullCar's importer failed on this file with an internal "
+                  f"error ({md_text(type(exc).__name__)}): a bug, not a problem of the file. "
+                  "Please report it with the file; nothing else changed.", "danger")
 
     def _say(self, text: str, kind: str) -> None:
         self.message_kind = kind

@@ -445,11 +445,10 @@ def read_recording(source: str | os.PathLike[str] | bytes | IO[bytes] | IO[str],
         msg = str(exc)
         raise RecordingError(msg if msg.startswith(label) or ":" in msg.split(" ")[0]
                              else f"{label}: {msg}") from None
-    except (MemoryError, RecursionError):
-        raise RecordingError(f"{label}: too large or too deeply nested to read") from None
-    except Exception as exc:  # any other failure is still a clear RecordingError
-        raise RecordingError(f"{label}: could not be read ({type(exc).__name__}: {exc})") \
-            from None
+    except MemoryError:
+        raise RecordingError(f"{label}: too large to read in the memory free") from None
+    # Any other exception is a bug in the importer, not a problem of the file: it propagates
+    # with its type and traceback (the dashboard reports it as an internal error).
 
 
 def _looks_like_time(col: np.ndarray) -> bool:

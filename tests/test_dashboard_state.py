@@ -309,3 +309,13 @@ def test_the_vehicle_form_is_derived_from_the_vehicle():
     p = VehicleSettings.param["ms"]
     assert p.bounds == (0.0, 20_000.0) and "kg" in p.label
     assert VehicleSettings.param["cf"].inclusive_bounds == (True, True)   # 0 allowed
+
+
+def test_an_importer_bug_is_reported_as_ours_not_as_the_files(dash, monkeypatch):
+    def broken(*_args, **_kwargs):
+        raise TypeError("planted bug")
+    monkeypatch.setattr(fullcar, "read_recording", broken)
+    assert dash.uploads.add("fine.csv", b"t,a\n0,1\n0.01,2\n") is None
+    msg = dash.uploads.message
+    assert "internal error (TypeError)" in msg and "not a problem of the file" in msg
+    assert dash.result is not None                      # the dashboard goes on

@@ -246,6 +246,9 @@ def test_recording_error_is_value_error():
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.binary(max_size=600))
 def test_any_bytes_give_a_recording_or_a_recording_error(data):
+    # Only RecordingError is documented: any other exception is an importer bug, which
+    # read_recording lets through with its type (it is not dressed up as the file's fault),
+    # and which fails this test.
     try:
         rec = read_recording(data, name="fuzz.csv")
     except RecordingError as exc:
@@ -253,6 +256,37 @@ def test_any_bytes_give_a_recording_or_a_recording_error(data):
     else:
         assert rec.t.size == rec.acc.size and rec.fs > 0
         assert np.all(np.isfinite(rec.t))
+
+
+_CELLS = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True, width=32).map(repr),
+    st.integers(-10**12, 10**12).map(str),
+    st.sampled_from(["", "null", "NaN", "-9999", "t (s)", "acc_z (m/s^2)", "time", "g", "mV",
+                     "19:00:25:0160", "2023-03-16T13:54:33+01:00", "1,5", "x", '"a"',
+                     "acc (mg)", "Time (ms)"]))
+TABLE_FUZZ = {"read": 0, "refused": 0}
+
+
+@settings(max_examples=200, deadline=None, suppress_health_check=list(HealthCheck))
+@given(st.lists(st.lists(_CELLS, min_size=1, max_size=6), min_size=1, max_size=60),
+       st.sampled_from([",", ";", "\t", " "]), st.sampled_from(["\n", "\r\n"]))
+def test_tables_of_real_looking_cells_read_or_are_refused(rows, sep, newline):
+    # Headers, units, sentinels, clock times and numbers mixed as real exports mix them.
+    data = newline.join(sep.join(r) for r in rows).encode()
+    try:
+        rec = read_recording(data, name="cells.csv")
+    except RecordingError as exc:
+        assert str(exc).startswith("cells.csv")
+        TABLE_FUZZ["refused"] += 1
+    else:
+        assert rec.t.size == rec.acc.size and np.all(np.isfinite(rec.t))
+        TABLE_FUZZ["read"] += 1
+
+
+def test_the_table_fuzz_reads_some_tables():
+    # Runs after the fuzz (file order): it must not only exercise refusals.
+    print("table fuzz:", TABLE_FUZZ)
+    assert TABLE_FUZZ["read"] >= 5, TABLE_FUZZ
 
 
 @settings(max_examples=100, deadline=None)

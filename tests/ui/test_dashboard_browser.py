@@ -20,6 +20,12 @@ def _slider_value(page, corner: str) -> float:
     return float(re.search(r":\s*(\d+(?:\.\d+)?)", title).group(1))
 
 
+def _wait_slider(page, corner: str, value: float, timeout: float = 15000) -> None:
+    """Wait until a pressure slider's title shows ``value`` (bar)."""
+    page.locator(f".slider-pressure_{corner} .bk-slider-title",
+                 has_text=re.compile(rf":\s*{value:.2f}\b")).first.wait_for(timeout=timeout)
+
+
 def _real_errors(errors: list[str]) -> list[str]:
     return [e for e in errors if not any(n in e for n in NOISE)]
 
@@ -66,7 +72,7 @@ def test_preset_d_sets_both_front_to_1_5(dashboard: DashboardPage):
     before = dashboard.source("energy_bars", "delta")
     dashboard.page.locator(".preset-D button").click()
     dashboard.wait_source_change("energy_bars", "delta", before)
-    dashboard.page.wait_for_timeout(300)
+    _wait_slider(dashboard.page, "FR", 1.5)
     assert [_slider_value(dashboard.page, c) for c in ("FL", "FR", "RL", "RR")] == \
         [1.5, 1.5, 2.3, 2.3]
     bars = dashboard.source("energy_bars", "delta")
@@ -111,10 +117,16 @@ def test_two_sessions_do_not_share_settings(browser, server):
     before = a.source("energy_bars", "delta")
     a.page.locator(".preset-D button").click()
     a.wait_source_change("energy_bars", "delta", before)
-    b.page.wait_for_timeout(1000)
+    # B changes a setting of its own and sees it drawn: anything A's change leaked into B
+    # would have arrived before.
+    before_b = b.source("energy_bars", "delta")
+    b.page.locator(".preset-C button").click()
+    b.wait_source_change("energy_bars", "delta", before_b)
+    _wait_slider(b.page, "FR", 1.5)
     assert _slider_value(a.page, "FL") == 1.5
     assert _slider_value(b.page, "FL") == 2.3
-    assert b.source("energy_bars", "delta")[6] == pytest.approx(0.0, abs=1e-9)
+    bars_b = b.source("energy_bars", "delta")
+    assert bars_b[6] == pytest.approx(bars_b[2]) and bars_b[6] != pytest.approx(bars_b[4])
 
 
 def test_a_copied_link_reproduces_the_setting(browser, server):
@@ -122,8 +134,7 @@ def test_a_copied_link_reproduces_the_setting(browser, server):
     page.goto(server + "/app?pressure_FL=1.5&speed_kmh=20.0&bump_shape=plank")
     page.wait_for_function("() => window.Bokeh && Bokeh.documents.length > 0 && "
                            "Bokeh.documents[0].get_model_by_name('trace_current')", timeout=30000)
-    page.wait_for_timeout(1500)
-    assert _slider_value(page, "FL") == 1.5
+    _wait_slider(page, "FL", 1.5)
     # and moving a control writes the setting back into the address bar
     page.locator(".preset-C button").click()
     page.wait_for_function("() => window.location.search.includes('pressure_FR=1.5')",
