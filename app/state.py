@@ -133,8 +133,7 @@ class VehicleSettingsBase(param.Parameterized):
 
 
 def _vehicle_parameter(f: VehicleField) -> param.Number:
-    return param.Number(f.default, bounds=(0.0, f.upper),
-                        inclusive_bounds=(f.zero_allowed, True),
+    return param.Number(f.default, bounds=(f.lower, f.upper),
                         label=f"{f.name} {f.label} ({f.unit})",
                         doc=f"{f.label} ({f.unit}); Table 1: {f.default:g}")
 

@@ -5,6 +5,7 @@ The library is numpy + scipy only; the dashboard in ``app/`` is built on it.
 
 from .comfort import Comfort, ride_comfort, wk_response, wk_weight
 from .compare import Comparison, compare
+from .errors import FullCarInputError
 from .estimate import Estimation, PressureEstimate, estimate_pressures
 from .frequency import FrequencyResponse, frequency_response
 from .metrics import (
@@ -41,6 +42,7 @@ __all__ = [
     "ContactPatch",
     "Estimation",
     "FrequencyResponse",
+    "FullCarInputError",
     "MagicFormula",
     "MeasuredTable",
     "Modes",

@@ -11,6 +11,7 @@ from pathlib import Path
 
 from . import __version__
 from .contact import CONTACT_MODELS
+from .errors import InputError
 from .export import csv_safe, csv_writer, terminal_safe
 from .metrics import DEFAULT_LOW_BAND_HZ, energy_table
 from .model import SIGNALS
@@ -48,7 +49,7 @@ def _serve(args: argparse.Namespace) -> int:
                         ("--cookie-secret", args.cookie_secret_on_argv)):
         if given is not None:
             env_name = "FULLCAR_BASIC_AUTH" if flag == "--basic-auth" else "FULLCAR_COOKIE_SECRET"
-            raise ValueError(f"{flag}: a secret on the command line is readable by every user "
+            raise InputError(f"{flag}: a secret on the command line is readable by every user "
                              f"of the machine (ps); set {env_name} or use {flag}-file")
     from .config import upload_limit_bytes
     upload_limit_bytes()   # a bad FULLCAR_UPLOAD_LIMIT_MB stops the start, with its message
@@ -63,7 +64,7 @@ def _serve(args: argparse.Namespace) -> int:
             print("fullcar serve: no cookie secret set; generated one for this run",
                   file=sys.stderr)
         elif len(cookie.encode()) < MIN_COOKIE_SECRET_BYTES:
-            raise ValueError(f"the cookie secret must be at least {MIN_COOKIE_SECRET_BYTES} "
+            raise InputError(f"the cookie secret must be at least {MIN_COOKIE_SECRET_BYTES} "
                              f"bytes, got {len(cookie.encode())}; e.g. python -c 'import "
                              "secrets; print(secrets.token_urlsafe(32))'")
         # Secrets reach Panel through its environment, never its command line: any user of
@@ -91,7 +92,7 @@ def _secret(path: str | None, env_name: str, what: str) -> str:
         try:
             return Path(path).read_text(encoding="utf-8").splitlines()[0].strip()
         except (OSError, IndexError) as exc:
-            raise ValueError(f"{path}: cannot read the {what} "
+            raise InputError(f"{path}: cannot read the {what} "
                              f"({getattr(exc, 'strerror', None) or 'empty file'})") from None
     return os.environ.get(env_name, "")
 
@@ -143,9 +144,9 @@ def _sweep(args: argparse.Namespace) -> int:
     try:
         config = json.loads(Path(args.config).read_text(encoding="utf-8"))
     except OSError as exc:
-        raise ValueError(f"{args.config}: cannot read ({exc.strerror})") from None
+        raise InputError(f"{args.config}: cannot read ({exc.strerror})") from None
     except json.JSONDecodeError as exc:
-        raise ValueError(f"{args.config}: line {exc.lineno}, column {exc.colno}: {exc.msg}") \
+        raise InputError(f"{args.config}: line {exc.lineno}, column {exc.colno}: {exc.msg}") \
             from None
     base, grid, options = sweep_config(config, source=args.config)
     client = None
@@ -167,17 +168,17 @@ def sweep_config(config: dict, source: str = "config") -> tuple:
 
     from .sweep import GRID_NAMES
     if not isinstance(config, dict):
-        raise ValueError(f"{source}: expected a JSON object with 'base' and 'grid'")
+        raise InputError(f"{source}: expected a JSON object with 'base' and 'grid'")
     known = {"base", "grid", "samples", "signal", "fs", "duration", "low_band_hz", "seed",
              "chunk_size"}
     unknown = sorted(set(config) - known)
     if unknown:
-        raise ValueError(f"{source}: unknown key(s) {', '.join(unknown)}; expected some of "
+        raise InputError(f"{source}: unknown key(s) {', '.join(unknown)}; expected some of "
                          f"{', '.join(sorted(known))}")
     b = config.get("base", {})
     base_known = {"pressures", "speed_kmh", "bump", "vehicle", "t_start", "contact"}
     if not isinstance(b, dict) or set(b) - base_known:
-        raise ValueError(f"{source}: 'base' takes {', '.join(sorted(base_known))}")
+        raise InputError(f"{source}: 'base' takes {', '.join(sorted(base_known))}")
     vehicle = b.get("vehicle")
     if isinstance(vehicle, str):
         vehicle = Vehicle.load(Path(source).parent / vehicle)
@@ -187,7 +188,7 @@ def sweep_config(config: dict, source: str = "config") -> tuple:
         vehicle = Vehicle()
     bump = b.get("bump", {})
     if not isinstance(bump, dict):
-        raise ValueError(f"{source}: base.bump must be an object of Bump fields")
+        raise InputError(f"{source}: base.bump must be an object of Bump fields")
     base = Scenario(vehicle=vehicle, pressures=tuple(b.get("pressures", (2.3,) * 4)),
                     speed_kmh=float(b.get("speed_kmh", DEFAULT_SPEED_KMH)), road=Bump(**bump),
                     t_start=float(b.get("t_start", 0.5)),
@@ -195,14 +196,14 @@ def sweep_config(config: dict, source: str = "config") -> tuple:
     grid = {}
     for name, values in dict(config.get("grid", {})).items():
         if name not in GRID_NAMES:
-            raise ValueError(f"{source}: grid name {name!r} is not one of "
+            raise InputError(f"{source}: grid name {name!r} is not one of "
                              f"{', '.join(GRID_NAMES)}")
         if isinstance(values, dict):
             try:
                 values = np.linspace(float(values["start"]), float(values["stop"]),
                                      int(values["num"]))
             except (KeyError, TypeError, ValueError):
-                raise ValueError(f"{source}: grid.{name} needs start, stop and num") from None
+                raise InputError(f"{source}: grid.{name} needs start, stop and num") from None
         grid[name] = values
     options = {k: config[k] for k in ("samples", "signal", "fs", "duration", "low_band_hz",
                                       "seed", "chunk_size") if k in config}
@@ -237,7 +238,7 @@ def _library(args: argparse.Namespace) -> int:
             try:
                 data = p.read_bytes()
             except OSError as exc:
-                raise ValueError(f"{p}: cannot read ({exc.strerror})") from None
+                raise InputError(f"{p}: cannot read ({exc.strerror})") from None
             entry, added = store.add(p.name, data, metadata=meta)
             print(terminal_safe(f"#{entry.id} {entry.name}: "
                                 f"{'added' if added else 'already in the library'}"))

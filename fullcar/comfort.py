@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import InputError
 from .metrics import crest_factor, rms
 
 WK = {"f1": 0.4, "f2": 100.0, "f3": 12.5, "f4": 12.5, "q4": 0.63, "f5": 2.37, "q5": 0.91,
@@ -51,7 +52,7 @@ def wk_weight(x: np.ndarray, fs: float) -> np.ndarray:
     """
     arr = np.asarray(x, dtype=float)
     if not np.isfinite(fs) or fs <= 0:
-        raise ValueError(f"fs must be > 0 Hz, got {fs!r}")
+        raise InputError(f"fs must be > 0 Hz, got {fs!r}")
     n = arr.shape[-1]
     # Remove the mean first: a constant passes the high-pass as a slowly decaying transient
     # that would otherwise dominate a short record.

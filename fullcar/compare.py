@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.signal
 
+from .errors import InputError
 from .metrics import SEED_SENSOR_HIGHPASS_HZ, highpass, to_db
 from .recording import Recording
 from .spectral import DEFAULT_LOW_BAND_HZ, Spectrogram, signal_energy, spectrogram
@@ -81,7 +82,7 @@ def compare(recording: Recording, simulated: np.ndarray, fs_sim: float, *,
     """
     simulated = np.asarray(simulated, dtype=float)
     if simulated.ndim != 1 or simulated.size < 4:
-        raise ValueError("simulated must be one signal of at least 4 samples")
+        raise InputError("simulated must be one signal of at least 4 samples")
     fs = min(recording.fs, fs_sim)
     meas = resample_to(highpass(recording.acc, recording.fs, f_highpass), recording.fs, fs)
     sim = resample_to(highpass(simulated, fs_sim, f_highpass), fs_sim, fs)
@@ -91,7 +92,7 @@ def compare(recording: Recording, simulated: np.ndarray, fs_sim: float, *,
     k0 = max(0, -shift)
     k1 = min(sim.size, meas.size - shift)
     if k1 - k0 < 4:
-        raise ValueError(f"the recording ({meas.size / fs:.2f} s) and the simulation "
+        raise InputError(f"the recording ({meas.size / fs:.2f} s) and the simulation "
                          f"({sim.size / fs:.2f} s) do not overlap at a lag of {lag:.3f} s")
     m = meas[k0 + shift:k1 + shift]
     s = sim[k0:k1]

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import os
 
+from .errors import InputError
 from .recording import UPLOAD_LIMIT_BYTES
 
 UPLOAD_LIMIT_ENV = "FULLCAR_UPLOAD_LIMIT_MB"
@@ -24,6 +25,6 @@ def upload_limit_bytes() -> int:
     except ValueError:
         mib = math.nan
     if not (math.isfinite(mib) and 1.0 <= mib <= MAX_UPLOAD_LIMIT_MB):
-        raise ValueError(f"{UPLOAD_LIMIT_ENV} must be a number of MiB from 1 to "
+        raise InputError(f"{UPLOAD_LIMIT_ENV} must be a number of MiB from 1 to "
                          f"{MAX_UPLOAD_LIMIT_MB:g}, got {raw!r}")
     return int(mib * 1024 * 1024)

@@ -19,6 +19,7 @@ import numpy as np
 import scipy.optimize
 
 from .compare import find_lag, resample_to
+from .errors import InputError
 from .metrics import SEED_SENSOR_HIGHPASS_HZ, highpass
 from .recording import Recording
 from .simulation import Scenario, simulate
@@ -129,10 +130,10 @@ class _FitProblem:
         wheels = list(dict.fromkeys(wheels))
         bad = [w for w in wheels if w not in CORNERS]
         if not wheels or bad:
-            raise ValueError(f"wheels must be some of {', '.join(CORNERS)}, got {wheels!r}")
+            raise InputError(f"wheels must be some of {', '.join(CORNERS)}, got {wheels!r}")
         unknown = [k for k in fit if k != "speed"]
         if unknown:
-            raise ValueError(f"fit: unknown drive parameter(s) {', '.join(unknown)}; "
+            raise InputError(f"fit: unknown drive parameter(s) {', '.join(unknown)}; "
                              "expected 'speed' or nothing")
         fs = min(recording.fs, MAX_FIT_RATE_HZ)
         meas = resample_to(highpass(recording.acc, recording.fs, f_highpass), recording.fs, fs)
@@ -174,7 +175,7 @@ class _FitProblem:
         n_sim = int(round(self.duration * self.fs)) + 1
         k0, k1 = max(0, -shift), min(n_sim, self.meas.size - shift)
         if k1 - k0 < 16:
-            raise ValueError(f"{self.recording.name}: the recording does not cover the "
+            raise InputError(f"{self.recording.name}: the recording does not cover the "
                              f"simulated crossing ({self.duration:.2f} s) at a lag of "
                              f"{lag:.2f} s")
         target = self.meas[k0 + shift:k1 + shift]

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import InputError
 from .model import SIGNALS, output_matrices, state_space_full
 
 _COND_LIMIT = 1e8
@@ -56,7 +57,7 @@ class FrequencyResponse:
         the front inputs at once, the rear ones (l1 + l2)/v later."""
         v = np.broadcast_to(np.asarray(speed_kmh, dtype=float) / 3.6, self.wheelbase.shape)
         if np.any(~np.isfinite(v)) or np.any(v <= 0):
-            raise ValueError(f"shared_road: speed_kmh must be > 0, got {speed_kmh!r}")
+            raise InputError(f"shared_road: speed_kmh must be > 0, got {speed_kmh!r}")
         h = self[name]
         lag = np.exp(-2j * np.pi * self.f[None, :] * (self.wheelbase / v)[:, None])
         return h[:, 0] + h[:, 1] + (h[:, 2] + h[:, 3]) * lag
@@ -86,12 +87,12 @@ def frequency_response(scenarios, f: Sequence[float] | np.ndarray,
     items = _as_list(scenarios)
     freq = np.atleast_1d(np.asarray(f, dtype=float))
     if freq.ndim != 1 or freq.size == 0 or not np.all(np.isfinite(freq)) or np.any(freq < 0):
-        raise ValueError("frequency_response: f must be a 1-D array of finite frequencies "
+        raise InputError("frequency_response: f must be a 1-D array of finite frequencies "
                          f"≥ 0 Hz, got {f!r}")
     names = list(outputs)
     unknown = [s for s in names if s not in SIGNALS]
     if not names or unknown:
-        raise ValueError(f"frequency_response: unknown output(s) {', '.join(unknown) or '—'}; "
+        raise InputError(f"frequency_response: unknown output(s) {', '.join(unknown) or '—'}; "
                          f"expected names from {', '.join(SIGNALS)}")
     vehicles = [s.vehicle for s in items]
     kt = np.stack([s.tyre_stiffness for s in items])

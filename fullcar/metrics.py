@@ -22,6 +22,8 @@ import numpy as np
 import scipy.fft
 import scipy.signal
 
+from .errors import InputError
+
 BAND_RESOLUTION_HZ = 0.02
 """Bin spacing (Hz) of the zero-padded transform behind band energies."""
 DEFAULT_LOW_BAND_HZ = 5.0
@@ -34,15 +36,15 @@ SEED_SENSOR_HIGHPASS_HZ = 0.5
 def _as_batch(x: np.ndarray) -> tuple[np.ndarray, bool]:
     arr = np.asarray(x, dtype=float)
     if arr.ndim not in (1, 2):
-        raise ValueError(f"signal must have shape (T,) or (N, T), got {arr.shape}")
+        raise InputError(f"signal must have shape (T,) or (N, T), got {arr.shape}")
     if arr.shape[-1] < 2:
-        raise ValueError("signal must have at least two samples")
+        raise InputError("signal must have at least two samples")
     return np.atleast_2d(arr), arr.ndim == 1
 
 
 def _check_fs(fs: float) -> float:
     if not np.isfinite(fs) or fs <= 0:
-        raise ValueError(f"fs must be a sampling rate > 0 Hz, got {fs!r}")
+        raise InputError(f"fs must be a sampling rate > 0 Hz, got {fs!r}")
     return float(fs)
 
 
@@ -92,7 +94,7 @@ def signal_energy(x: np.ndarray, fs: float, band: tuple[float, float] | None = N
     else:
         f_lo, f_hi = band
         if not (0 <= f_lo <= f_hi):
-            raise ValueError(f"band must be (f_lo, f_hi) with 0 ≤ f_lo ≤ f_hi Hz, got {band!r}")
+            raise InputError(f"band must be (f_lo, f_hi) with 0 ≤ f_lo ≤ f_hi Hz, got {band!r}")
         # Zero padding to a fine, fixed resolution makes the band energy the continuous
         # spectrum's integral over the band, independent of how long the record runs on after
         # the response has decayed; Parseval holds for the padded transform too.
@@ -143,7 +145,7 @@ def energy_table(x: np.ndarray, fs: float, labels: Sequence[str], baseline: int 
     """
     xb, _ = _as_batch(x)
     if len(labels) != xb.shape[0]:
-        raise ValueError(f"got {len(labels)} labels for {xb.shape[0]} signals")
+        raise InputError(f"got {len(labels)} labels for {xb.shape[0]} signals")
     e = signal_energy(xb, fs)
     e_low = signal_energy(xb, fs, band=(0.0, low_band_hz))
     d = energy_delta_pct(e, e[baseline])

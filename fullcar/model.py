@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from .errors import InputError
 from .vehicle import CORNERS, Vehicle
 
 N_DOF = 7
@@ -79,7 +80,7 @@ def _as_vehicles(vehicle: Vehicle | Sequence[Vehicle], n: int) -> list[Vehicle]:
         return [vehicle] * n
     vehicles = list(vehicle)
     if len(vehicles) != n:
-        raise ValueError(f"got {len(vehicles)} vehicles for {n} tyre-stiffness rows")
+        raise InputError(f"got {len(vehicles)} vehicles for {n} tyre-stiffness rows")
     return vehicles
 
 
@@ -92,9 +93,9 @@ def _check_kt(kt: np.ndarray, name: str = "kt") -> tuple[np.ndarray, bool]:
     single = kt.ndim == 1
     kt2 = np.atleast_2d(kt)
     if kt2.ndim != 2 or kt2.shape[1] != 4:
-        raise ValueError(f"{name} must have shape (4,) or (N, 4) in N/m, got {kt.shape}")
+        raise InputError(f"{name} must have shape (4,) or (N, 4) in N/m, got {kt.shape}")
     if not np.all(np.isfinite(kt2)) or np.any(kt2 <= 0):
-        raise ValueError(f"{name}: tyre stiffnesses must be finite and > 0 N/m")
+        raise InputError(f"{name}: tyre stiffnesses must be finite and > 0 N/m")
     return kt2, single
 
 
@@ -223,7 +224,7 @@ def output_rows(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray, names: Seq
     """
     unknown = [s for s in names if s not in SIGNALS]
     if unknown:
-        raise ValueError(f"unknown output signal(s) {', '.join(unknown)}; "
+        raise InputError(f"unknown output signal(s) {', '.join(unknown)}; "
                          f"expected names from {', '.join(SIGNALS)}")
     kt2, _ = _check_kt(kt)
     n = kt2.shape[0]

@@ -13,6 +13,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from .errors import InputError
+
 BUMP_SHAPES = ("half-sine", "one-minus-cos", "trapezoid", "plank")
 """Bump shapes: z = H sin(πx/L); z = H(1 − cos(2πx/L))/2; a plateau with linear ramps; a
 rectangular plank (z = H on 0 ≤ x ≤ L)."""
@@ -34,7 +36,7 @@ def _check_positive(owner: str, **values: float) -> None:
     for name, v in values.items():
         if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)) \
                 or not np.isfinite(v) or v <= 0:
-            raise ValueError(f"{owner}.{name} must be a finite number > 0, got {v!r}")
+            raise InputError(f"{owner}.{name} must be a finite number > 0, got {v!r}")
 
 
 def wheels_met(road: RoadFeature, wheel_y: np.ndarray, points: int = 2001) -> np.ndarray:
@@ -74,19 +76,19 @@ class Bump:
 
     def __post_init__(self) -> None:
         if self.shape not in BUMP_SHAPES:
-            raise ValueError(f"Bump.shape must be one of {', '.join(BUMP_SHAPES)}, "
+            raise InputError(f"Bump.shape must be one of {', '.join(BUMP_SHAPES)}, "
                              f"got {self.shape!r}")
         _check_positive("Bump", height=self.height, length=self.length, width=self.width)
         if self.height > 0.5:
-            raise ValueError(f"Bump.height must be ≤ 0.5 m for a ride model, got {self.height!r}")
+            raise InputError(f"Bump.height must be ≤ 0.5 m for a ride model, got {self.height!r}")
         if self.length > 100:
-            raise ValueError(f"Bump.length must be ≤ 100 m, got {self.length!r}")
+            raise InputError(f"Bump.length must be ≤ 100 m, got {self.length!r}")
         if not np.isfinite(self.offset) or abs(self.offset) > 50:
-            raise ValueError(f"Bump.offset must be within ±50 m, got {self.offset!r}")
+            raise InputError(f"Bump.offset must be within ±50 m, got {self.offset!r}")
         if self.ramp is not None:
             _check_positive("Bump", ramp=self.ramp)
             if self.ramp > self.length / 2:
-                raise ValueError(f"Bump.ramp must be ≤ length/2 = {self.length / 2:g} m, "
+                raise InputError(f"Bump.ramp must be ≤ length/2 = {self.length / 2:g} m, "
                                  f"got {self.ramp!r}")
 
     @property
@@ -134,18 +136,18 @@ class Profile:
         d = np.asarray(self.distance, dtype=float)
         z = np.asarray(self.height, dtype=float)
         if d.ndim != 1 or d.shape != z.shape or d.size < 2:
-            raise ValueError("Profile: need at least two (distance, height) pairs of equal "
+            raise InputError("Profile: need at least two (distance, height) pairs of equal "
                              f"length, got {d.size} distances and {z.size} heights")
         if not (np.all(np.isfinite(d)) and np.all(np.isfinite(z))):
-            raise ValueError("Profile: distances and heights must be finite numbers")
+            raise InputError("Profile: distances and heights must be finite numbers")
         if np.any(np.diff(d) <= 0):
             i = int(np.argmax(np.diff(d) <= 0)) + 1
-            raise ValueError(f"Profile: distances must increase strictly; point {i} "
+            raise InputError(f"Profile: distances must increase strictly; point {i} "
                              f"({d[i]:g} m) does not")
         if np.any(np.abs(z) > 1.0):
-            raise ValueError("Profile: heights must be within ±1 m for a ride model")
+            raise InputError("Profile: heights must be within ±1 m for a ride model")
         if not self.width > 0:
-            raise ValueError(f"Profile.width must be > 0, got {self.width!r}")
+            raise InputError(f"Profile.width must be > 0, got {self.width!r}")
         object.__setattr__(self, "distance", tuple(float(v) for v in d))
         object.__setattr__(self, "height", tuple(float(v) for v in z))
 
@@ -188,16 +190,16 @@ class RandomRoad:
 
     def __post_init__(self) -> None:
         if self.iso_class not in ISO8608_GD0:
-            raise ValueError(f"RandomRoad.iso_class must be one of A–H, got {self.iso_class!r}")
+            raise InputError(f"RandomRoad.iso_class must be one of A–H, got {self.iso_class!r}")
         _check_positive("RandomRoad", length=self.length, dx=self.dx, n_min=self.n_min,
                         n_max=self.n_max)
         if self.length > 20_000:
-            raise ValueError(f"RandomRoad.length must be ≤ 20000 m, got {self.length!r}")
+            raise InputError(f"RandomRoad.length must be ≤ 20000 m, got {self.length!r}")
         if self.tracks not in ("independent", "same"):
-            raise ValueError(f"RandomRoad.tracks must be 'independent' or 'same', "
+            raise InputError(f"RandomRoad.tracks must be 'independent' or 'same', "
                              f"got {self.tracks!r}")
         if self.n_max <= self.n_min or self.n_max > 0.5 / self.dx:
-            raise ValueError("RandomRoad: need n_min < n_max ≤ 1/(2·dx) cycles/m")
+            raise InputError("RandomRoad: need n_min < n_max ≤ 1/(2·dx) cycles/m")
         rng = np.random.default_rng(self.seed)
         left = self._synthesise(rng)
         right = left if self.tracks == "same" else self._synthesise(rng)

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from .errors import InputError
+
 STANDARD_PRESSURE_BAR = 2.3
 LOW_PRESSURE_BAR = 1.5
 
@@ -30,7 +32,7 @@ def table3_cases(drive: str = "RHD", standard_bar: float = STANDARD_PRESSURE_BAR
     """Table 3's cases A–D for a right-hand-drive ("RHD", the seed's car: driver FR) or a
     left-hand-drive ("LHD": driver FL) car."""
     if drive not in ("RHD", "LHD"):
-        raise ValueError(f"drive must be 'RHD' or 'LHD', got {drive!r}")
+        raise InputError(f"drive must be 'RHD' or 'LHD', got {drive!r}")
     s, low = standard_bar, low_bar
     passenger_fl = drive == "RHD"
     passenger = (low, s, s, s) if passenger_fl else (s, low, s, s)

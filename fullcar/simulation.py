@@ -12,6 +12,7 @@ from functools import cached_property
 import numpy as np
 
 from .contact import CONTACT_MODELS, ContactModel, guards
+from .errors import InputError
 from .model import SIGNAL_UNITS, SIGNALS, output_matrices, state_space_full
 from .road import Bump, RoadFeature, wheel_inputs
 from .solver import LinearTrajectory, simulate_lti
@@ -78,13 +79,13 @@ class Scenario:
 
     def __post_init__(self) -> None:
         if not isinstance(self.vehicle, Vehicle):
-            raise ValueError(f"Scenario.vehicle must be a Vehicle, got {type(self.vehicle)}")
+            raise InputError(f"Scenario.vehicle must be a Vehicle, got {type(self.vehicle)}")
         try:
             p = tuple(float(x) for x in self.pressures)
         except (TypeError, ValueError):
             p = ()
         if len(p) != 4:
-            raise ValueError("Scenario.pressures must be four pressures in bar (FL, FR, RL, RR), "
+            raise InputError("Scenario.pressures must be four pressures in bar (FL, FR, RL, RR), "
                              f"got {self.pressures!r}")
         for corner, value in zip(CORNERS, p):
             if not (math.isfinite(value) and 0 < value <= P_MAX_BAR):
@@ -93,15 +94,15 @@ class Scenario:
         v = self.speed_kmh
         if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)) \
                 or not math.isfinite(v) or not 0 < v <= 250:
-            raise ValueError(f"Scenario.speed_kmh must be > 0 and ≤ 250 km/h, got {v!r}")
+            raise InputError(f"Scenario.speed_kmh must be > 0 and ≤ 250 km/h, got {v!r}")
         if self.contact not in CONTACT_MODELS:
-            raise ValueError(f"Scenario.contact must be one of {', '.join(CONTACT_MODELS)}, "
+            raise InputError(f"Scenario.contact must be one of {', '.join(CONTACT_MODELS)}, "
                              f"got {self.contact!r}")
         if not math.isfinite(self.t_start) or not 0 <= self.t_start <= 600:
-            raise ValueError(f"Scenario.t_start must be between 0 and 600 s, got {self.t_start!r}")
+            raise InputError(f"Scenario.t_start must be between 0 and 600 s, got {self.t_start!r}")
         # (duck-typed: isinstance on a runtime Protocol costs more than the rest together)
         if not (hasattr(self.road, "elevation") and hasattr(self.road, "support")):
-            raise ValueError(f"Scenario.road must be a road feature, got {type(self.road)}")
+            raise InputError(f"Scenario.road must be a road feature, got {type(self.road)}")
         # Computing the stiffness validates the law's range; cached for tyre_stiffness.
         car = self.vehicle
         self.__dict__["tyre_stiffness"] = self.tyre_law.stiffness(
@@ -235,10 +236,10 @@ def _as_list(scenarios: Scenario | Iterable[Scenario]) -> list[Scenario]:
         return [scenarios]
     out = list(scenarios)
     if not out:
-        raise ValueError("simulate: no scenarios given")
+        raise InputError("simulate: no scenarios given")
     for i, s in enumerate(out):
         if not isinstance(s, Scenario):
-            raise ValueError(f"simulate: item {i} is a {type(s).__name__}, not a Scenario")
+            raise InputError(f"simulate: item {i} is a {type(s).__name__}, not a Scenario")
     return out
 
 
@@ -248,27 +249,27 @@ def _check_run(items: list[Scenario], fs: float, duration: float | None,
     naming the argument and its limit."""
     if isinstance(fs, bool) or not isinstance(fs, (int, float, np.floating, np.integer)) \
             or not math.isfinite(fs) or not 1.0 <= fs <= 1e6:
-        raise ValueError(f"simulate: fs must be between 1 Hz and 1 MHz, got {fs!r}")
+        raise InputError(f"simulate: fs must be between 1 Hz and 1 MHz, got {fs!r}")
     if duration is None:
         duration = float(np.max(default_durations(items)))
     elif not isinstance(duration, (int, float, np.floating, np.integer)) \
             or not math.isfinite(duration) or duration <= 0:
-        raise ValueError(f"simulate: duration must be > 0 s, got {duration!r}")
+        raise InputError(f"simulate: duration must be > 0 s, got {duration!r}")
     n_t = round(duration * fs) + 1
     if n_t > MAX_SAMPLES_PER_SCENARIO:
-        raise ValueError(f"simulate: duration × fs = {n_t:,} samples per scenario exceeds the "
+        raise InputError(f"simulate: duration × fs = {n_t:,} samples per scenario exceeds the "
                          f"limit of {MAX_SAMPLES_PER_SCENARIO:,}; shorten the run or lower fs")
     names = list(SIGNALS if outputs is None else outputs)
     if not names:
-        raise ValueError("simulate: outputs is empty; name at least one signal")
+        raise InputError("simulate: outputs is empty; name at least one signal")
     unknown = [s for s in names if s not in SIGNALS]
     if unknown:
-        raise ValueError(f"simulate: unknown output signal(s) {', '.join(unknown)}; "
+        raise InputError(f"simulate: unknown output signal(s) {', '.join(unknown)}; "
                          f"expected names from {', '.join(SIGNALS)}")
     n = len(items)
     out_bytes = 8 * n * n_t * len(names)
     if out_bytes > MAX_OUTPUT_BYTES:
-        raise ValueError(f"simulate: {n:,} scenarios × {n_t:,} samples × {len(names)} signals "
+        raise InputError(f"simulate: {n:,} scenarios × {n_t:,} samples × {len(names)} signals "
                          f"would need {out_bytes / 2**30:.1f} GiB, over the limit of "
                          f"{MAX_OUTPUT_BYTES / 2**30:.0f} GiB; ask for fewer outputs "
                          "(outputs=[...]), a shorter run, or use fullcar.sweep, which keeps "
@@ -321,7 +322,7 @@ def simulate(scenarios: Scenario | Sequence[Scenario], fs: float = 1000.0,
         finite = np.isfinite(y).all(axis=(1, 2))
         if not finite.all():
             bad = start + int(np.flatnonzero(~finite)[0])
-            raise ValueError(f"simulate: scenario {bad} ({items[bad].name or 'unnamed'}) gave "
+            raise InputError(f"simulate: scenario {bad} ({items[bad].name or 'unnamed'}) gave "
                              "non-finite values: its parameters are outside what the model "
                              "can integrate (check masses, stiffnesses and fs)")
         sl = slice(start, start + len(chunk))
@@ -357,6 +358,12 @@ def _simulate_chunk(chunk: list[Scenario], t: np.ndarray, fs: float, names: list
     vehicles = [s.vehicle for s in chunk]
     kt = np.stack([s.tyre_stiffness for s in chunk])
     a, b, b_rate = state_space_full(vehicles, kt)
+    finite = np.isfinite(a).all(axis=(1, 2)) & np.isfinite(b).all(axis=(1, 2))
+    if not finite.all():   # before any solver sees them (it would fail with LinAlgError)
+        bad = int(np.flatnonzero(~finite)[0])
+        raise InputError(f"simulate: a scenario ({chunk[bad].name or 'unnamed'}) has a "
+                         "state-space matrix that is not finite: its masses, stiffnesses or "
+                         "lengths are outside what the model can represent")
     c, d, d_rate = output_matrices(vehicles, kt, names)
     lateral = np.stack([v.wheel_y for v in vehicles])
     speed = np.array([s.speed for s in chunk])

@@ -12,6 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.signal
 
+from .errors import InputError
+
 # The metrics live in fullcar.metrics; re-exported here, where they were first defined.
 from .metrics import (  # noqa: F401
     BAND_RESOLUTION_HZ,
@@ -82,10 +84,10 @@ def spectrogram(x: np.ndarray, fs: float, window_s: float = DEFAULT_WINDOW_S,
     fs = _check_fs(fs)
     xb, _ = _as_batch(x)
     if not 0 <= overlap < 1:
-        raise ValueError(f"overlap must be in [0, 1), got {overlap!r}")
+        raise InputError(f"overlap must be in [0, 1), got {overlap!r}")
     n_win = int(round(window_s * fs))
     if n_win < 4:
-        raise ValueError(f"window_s = {window_s!r} s is under 4 samples at {fs:g} Hz")
+        raise InputError(f"window_s = {window_s!r} s is under 4 samples at {fs:g} Hz")
     n_win = min(n_win, xb.shape[1])
     hop = max(1, int(round(n_win * (1 - overlap))))
     win = scipy.signal.windows.hann(n_win, sym=False)

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from .errors import InputError
 from .recording import Recording, RecordingError, read_recording
 
 DATA_DIR_ENV = "FULLCAR_DATA_DIR"
@@ -82,14 +83,14 @@ def _check_metadata(metadata: dict[str, Any] | None) -> dict[str, Any]:
     meta = dict(metadata or {})
     unknown = sorted(set(meta) - set(METADATA_FIELDS))
     if unknown:
-        raise ValueError(f"unknown metadata field(s) {', '.join(unknown)}; expected some of "
+        raise InputError(f"unknown metadata field(s) {', '.join(unknown)}; expected some of "
                          f"{', '.join(METADATA_FIELDS)}")
     for key in ("pressure_FL", "pressure_FR", "pressure_RL", "pressure_RR", "speed_kmh"):
         if meta.get(key) not in (None, ""):
             try:
                 meta[key] = float(meta[key])
             except (TypeError, ValueError):
-                raise ValueError(f"metadata {key} must be a number, got {meta[key]!r}") from None
+                raise InputError(f"metadata {key} must be a number, got {meta[key]!r}") from None
     for key in ("date", "vehicle", "bump", "case", "notes"):
         if key in meta and meta[key] is not None:
             meta[key] = str(meta[key])[:2000]
@@ -100,7 +101,7 @@ def _check_options(options: dict[str, Any] | None) -> dict[str, Any]:
     opts = {k: v for k, v in (options or {}).items() if v is not None}
     unknown = sorted(set(opts) - set(IMPORT_OPTIONS))
     if unknown:
-        raise ValueError(f"unknown import option(s) {', '.join(unknown)}; expected some of "
+        raise InputError(f"unknown import option(s) {', '.join(unknown)}; expected some of "
                          f"{', '.join(IMPORT_OPTIONS)}")
     return opts
 

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from .comfort import ride_comfort
+from .errors import InputError
 from .metrics import DEFAULT_LOW_BAND_HZ, peak, rms, signal_energy
 from .road import Bump
 from .simulation import Scenario, simulate
@@ -42,7 +43,7 @@ def _apply(base: Scenario, point: Mapping[str, float]) -> Scenario:
             changes["speed_kmh"] = float(value)
         elif name in ("bump_height", "bump_length"):
             if not isinstance(road, Bump):
-                raise ValueError(f"sweep: {name} needs a Bump road, the base has "
+                raise InputError(f"sweep: {name} needs a Bump road, the base has "
                                  f"{type(road).__name__}")
             field: dict[str, Any] = {name.split("_", 1)[1]: float(value)}
             road = replace(road, **field)
@@ -56,23 +57,23 @@ def grid_points(grid: Mapping[str, Sequence[float] | np.ndarray], *, samples: in
     uniformly within each name's [min, max] (reproducible from ``seed``)."""
     unknown = [k for k in grid if k not in GRID_NAMES]
     if unknown:
-        raise ValueError(f"sweep: unknown grid name(s) {', '.join(unknown)}; expected some of "
+        raise InputError(f"sweep: unknown grid name(s) {', '.join(unknown)}; expected some of "
                          f"{', '.join(GRID_NAMES)}")
     if not grid:
-        raise ValueError("sweep: the grid is empty; give at least one name and its values")
+        raise InputError("sweep: the grid is empty; give at least one name and its values")
     values = {k: np.atleast_1d(np.asarray(v, dtype=float)) for k, v in grid.items()}
     for k, v in values.items():
         if v.size == 0 or not np.all(np.isfinite(v)):
-            raise ValueError(f"sweep: {k} needs finite values, got {grid[k]!r}")
+            raise InputError(f"sweep: {k} needs finite values, got {grid[k]!r}")
     if samples is not None:
         if samples < 1 or samples > MAX_SCENARIOS:
-            raise ValueError(f"sweep: samples must be 1 … {MAX_SCENARIOS:,}, got {samples}")
+            raise InputError(f"sweep: samples must be 1 … {MAX_SCENARIOS:,}, got {samples}")
         rng = np.random.default_rng(seed)
         draws = {k: rng.uniform(v.min(), v.max(), samples) for k, v in values.items()}
         return [{k: float(draws[k][i]) for k in values} for i in range(samples)]
     total = math.prod(v.size for v in values.values())
     if total > MAX_SCENARIOS:
-        raise ValueError(f"sweep: the grid has {total:,} points, more than "
+        raise InputError(f"sweep: the grid has {total:,} points, more than "
                          f"{MAX_SCENARIOS:,}; sample it (samples=) or coarsen it")
     names = list(values)
     return [dict(zip(names, combo)) for combo in itertools.product(*values.values())]

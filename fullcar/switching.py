@@ -34,6 +34,7 @@ from typing import cast
 import numpy as np
 
 from .contact import ALL_ON_ROAD, Guards
+from .errors import InputError
 from .solver import LinearTrajectory
 from .stepping import WINDOW_BLOCK, PieceTables, hermite_root, propagate
 from .vehicle import Vehicle
@@ -196,7 +197,7 @@ class PiecewiseRun:
                     break
                 iterations += 1
                 if iterations > MAX_EXCURSIONS:
-                    raise ValueError(
+                    raise InputError(
                         f"simulate: more than {MAX_EXCURSIONS:,} contact changes in one run: "
                         "the wheels or stops chatter; raise fs or soften the stops")
                 if scan.size:
@@ -400,7 +401,7 @@ class PiecewiseRun:
             x_cur[ab] = x_star
             theta[ab] = th
         else:
-            raise ValueError(
+            raise InputError(
                 f"simulate: the contact state changed more than {MAX_SWITCHES_PER_STEP} times "
                 f"within one sample step (1/{self.fs:g} s) near t = {k0[0] * self.h:.3f} s: "
                 "the wheels or stops chatter faster than the rate resolves; raise fs, soften "

@@ -17,6 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import InputError
+
 P_MAX_BAR = 6.0
 """Highest accepted inflation pressure (bar, gauge). Passenger-car tyres are rated for at most
 about 3.5–4.5 bar (ETRTO); above 6 bar a value is a typing error, not a tyre."""
@@ -28,7 +30,7 @@ def check_pressures(pressure_bar: np.ndarray | float, *, field: str = "pressure_
     bad = ~np.isfinite(p) | (p <= 0) | (p > P_MAX_BAR)
     if np.any(bad):
         value = p[bad].flat[0] if p.ndim else float(p)
-        raise ValueError(f"{field}: tyre pressure must be > 0 and ≤ {P_MAX_BAR:g} bar, "
+        raise InputError(f"{field}: tyre pressure must be > 0 and ≤ {P_MAX_BAR:g} bar, "
                          f"got {value!r}")
     return p
 
@@ -41,13 +43,13 @@ class MagicFormula:
 
     def __post_init__(self) -> None:
         if not np.isfinite(self.p_fz1) or self.p_fz1 < 0 or self.p_fz1 > 5:
-            raise ValueError(f"MagicFormula.p_fz1 must be between 0 and 5, got {self.p_fz1!r}")
+            raise InputError(f"MagicFormula.p_fz1 must be between 0 and 5, got {self.p_fz1!r}")
 
     def factor(self, pressure_bar: np.ndarray, p_nom_bar: float) -> np.ndarray:
         """k_t(p) / k_t,nom for pressures in bar (any shape)."""
         f = 1.0 + self.p_fz1 * (pressure_bar - p_nom_bar) / p_nom_bar
         if np.any(f <= 0):
-            raise ValueError(f"MagicFormula with p_Fz1 = {self.p_fz1:g}: a pressure of "
+            raise InputError(f"MagicFormula with p_Fz1 = {self.p_fz1:g}: a pressure of "
                              f"{np.min(pressure_bar):g} bar gives a non-positive tyre stiffness")
         return f
 
@@ -81,15 +83,15 @@ class MeasuredTable:
         p = np.asarray(self.pressures_bar, dtype=float)
         k = np.asarray(self.stiffnesses, dtype=float)
         if p.ndim != 1 or p.shape != k.shape or p.size < 2:
-            raise ValueError("MeasuredTable: need at least two (pressure, stiffness) pairs of "
+            raise InputError("MeasuredTable: need at least two (pressure, stiffness) pairs of "
                              f"equal length, got {p.size} pressures and {k.size} stiffnesses")
         if not (np.all(np.isfinite(p)) and np.all(np.isfinite(k))):
-            raise ValueError("MeasuredTable: pressures and stiffnesses must be finite numbers")
+            raise InputError("MeasuredTable: pressures and stiffnesses must be finite numbers")
         if np.any(np.diff(p) <= 0):
-            raise ValueError("MeasuredTable: pressures must be strictly increasing, got "
+            raise InputError("MeasuredTable: pressures must be strictly increasing, got "
                              f"{list(p)}")
         if np.any(k <= 0):
-            raise ValueError(f"MeasuredTable: stiffnesses must be > 0 N/m, got {list(k)}")
+            raise InputError(f"MeasuredTable: stiffnesses must be > 0 N/m, got {list(k)}")
         object.__setattr__(self, "pressures_bar", tuple(float(x) for x in p))
         object.__setattr__(self, "stiffnesses", tuple(float(x) for x in k))
 
@@ -98,7 +100,7 @@ class MeasuredTable:
         p = np.asarray(pressure_bar, dtype=float)
         if np.any((p < lo) | (p > hi)):
             bad = p[(p < lo) | (p > hi)].flat[0]
-            raise ValueError(f"MeasuredTable: pressure {bad:g} bar is outside the measured range "
+            raise InputError(f"MeasuredTable: pressure {bad:g} bar is outside the measured range "
                              f"{lo:g}–{hi:g} bar")
         return np.interp(p, self.pressures_bar, self.stiffnesses)
 
@@ -148,7 +150,7 @@ class ContactPatch:
         for name in ("unloaded_radius", "q_ra1", "q_ra2"):
             v = getattr(self, name)
             if not np.isfinite(v) or v <= 0:
-                raise ValueError(f"ContactPatch.{name} must be > 0, got {v!r}")
+                raise InputError(f"ContactPatch.{name} must be > 0, got {v!r}")
 
     def contact_length(self, load: np.ndarray, kt: np.ndarray) -> np.ndarray:
         """Contact length 2a (m) for vertical load (N) and tyre stiffness (N/m), broadcasting."""

@@ -18,6 +18,8 @@ from typing import Any
 
 import numpy as np
 
+from .errors import InputError
+
 GRAVITY = 9.80665
 """Standard gravity g_n in m/s² (ISO 80000-3)."""
 
@@ -38,6 +40,15 @@ _UPPER = {
 }
 """Physical upper bounds: a road vehicle (up to a 20 t truck) on its suspension; beyond them
 a value is a typing error, and the work it would imply is refused before it starts."""
+
+_LOWER = {
+    "ms": 1.0, "mf": 0.01, "mr": 0.01, "Ir": 0.1, "Ip": 0.1, "l1": 0.01, "l2": 0.01,
+    "kf": 1.0, "kr": 1.0, "ktf": 1.0, "ktr": 1.0, "wf": 0.01, "wr": 0.01, "p_nom_bar": 0.1,
+    "bump_travel_f": 0.001, "bump_travel_r": 0.001, "rebound_travel_f": 0.001,
+    "rebound_travel_r": 0.001, "roll_arm": 0.01,
+}
+"""Physical lower bounds of the positive parameters: below them a value is a typing error
+(2.5e-310 kg passes "> 0" and makes 1/m overflow to inf, found by tests/test_hostile.py)."""
 
 _UNITS = {
     "ms": "kg", "mf": "kg", "mr": "kg", "Ir": "kg·m²", "Ip": "kg·m²", "l1": "m", "l2": "m",
@@ -124,18 +135,19 @@ class Vehicle:
             value = getattr(self, f.name)
             if isinstance(value, bool) or not isinstance(value, (int, float, np.floating,
                                                                   np.integer)):
-                raise ValueError(f"Vehicle.{f.name} must be a number in {_UNITS[f.name]}, "
+                raise InputError(f"Vehicle.{f.name} must be a number in {_UNITS[f.name]}, "
                                  f"got {value!r}")
             value = float(value)
             if not math.isfinite(value):
-                raise ValueError(f"Vehicle.{f.name} must be finite, got {value!r}")
-            if f.name in _POSITIVE and value <= 0:
-                raise ValueError(f"Vehicle.{f.name} must be > 0 {_UNITS[f.name]}, got {value!r}")
+                raise InputError(f"Vehicle.{f.name} must be finite, got {value!r}")
+            if f.name in _POSITIVE and value < _LOWER[f.name]:
+                raise InputError(f"Vehicle.{f.name} must be ≥ {_LOWER[f.name]:g} "
+                                 f"{_UNITS[f.name]} (a physical bound), got {value!r}")
             if value > _UPPER[f.name]:
-                raise ValueError(f"Vehicle.{f.name} must be ≤ {_UPPER[f.name]:g} "
+                raise InputError(f"Vehicle.{f.name} must be ≤ {_UPPER[f.name]:g} "
                                  f"{_UNITS[f.name]} (a physical bound), got {value!r}")
             if f.name in _NON_NEGATIVE and value < 0:
-                raise ValueError(f"Vehicle.{f.name} must be ≥ 0 {_UNITS[f.name]}, got {value!r}")
+                raise InputError(f"Vehicle.{f.name} must be ≥ 0 {_UNITS[f.name]}, got {value!r}")
             object.__setattr__(self, f.name, value)
 
     # -- derived quantities -------------------------------------------------------------
@@ -217,12 +229,12 @@ class Vehicle:
     def from_dict(cls, data: dict[str, Any], *, source: str = "vehicle") -> Vehicle:
         """Build from a dict; unknown keys are an error naming them; missing keys keep Table 1."""
         if not isinstance(data, dict):
-            raise ValueError(f"{source}: not a vehicle file (a JSON object of vehicle "
+            raise InputError(f"{source}: not a vehicle file (a JSON object of vehicle "
                              f"parameters expected, got {type(data).__name__})")
         known = {f.name for f in fields(cls)}
         unknown = sorted(set(data) - known)
         if unknown:
-            raise ValueError(f"{source}: unknown vehicle parameter(s) {', '.join(unknown)}; "
+            raise InputError(f"{source}: unknown vehicle parameter(s) {', '.join(unknown)}; "
                              f"expected some of {', '.join(sorted(known))}")
         return cls(**data)
 
@@ -236,10 +248,10 @@ class Vehicle:
         try:
             data = json.loads(text)
         except json.JSONDecodeError as exc:
-            raise ValueError(f"{source}: not a vehicle file (JSON expected): line {exc.lineno}, "
+            raise InputError(f"{source}: not a vehicle file (JSON expected): line {exc.lineno}, "
                              f"column {exc.colno}: {exc.msg}") from None
         except UnicodeDecodeError as exc:
-            raise ValueError(f"{source}: not UTF-8 text ({exc.reason})") from None
+            raise InputError(f"{source}: not UTF-8 text ({exc.reason})") from None
         return cls.from_dict(data, source=source)
 
     def save(self, path: str | os.PathLike[str]) -> None:
@@ -253,27 +265,27 @@ class Vehicle:
         try:
             data = p.read_bytes()
         except OSError as exc:
-            raise ValueError(f"{p}: cannot read the vehicle file ({exc.strerror})") from None
+            raise InputError(f"{p}: cannot read the vehicle file ({exc.strerror})") from None
         return cls.from_json(data, source=str(p))
 
 
 @dataclass(frozen=True)
 class VehicleField:
     """What a form needs to edit one :class:`Vehicle` parameter: Table 1's default, the unit,
-    a short label, and the accepted range (0 < value ≤ upper, or 0 ≤ value where zero is
+    a short label, and the accepted range lower ≤ value ≤ upper (lower 0 where zero is
     allowed), the same rules ``Vehicle()`` checks."""
 
     name: str
     default: float
     unit: str
     label: str
+    lower: float
     upper: float
-    zero_allowed: bool
 
 
 def vehicle_fields() -> tuple[VehicleField, ...]:
     """Every Vehicle parameter, in declaration order (the single source for forms)."""
     table1 = Vehicle()
     return tuple(VehicleField(f.name, float(getattr(table1, f.name)), _UNITS[f.name],
-                              _LABELS[f.name], _UPPER[f.name], f.name in _NON_NEGATIVE)
+                              _LABELS[f.name], _LOWER.get(f.name, 0.0), _UPPER[f.name])
                  for f in fields(Vehicle))

@@ -104,7 +104,7 @@ def test_contact_setting_is_validated():
         fullcar.Scenario(contact="sticky")
     with pytest.raises(ValueError, match="k_stop_f must be ≥ 0"):
         fullcar.Vehicle(k_stop_f=-1.0)
-    with pytest.raises(ValueError, match="bump_travel_r must be > 0"):
+    with pytest.raises(ValueError, match=r"bump_travel_r must be ≥ 0\.001"):
         fullcar.Vehicle(bump_travel_r=0.0)
 
 

@@ -307,8 +307,8 @@ def test_the_vehicle_form_is_derived_from_the_vehicle():
     assert set(VehicleSettings.param) - {"name"} == names
     assert VehicleSettings().vehicle() == fullcar.Vehicle()
     p = VehicleSettings.param["ms"]
-    assert p.bounds == (0.0, 20_000.0) and "kg" in p.label
-    assert VehicleSettings.param["cf"].inclusive_bounds == (True, True)   # 0 allowed
+    assert p.bounds == (1.0, 20_000.0) and "kg" in p.label
+    assert VehicleSettings.param["cf"].bounds[0] == 0.0   # no damper allowed
 
 
 def test_an_importer_bug_is_reported_as_ours_not_as_the_files(dash, monkeypatch):

@@ -22,7 +22,7 @@ def test_table1_defaults_and_static_loads(table1):
 
 
 @pytest.mark.parametrize("field, value, words", [
-    ("ms", 0.0, "ms must be > 0"), ("Ip", -5.0, "Ip must be > 0"), ("l1", 0.0, "l1"),
+    ("ms", 0.0, "ms must be ≥ 1 kg"), ("Ip", -5.0, "Ip must be ≥ 0.1"), ("l1", 0.0, "l1"),
     ("ktr", -1.0, "ktr"), ("cf", -1.0, "cf must be ≥ 0"), ("ctr", -0.1, "ctr"),
     ("wf", float("inf"), "wf must be finite"), ("kr", "stiff", "kr must be a number"),
 ])
@@ -146,3 +146,12 @@ def test_wheels_met_follows_the_bumps_lateral_extent():
     assert not wheels_met(Bump(width=0.1), y).any()
     assert wheels_met(Bump(width=1.0, offset=0.75), y).tolist() == [True, False, True, False]
     assert wheels_met(RandomRoad("C", length=20.0, seed=1), y).all()
+
+
+def test_a_vanishing_mass_is_refused_not_divided_by():
+    # Found by the parameter fuzz: 2.5e-310 kg passed "> 0", 1/m overflowed to inf and
+    # numpy's LinAlgError escaped simulate().
+    with pytest.raises(fullcar.FullCarInputError, match=r"Vehicle.ms must be ≥ 1 kg"):
+        fullcar.Vehicle(ms=2.5e-310)
+    with pytest.raises(fullcar.FullCarInputError, match=r"Vehicle\.l1"):
+        fullcar.Vehicle(l1=1e-9)
