@@ -556,9 +556,13 @@ def _read(source, time_column, time_unit, column, unit, sensitivity, fs, delimit
         t_idx = next((i for i, (base, u) in enumerate(parsed)
                       if _TIME_NAMES.match(base.strip()) or (u in _TIME_SCALE and
                       not _MAGNITUDE_NAMES.search(base))), None)
-        if t_idx is None and len(table) >= 2 and _looks_like_time(table[0]):
-            t_idx = 0
-            warnings.append(f"Column '{names[0]}' increases steadily: taken as the time.")
+        if t_idx is None and len(table) >= 2:
+            # No column is named as time: the first that increases steadily is the clock
+            # (an Android export without a header puts a sensor id before it).
+            t_idx = next((i for i, c in enumerate(table) if _looks_like_time(c)), None)
+            if t_idx is not None:
+                warnings.append(f"Column '{names[t_idx]}' increases steadily: taken as the "
+                                "time.")
     if t_idx is not None and len(table) < 2:
         raise RecordingError(f"{label}: only a time column; expected at least one "
                              "acceleration column")
@@ -624,8 +628,9 @@ def _read(source, time_column, time_unit, column, unit, sensitivity, fs, delimit
         found = ", ".join(f"'{n}'" for n in v_names)
         raise RecordingError(f"{label}: no acceleration column; the columns {found} are in "
                              "other units. Expected m/s², g, mg, mV or V (or name column=)")
-    candidates = [j for j in accel_like if not _MAGNITUDE_NAMES.search(v_names[j])] \
-        or accel_like
+    # A column that never changes (a sensor id, a status flag) is never the signal.
+    varying = [j for j in accel_like if np.ptp(values[j]) > 0] or accel_like
+    candidates = [j for j in varying if not _MAGNITUDE_NAMES.search(v_names[j])] or varying
     if column is not None:
         chosen = _find_column(column, names, "acceleration", label)
         if chosen not in value_idx:

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from fullcar import RecordingError, read_recording
+from fullcar import GRAVITY, RecordingError, read_recording
 
 FS = 200.0
 N = 400
@@ -327,3 +327,29 @@ def test_a_time_jump_is_a_gap_not_a_grid_to_fill():
     rows = "".join(f"{x:.2f},{9.81 + (i % 5) / 10:.2f}\n" for i, x in enumerate(t))
     rec = read_recording(("time,acc\n" + rows).encode(), name="short.csv")
     assert rec.fs == pytest.approx(100.0)
+
+
+def _android_headerless(gravity: bool) -> bytes:
+    """An Android sensor export as real ones come (issue 11): no header; sensor id, epoch
+    time in ms (jittery, ~200 Hz), a constant, x, y, z; tab separated, a trailing tab."""
+    rng = np.random.default_rng(7)
+    n = 3000
+    t_ms = 1_600_000_000_000 + np.cumsum(rng.normal(5.0, 0.3, n)).round().astype(np.int64)
+    x, y = rng.normal(0, 0.3, n), rng.normal(0, 0.3, n)
+    z = (GRAVITY if gravity else 0.0) + np.sin(2 * np.pi * 1.5 * (t_ms - t_ms[0]) / 1000)
+    return "".join(f"4\t{t}\t3\t{a:.4f}\t{b:.4f}\t{c:.4f}\t\n"
+                   for t, a, b, c in zip(t_ms, x, y, z)).encode()
+
+
+def test_a_headerless_android_export_finds_its_clock_and_its_vertical_axis():
+    rec = read_recording(_android_headerless(gravity=True), name="android.tsv")
+    assert rec.metadata["time_column"] == "column 2"           # not the sensor id before it
+    assert rec.fs == pytest.approx(200.0, rel=0.01)             # was an assumed 100 Hz
+    assert rec.acc_column == "column 6"                         # the axis carrying gravity
+    assert np.mean(rec.acc) == pytest.approx(GRAVITY, abs=0.05)
+
+
+def test_a_column_that_never_changes_is_never_the_signal():
+    rec = read_recording(_android_headerless(gravity=False), name="linear.tsv")
+    assert rec.acc_column != "column 3"                          # the constant 3
+    assert np.ptp(rec.acc) > 0
