@@ -54,7 +54,9 @@ _TIME_NAMES = re.compile(r"^(t|time|timestamp|zeit|temps|tiempo|elapsed|seconds|
                          r"time_?s|time_?ms|time_?us|millis|micros|epoch|unix)\b", re.I)
 _VERTICAL_NAMES = re.compile(r"(^|[^a-z])(z|az|acc_?z|accel_?z|z_?acc|vertical|vert)"
                              r"([^a-z]|$)", re.I)
-_MAGNITUDE_NAMES = re.compile(r"abs|magnitude|norm|total|resultant", re.I)
+# Magnitudes of the acceleration vector, never one axis (Physics Toolbox's "TgF" is the total
+# g-force beside gFx, gFy, gFz).
+_MAGNITUDE_NAMES = re.compile(r"abs|magnitude|norm|total|resultant|^tg[f]?$|^t_?g", re.I)
 
 
 
@@ -190,16 +192,24 @@ def _sniff(lines: list[str], delimiter: str | None, decimal: str | None, label: 
     for delim in candidates:
         # Count, from the bottom of the head, the lines that split into the same number of
         # numeric fields: the table is the longest such run.
-        widths = []
+        widths, has_number, all_numbers = [], [], []
         for line in lines:
             if not line.strip():
                 widths.append(-1)
+                has_number.append(False)
+                all_numbers.append(False)
                 continue
             parts = _split(line, delim)
             if delim != " " and parts and parts[-1] == "":
                 parts = parts[:-1]  # a trailing separator
             n_num = _numeric_fields(parts)
-            widths.append(len(parts) if n_num == len(parts) and n_num > 0 else 0)
+            # A data line is numbers, or mostly numbers beside text and empty fields (a
+            # clock time, an activity label, LabVIEW's leading empty field).
+            is_data = n_num > 0 and (n_num == len(parts) or
+                                     (n_num >= 2 and 2 * n_num >= len(parts)))
+            widths.append(len(parts) if is_data else 0)
+            has_number.append(n_num > 0)
+            all_numbers.append(n_num == len(parts) and n_num > 0)
         data_idx = [i for i, w in enumerate(widths) if w > 0]
         if not data_idx:
             continue
@@ -207,9 +217,25 @@ def _sniff(lines: list[str], delimiter: str | None, decimal: str | None, label: 
         values, counts = np.unique([widths[i] for i in data_idx], return_counts=True)
         width = int(values[np.argmax(counts)])
         rows = [i for i in data_idx if widths[i] == width]
-        score = (len(rows) * width, width)
+        # The table starts where the longest unbroken run of such lines starts: only a line
+        # without any number breaks it (a header block's "***End_of_Header***"), not a
+        # blank line or a row with an empty or odd field.
+        start, run_start, run, longest = rows[0], rows[0], 0, 0
+        for i, w in enumerate(widths[rows[0]:], start=rows[0]):
+            if w == width:
+                if run == 0:
+                    run_start = i
+                run += 1
+                if run > longest:
+                    longest, start = run, run_start
+            elif w != -1 and not has_number[i]:
+                run = 0
+        # Rows entirely of numbers weigh first: a decimal comma must not make "," look like
+        # the separator of a ";" table by splitting each number in two.
+        full = sum(1 for i in rows if all_numbers[i])
+        score = (full * width, len(rows) * width, width)
         if best is None or score > best[0]:
-            best = (score, delim, rows[0], width)
+            best = (score, delim, start, width)
     if best is None:
         raise RecordingError(f"{label}: found no table of numbers; expected rows of numbers "
                              "separated by commas, semicolons, tabs or spaces")
@@ -319,6 +345,8 @@ def _read_table_slow(body: str, start_line: int, delim: str, decimal: str, n_col
                      label: str, warnings: list[str]) -> np.ndarray:
     rows: list[list[float]] = []
     bad: list[tuple[int, int, str]] = []
+    text_cells = [0] * n_cols
+    first_text: dict[int, tuple[int, str]] = {}
     for offset, line in enumerate(body.splitlines()):
         if not line.strip():
             continue
@@ -337,11 +365,11 @@ def _read_table_slow(body: str, start_line: int, delim: str, decimal: str, n_col
                 continue
             try:
                 values.append(float(p.replace(decimal, ".") if decimal != "." else p))
-            except ValueError:
-                bad.append((lineno, col, f"expected a number, got {p[:40]!r}"))
-                break
-        else:
-            rows.append(values)
+            except ValueError:   # text in a number's place: missing, the row kept
+                values.append(math.nan)
+                text_cells[col - 1] += 1
+                first_text.setdefault(col - 1, (lineno, p[:40]))
+        rows.append(values)
     if not rows:
         lineno, col, why = bad[0] if bad else (start_line + 1, 1, "no rows")
         raise RecordingError(f"{label}: line {lineno}, column {col}: {why}")
@@ -350,7 +378,23 @@ def _read_table_slow(body: str, start_line: int, delim: str, decimal: str, n_col
         more = f" and {len(bad) - 5} more" if len(bad) > 5 else ""
         warnings.append(f"Dropped {len(bad)} row{'s' if len(bad) > 1 else ''} that could not "
                         f"be read ({where}{more}; first: {bad[0][2]}).")
+    _say_text_cells(text_cells, first_text, len(rows), warnings)
     return np.asarray(rows, dtype=float)
+
+
+def _say_text_cells(text_cells: list[int], first_text: dict[int, tuple[int, str]],
+                    n_rows: int, warnings: list[str]) -> None:
+    """One warning per column that held text where numbers were expected: a text column
+    (mostly text: skipped) or a few stray cells (read as missing), with the first's line."""
+    for j, count in enumerate(text_cells):
+        if not count:
+            continue
+        lineno, text = first_text[j]
+        if 2 * count >= n_rows:
+            warnings.append(f"Column {j + 1} holds text (line {lineno}: {text!r}): skipped.")
+        else:
+            warnings.append(f"Column {j + 1}: {count} field{'s' if count > 1 else ''} not a "
+                            f"number, read as missing (first at line {lineno}: {text!r}).")
 
 
 _TIME_SCALE = {"s": 1.0, "ms": 1e-3, "µs": 1e-6, "ns": 1e-9}
@@ -553,9 +597,16 @@ def _read(source, time_column, time_unit, column, unit, sensitivity, fs, delimit
     elif time_column is not None:
         t_idx = _find_column(time_column, names, "time", label)
     else:
-        t_idx = next((i for i, (base, u) in enumerate(parsed)
-                      if _TIME_NAMES.match(base.strip()) or (u in _TIME_SCALE and
-                      not _MAGNITUDE_NAMES.search(base))), None)
+        named = [i for i, (base, u) in enumerate(parsed)
+                 if _TIME_NAMES.match(base.strip()) or (u in _TIME_SCALE and
+                                                        not _MAGNITUDE_NAMES.search(base))]
+        # Of several time columns (SensorLog has a GPS clock ticking once a second beside
+        # the sensors' own), the one that ticks with the samples: the most distinct values.
+        ticks = [np.unique(table[i][np.isfinite(table[i])]).size for i in named]
+        t_idx = named[int(np.argmax(ticks))] if named else None   # the first of equals
+        if len(named) > 1 and t_idx is not None:
+            warnings.append(f"Of the time columns {', '.join(repr(names[i]) for i in named)}, "
+                            f"'{names[t_idx]}' ticks with the samples: taken as the time.")
         if t_idx is None and len(table) >= 2:
             # No column is named as time: the first that increases steadily is the clock
             # (an Android export without a header puts a sensor id before it).
@@ -655,6 +706,14 @@ def _read(source, time_column, time_unit, column, unit, sensitivity, fs, delimit
         else:
             a_j, why = candidates[0], "the first acceleration column"
         warnings.append(f"Vertical acceleration taken from column '{v_names[a_j]}' ({why}).")
+        norm = float(np.sqrt(np.sum(means ** 2))) if len(candidates) > 1 else 0.0
+        if not carrying and any(abs(norm - lv) < 0.15 * lv for lv in g_levels.values()):
+            # Gravity split between axes: a tilted mount. One axis is not the vertical.
+            warnings.append(
+                "No single column carries gravity, but together the columns "
+                f"{', '.join(repr(v_names[j]) for j in candidates)} do (|mean| = {norm:.3g}): "
+                "the sensor is tilted and the vertical lies between its axes. One axis "
+                "underestimates the vertical; give column= and unit= to choose.")
 
     # Units.
     acc_unit = _parse_unit(unit) if unit is not None else v_units[a_j]

@@ -57,6 +57,35 @@ def test_phyphox_gyroscope_and_location_are_refused_clearly(recordings_dir):
             read_recording(recordings_dir / "phyphox-iphone-car" / f)
 
 
+def test_sensorlog_real_reads_beside_its_text_columns(recordings_dir):
+    # Refused before ("found no table of numbers": text cells rejected every row).
+    rec = read_recording(recordings_dir / "sensorlog-iphonex-car" / "dataset1_phone.csv")
+    assert rec.metadata["time_column"] == "accelerometerTimestamp_sinceReboot(s)"
+    assert rec.fs == pytest.approx(10.0, rel=0.02)               # not the 1 Hz GPS clock
+    assert rec.acc_column == "accelerometerAccelerationX(G)"     # landscape: gravity on X
+    assert abs(np.mean(rec.acc)) == pytest.approx(GRAVITY, rel=0.05)
+    assert rec.duration == pytest.approx(342, rel=0.02)
+
+
+def test_labview_lvm_real_finds_its_table_after_the_header_blocks(recordings_dir):
+    # Refused before: every row starts with an empty field. The file's Delta_X gives the
+    # interval the time column must agree with (~1.65 kHz, 7.5 s).
+    rec = read_recording(recordings_dir / "labview-lvm-shaker" / "vibration_0.4.lvm")
+    assert rec.fs == pytest.approx(1652.9, rel=0.01)
+    assert rec.duration == pytest.approx(7.5, rel=0.05)
+
+
+def test_physics_toolbox_real_reads_and_says_its_phone_is_tilted(recordings_dir):
+    # Refused before (the clock-time text column). Its clock is text (hh:mm:ss:ms), not yet
+    # parsed: the rate is assumed and said; gravity is split between gFx and gFz, and that
+    # is said too rather than hidden.
+    rec = read_recording(recordings_dir / "physics-toolbox-citroen-c1" /
+                         "2023-03-0119.00.24.csv")
+    assert rec.acc_column != "TgF"                                # the magnitude, never an axis
+    assert any("holds text" in w for w in rec.warnings)
+    assert any("sensor is tilted" in w for w in rec.warnings)
+
+
 def test_smartphone_bumps_real(recordings_dir):
     files = sorted((recordings_dir / "smartphone-bumps-50hz").glob("*.csv"))
     assert files
@@ -192,14 +221,51 @@ def test_clipped_samples_counted():
     assert any(w.startswith(f"{n} samples sit at the extreme") for w in rec.warnings)
 
 
-def test_empty_fields_filled_and_bad_row_dropped_with_its_line():
+def test_empty_fields_and_a_bad_cell_are_missing_values_named_by_line():
+    # A cell that is not a number no longer drops its row (issue 11: one text cell used to
+    # reject every row): it is missing, said with its line, and filled like an empty one.
     rows = [(f"{a:.6f}", f"{b:.9f}") for a, b in zip(T, ACC)]
     rows[10] = (rows[10][0], "")
     rows[20] = (rows[20][0], "9.8x1")
     rec = read_recording(_csv(rows, header=["t (s)", "acc_z"]), name="gaps.csv")
     assert rec.t.size == N
-    assert any("Dropped 1 row" in w and "line 22 column 2" in w for w in rec.warnings)
-    assert any("filled by linear interpolation" in w for w in rec.warnings)
+    assert any("Column 2: 1 field not a number" in w and "line 22" in w for w in rec.warnings)
+    assert any("2 empty or invalid fields were filled" in w for w in rec.warnings)
+
+
+def test_text_columns_beside_the_numbers_are_skipped():
+    # SensorLog-like: a date-time text column first, an activity label, two clocks (GPS at
+    # 1 Hz with repeats, the sensor's own at 10 Hz), accelerations in g with gravity on X.
+    n = 300
+    t = np.arange(n) / 10.0
+    lines = ["loggingTime(txt),locationTimestamp_since1970(s),accelerometerTimestamp_"
+             "sinceReboot(s),accelerometerAccelerationX(G),accelerometerAccelerationZ(G),"
+             "activity(txt)"]
+    for k in range(n):
+        lines.append(f"2018-04-08 10:31:{k % 60:02d}.097,{1523201497 + k // 10},"
+                     f"{5000.0 + t[k]:.3f},{1.0 + 0.1 * np.sin(2 * np.pi * 1.2 * t[k]):.5f},"
+                     f"{0.01 * np.cos(t[k]):.5f},automotive")
+    rec = read_recording("\n".join(lines).encode(), name="sensorlog.csv")
+    assert rec.metadata["time_column"] == "accelerometerTimestamp_sinceReboot(s)"
+    assert rec.fs == pytest.approx(10.0, rel=1e-6)
+    assert rec.acc_column == "accelerometerAccelerationX(G)"
+    assert np.mean(rec.acc) == pytest.approx(GRAVITY, rel=0.01)     # read in g
+    assert any("Column 1 holds text" in w and "skipped" in w for w in rec.warnings)
+    assert any("Column 6 holds text" in w for w in rec.warnings)
+
+
+def test_a_header_block_of_labels_and_numbers_is_not_the_table():
+    # LabVIEW-like: a header of "label<TAB>number…" lines, then the table, every row starting
+    # with an empty field.
+    head = ["LabVIEW Measurement", "Writer_Version\t2", "***End_of_Header***",
+            "Channels\t2\t2", "Samples\t400\t400", "Delta_X\t0.001\t0.001",
+            "***End_of_Header***", "X_Value\tUntitled\tUntitled 1\tComment"]
+    body = [f"\t{k / 1000:.3f}\t{np.sin(k / 20):.5f}\t{np.cos(k / 20):.5f}"
+            for k in range(400)]
+    rec = read_recording("\n".join(head + body).encode(), name="shaker.lvm", unit="V",
+                         sensitivity=1000.0)
+    assert rec.t.size == 400 and rec.fs == pytest.approx(1000.0, rel=1e-6)
+    assert rec.t[0] == pytest.approx(0.0)
 
 
 def test_file_object_and_text_object_and_path(tmp_path):
