@@ -22,7 +22,7 @@ import numpy as np
 
 from .errors import RecordingError
 from .metrics import SEED_SENSOR_HIGHPASS_HZ, highpass
-from .timebase import uniform_time
+from .timebase import text_time_seconds, uniform_time
 from .vehicle import GRAVITY
 
 SEED_SENSITIVITY_MV_PER_MS2 = 4.986
@@ -347,6 +347,8 @@ def _read_table_slow(body: str, start_line: int, delim: str, decimal: str, n_col
     bad: list[tuple[int, int, str]] = []
     text_cells = [0] * n_cols
     first_text: dict[int, tuple[int, str]] = {}
+    time_kinds: list[set[str]] = [set() for _ in range(n_cols)]
+    first_time: dict[int, tuple[int, str]] = {}
     for offset, line in enumerate(body.splitlines()):
         if not line.strip():
             continue
@@ -365,7 +367,13 @@ def _read_table_slow(body: str, start_line: int, delim: str, decimal: str, n_col
                 continue
             try:
                 values.append(float(p.replace(decimal, ".") if decimal != "." else p))
-            except ValueError:   # text in a number's place: missing, the row kept
+            except ValueError:   # text in a number's place: a time stamp, or missing
+                stamp = text_time_seconds(p)
+                if stamp is not None:
+                    values.append(stamp[0])
+                    time_kinds[col - 1].add(stamp[1])
+                    first_time.setdefault(col - 1, (lineno, p[:40]))
+                    continue
                 values.append(math.nan)
                 text_cells[col - 1] += 1
                 first_text.setdefault(col - 1, (lineno, p[:40]))
@@ -379,6 +387,12 @@ def _read_table_slow(body: str, start_line: int, delim: str, decimal: str, n_col
         warnings.append(f"Dropped {len(bad)} row{'s' if len(bad) > 1 else ''} that could not "
                         f"be read ({where}{more}; first: {bad[0][2]}).")
     _say_text_cells(text_cells, first_text, len(rows), warnings)
+    for j, kinds in enumerate(time_kinds):
+        if kinds:
+            lineno, text = first_time[j]
+            what = ("clock times, read as seconds since midnight" if kinds == {"clock"} else
+                    "dates and times, read as seconds since 1970 (UTC where no zone is given)")
+            warnings.append(f"Column {j + 1} holds {what} (line {lineno}: {text!r}).")
     return np.asarray(rows, dtype=float)
 
 
@@ -672,6 +686,7 @@ def _read(source, time_column, time_unit, column, unit, sensitivity, fs, delimit
     if t_idx is None:
         rate = float(fs or _fs_from_metadata(meta) or DEFAULT_FS_HZ)
 
+    tilt_unit: str | None = None   # set where gravity is split between axes
     # The vertical acceleration column: not a magnitude, not in a non-acceleration unit.
     accel_like = [j for j, u in enumerate(v_units) if not (u and u.startswith("?")) and
                   u not in _TIME_SCALE]
@@ -707,7 +722,9 @@ def _read(source, time_column, time_unit, column, unit, sensitivity, fs, delimit
             a_j, why = candidates[0], "the first acceleration column"
         warnings.append(f"Vertical acceleration taken from column '{v_names[a_j]}' ({why}).")
         norm = float(np.sqrt(np.sum(means ** 2))) if len(candidates) > 1 else 0.0
-        if not carrying and any(abs(norm - lv) < 0.15 * lv for lv in g_levels.values()):
+        tilted = [u for u, lv in g_levels.items() if abs(norm - lv) < 0.15 * lv]
+        if not carrying and tilted:
+            tilt_unit = tilted[0]   # gravity's level across the axes gives their unit
             # Gravity split between axes: a tilted mount. One axis is not the vertical.
             warnings.append(
                 "No single column carries gravity, but together the columns "
@@ -721,7 +738,11 @@ def _read(source, time_column, time_unit, column, unit, sensitivity, fs, delimit
         raise RecordingError(f"{label}: unit must be m/s², g, mg, mV or V, got {unit!r}")
     raw = values[a_j]
     mean_abs = abs(float(np.mean(raw)))
-    if acc_unit is None:
+    if acc_unit is None and tilt_unit is not None:
+        acc_unit = tilt_unit
+        warnings.append(f"Column '{v_names[a_j]}' has no unit: read as {acc_unit}, the unit in "
+                        "which the axes together carry gravity.")
+    elif acc_unit is None:
         if abs(mean_abs - 1.0) < 0.15:
             acc_unit = "g"
         elif abs(mean_abs - 1000.0) < 150:

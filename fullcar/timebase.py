@@ -3,6 +3,8 @@ column on a uniform grid bounded by the rows read."""
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 
 from .errors import RecordingError
@@ -76,3 +78,47 @@ def uniform_time(t: np.ndarray, data: list[np.ndarray], fs_hint: float | None,
         t0 = t - t[0]
         return grid, [np.interp(grid, t0, c) for c in data], fs
     return grid, [c[:n] for c in data], fs
+
+
+_CLOCK = re.compile(r"^(\d{1,2}):(\d{2}):(\d{2})(?:[.:,](\d{1,9}))?$")
+_DATE_TIME_FORMATS = ("%d-%b-%Y %H:%M:%S.%f", "%d-%b-%Y %H:%M:%S", "%Y-%m-%d %H:%M:%S.%f %z",
+                      "%Y/%m/%d %H:%M:%S.%f", "%Y/%m/%d %H:%M:%S")
+
+
+def text_time_seconds(text: str) -> tuple[float, str] | None:
+    """A time stamp written as text, in seconds, and what kind it was; None if it is not one.
+
+    - Clock time ``hh:mm:ss`` with an optional fraction after ``.``, ``,`` or ``:``
+      (Physics Toolbox writes ``19:00:25:0160``, the last field the second's fraction):
+      seconds since midnight, kind "clock".
+    - Date and time — ISO 8601 (``2018-04-08 10:31:37.097``, ``…T…+01:00``, ``… -0500``),
+      ``16-Mar-2023 13:54:33.309`` (MATLAB) and a few others: seconds since 1970-01-01 UTC
+      (a time without a zone is taken as UTC: only differences matter here), kind "date".
+    """
+    import datetime as _dt
+
+    s = text.strip()
+    m = _CLOCK.match(s)
+    if m:
+        h, mi, sec, frac = m.groups()
+        if int(h) > 23 or int(mi) > 59 or int(sec) > 60:
+            return None
+        return int(h) * 3600 + int(mi) * 60 + int(sec) + (float("0." + frac) if frac else 0.0), \
+            "clock"
+    if len(s) < 10 or not s[:1].isdigit():
+        return None
+    stamp = None
+    try:
+        stamp = _dt.datetime.fromisoformat(s)
+    except ValueError:
+        for fmt in _DATE_TIME_FORMATS:
+            try:
+                stamp = _dt.datetime.strptime(s, fmt)
+                break
+            except ValueError:
+                continue
+    if stamp is None:
+        return None
+    if stamp.tzinfo is None:
+        stamp = stamp.replace(tzinfo=_dt.UTC)
+    return stamp.timestamp(), "date"

@@ -75,14 +75,17 @@ def test_labview_lvm_real_finds_its_table_after_the_header_blocks(recordings_dir
     assert rec.duration == pytest.approx(7.5, rel=0.05)
 
 
-def test_physics_toolbox_real_reads_and_says_its_phone_is_tilted(recordings_dir):
-    # Refused before (the clock-time text column). Its clock is text (hh:mm:ss:ms), not yet
-    # parsed: the rate is assumed and said; gravity is split between gFx and gFz, and that
-    # is said too rather than hidden.
+def test_physics_toolbox_real_reads_its_clock_and_says_its_phone_is_tilted(recordings_dir):
+    # Refused before (the clock-time text column): now its clock (hh:mm:ss:ffff) is the
+    # time base (~200 Hz, 306 s, irregular); gravity is split between gFx and gFz, which is
+    # said rather than hidden, and gives the axes' unit (g, though no header says so).
     rec = read_recording(recordings_dir / "physics-toolbox-citroen-c1" /
                          "2023-03-0119.00.24.csv")
+    assert rec.metadata["time_column"] == "time"
+    assert rec.fs == pytest.approx(200.0, rel=0.02)
+    assert rec.duration == pytest.approx(306.0, rel=0.01)
     assert rec.acc_column != "TgF"                                # the magnitude, never an axis
-    assert any("holds text" in w for w in rec.warnings)
+    assert rec.metadata["acc_unit"] == "g"
     assert any("sensor is tilted" in w for w in rec.warnings)
 
 
@@ -250,8 +253,8 @@ def test_text_columns_beside_the_numbers_are_skipped():
     assert rec.fs == pytest.approx(10.0, rel=1e-6)
     assert rec.acc_column == "accelerometerAccelerationX(G)"
     assert np.mean(rec.acc) == pytest.approx(GRAVITY, rel=0.01)     # read in g
-    assert any("Column 1 holds text" in w and "skipped" in w for w in rec.warnings)
-    assert any("Column 6 holds text" in w for w in rec.warnings)
+    assert any("Column 1 holds dates and times" in w for w in rec.warnings)
+    assert any("Column 6 holds text" in w and "skipped" in w for w in rec.warnings)
 
 
 def test_a_header_block_of_labels_and_numbers_is_not_the_table():
@@ -419,3 +422,23 @@ def test_a_column_that_never_changes_is_never_the_signal():
     rec = read_recording(_android_headerless(gravity=False), name="linear.tsv")
     assert rec.acc_column != "column 3"                          # the constant 3
     assert np.ptp(rec.acc) > 0
+
+
+@pytest.mark.parametrize("stamp", [
+    lambda k: f"{19 + k // 360000:02d}:{(k // 6000) % 60:02d}:{(k // 100) % 60:02d}:"
+              f"{(k % 100) * 100:04d}",                                  # Physics Toolbox
+    lambda k: f"16-Mar-2023 13:{54 + k // 6000:02d}:{(k // 100) % 60:02d}."
+              f"{(k % 100) * 10:03d}",                                   # MATLAB Mobile
+    lambda k: f"2023-03-16T13:{54 + k // 6000:02d}:{(k // 100) % 60:02d}."
+              f"{(k % 100) * 10:03d}+01:00",                             # ISO 8601 with a zone
+])
+def test_time_written_as_text_is_the_time_base(stamp):
+    n = 1000   # 10 s at 100 Hz
+    rows = [f"{stamp(k)};{0.1 * np.sin(k / 10):.5f};{9.81 + 0.2 * np.cos(k / 7):.5f}"
+            for k in range(n)]
+    data = ("time;accX (m/s^2);accZ (m/s^2)\n" + "\n".join(rows)).encode()
+    rec = read_recording(data, name="stamped.csv")
+    assert rec.metadata["time_column"] == "time"
+    assert rec.fs == pytest.approx(100.0, rel=1e-6)
+    assert rec.duration == pytest.approx((n - 1) / 100, rel=1e-6)
+    assert rec.acc_column == "accZ (m/s^2)"
