@@ -16,12 +16,13 @@ import os
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, Any, Literal
 
 import numpy as np
 
 from .errors import RecordingError
 from .metrics import SEED_SENSOR_HIGHPASS_HZ, highpass
+from .orientation import project_on_gravity
 from .timebase import text_time_seconds, uniform_time
 from .vehicle import GRAVITY
 
@@ -471,7 +472,8 @@ def read_recording(source: str | os.PathLike[str] | bytes | IO[bytes] | IO[str],
                    column: str | int | None = None, unit: str | None = None,
                    sensitivity: float | None = None, fs: float | None = None,
                    delimiter: str | None = None, decimal: str | None = None,
-                   name: str | None = None, max_bytes: int = MAX_BYTES) -> Recording:
+                   name: str | None = None, max_bytes: int = MAX_BYTES,
+                   vertical: Literal["axis", "gravity"] = "axis") -> Recording:
     """Read a measured recording (CSV or TXT) into a :class:`Recording`.
 
     Args:
@@ -489,6 +491,10 @@ def read_recording(source: str | os.PathLike[str] | bytes | IO[bytes] | IO[str],
         decimal: "." or ","; default sniffed.
         name: a label (default the file's name).
         max_bytes: refuse larger inputs (default :data:`MAX_BYTES`).
+        vertical: "axis" (default) takes one column as the vertical, as ``column`` or the
+            guesses above say; "gravity" projects the acceleration axes on gravity's
+            direction found from the low-passed signal (:mod:`fullcar.orientation`), for a
+            tilted mount, and reports the tilt.
 
     Raises:
         RecordingError: the input cannot be read; the message names the file and, where it
@@ -498,7 +504,7 @@ def read_recording(source: str | os.PathLike[str] | bytes | IO[bytes] | IO[str],
                      str(getattr(source, "name", "uploaded data")))
     try:
         return _read(source, time_column, time_unit, column, unit, sensitivity, fs, delimiter,
-                     decimal, name, max_bytes)
+                     decimal, name, max_bytes, vertical)
     except RecordingError as exc:
         msg = str(exc)
         raise RecordingError(msg if msg.startswith(label) or ":" in msg.split(" ")[0]
@@ -507,6 +513,55 @@ def read_recording(source: str | os.PathLike[str] | bytes | IO[bytes] | IO[str],
         raise RecordingError(f"{label}: too large to read in the memory free") from None
     # Any other exception is a bug in the importer, not a problem of the file: it propagates
     # with its type and traceback (the dashboard reports it as an internal error).
+
+
+def _axis_set(candidates: list[int], v_names: list[str]) -> list[int]:
+    """The columns that are one sensor's x, y, z: names equal but for their last x/y/z
+    letter ("gFx", "gFy", "gFz"; "accelerometerAccelerationX(G)" …), the first such set in
+    column order (SensorLog's raw accelerometer before its gravity and user-acceleration
+    estimates). Without such names, the candidates as they are."""
+    groups: dict[str, list[int]] = {}
+    for j in candidates:
+        base, unit = _split_header(v_names[j])
+        m = re.search(r"[xyzXYZ](?=[^xyzXYZ]*$)", base)
+        if m:
+            key = base[:m.start()] + "?" + base[m.end():] + "|" + str(unit)
+            groups.setdefault(key, []).append(j)
+    for members in groups.values():
+        letters = {_split_header(v_names[j])[0].lower() for j in members}
+        if 2 <= len(members) <= 3 and len(letters) == len(members):
+            return members
+    return candidates
+
+
+def _project_axes(values: list[np.ndarray], v_names: list[str], v_units: list[str | None],
+                  axes: list[int], column: str | int | None, rate: float, label: str,
+                  warnings: list[str]) -> int:
+    """Append the projection of the acceleration ``axes`` on gravity as one more column
+    (:func:`fullcar.orientation.project_on_gravity`) and return its index."""
+    if column is not None:
+        raise RecordingError(f"{label}: column= picks one axis and vertical='gravity' "
+                             "projects the axes: give one of them")
+    units = {v_units[j] for j in axes}
+    if len(axes) < 2 or len(units) > 1:
+        found = ", ".join(f"'{v_names[j]}'" for j in axes) or "none"
+        raise RecordingError(f"{label}: vertical='gravity' needs two or three acceleration "
+                             f"axes in one unit; found {found}")
+    try:
+        proj = project_on_gravity([values[j] for j in axes], rate)
+    except ValueError as exc:
+        raise RecordingError(f"{label}: {exc} in "
+                             f"{', '.join(repr(v_names[j]) for j in axes)} (gravity removed?);"
+                             " use vertical='axis'") from None
+    listed = ", ".join(v_names[j] for j in axes)
+    values.append(proj.vertical)
+    v_names.append(f"vertical (projection of {listed} on gravity)")
+    v_units.append(v_units[axes[0]])
+    warnings[:] = [w for w in warnings if not w.startswith("Vertical acceleration taken")]
+    warnings.append(f"Vertical acceleration: the projection of {listed} on gravity; the mount "
+                    f"is tilted {proj.tilt_deg:.1f}° from '{v_names[axes[proj.nearest_axis]]}'"
+                    f" and turned by up to {proj.drift_deg:.1f}° during the record.")
+    return len(values) - 1
 
 
 def _looks_like_time(col: np.ndarray) -> bool:
@@ -535,7 +590,7 @@ def _find_column(spec: str | int, names: list[str], what: str, label: str) -> in
 
 
 def _read(source, time_column, time_unit, column, unit, sensitivity, fs, delimiter, decimal,
-          name, max_bytes) -> Recording:
+          name, max_bytes, vertical) -> Recording:
     warnings: list[str] = []
     # A large file on disk goes to the parser by its path, so its bytes are never held in
     # memory whole; only its head is read here, for sniffing.
@@ -730,7 +785,11 @@ def _read(source, time_column, time_unit, column, unit, sensitivity, fs, delimit
                 "No single column carries gravity, but together the columns "
                 f"{', '.join(repr(v_names[j]) for j in candidates)} do (|mean| = {norm:.3g}): "
                 "the sensor is tilted and the vertical lies between its axes. One axis "
-                "underestimates the vertical; give column= and unit= to choose.")
+                "underestimates the vertical; give column= and unit= to choose, or "
+                "vertical='gravity' to project the axes on gravity.")
+    if vertical == "gravity":
+        a_j = _project_axes(values, v_names, v_units, _axis_set(candidates, v_names), column,
+                            rate, label, warnings)
 
     # Units.
     acc_unit = _parse_unit(unit) if unit is not None else v_units[a_j]

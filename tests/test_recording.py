@@ -442,3 +442,41 @@ def test_time_written_as_text_is_the_time_base(stamp):
     assert rec.fs == pytest.approx(100.0, rel=1e-6)
     assert rec.duration == pytest.approx((n - 1) / 100, rel=1e-6)
     assert rec.acc_column == "accZ (m/s^2)"
+
+
+def _tilted_three_axes(tilt_deg: float, n: int = 6000, fs: float = 100.0) -> tuple[bytes,
+                                                                                   np.ndarray]:
+    """x, y, z of a sensor tilted by ``tilt_deg`` about its y axis, in a car moving
+    vertically (1.5 Hz) and fore–aft (0.9 Hz); returns the CSV and the true vertical."""
+    t = np.arange(n) / fs
+    up = GRAVITY + np.sin(2 * np.pi * 1.5 * t)
+    fore = 0.5 * np.sin(2 * np.pi * 0.9 * t + 1.0)
+    th = np.radians(tilt_deg)
+    z = np.cos(th) * up + np.sin(th) * fore
+    x = np.cos(th) * fore - np.sin(th) * up
+    y = 0.05 * np.sin(2 * np.pi * 3.0 * t)
+    rows = "".join(f"{t[k]:.3f},{x[k]:.6f},{y[k]:.6f},{z[k]:.6f}\n" for k in range(n))
+    return ("t (s),ax (m/s^2),ay (m/s^2),az (m/s^2)\n" + rows).encode(), up
+
+
+def test_the_vertical_of_a_tilted_mount_is_its_projection_on_gravity():
+    # Issue 11: 25° of tilt cost one axis about 9 % of the vertical signal.
+    data, up = _tilted_three_axes(25.0)
+    one_axis = read_recording(data, name="tilted.csv")
+    proj = read_recording(data, name="tilted.csv", vertical="gravity")
+    mid = slice(1000, -1000)   # away from the low-pass's ends
+    amp = np.std(up[mid])
+    assert np.std(one_axis.acc[mid]) / amp == pytest.approx(0.93, abs=0.02)   # cos 25° + mix
+    assert np.std(proj.acc[mid]) / amp == pytest.approx(1.0, abs=0.005)
+    assert np.max(np.abs(proj.acc[mid] - up[mid])) < 0.01 * GRAVITY
+    assert any("tilted 25.0° from 'az (m/s^2)'" in w for w in proj.warnings)
+
+
+def test_projection_needs_gravity_and_excludes_a_chosen_column():
+    data, _ = _tilted_three_axes(10.0, n=500)
+    with pytest.raises(RecordingError, match="give one of them"):
+        read_recording(data, name="t.csv", vertical="gravity", column="az (m/s^2)")
+    linear = _csv([(k / 100, 0.1 * np.sin(k / 5), 0.1 * np.cos(k / 7)) for k in range(500)],
+                  header=["t (s)", "ax (m/s^2)", "az (m/s^2)"])
+    with pytest.raises(RecordingError, match="no steady gravity"):
+        read_recording(linear, name="linear.csv", vertical="gravity")
