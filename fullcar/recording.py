@@ -515,6 +515,27 @@ def read_recording(source: str | os.PathLike[str] | bytes | IO[bytes] | IO[str],
     # with its type and traceback (the dashboard reports it as an internal error).
 
 
+SENTINELS = (-9999.0, -999.0, -99999.0)
+"""Values loggers write for "no reading" (SensorLog's −9999)."""
+
+
+def _drop_sentinels(values: list[np.ndarray], v_names: list[str], warnings: list[str]) -> None:
+    """A sentinel in a column whose other values all lie far inside it is a missing value,
+    not a reading: set to NaN (then filled like an empty field), and said."""
+    for j, col in enumerate(values):
+        for s in SENTINELS:
+            hit = col == s
+            if not hit.any():
+                continue
+            rest = col[~hit & np.isfinite(col)]
+            if rest.size and float(np.max(np.abs(rest))) < 0.5 * abs(s):
+                col = col.copy()
+                col[hit] = np.nan
+                values[j] = col
+                warnings.append(f"Column '{v_names[j]}': {int(hit.sum())} values {s:g} taken "
+                                "as missing (a logger's sentinel).")
+
+
 def _axis_set(candidates: list[int], v_names: list[str]) -> list[int]:
     """The columns that are one sensor's x, y, z: names equal but for their last x/y/z
     letter ("gFx", "gFy", "gFz"; "accelerometerAccelerationX(G)" …), the first such set in
@@ -726,6 +747,7 @@ def _read(source, time_column, time_unit, column, unit, sensitivity, fs, delimit
     del table
     v_names = [names[i] for i in value_idx]
     v_units = [header_units[i] for i in value_idx]
+    _drop_sentinels(values, v_names, warnings)
     # Empty fields in value columns: fill from neighbours so the grid stays whole.
     for j in range(len(values)):
         miss = ~np.isfinite(values[j])

@@ -480,3 +480,16 @@ def test_projection_needs_gravity_and_excludes_a_chosen_column():
                   header=["t (s)", "ax (m/s^2)", "az (m/s^2)"])
     with pytest.raises(RecordingError, match="no steady gravity"):
         read_recording(linear, name="linear.csv", vertical="gravity")
+
+
+def test_a_sentinel_is_a_missing_value_not_a_reading():
+    rows = [(f"{a:.6f}", f"{b:.9f}") for a, b in zip(T, ACC)]
+    rows[50] = (rows[50][0], "-9999")
+    rec = read_recording(_csv(rows, header=["t (s)", "acc_z (m/s^2)"]), name="sentinel.csv")
+    assert np.min(rec.acc) > -100                       # no −9999 m/s² spike
+    assert any("1 values -9999 taken as missing" in w for w in rec.warnings)
+    # A column that really reaches such values keeps them.
+    big = [(f"{a:.6f}", f"{-12000 + 100 * k:.1f}") for k, a in enumerate(T)]
+    big[5] = (big[5][0], "-9999")
+    rec = read_recording(_csv(big, header=["t (s)", "acc_z (mg)"]), name="big.csv")
+    assert not any("sentinel" in w for w in rec.warnings)
