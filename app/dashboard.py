@@ -10,9 +10,7 @@ from __future__ import annotations
 import asyncio
 import functools
 import io
-import logging
 import time
-from collections.abc import Callable
 from pathlib import Path
 
 import panel as pn
@@ -20,7 +18,9 @@ import param
 from panel.io import hold
 
 import fullcar
-from app.layout import lazy_card
+from app.background import compute_or_error, run_off_loop
+from app.exports import energy_csv, rows_markdown, signals_csv
+from app.layout import lazy_card, slider_for, with_help
 from app.library import LibraryView
 from app.plots import EnergyBars, FrequencyPlot, SpectrogramPanel, TracesPlot, modes_markdown
 from app.seed_view import SeedView
@@ -29,33 +29,17 @@ from app.state import (
     Result,
     Settings,
     VehicleSettings,
-    compute,
     corner_labels,
     scenario_json,
 )
 from app.sweeps import SweepViews
 from app.text import md_lines, md_text
 from app.uploads import Uploads
-from fullcar.export import csv_safe, csv_writer
 from fullcar.seed import table3_cases
 from fullcar.study import seed_explorer
 
-_log = logging.getLogger("fullcar.dashboard")
 LAZY_TABS = ("Spectrograms", "Frequency response", "Sweeps", "Seed explorer")
 CSS = (Path(__file__).resolve().parent.parent / "static" / "fullcar.css")
-
-
-def _rows_markdown(result: Result) -> str:
-    head = "| case | energy (m/s²)²·s | Δ full | Δ low | seed Δ | RMS | peak |\n" \
-           "|---|---:|---:|---:|---:|---:|---:|\n"
-    body = ""
-    for row in result.table:
-        rep = result.reported.get(row["case"])
-        seed = "—" if rep is None else f"{rep:+.1f} %"
-        body += (f"| {row['case']} | {row['energy']:.4g} | {row['delta_pct']:+.1f} % | "
-                 f"{row['delta_low_pct']:+.1f} % | {seed} | {row['rms']:.3g} | "
-                 f"{row['peak']:.3g} |\n")
-    return head + body
 
 
 class Dashboard(pn.viewable.Viewer):
@@ -139,16 +123,7 @@ class Dashboard(pn.viewable.Viewer):
 
     # -- controls -------------------------------------------------------------------------
     def _slider(self, name: str) -> pn.widgets.FloatSlider:
-        p = self.settings.param[name]
-        return pn.widgets.FloatSlider.from_param(p, label=p.label, step=p.step,
-                                                 sizing_mode="stretch_width",
-                                                 css_classes=[f"slider-{name}"])
-
-    @staticmethod
-    def _with_help(widget, doc: str) -> pn.Row:
-        """A widget with its help text behind an (i) icon (sliders have no description)."""
-        return pn.Row(widget, pn.widgets.TooltipIcon(value=doc, width=20, margin=(18, 0, 0, 0)),
-                      sizing_mode="stretch_width")
+        return slider_for(self.settings.param[name], name)
 
     def _build_controls(self) -> None:
         s = self.settings
@@ -170,17 +145,17 @@ class Dashboard(pn.viewable.Viewer):
         def widget(name, **kw):
             p = s.param[name]
             if isinstance(p, param.Integer):
-                return self._with_help(pn.widgets.IntInput.from_param(
+                return with_help(pn.widgets.IntInput.from_param(
                     p, label=p.label, sizing_mode="stretch_width"), p.doc)
             if isinstance(p, param.Number):
-                return self._with_help(self._slider(name), p.doc or "")
+                return with_help(self._slider(name), p.doc or "")
             if isinstance(p, param.Selector):
                 return pn.widgets.Select.from_param(p, label=p.label, description=p.doc,
                                                     sizing_mode="stretch_width", **kw)
-            return self._with_help(pn.widgets.Checkbox.from_param(p, label=p.label),
+            return with_help(pn.widgets.Checkbox.from_param(p, label=p.label),
                                    p.doc or "")
 
-        pressures = pn.Card(*[self._with_help(w, s.param[f"pressure_{c}"].doc or "")
+        pressures = pn.Card(*[with_help(w, s.param[f"pressure_{c}"].doc or "")
                               for c, w in self.pressure_sliders.items()],
                             pn.pane.Markdown("Table 3 presets:", margin=(0, 10)),
                             pn.Row(*preset_buttons, reset), widget("drive"), title="Tyre pressures",
@@ -283,7 +258,7 @@ class Dashboard(pn.viewable.Viewer):
             return
         t0 = time.perf_counter()
         loop = asyncio.get_running_loop()
-        job = loop.run_in_executor(None, self._compute_or_error, snapshot)
+        job = loop.run_in_executor(None, compute_or_error, snapshot)
 
         def done(fut) -> None:
             doc.add_next_tick_callback(lambda: self._finish(fut.result(), t0, doc))
@@ -297,22 +272,6 @@ class Dashboard(pn.viewable.Viewer):
             if self._stale:
                 self._start_update(doc)
 
-    @staticmethod
-    def _compute_or_error(snapshot: tuple) -> Result | str:
-        """compute() for a snapshot, or the sentence that says why not (never raises)."""
-        settings, vehicle, recording, offset_s, align = snapshot
-        try:
-            return compute(settings, vehicle, recording, offset_s=offset_s, align=align)
-        except ValueError as exc:  # an implausible setting: say so, keep the last views
-            return f"Not simulated: {exc}"
-        except MemoryError:
-            return ("Not simulated: this setting needs more memory than the server has free; "
-                    "shorten the road or raise the speed, and try again.")
-        except Exception as exc:  # a bug, not the user's doing: say so plainly, log it
-            _log.exception("dashboard update failed")
-            return (f"Not simulated: an internal error ({type(exc).__name__}); the views show "
-                    "the last setting. Please report it with the scenario JSON (Downloads).")
-
     def update(self) -> None:
         """Recompute and push every view's data inside one hold(), now (on this thread)."""
         t0 = time.perf_counter()
@@ -321,7 +280,7 @@ class Dashboard(pn.viewable.Viewer):
         except ValueError as exc:
             self._show_error(f"Not simulated: {exc}")
             return
-        self._apply(self._compute_or_error(snapshot), t0)
+        self._apply(compute_or_error(snapshot), t0)
 
     def _apply(self, outcome: Result | str, t0: float) -> None:
         if isinstance(outcome, str):
@@ -355,7 +314,7 @@ class Dashboard(pn.viewable.Viewer):
         self.energy.update(result.deltas, result.reported)
         self._push_lazy(result)
         self.modes_pane.object = modes_markdown(result.modes)
-        self.table_pane.object = _rows_markdown(result)
+        self.table_pane.object = rows_markdown(result)
         if c is not None:
             m = c.metrics
             self.metrics_pane.object = (
@@ -386,31 +345,8 @@ class Dashboard(pn.viewable.Viewer):
             self._show_error(f"Sweep not computed: {exc}")
 
     async def _in_thread(self, work, show, fail: str, busy) -> None:
-        """Run ``work()`` in a worker thread, then ``show(result)`` back on the session's
-        event loop under its document lock (a model changed from anywhere else would race
-        the session). ``busy(flag)`` marks the view as computing."""
-        doc = pn.state.curdoc
-        def on_loop(fn: Callable[[], None]) -> None:
-            if doc is not None and doc.session_context:
-                doc.add_next_tick_callback(fn)
-            else:
-                fn()
-        busy(True)
-        try:
-            result = await asyncio.to_thread(work)
-        except ValueError as exc:
-            message = f"{fail}: {exc}"   # exc is gone once the except block ends
-
-            def say() -> None:
-                self._show_error(message)
-                busy(False)
-            on_loop(say)
-            return
-
-        def done() -> None:
-            show(result)
-            busy(False)
-        on_loop(done)
+        await run_off_loop(work, show, lambda message: self._show_error(f"{fail}: {message}"),
+                           busy)
 
     async def _sweeps_in_thread(self, _event=None) -> None:
         if self.result is None:
@@ -496,35 +432,10 @@ class Dashboard(pn.viewable.Viewer):
 
     # -- downloads ------------------------------------------------------------------------
     def _signals_csv(self) -> io.StringIO:
-        r = self.result
-        if r is None:   # every setting so far was refused: nothing to give
-            return io.StringIO("no simulated signals: the setting was not simulated\n")
-        buf = io.StringIO()
-        w = csv_writer(buf)
-        names = list(r.traces)
-        w.writerow([csv_safe(x) for x in ["t (s)", *[f"{r.signal} {n} ({r.unit})"
-                                                       for n in names]]])
-        for k in range(r.t.size):
-            w.writerow([round(float(r.t[k]), 6),
-                        *[float(f"{r.traces[n][k]:.9g}") for n in names]])
-        buf.seek(0)
-        return buf
+        return io.StringIO(signals_csv(self.result))
 
     def _energy_csv(self) -> io.StringIO:
-        result = self.result
-        if result is None:
-            return io.StringIO("no energy table: the setting was not simulated\n")
-        buf = io.StringIO()
-        rows = result.table
-        w = csv_writer(buf)
-        keys = ["case", "energy", "energy_low", "delta_pct", "delta_low_pct", "rms", "peak",
-                "crest_factor"]
-        w.writerow([*keys, "seed_reported_delta_pct"])
-        for row in rows:
-            rep = result.reported.get(row["case"])
-            w.writerow([csv_safe(row[k]) for k in keys] + ["" if rep is None else rep])
-        buf.seek(0)
-        return buf
+        return io.StringIO(energy_csv(self.result))
 
     def _scenario_json(self) -> io.StringIO:
         return io.StringIO(scenario_json(self.settings, self.vehicle_settings.vehicle()))

@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import panel as pn
+import param
 
 
 def lazy_card(title: str, build: Callable[[], list], **params) -> pn.Card:
@@ -23,3 +24,16 @@ def lazy_card(title: str, build: Callable[[], list], **params) -> pn.Card:
             card.objects = build()
     card.param.watch(opened, "collapsed")
     return card
+
+
+def slider_for(p: param.Parameter, name: str) -> pn.widgets.FloatSlider:
+    """A slider for a Number parameter, full width, with a CSS class the tests can find."""
+    return pn.widgets.FloatSlider.from_param(p, label=p.label, step=p.step,
+                                             sizing_mode="stretch_width",
+                                             css_classes=[f"slider-{name}"])
+
+
+def with_help(widget: pn.viewable.Viewable, doc: str) -> pn.Row:
+    """A widget with its help text behind an (i) icon (sliders have no description)."""
+    return pn.Row(widget, pn.widgets.TooltipIcon(value=doc, width=20, margin=(18, 0, 0, 0)),
+                  sizing_mode="stretch_width")

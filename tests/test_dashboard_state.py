@@ -236,12 +236,12 @@ def test_a_bad_upload_limit_turns_uploads_off_with_a_message(monkeypatch):
 
 
 def test_an_update_that_fails_says_so_and_keeps_the_last_views(dash, monkeypatch):
-    import app.dashboard as dashboard_module
+    import app.background as background  # where the update's compute() is called
     before = dash.result
 
     def out_of_memory(*args, **kwargs):
         raise MemoryError
-    monkeypatch.setattr(dashboard_module, "compute", out_of_memory)
+    monkeypatch.setattr(background, "compute", out_of_memory)
     dash.settings.pressure_FL = 1.7            # no exception escapes the watcher
     assert dash.error_pane.visible and "memory" in dash.error_pane.object
     assert dash.result is before
