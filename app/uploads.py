@@ -122,6 +122,10 @@ class Uploads(param.Parameterized):
         self.delimiter = pn.widgets.Select(label="Separator", options=list(_DELIMS))
         self.decimal = pn.widgets.Select(label="Decimal mark", options=["auto", ".", ","])
         self.offset_s = pn.widgets.FloatInput(label="Manual time offset (s)", value=0.0, step=0.05)
+        self.vertical = pn.widgets.Select(
+            label="Vertical", value="axis",
+            options={"one axis (the column above)": "axis",
+                     "x, y, z projected on gravity (a tilted mount)": "gravity"})
         self.align = pn.widgets.Checkbox(label="Align by cross-correlation", value=True)
         self.reimport = pn.widgets.Button(label="Re-import with these options",
                                           color="primary")
@@ -202,7 +206,9 @@ class Uploads(param.Parameterized):
         if self.time_column.value not in ("auto", None):
             opts["time_column"] = "none" if self.time_column.value == "(none)" \
                 else self.time_column.value
-        if self.acc_column.value not in ("auto", None):
+        if self.vertical.value == "gravity":   # the axes, not one column
+            opts["vertical"] = "gravity"
+        elif self.acc_column.value not in ("auto", None):
             opts["column"] = self.acc_column.value
         if self.unit.value != "auto":
             opts["unit"] = self.unit.value
@@ -233,6 +239,7 @@ class Uploads(param.Parameterized):
             return
         self._recordings[name] = rec
         self.recording = rec
+        self._prefill(rec)   # the options as they were used (a projection's name included)
         self.revision += 1
         self._say_ok(rec)
 
@@ -249,8 +256,13 @@ class Uploads(param.Parameterized):
         self.time_column.options = ["auto", "(none)", *cols]
         self.time_column.value = rec.metadata.get("time_column") or "(none)"
         time_col = rec.metadata.get("time_column")
-        self.acc_column.options = ["auto", *[c for c in cols if c != time_col]]
+        choices = ["auto", *[c for c in cols if c != time_col]]
+        if rec.acc_column not in choices:   # a projection on gravity is no file column
+            choices.append(rec.acc_column)
+        self.acc_column.options = choices
         self.acc_column.value = rec.acc_column
+        self.vertical.value = "gravity" if rec.acc_column.startswith("vertical (projection") \
+            else "axis"
         self.unit.value = {"m/s²": "m/s²", "g": "g", "mg": "mg", "mV": "mV", "V": "V"}.get(
             str(rec.metadata.get("acc_unit")), "auto")
         self.fs.value = round(rec.fs, 6)
@@ -287,7 +299,7 @@ class Uploads(param.Parameterized):
         self.param.watch(show, ["message", "message_kind"], onlychanged=False)
         options = lazy_card("Import options", lambda: [
             self.time_column, self.acc_column, self.unit, self.fs, self.sensitivity,
-            self.delimiter, self.decimal, self.reimport])
+            self.delimiter, self.decimal, self.vertical, self.reimport])
         return pn.Column(self.dropper, self.example_button,
                          pn.widgets.Select.from_param(self.param.active),
                          self.offset_s, self.align, options, alert,

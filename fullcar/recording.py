@@ -502,6 +502,8 @@ def read_recording(source: str | os.PathLike[str] | bytes | IO[bytes] | IO[str],
     """
     label = name or (Path(source).name if isinstance(source, (str, os.PathLike)) else
                      str(getattr(source, "name", "uploaded data")))
+    if vertical not in ("axis", "gravity"):
+        raise RecordingError(f"{label}: vertical must be 'axis' or 'gravity', got {vertical!r}")
     try:
         return _read(source, time_column, time_unit, column, unit, sensitivity, fs, delimiter,
                      decimal, name, max_bytes, vertical)

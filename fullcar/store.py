@@ -30,7 +30,7 @@ METADATA_FIELDS = ("date", "vehicle", "pressure_FL", "pressure_FR", "pressure_RL
                    "pressure_RR", "speed_kmh", "bump", "case", "notes")
 """What a user records about a test drive (all optional)."""
 IMPORT_OPTIONS = ("time_column", "time_unit", "column", "unit", "sensitivity", "fs",
-                  "delimiter", "decimal")
+                  "delimiter", "decimal", "vertical")
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS recordings (

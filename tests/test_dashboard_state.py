@@ -2,6 +2,7 @@
 
 import csv
 import json
+import re
 
 import numpy as np
 import pytest
@@ -319,3 +320,18 @@ def test_an_importer_bug_is_reported_as_ours_not_as_the_files(dash, monkeypatch)
     msg = dash.uploads.message
     assert "internal error (TypeError)" in msg and "not a problem of the file" in msg
     assert dash.result is not None                      # the dashboard goes on
+
+
+def test_the_import_options_project_a_tilted_mount_on_gravity(dash):
+    from test_recording import _tilted_three_axes  # tests/ is on sys.path under pytest
+    data, _ = _tilted_three_axes(25.0, n=1500)
+    u = dash.uploads
+    assert u.add("tilted.csv", data) is not None and u.recording.acc_column == "az (m/s^2)"
+    u.vertical.value = "gravity"
+    u.reimport_active()
+    assert u.recording.acc_column.startswith("vertical (projection of ax")
+    assert u.acc_column.value == u.recording.acc_column            # shown, though no column
+    assert re.search(r"the mount is tilted 2[45]\.\d°", u.message)   # 25° in the data
+    assert dash.result.comparison is not None                      # the views took it
+    assert u.options() == {**{k: v for k, v in u.options().items() if k != "vertical"},
+                           "vertical": "gravity"} and "column" not in u.options()
