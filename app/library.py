@@ -98,7 +98,7 @@ class LibraryView:
             self._say("Upload a recording (or load the example) first.", "warning")
             return
         try:
-            entry, added = store.add(name or "recording", data, options=self.uploads.options(),
+            entry, added = store.add(name or "recording", data, options=self.uploads.read_options(),
                                      metadata=self.metadata())
         except (RecordingError, ValueError) as exc:
             self._say(md_text(exc), "danger")
@@ -136,7 +136,7 @@ class LibraryView:
         try:
             entry = store.get(entry_id)
             rec = self.uploads.add(f"#{entry.id} {entry.name}", store.original(entry_id),
-                                   **entry.options)
+                                   entry.options)
         except KeyError as exc:
             self._say(md_text(exc), "danger")
             self.refresh()

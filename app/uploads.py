@@ -9,16 +9,24 @@ options as set. A broken file shows the importer's message and changes nothing e
 from __future__ import annotations
 
 import logging
+from collections.abc import Mapping
+from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 import panel as pn
 import param
 
-import fullcar
 from app.layout import lazy_card
 from app.text import md_lines, md_text
 from fullcar.config import upload_limit_bytes
-from fullcar.recording import Recording, RecordingError
+from fullcar.recording import (
+    SEED_SENSITIVITY_MV_PER_MS2,
+    ReadOptions,
+    Recording,
+    RecordingError,
+    read_with_options,
+)
 
 _log = logging.getLogger("fullcar.uploads")
 EXAMPLE = Path(__file__).resolve().parent.parent / "static" / "example_drive.csv"
@@ -117,7 +125,7 @@ class Uploads(param.Parameterized):
         self.fs = pn.widgets.FloatInput(label="Rate (Hz, 0 = from the file)", value=0.0,
                                         start=0.0, end=1e6)
         self.sensitivity = pn.widgets.FloatInput(label="Sensitivity (mV per m/s²)",
-                                                 value=fullcar.recording.SEED_SENSITIVITY_MV_PER_MS2,
+                                                 value=SEED_SENSITIVITY_MV_PER_MS2,
                                                  start=1e-6)
         self.delimiter = pn.widgets.Select(label="Separator", options=list(_DELIMS))
         self.decimal = pn.widgets.Select(label="Decimal mark", options=["auto", ".", ","])
@@ -160,8 +168,10 @@ class Uploads(param.Parameterized):
                   f"limit is {self.max_bytes / 1e6:.0f} MB per file, {MAX_FILES} files.",
                   "danger")
 
-    def add(self, name: str, data: bytes, **options) -> Recording | None:
-        """Import ``data`` under ``name``; on failure say why and keep everything else."""
+    def add(self, name: str, data: bytes,
+            options: ReadOptions | Mapping[str, Any] | None = None) -> Recording | None:
+        """Import ``data`` under ``name`` with ``options`` (a library entry's, or none:
+        every guess the importer's); on failure say why and keep everything else."""
         if self.config_error:
             self._say(md_text(self.config_error), "danger")
             return None
@@ -174,7 +184,9 @@ class Uploads(param.Parameterized):
                       "one first.", "danger")
             return None
         try:
-            rec = fullcar.read_recording(data, name=name, max_bytes=self.max_bytes, **options)
+            opts = options if isinstance(options, ReadOptions) else \
+                ReadOptions.from_mapping(options)
+            rec = read_with_options(data, replace(opts, max_bytes=self.max_bytes), name=name)
         except RecordingError as exc:
             self._say(md_text(exc), "danger")
             return None
@@ -200,9 +212,10 @@ class Uploads(param.Parameterized):
             return None
         return self.add(EXAMPLE.name, EXAMPLE.read_bytes())
 
-    def options(self) -> dict:
-        """The import options as read_recording keywords ("auto" left out)."""
-        opts: dict = {}
+    def options(self) -> dict[str, Any]:
+        """The import options as set in the form, as read_recording keywords ("auto" left
+        out); :meth:`read_options` validates them."""
+        opts: dict[str, Any] = {}
         if self.time_column.value not in ("auto", None):
             opts["time_column"] = "none" if self.time_column.value == "(none)" \
                 else self.time_column.value
@@ -216,7 +229,7 @@ class Uploads(param.Parameterized):
             opts["fs"] = float(self.fs.value)
         sensitivity = self.sensitivity.value   # None when the field is cleared
         if sensitivity is not None and (self.unit.value in ("mV", "V") or sensitivity !=
-                                        fullcar.recording.SEED_SENSITIVITY_MV_PER_MS2):
+                                        SEED_SENSITIVITY_MV_PER_MS2):
             opts["sensitivity"] = float(sensitivity)
         if _DELIMS[self.delimiter.value] is not None:
             opts["delimiter"] = _DELIMS[self.delimiter.value]
@@ -224,13 +237,18 @@ class Uploads(param.Parameterized):
             opts["decimal"] = self.decimal.value
         return opts
 
+    def read_options(self) -> ReadOptions:
+        """The form's options as one validated :class:`fullcar.ReadOptions` (the object the
+        library and the store take). Raises RecordingError naming a bad field."""
+        return replace(ReadOptions.from_mapping(self.options()), max_bytes=self.max_bytes)
+
     def reimport_active(self) -> None:
         name = self.active
         if name is None:
             self._say("Upload a recording first.", "warning")
             return
         try:
-            rec = fullcar.read_recording(self._raw[name], name=name, **self.options())
+            rec = read_with_options(self._raw[name], self.read_options(), name=name)
         except RecordingError as exc:
             self._say(md_text(exc), "danger")
             return

@@ -19,7 +19,7 @@ from .metrics import (
     to_db,
 )
 from .model import SIGNAL_SPECS, SIGNAL_UNITS, SIGNALS, Modes, modes, output_matrices, state_space
-from .recording import Recording, RecordingError, read_recording
+from .recording import ReadOptions, Recording, RecordingError, read_recording, read_with_options
 from .road import BUMP_SHAPES, Bump, Profile, RandomRoad, RoadFeature
 from .simulation import Response, Scenario, simulate
 from .spectral import Spectrogram, spectrogram
@@ -50,6 +50,7 @@ __all__ = [
     "Profile",
     "Proportional",
     "RandomRoad",
+    "ReadOptions",
     "Recording",
     "RecordingError",
     "Response",
@@ -69,6 +70,7 @@ __all__ = [
     "output_matrices",
     "peak",
     "read_recording",
+    "read_with_options",
     "ride_comfort",
     "rms",
     "signal_energy",

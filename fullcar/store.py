@@ -15,22 +15,22 @@ import hashlib
 import json
 import os
 import sqlite3
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
 from .errors import InputError
-from .recording import Recording, RecordingError, read_recording
+from .recording import ReadOptions, Recording, RecordingError, read_with_options
 
 DATA_DIR_ENV = "FULLCAR_DATA_DIR"
 DB_NAME = "recordings.sqlite"
 METADATA_FIELDS = ("date", "vehicle", "pressure_FL", "pressure_FR", "pressure_RL",
                    "pressure_RR", "speed_kmh", "bump", "case", "notes")
 """What a user records about a test drive (all optional)."""
-IMPORT_OPTIONS = ("time_column", "time_unit", "column", "unit", "sensitivity", "fs",
-                  "delimiter", "decimal", "vertical")
+IMPORT_OPTIONS = tuple(f.name for f in fields(ReadOptions) if f.name != "max_bytes")
+"""The import options a library entry keeps (:class:`fullcar.ReadOptions`' fields)."""
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS recordings (
@@ -97,13 +97,14 @@ def _check_metadata(metadata: dict[str, Any] | None) -> dict[str, Any]:
     return meta
 
 
-def _check_options(options: dict[str, Any] | None) -> dict[str, Any]:
-    opts = {k: v for k, v in (options or {}).items() if v is not None}
-    unknown = sorted(set(opts) - set(IMPORT_OPTIONS))
-    if unknown:
-        raise InputError(f"unknown import option(s) {', '.join(unknown)}; expected some of "
-                         f"{', '.join(IMPORT_OPTIONS)}")
-    return opts
+def _check_options(options: ReadOptions | Mapping[str, Any] | None) -> ReadOptions:
+    """The options validated as one :class:`ReadOptions` (an unknown or bad one refused
+    naming the field); the store keeps what differs from the defaults."""
+    if isinstance(options, ReadOptions):
+        return options
+    if options and "max_bytes" in options:
+        raise InputError("max_bytes is not an import option a library entry keeps")
+    return ReadOptions.from_mapping(options)
 
 
 def summarise(rec: Recording) -> dict[str, Any]:
@@ -206,7 +207,8 @@ class RecordingStore:
             db.close()
 
     # -- writing ----------------------------------------------------------------------------
-    def add(self, name: str, data: bytes, *, options: dict[str, Any] | None = None,
+    def add(self, name: str, data: bytes, *,
+            options: ReadOptions | Mapping[str, Any] | None = None,
             metadata: dict[str, Any] | None = None) -> tuple[Entry, bool]:
         """Import and store a recording. Returns (entry, added); ``added`` is False when the
         same bytes are already in the library (the existing entry is returned).
@@ -220,7 +222,7 @@ class RecordingStore:
         existing = self.find(sha)
         if existing is not None:
             return existing, False
-        rec = read_recording(data, name=name, **opts)
+        rec = read_with_options(data, opts, name=name)
         now = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
         with self._connect() as db:
             db.execute("BEGIN IMMEDIATE")
@@ -231,7 +233,8 @@ class RecordingStore:
                         "INSERT INTO recordings (name, sha256, size, original, options, summary,"
                         " metadata, created_at) VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
                         (str(name)[:255], sha, len(data), sqlite3.Binary(data),
-                         json.dumps(opts), json.dumps(summarise(rec)), json.dumps(meta), now))
+                         json.dumps(opts.given()), json.dumps(summarise(rec)), json.dumps(meta),
+                         now))
                     new_id, added = int(cur.lastrowid or 0), True   # set after an INSERT
                 else:
                     new_id, added = row[0], False
@@ -253,10 +256,10 @@ class RecordingStore:
     def reimport(self, entry_id: int, **options: Any) -> tuple[Entry, Recording]:
         """Parse the stored original again with other import options and keep them."""
         opts = _check_options(options)
-        rec = read_recording(self.original(entry_id), name=self.get(entry_id).name, **opts)
+        rec = read_with_options(self.original(entry_id), opts, name=self.get(entry_id).name)
         with self._connect() as db:
             db.execute("UPDATE recordings SET options = ?, summary = ? WHERE id = ?",
-                       (json.dumps(opts), json.dumps(summarise(rec)), entry_id))
+                       (json.dumps(opts.given()), json.dumps(summarise(rec)), entry_id))
         return self.get(entry_id), rec
 
     def delete(self, entry_id: int) -> None:
@@ -314,7 +317,8 @@ class RecordingStore:
     def open(self, entry_id: int) -> Recording:
         """The recording parsed with its stored import options."""
         entry = self.get(entry_id)
-        return read_recording(self.original(entry_id), name=entry.name, **entry.options)
+        return read_with_options(self.original(entry_id), _check_options(entry.options),
+                                 name=entry.name)
 
     def check(self) -> str:
         """SQLite's integrity check ('ok' when the file is sound)."""

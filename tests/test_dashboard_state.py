@@ -315,7 +315,8 @@ def test_the_vehicle_form_is_derived_from_the_vehicle():
 def test_an_importer_bug_is_reported_as_ours_not_as_the_files(dash, monkeypatch):
     def broken(*_args, **_kwargs):
         raise TypeError("planted bug")
-    monkeypatch.setattr(fullcar, "read_recording", broken)
+    # A bug inside one of the importer's stages, where the dashboard cannot see it.
+    monkeypatch.setattr(fullcar.recording, "place_samples", broken)
     assert dash.uploads.add("fine.csv", b"t,a\n0,1\n0.01,2\n") is None
     msg = dash.uploads.message
     assert "internal error (TypeError)" in msg and "not a problem of the file" in msg

@@ -218,10 +218,21 @@ def test_vertical_channel_by_gravity_and_by_hint():
 
 
 def test_clipped_samples_counted():
-    acc = np.clip(ACC, None, 10.3)
+    # A ±2 g sensor on a rough road: the vertical (gravity in it) pins at +2 g.
+    acc = np.clip(9.81 + 12.0 * np.sin(2 * np.pi * 3.0 * T), None, 2 * 9.80665)
     rec = read_recording(_csv(zip(T, acc), header=["t (s)", "acc_z (m/s^2)"]))
-    n = int(np.sum(acc == 10.3))
+    n = int(np.sum(acc == 2 * 9.80665))
+    assert n >= 3
     assert any(w.startswith(f"{n} samples sit at the extreme") for w in rec.warnings)
+
+
+def test_repeated_readings_far_inside_the_range_are_not_clipping():
+    # A phone's sensor quantised to 0.01 g touches its smooth ride's extremes many times;
+    # 1.05 g is far inside any accelerometer's full scale (issue 11).
+    acc_g = np.round(1.0 + 0.05 * np.sin(2 * np.pi * 3.0 * T), 2)
+    assert np.sum(acc_g == acc_g.max()) >= 3
+    rec = read_recording(_csv(zip(T, acc_g), header=["t (s)", "acc_z (g)"]))
+    assert not any("clipped" in w for w in rec.warnings), rec.warnings
 
 
 def test_empty_fields_and_a_bad_cell_are_missing_values_named_by_line():
