@@ -36,6 +36,40 @@ def _refuse_gaps(t: np.ndarray, steps: np.ndarray, step: float) -> None:
         "(or drop the rows after it) and import each part")
 
 
+MAX_OVERSAMPLE = 8
+OVERSAMPLED_MAX = 16_000_000
+"""Irregular samples are interpolated onto a grid up to 8× finer than the output (at most
+16 M points per column: 128 MB), then low-passed and decimated, so content above the output's
+Nyquist frequency, present where the samples came faster, is filtered instead of aliased."""
+
+
+def _resample_irregular(grid: np.ndarray, fs: float, t0: np.ndarray, data: list[np.ndarray],
+                        steps: np.ndarray, warnings: list[str]) -> list[np.ndarray]:
+    """Every column of samples at times ``t0`` (s from the first) on the uniform ``grid``
+    at ``fs``: linear interpolation onto a grid k× finer, where k covers the fastest tenth of
+    the sampling intervals (≤ :data:`MAX_OVERSAMPLE`), then scipy.signal.resample_poly
+    (a Kaiser-windowed FIR anti-alias low-pass at fs/2, edges extended along a line)
+    down to ``fs``. k = 1: linear interpolation alone, said."""
+    from scipy.signal import resample_poly
+
+    n = grid.size
+    fast = 1.0 / float(np.percentile(steps, 10))
+    k = int(min(MAX_OVERSAMPLE, np.ceil(fast / fs - 1e-9), OVERSAMPLED_MAX // max(n, 1)))
+    lo, hi = (float(v) * 1e3 for v in np.percentile(steps, [1, 99]))
+    jitter = float(np.std(steps) / np.median(steps) * 100)
+    where = (f"intervals {lo:.3g}–{hi:.3g} ms (1st–99th percentile), median "
+             f"{float(np.median(steps)) * 1e3:.4g} ms, jitter {jitter:.0f} % rms")
+    if k <= 1:
+        warnings.append(f"Irregular sampling ({where}): interpolated linearly onto a uniform "
+                        f"{fs:g} Hz grid.")
+        return [np.interp(grid, t0, c) for c in data]
+    fine = np.arange(n * k) / (k * fs)
+    warnings.append(f"Irregular sampling ({where}): interpolated onto a {k * fs:g} Hz grid, "
+                    f"then low-passed at {fs / 2:g} Hz and decimated to a uniform {fs:g} Hz "
+                    "(no aliasing from the faster stretches).")
+    return [resample_poly(np.interp(fine, t0, c), 1, k, padtype="line")[:n] for c in data]
+
+
 def uniform_time(t: np.ndarray, data: list[np.ndarray], fs_hint: float | None,
                   warnings: list[str]) -> tuple[np.ndarray, list[np.ndarray], float]:
     """Drop duplicated and backward timestamps, then put every column on a uniform grid."""
@@ -60,21 +94,23 @@ def uniform_time(t: np.ndarray, data: list[np.ndarray], fs_hint: float | None,
     step = float(np.median(steps))
     irregular = int(np.count_nonzero(np.abs(steps - step) > 0.05 * step))
     _refuse_gaps(t, steps, step)
-    del steps
     span = float(t[-1] - t[0])
     # Regular sampling: the rate from the whole span, which a median step would miss by the
     # clock's rounding; irregular: the median step's rate.
-    fs = float(fs_hint) if fs_hint else ((t.size - 1) / span if not irregular else 1 / step)
+    # (a jittery clock's median step gives the rate to no more than 6 digits)
+    fs = float(fs_hint) if fs_hint else ((t.size - 1) / span if not irregular else
+                                         float(f"{1 / step:.6g}"))
     n = int(np.floor(span * fs + 1e-9)) + 1
     grid = np.arange(n) / fs
     # Drift builds up slowly, so every 97th sample shows it (without three full-size temps).
     probe = np.arange(0, min(n, t.size), 97)
     drift = n != t.size or float(np.max(np.abs((t[probe] - t[0]) - grid[probe]))) > 0.25 / fs
-    if irregular or fs_hint or drift:
+    if irregular or (fs_hint and fs_hint < 0.99 * (t.size - 1) / span):
         if irregular:
             warnings.append(f"{irregular} of {t.size - 1} sample intervals differ from the "
-                            f"median {step * 1e3:.4g} ms by more than 5 %; the signals were "
-                            f"interpolated linearly onto a uniform {fs:g} Hz grid.")
+                            f"median {step * 1e3:.4g} ms by more than 5 %.")
+        return grid, _resample_irregular(grid, fs, t - t[0], data, steps, warnings), fs
+    if fs_hint or drift:
         t0 = t - t[0]
         return grid, [np.interp(grid, t0, c) for c in data], fs
     return grid, [c[:n] for c in data], fs

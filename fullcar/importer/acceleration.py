@@ -53,6 +53,8 @@ def to_si(samples: Samples, choice: VerticalChoice, options: ReadOptions,
     units: dict[str, str] = {}
     for j, n in enumerate(samples.names):
         u = samples.units[j] if j != a_j else acc_unit
+        if u is None and options.count_scale is not None:
+            u = acc_unit   # raw counts of the same sensor: its axes share the scale
         if u in ACCELERATION_UNITS:
             s, si = si_scale(u, sensitivity, n, warnings if j != a_j else [])
             if options.count_scale is not None:
@@ -102,6 +104,12 @@ def check_plausible(raw: np.ndarray, name: str, unit: str, scale: float,
     elif unit == "m/s²" and abs(mean_abs - 1.0) < 0.15 and np.std(raw) < 1.0:
         warnings.append(f"Column '{name}' is read as m/s² but its mean is {mean_abs:.3g}, "
                         "like gravity in g; check the unit (unit='g').")
+    elif _counts_per_g(raw) is not None:
+        per_g = _counts_per_g(raw)
+        warnings.append(f"Column '{name}' holds whole numbers around {mean_abs:.0f}: raw sensor "
+                        f"counts, it seems, with gravity at {per_g} counts (an MPU-6050 at "
+                        "±2 g writes 16384 per g). Give count_scale=1/"
+                        f"{per_g} and unit='g' (the sensor's counts per g).")
     elif p99 > 100 * GRAVITY:
         warnings.append(f"Column '{name}' reaches {p99 / GRAVITY:.0f} g, implausible for a "
                         "car body; check the unit and sensitivity.")
@@ -111,6 +119,21 @@ CLIP_FLOOR_G = 1.9
 """The smallest full scale a car-body accelerometer has is ±2 g; a reading below 1.9 g
 (gravity included) is far inside any sensor's range, never a clip however often it repeats
 (a quantised phone sensor at rest)."""
+
+
+COUNTS_PER_G = (16384, 8192, 4096, 2048, 1024, 512, 256)
+"""Counts per g of common MEMS accelerometers' ranges (MPU-6050/MPU-9250 at ±2, 4, 8, 16 g:
+16384 … 2048; ADXL345 full resolution: 256)."""
+
+
+def _counts_per_g(raw: np.ndarray) -> int | None:
+    """The counts per g of :data:`COUNTS_PER_G` that ``raw`` (whole numbers, gravity in it)
+    sits at within 10 %, else None."""
+    head = raw[:10_000]
+    if not np.all(np.mod(head, 1) == 0):
+        return None
+    level = abs(float(np.mean(raw)))
+    return next((c for c in COUNTS_PER_G if abs(level - c) < 0.1 * c), None)
 
 
 def check_clipping(raw: np.ndarray, name: str, unit: str, scale: float,

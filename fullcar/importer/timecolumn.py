@@ -26,6 +26,9 @@ DEFAULT_FS_HZ = 100.0
 MAX_ROWS = 100_000_000
 """Most samples a recording may have (100 M: 10 kHz for 2.7 hours)."""
 
+_INTERVAL_NAMES = re.compile(r"^(dt|delta_?t|Δt|d_?t|interval|time_?diff|time_?delta|"
+                             r"time_?since_?(last|prev\w*)|elapsed_?since_?(last|prev\w*))$",
+                             re.I)
 _TIME_NAMES = re.compile(r"^(t|time|timestamp|zeit|temps|tiempo|elapsed|seconds|secs?|"
                          r"time_?s|time_?ms|time_?us|millis|micros|epoch|unix)\b", re.I)
 # Magnitudes of the acceleration vector, never one axis (Physics Toolbox's "TgF" is the total
@@ -82,9 +85,20 @@ def place_samples(table: Table, options: ReadOptions, metadata: dict[str, object
     if bad_t.any():
         warnings.append(f"{int(bad_t.sum())} rows without a time value were dropped.")
         columns = [c[~bad_t] for c in columns]
-    scale, t_desc = _time_scale(columns[t_idx], table.units[t_idx], table.names[t_idx],
+    clock = columns[t_idx]
+    interval = is_interval_column(table.names[t_idx], clock)
+    if interval:
+        # Time since the previous sample (Accelerometer Analyzer's 4th column): summed into
+        # a clock; the first sample's interval (0, or the time since the start) is its time.
+        clock = np.cumsum(np.where(np.isfinite(clock), clock, 0.0))
+    scale, t_desc = _time_scale(clock, table.units[t_idx], table.names[t_idx],
                                 options.time_unit, label, warnings)
-    t_raw = columns[t_idx] * scale if scale != 1.0 else columns[t_idx]
+    t_raw = clock * scale if scale != 1.0 else clock
+    if interval:
+        t_desc += ", summed from the intervals"
+        warnings.append(f"Column '{table.names[t_idx]}' is the time since the previous sample "
+                        f"(median {np.median(columns[t_idx]) * scale * 1e3:.4g} ms): summed "
+                        "into the time base.")
     return Samples(t_raw, [columns[i] for i in value_idx], names, units, table.names[t_idx],
                    t_desc, None)
 
@@ -117,7 +131,31 @@ def find_time_column(table: Table, options: ReadOptions, label: str,
     found = next((i for i, c in enumerate(table.columns) if _looks_like_time(c)), None)
     if found is not None:
         warnings.append(f"Column '{names[found]}' increases steadily: taken as the time.")
-    return found
+        return found
+    # Else a column of sample intervals (named so, or, without a header, whole numbers of
+    # milliseconds that stay near one value while the other columns carry the signal).
+    return next((i for i, c in enumerate(table.columns)
+                 if is_interval_column(names[i], c)), None)
+
+
+def is_interval_column(name: str, col: np.ndarray) -> bool:
+    """True for a column of times since the previous sample: named so (dt, Δt, interval,
+    time since last …), or unnamed ("column 4") holding whole numbers ≥ 0 — milliseconds
+    of a logger's clock — whose median is between 1 and 1000 (1 kHz … 1 Hz), most within
+    half and twice the median, and not at gravity's level in mg."""
+    base = split_header(name)[0].strip()
+    finite = col[np.isfinite(col)]
+    if finite.size < 3 or np.any(finite < 0):
+        return False
+    if _INTERVAL_NAMES.match(base):
+        return True
+    if not re.fullmatch(r"column \d+", name) or np.any(np.mod(finite, 1) != 0):
+        return False
+    median = float(np.median(finite))
+    near = np.mean((finite >= 0.5 * median) & (finite <= 2.0 * median))
+    gravity = any(abs(median - level) < 0.15 * level for level in (1000.0,))   # (mg)
+    return 1.0 < median <= 1000.0 and near >= 0.9 and not gravity and \
+        not _looks_like_time(col)
 
 
 def find_column(spec: str | int, names: list[str], what: str, label: str) -> int:

@@ -86,6 +86,8 @@ def _guess_vertical(samples: Samples, candidates: list[int], unit: str | None,
     warnings.append(f"Vertical acceleration taken from column '{names[index]}' ({why}).")
     norm = float(np.sqrt(np.sum(means ** 2))) if len(candidates) > 1 else 0.0
     tilted = [u for u, lv in G_LEVELS.items() if abs(norm - lv) < 0.15 * lv]
+    if carrying and tilted and index in carrying:
+        _say_tilt(names[index], float(means[candidates.index(index)]), norm, warnings)
     if carrying or not tilted:
         return index, None
     # Gravity split between axes: a tilted mount. One axis is not the vertical.
@@ -96,6 +98,21 @@ def _guess_vertical(samples: Samples, candidates: list[int], unit: str | None,
         "the vertical; give column= and unit= to choose, or vertical='gravity' to project "
         "the axes on gravity.")
     return index, tilted[0]   # gravity's level across the axes gives their unit
+
+
+TILT_WARN_DEG = 10.0
+"""A mount tilted more than this from the axis taken loses more than 1.5 % of the vertical
+(cos 10° = 0.985): said, with the projection offered."""
+
+
+def _say_tilt(name: str, mean: float, norm: float, warnings: list[str]) -> None:
+    """Say how far the mount is tilted from the axis that carries most of gravity, when the
+    axes' means together (``norm``) show a tilt above :data:`TILT_WARN_DEG`."""
+    tilt = float(np.degrees(np.arccos(min(1.0, abs(mean) / norm))))
+    if tilt > TILT_WARN_DEG:
+        warnings.append(f"The mount is tilted {tilt:.0f}° from '{name}': that axis carries "
+                        f"{np.cos(np.radians(tilt)):.2f} of the vertical. vertical='gravity' "
+                        "projects the axes on gravity.")
 
 
 def _axis_set(candidates: list[int], names: list[str]) -> list[int]:

@@ -1,0 +1,153 @@
+"""The importer's stages alone and what issue 11 added to them: options validated first
+(one ReadOptions for the library, the store and the form), a time-since-previous-sample
+column, irregular samples resampled with an anti-alias filter, raw sensor counts."""
+
+import numpy as np
+import pytest
+
+from fullcar import GRAVITY, ReadOptions, RecordingError, read_recording, read_with_options
+from fullcar.importer.layout import find_layout
+from fullcar.store import RecordingStore
+
+
+# -- options ---------------------------------------------------------------------------
+
+@pytest.mark.parametrize("field, value, words", [
+    ("fs", 0, "fs must be a number > 0"),
+    ("fs", float("nan"), "fs must be"),
+    ("fs", True, "fs must be"),
+    ("sensitivity", -4.9, "sensitivity must be"),
+    ("count_scale", float("inf"), "count_scale must be"),
+    ("unit", "furlongs", "unit must be one of m/s², g, mg, mV, V"),
+    ("time_unit", "g", "time_unit must be one of s, ms, µs, ns"),
+    ("delimiter", "|", "delimiter must be one of"),
+    ("decimal", ";", "decimal must be one of"),
+    ("vertical", "up", "vertical must be 'axis' or 'gravity'"),
+    ("column", 1.5, "column must be a column's name or 0-based index"),
+    ("max_bytes", 0, "max_bytes must be"),
+])
+def test_a_bad_option_is_refused_naming_its_field_before_reading(field, value, words):
+    with pytest.raises(RecordingError, match=words):
+        ReadOptions(**{field: value})
+    # read_recording validates first: the file (not even a table here) is never looked at.
+    with pytest.raises(RecordingError, match=f"^data.csv: {words}"):
+        read_recording(b"\x00 not a table", name="data.csv", **{field: value})
+
+
+def test_aliases_pass_and_the_store_keeps_only_what_was_given(tmp_path):
+    opts = ReadOptions.from_mapping({"unit": "m/s^2", "time_unit": "msec", "fs": None})
+    assert opts.given() == {"unit": "m/s^2", "time_unit": "msec"}
+    with pytest.raises(RecordingError, match="unknown import option.*colum.*expected some of"):
+        ReadOptions.from_mapping({"colum": "z"})
+    store = RecordingStore(tmp_path)
+    data = b"t (s),acc_z (g)\n" + b"".join(f"{k / 100},{1 + 0.01 * (k % 7)}\n".encode()
+                                            for k in range(300))
+    entry, _ = store.add("a.csv", data, options=ReadOptions(unit="g"))
+    assert entry.options == {"unit": "g"}
+    assert store.open(entry.id).metadata["acc_unit"] == "g"
+    with pytest.raises(RecordingError, match="unit must be"):
+        store.add("b.csv", data + b"\n", options={"unit": "furlongs"})
+    assert len(store.list()) == 1                                # nothing stored
+
+
+def test_the_layout_stage_alone():
+    lines = ["# Sample rate: 500 Hz", "time;acc (g)", "0,0;1,01", "0,002;0,99", "0,004;1,00"]
+    warnings: list[str] = []
+    layout = find_layout(lines, None, None, "x.csv", warnings)
+    assert (layout.delimiter, layout.decimal, layout.first, layout.n_cols) == (";", ",", 2, 2)
+    assert layout.names == ["time", "acc (g)"] and layout.metadata["Sample rate"] == "500 Hz"
+    assert warnings == []
+
+
+# -- a time-since-previous-sample column ----------------------------------------------
+
+def _accel_analyzer(n=2000, seed=0):
+    """Accelerometer Analyzer's export: no header, 'x y z dt', CRLF, dt in whole ms since the
+    previous sample (0 first), a tilted phone in m/s²; the app holds readings."""
+    rng = np.random.default_rng(seed)
+    dt = rng.choice([4, 5, 5, 5, 6], size=n)
+    dt[0] = 0
+    t = np.cumsum(dt) / 1000
+    z = 8.6 + 0.5 * np.sin(2 * np.pi * 2.0 * t)
+    rows = [f"{-0.2:.3f} {4.5:.3f} {zz:.3f} {d}" for zz, d in zip(z, dt)]
+    return ("\r\n".join(rows) + "\r\n").encode(), t, z
+
+
+def test_a_column_of_intervals_is_summed_into_the_time_base():
+    data, t, z = _accel_analyzer()
+    rec = read_recording(data, name="tram.csv")
+    assert rec.metadata["time_column"] == "column 4"
+    assert "summed from the intervals" in rec.metadata["time_unit"]
+    assert rec.fs == pytest.approx(200.0, rel=1e-6)               # the 5 ms median
+    assert rec.duration == pytest.approx(t[-1] - t[0], abs=1 / 200)
+    assert rec.acc_column == "column 3"
+    # The 2 Hz ride on the sum of the intervals (interpolation error ~1e-3 m/s²).
+    np.testing.assert_allclose(rec.acc, np.interp(rec.t, t - t[0], z), atol=5e-3)
+
+
+def test_an_interval_column_named_dt_and_what_is_not_one():
+    t_ms = np.arange(500) * 10
+    z_mg = 1000 + np.round(50 * np.sin(2 * np.pi * t_ms / 400))
+    named = "dt (ms),acc_z (mg)\n" + "".join(f"10,{v:.0f}\n" for v in z_mg)
+    rec = read_recording(named.encode(), name="named.csv")
+    assert rec.metadata["time_column"] == "dt (ms)" and rec.fs == pytest.approx(100.0)
+    # Whole milli-g around 1000 beside a clock: the vertical, not intervals.
+    rows = "".join(f"{k} {v:.0f}\n" for k, v in zip(t_ms, z_mg))
+    rec = read_recording(rows.encode(), name="mg.txt")
+    assert rec.metadata["time_column"] == "column 1" and rec.acc_column == "column 2"
+    assert np.mean(rec.acc) == pytest.approx(GRAVITY, rel=0.01)
+
+
+# -- irregular samples -------------------------------------------------------------------
+
+def _project(x, t, f):
+    """Amplitude of the f Hz component of x(t) (least squares on sin, cos)."""
+    basis = np.column_stack([np.sin(2 * np.pi * f * t), np.cos(2 * np.pi * f * t),
+                             np.ones_like(t)])
+    coef = np.linalg.lstsq(basis, x, rcond=None)[0]
+    return float(np.hypot(coef[0], coef[1]))
+
+
+def test_irregular_samples_are_resampled_without_aliasing():
+    # 200 Hz on average with ±40 % jitter, a 3 Hz ride and a 70 Hz buzz; read at fs=50 Hz the
+    # buzz would fold to 20 Hz with plain interpolation (measured: ~0.3 m/s² of 0.5).
+    rng = np.random.default_rng(1)
+    t = np.cumsum(rng.uniform(0.003, 0.007, 4000))
+    acc = GRAVITY + 1.0 * np.sin(2 * np.pi * 3.0 * t) + 0.5 * np.sin(2 * np.pi * 70.0 * t)
+    data = "t (s),acc_z (m/s^2)\n" + "".join(f"{a:.6f},{b:.6f}\n" for a, b in zip(t, acc))
+    rec = read_recording(data.encode(), name="jitter.csv", fs=50.0)
+    assert rec.fs == 50.0
+    inner = slice(50, -50)                                       # away from the FIR's edges
+    tt = rec.t[inner] + t[0]
+    assert _project(rec.acc[inner], tt, 20.0) < 0.02             # no alias
+    assert _project(rec.acc[inner], tt, 3.0) == pytest.approx(1.0, abs=0.01)
+    said = " ".join(rec.warnings)
+    assert "jitter" in said and "low-passed at 25 Hz" in said
+
+
+# -- raw counts --------------------------------------------------------------------------
+
+def _esp32_counts(per_g=16384):
+    """An ESP32 with an MPU-6050 at ±2 g: 'timestamp,ax,ay,az' in millis and int16 counts."""
+    k = np.arange(1000)
+    az = np.round(per_g * (1 + 0.05 * np.sin(2 * np.pi * 2.0 * k / 100)))
+    rows = "".join(f"{1200 + 10 * i},{-120 + i % 3},{35},{int(v)}\n" for i, v in zip(k, az))
+    return ("timestamp,ax,ay,az\n" + rows).encode(), az / per_g
+
+
+def test_raw_counts_are_said_and_scaled_by_count_scale():
+    data, az_g = _esp32_counts()
+    rec = read_recording(data, name="esp32.csv")
+    assert any("count_scale=1/16384" in w for w in rec.warnings), rec.warnings
+    rec = read_recording(data, name="esp32.csv", count_scale=1 / 16384, unit="g")
+    np.testing.assert_allclose(rec.acc, az_g * GRAVITY, rtol=1e-12)
+    assert rec.fs == pytest.approx(100.0)
+    np.testing.assert_allclose(np.mean(rec.channels["ax"]), -119 / 16384 * GRAVITY, rtol=1e-3)
+
+
+def test_read_with_options_is_read_recording():
+    data, _ = _esp32_counts()
+    a = read_recording(data, name="e.csv", count_scale=1 / 16384, unit="g")
+    b = read_with_options(data, ReadOptions(count_scale=1 / 16384, unit="g"), name="e.csv")
+    np.testing.assert_array_equal(a.acc, b.acc)
+    assert a.warnings == b.warnings
