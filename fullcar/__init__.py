@@ -7,6 +7,7 @@ from .comfort import Comfort, ride_comfort, wk_response, wk_weight
 from .compare import Comparison, compare
 from .errors import FullCarInputError
 from .estimate import Estimation, PressureEstimate, estimate_pressures
+from .events import Event, find_events
 from .frequency import FrequencyResponse, frequency_response
 from .metrics import (
     crest_factor,
@@ -41,6 +42,7 @@ __all__ = [
     "Comparison",
     "ContactPatch",
     "Estimation",
+    "Event",
     "FrequencyResponse",
     "FullCarInputError",
     "MagicFormula",
@@ -64,6 +66,7 @@ __all__ = [
     "energy_delta_pct",
     "energy_table",
     "estimate_pressures",
+    "find_events",
     "frequency_response",
     "highpass",
     "modes",

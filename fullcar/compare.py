@@ -8,6 +8,7 @@ import numpy as np
 import scipy.signal
 
 from .errors import InputError
+from .events import Event, search_events
 from .metrics import SEED_SENSOR_HIGHPASS_HZ, highpass, to_db
 from .recording import Recording
 from .spectral import DEFAULT_LOW_BAND_HZ, Spectrogram, signal_energy, spectrogram
@@ -21,7 +22,8 @@ class Comparison:
         fs: the common rate (Hz), the lower of the two. t: (T,) s on the simulation's clock.
         measured, simulated: (T,) high-passed signals (m/s²) over the overlap.
         lag_s: time in the recording at which the simulation's t = 0 falls (found by
-            cross-correlation, plus the manual offset).
+            cross-correlation, inside the event's window when one is given, plus the manual
+            offset).
         metrics: rms_error (m/s²), correlation (Pearson r), peak_ratio (measured/simulated),
             energy_ratio and energy_ratio_low (measured/simulated, full and low band),
             spectrogram_difference_db (mean |ΔdB| over cells within 40 dB of the louder peak,
@@ -66,9 +68,12 @@ def find_lag(measured: np.ndarray, simulated: np.ndarray, fs: float) -> float:
 def compare(recording: Recording, simulated: np.ndarray, fs_sim: float, *,
             offset_s: float = 0.0, align: bool = True,
             f_highpass: float = SEED_SENSOR_HIGHPASS_HZ,
-            low_band_hz: float = DEFAULT_LOW_BAND_HZ, window_s: float | None = None
-            ) -> Comparison:
-    """Align ``recording.acc`` with one simulated signal and compute the comparison metrics.
+            low_band_hz: float = DEFAULT_LOW_BAND_HZ, window_s: float | None = None,
+            event: Event | None = None, noise_rms: float | None = None) -> Comparison:
+    """Align ``recording.acc`` with one simulated signal and compute the comparison metrics,
+    like for like: the simulation goes through the recording's chain — its rate (an
+    anti-alias low-pass first), the same high-pass — and, with ``event``, only that crossing
+    of the recording is compared, not the whole file.
 
     Args:
         recording: a :class:`Recording` (gravity included or not: both are high-passed).
@@ -79,21 +84,42 @@ def compare(recording: Recording, simulated: np.ndarray, fs_sim: float, *,
         low_band_hz: edge of the low band for the energy ratio.
         window_s: STFT window for the spectrograms (default: the spectral module's, capped
             at a quarter of the overlap).
+        event: one crossing (:func:`fullcar.find_events`): the recording is high-passed whole,
+            then cut to the event's window; the lag is searched inside it.
+        noise_rms: the recording's noise floor (m/s², high-passed) on its quiet stretches;
+            default: measured where :func:`fullcar.events.search_events` finds no event.
+            It gives ``metrics["noise_rms"]`` and ``energy_ratio_above_noise``,
+            (E_measured − noise_rms²·T) / E_simulated: the measured energy's expected excess
+            over the model's once the sensor's own noise (independent of the ride, so its
+            energy adds) is taken out.
     """
     simulated = np.asarray(simulated, dtype=float)
     if simulated.ndim != 1 or simulated.size < 4:
         raise InputError("simulated must be one signal of at least 4 samples")
     fs = min(recording.fs, fs_sim)
-    meas = resample_to(highpass(recording.acc, recording.fs, f_highpass), recording.fs, fs)
+    whole = highpass(recording.acc, recording.fs, f_highpass)
+    if noise_rms is None:
+        quiet = search_events(recording).quiet
+        noise_rms = float(np.sqrt(np.mean(whole[quiet] ** 2))) if quiet.sum() > 16 else 0.0
+    if event is not None:
+        lo = max(0, int(event.window[0] * recording.fs))
+        hi = min(whole.size, int(np.ceil(event.window[1] * recording.fs)) + 1)
+        if hi - lo < 4:
+            raise InputError(f"the event at {event.t:.2f} s lies outside the recording "
+                             f"({recording.duration:.2f} s)")
+        whole = whole[lo:hi]
+    meas = resample_to(whole, recording.fs, fs)
     sim = resample_to(highpass(simulated, fs_sim, f_highpass), fs_sim, fs)
-    lag = (find_lag(meas, sim, fs) if align else 0.0) + offset_s
+    start = event.window[0] if event is not None else 0.0   # the window on the recording
+    lag = (find_lag(meas, sim, fs) if align else -start) + offset_s   # in the window
     shift = int(round(lag * fs))
     # Overlap of sim[k] with meas[k + shift].
     k0 = max(0, -shift)
     k1 = min(sim.size, meas.size - shift)
     if k1 - k0 < 4:
         raise InputError(f"the recording ({meas.size / fs:.2f} s) and the simulation "
-                         f"({sim.size / fs:.2f} s) do not overlap at a lag of {lag:.3f} s")
+                         f"({sim.size / fs:.2f} s) do not overlap at a lag of "
+                         f"{lag + start:.3f} s")
     m = meas[k0 + shift:k1 + shift]
     s = sim[k0:k1]
     t = np.arange(k0, k1) / fs
@@ -122,8 +148,11 @@ def compare(recording: Recording, simulated: np.ndarray, fs_sim: float, *,
         "energy_ratio_low": ratio(signal_energy(m, fs, band), signal_energy(s, fs, band)),
         "spectrogram_difference_db": float(np.mean(np.abs(diff[loud]))) if loud.any()
         else float("nan"),
-        "lag_s": lag, "overlap_s": duration,
+        "lag_s": lag + start,
+        "overlap_s": duration, "noise_rms": noise_rms,
+        "energy_ratio_above_noise": ratio(signal_energy(m, fs) - noise_rms ** 2 * duration,
+                                          signal_energy(s, fs)),
     }
-    return Comparison(fs=fs, t=t, measured=m, simulated=s, lag_s=lag, metrics=metrics,
+    return Comparison(fs=fs, t=t, measured=m, simulated=s, lag_s=lag + start, metrics=metrics,
                       spectrogram_measured=spec_m, spectrogram_simulated=spec_s,
                       difference_db=diff)

@@ -9,7 +9,6 @@ from fullcar import GRAVITY, ReadOptions, RecordingError, read_recording, read_w
 from fullcar.importer.layout import find_layout
 from fullcar.store import RecordingStore
 
-
 # -- options ---------------------------------------------------------------------------
 
 @pytest.mark.parametrize("field, value, words", [
@@ -37,7 +36,7 @@ def test_a_bad_option_is_refused_naming_its_field_before_reading(field, value, w
 def test_aliases_pass_and_the_store_keeps_only_what_was_given(tmp_path):
     opts = ReadOptions.from_mapping({"unit": "m/s^2", "time_unit": "msec", "fs": None})
     assert opts.given() == {"unit": "m/s^2", "time_unit": "msec"}
-    with pytest.raises(RecordingError, match="unknown import option.*colum.*expected some of"):
+    with pytest.raises(RecordingError, match=r"unknown import option.*colum.*expected some of"):
         ReadOptions.from_mapping({"colum": "z"})
     store = RecordingStore(tmp_path)
     data = b"t (s),acc_z (g)\n" + b"".join(f"{k / 100},{1 + 0.01 * (k % 7)}\n".encode()
