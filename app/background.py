@@ -17,11 +17,12 @@ _log = logging.getLogger("fullcar.dashboard")
 
 
 def compute_or_error(snapshot: tuple) -> Result | str:
-    """compute() for a snapshot (settings, vehicle, recording, offset_s, align), or the
+    """compute() for a snapshot (settings, vehicle, recording, offset_s, align, event), or the
     sentence that says why not. Never raises: it runs in a worker thread."""
-    settings, vehicle, recording, offset_s, align = snapshot
+    settings, vehicle, recording, offset_s, align, event = snapshot
     try:
-        return compute(settings, vehicle, recording, offset_s=offset_s, align=align)
+        return compute(settings, vehicle, recording, offset_s=offset_s, align=align,
+                       event=event)
     except ValueError as exc:  # an implausible setting: say so, keep the last views
         return f"Not simulated: {exc}"
     except MemoryError:

@@ -19,7 +19,8 @@ from panel.io import hold
 
 import fullcar
 from app.background import compute_or_error, run_off_loop
-from app.exports import energy_csv, rows_markdown, signals_csv
+from app.events_view import EventChooser
+from app.exports import comparison_markdown, energy_csv, rows_markdown, signals_csv
 from app.layout import lazy_card, slider_for, with_help
 from app.library import LibraryView
 from app.plots import EnergyBars, FrequencyPlot, SpectrogramPanel, TracesPlot, modes_markdown
@@ -81,7 +82,11 @@ class Dashboard(pn.viewable.Viewer):
                                              css_classes=["comparison-metrics"])
         self.settings.param.watch(self._changed, list(SCENARIO_PARAMS))
         self.vehicle_settings.param.watch(self._changed, list(self.vehicle_settings.param)[1:])
+        self.events = EventChooser(self._use_speed)
+        # (registered first: the events are found before the update that uses them)
+        self.uploads.param.watch(self._on_recording, ["revision"])
         self.uploads.param.watch(self._changed, ["revision"])
+        self.events.select.param.watch(self._changed, "value")
         self.uploads.offset_s.param.watch(self._changed, "value")
         self.uploads.align.param.watch(self._changed, "value")
         self.settings.param.watch(self._relabel, ["drive"])
@@ -183,7 +188,8 @@ class Dashboard(pn.viewable.Viewer):
                         callback=lambda: io.StringIO(self.vehicle_settings.vehicle().to_json()),
                         filename="vehicle.json", label="Save vehicle JSON", color="light")]
         vehicle = lazy_card("Vehicle (Table 1)", vehicle_contents)
-        measured = pn.Card(self.uploads.widgets(), self.estimate_wheels, self.estimate_button,
+        measured = pn.Card(self.uploads.widgets(), *self.events.widgets(),
+                           self.estimate_wheels, self.estimate_button,
                            title="Measured recordings", sizing_mode="stretch_width")
         downloads = lazy_card("Downloads", lambda: [
             pn.widgets.FileDownload(callback=self._signals_csv, filename="fullcar_signals.csv",
@@ -195,6 +201,15 @@ class Dashboard(pn.viewable.Viewer):
         self.sidebar = pn.Column(pressures, road, tyre, analysis, vehicle, measured,
                                  lazy_card("Recordings library", self.library.contents),
                                  downloads, width=340, css_classes=["fullcar-sidebar"])
+
+    def _on_recording(self, *_events) -> None:
+        rec = self.uploads.recording
+        self.events.refresh(rec, md_text(rec.name) if rec is not None else "")
+
+    def _use_speed(self, speed_kmh: float) -> None:
+        """"Use this speed": the event's speed, within the slider's range, for the scenario."""
+        lo, hi = self.settings.param["speed_kmh"].bounds
+        self.settings.speed_kmh = round(min(max(speed_kmh, lo), hi), 1)
 
     def _relabel(self, *_events) -> None:
         labels = corner_labels(self.settings.drive)
@@ -246,7 +261,8 @@ class Dashboard(pn.viewable.Viewer):
         """What one update reads, copied, so a worker never sees a setting change under it."""
         values = {k: v for k, v in self.settings.param.values().items() if k != "name"}
         return (Settings(**values), self.vehicle_settings.vehicle(), self.uploads.recording,
-                float(self.uploads.offset_s.value or 0.0), bool(self.uploads.align.value))
+                float(self.uploads.offset_s.value or 0.0), bool(self.uploads.align.value),
+                self.events.chosen())
 
     def _start_update(self, doc) -> None:
         self._computing, self._stale = True, False
@@ -316,15 +332,8 @@ class Dashboard(pn.viewable.Viewer):
         self.modes_pane.object = modes_markdown(result.modes)
         self.table_pane.object = rows_markdown(result)
         if c is not None:
-            m = c.metrics
-            self.metrics_pane.object = (
-                f"**Measured vs current setting** ({md_text(self.uploads.recording.name)}, "
-                "high-passed "
-                f"at 0.5 Hz, common rate {c.fs:g} Hz, lag {c.lag_s:.3f} s, overlap "
-                f"{m['overlap_s']:.2f} s): RMS error {m['rms_error']:.3g} m/s², correlation "
-                f"{m['correlation']:.3f}, peak ratio {m['peak_ratio']:.3g}, energy ratio "
-                f"{m['energy_ratio']:.3g} (low band {m['energy_ratio_low']:.3g}), mean "
-                f"spectrogram difference {m['spectrogram_difference_db']:.1f} dB.")
+            self.metrics_pane.object = comparison_markdown(c, self.uploads.recording.name,
+                                                           self.events.chosen())
         else:
             self.metrics_pane.object = md_text(result.measured_error) if result.measured_error \
                 else "No measured recording: drop a CSV in the sidebar or load the example."

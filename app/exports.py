@@ -1,12 +1,17 @@
 """What the dashboard gives to read or download, as pure functions of a result: the energy
-table as Markdown, the signals and the energy table as CSV (cells escaped by
+table and the comparison as Markdown, the signals and the energy table as CSV (cells escaped by
 :mod:`fullcar.export`). ``None`` (nothing simulated yet) gives a one-line explanation."""
 
 from __future__ import annotations
 
 import io
 
+import numpy as np
+
+import fullcar
 from app.state import Result
+from app.text import md_text
+from fullcar.compare import Comparison
 from fullcar.export import csv_safe, csv_writer
 
 
@@ -51,3 +56,18 @@ def energy_csv(result: Result | None) -> str:
         rep = result.reported.get(row["case"])
         w.writerow([csv_safe(row[k]) for k in keys] + ["" if rep is None else rep])
     return buf.getvalue()
+
+
+def comparison_markdown(c: Comparison, name: str, event: fullcar.Event | None) -> str:
+    """The comparison's metrics in a sentence (``name``, the recording's, shown as text)."""
+    m = c.metrics
+    where = (f"the crossing at {event.t:.2f} s" if event is not None else "the whole recording")
+    noise = m.get("noise_rms", float("nan"))
+    above = (f", {m['energy_ratio_above_noise']:.3g} above its noise floor of {noise:.3g} m/s²"
+             if np.isfinite(noise) else ", noise floor not measured")
+    return (f"**Measured vs current setting** ({md_text(name)}, {where}; high-passed at "
+            f"0.5 Hz, common rate {c.fs:g} Hz, lag {c.lag_s:.3f} s, overlap "
+            f"{m['overlap_s']:.2f} s): RMS error {m['rms_error']:.3g} m/s², correlation "
+            f"{m['correlation']:.3f}, peak ratio {m['peak_ratio']:.3g}, energy ratio "
+            f"{m['energy_ratio']:.3g}{above} (low band {m['energy_ratio_low']:.3g}), mean "
+            f"spectrogram difference {m['spectrogram_difference_db']:.1f} dB.")

@@ -65,6 +65,16 @@ def find_lag(measured: np.ndarray, simulated: np.ndarray, fs: float) -> float:
     return float(lags[int(np.argmax(c))]) / fs
 
 
+def quiet_noise_rms(recording: Recording, highpassed: np.ndarray) -> float:
+    """RMS (m/s²) of the high-passed recording where :func:`fullcar.events.search_events`
+    finds no crossing; NaN when the rate is too low to search or nothing is quiet."""
+    try:
+        quiet = search_events(recording).quiet
+    except InputError:
+        return float("nan")
+    return float(np.sqrt(np.mean(highpassed[quiet] ** 2))) if quiet.sum() > 16 else float("nan")
+
+
 def compare(recording: Recording, simulated: np.ndarray, fs_sim: float, *,
             offset_s: float = 0.0, align: bool = True,
             f_highpass: float = SEED_SENSOR_HIGHPASS_HZ,
@@ -99,8 +109,7 @@ def compare(recording: Recording, simulated: np.ndarray, fs_sim: float, *,
     fs = min(recording.fs, fs_sim)
     whole = highpass(recording.acc, recording.fs, f_highpass)
     if noise_rms is None:
-        quiet = search_events(recording).quiet
-        noise_rms = float(np.sqrt(np.mean(whole[quiet] ** 2))) if quiet.sum() > 16 else 0.0
+        noise_rms = quiet_noise_rms(recording, whole)
     if event is not None:
         lo = max(0, int(event.window[0] * recording.fs))
         hi = min(whole.size, int(np.ceil(event.window[1] * recording.fs)) + 1)
@@ -151,7 +160,7 @@ def compare(recording: Recording, simulated: np.ndarray, fs_sim: float, *,
         "lag_s": lag + start,
         "overlap_s": duration, "noise_rms": noise_rms,
         "energy_ratio_above_noise": ratio(signal_energy(m, fs) - noise_rms ** 2 * duration,
-                                          signal_energy(s, fs)),
+                                          signal_energy(s, fs)),   # NaN with the noise
     }
     return Comparison(fs=fs, t=t, measured=m, simulated=s, lag_s=lag + start, metrics=metrics,
                       spectrogram_measured=spec_m, spectrogram_simulated=spec_s,

@@ -10,6 +10,7 @@ only ever labels: nothing is written to disk under a name a user chose.
 
 from __future__ import annotations
 
+import dataclasses
 import datetime as _dt
 import hashlib
 import json
@@ -22,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from .errors import InputError
+from .events import find_events
 from .recording import ReadOptions, Recording, RecordingError, read_with_options
 
 DATA_DIR_ENV = "FULLCAR_DATA_DIR"
@@ -76,6 +78,9 @@ class Entry:
             bits.append(str(m["date"]))
         if m.get("case"):
             bits.append(f"case {m['case']}")
+        n_events = len(self.summary.get("events", ()))
+        if n_events:
+            bits.append(f"{n_events} crossing{'s' if n_events > 1 else ''}")
         return " · ".join(bits)
 
 
@@ -108,11 +113,17 @@ def _check_options(options: ReadOptions | Mapping[str, Any] | None) -> ReadOptio
 
 
 def summarise(rec: Recording) -> dict[str, Any]:
-    """What the library shows of a parsed recording."""
+    """What the library keeps and shows of a parsed recording, its bump crossings
+    (:func:`fullcar.find_events`, default settings) included."""
+    try:
+        events = [dataclasses.asdict(ev) for ev in find_events(rec)]
+    except InputError:   # a rate too low for the event band: a recording without events
+        events = []
     return {"fs": rec.fs, "duration_s": rec.duration, "samples": int(rec.t.size),
             "acc_column": rec.acc_column, "channels": list(rec.channels),
             "warnings": list(rec.warnings),
-            "time_unit": rec.metadata.get("time_unit"), "acc_unit": rec.metadata.get("acc_unit")}
+            "time_unit": rec.metadata.get("time_unit"), "acc_unit": rec.metadata.get("acc_unit"),
+            "events": json.loads(json.dumps(events, default=float))}
 
 
 class RecordingStore:

@@ -336,3 +336,32 @@ def test_the_import_options_project_a_tilted_mount_on_gravity(dash):
     assert dash.result.comparison is not None                      # the views took it
     assert u.options() == {**{k: v for k, v in u.options().items() if k != "vertical"},
                            "vertical": "gravity"} and "column" not in u.options()
+
+
+def test_a_drives_crossings_are_listed_chosen_and_give_their_speed(dash):
+    from tests.drives import drive, phone_csv
+    t, acc = drive((10.0, 15.0, 20.0), (12.0, 31.0, 47.0), fs=100.0)
+    name = '<b onmouseover="x()">drive</b>.csv'
+    assert dash.uploads.add(name, phone_csv(t, acc, tilt_deg=0.0)) is not None
+    found = dash.events.found
+    assert found is not None and len(found.events) >= 3
+    table = dash.events.table.object
+    assert "<b" not in table and "&lt;b" in table            # the file's name is text
+    assert table.count("\n| ") >= 3 and "km/h" in table
+    whole_lag = dash.result.comparison.lag_s
+    k = min(range(len(found.events)), key=lambda i: abs(found.events[i].t - 31.0))
+    dash.events.select.value = k
+    c = dash.result.comparison
+    ev = found.events[k]
+    t_start = dash.result.scenarios["current"].t_start       # the simulated arrival
+    assert c.lag_s + t_start == pytest.approx(ev.t, abs=0.1)  # aligned on this crossing
+    assert c.metrics["overlap_s"] <= ev.window[1] - ev.window[0] + 2 / c.fs
+    assert "the crossing at 31." in dash.metrics_pane.object
+    assert not dash.events.use_speed.disabled
+    dash.events.use_speed.clicks += 1
+    assert dash.settings.speed_kmh == pytest.approx(round(ev.speed_kmh, 1))
+    assert dash.result.scenarios["current"].speed_kmh == pytest.approx(dash.settings.speed_kmh)
+    dash.events.select.value = -1                             # the whole recording again
+    assert dash.result.comparison.metrics["overlap_s"] > ev.window[1] - ev.window[0]
+    # The whole file is aligned by cross-correlation on one of its crossings, any one.
+    assert min(abs(whole_lag + t_start - e.t) for e in found.events) < 0.1

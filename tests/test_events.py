@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 import fullcar
+import fullcar.store
 from fullcar.events import search_events
 from tests.drives import crossing, drive, phone_csv
 
@@ -98,3 +99,15 @@ def test_one_event_compared_like_for_like():
     assert m["energy_ratio"] > m["energy_ratio_above_noise"]
     whole = fullcar.compare(rec, r["body_acc_FL"][0], r.fs)
     assert whole.metrics["lag_s"] == pytest.approx(m["lag_s"], abs=0.6)   # some crossing
+
+
+def test_the_library_keeps_a_recordings_events(tmp_path):
+    t, acc = drive(SPEEDS, ARRIVALS, fs=100.0)
+    store = fullcar.store.RecordingStore(tmp_path)
+    entry, _ = store.add("drive.csv", phone_csv(t, acc, tilt_deg=0.0))
+    kept = entry.summary["events"]
+    nearest = [min(kept, key=lambda e: abs(e["t"] - t0)) for t0 in ARRIVALS]
+    for e, t0, v in zip(nearest, ARRIVALS, SPEEDS):
+        assert e["t"] == pytest.approx(t0, abs=0.15) and e["speed_kmh"] == pytest.approx(v, rel=0.1)
+    assert f"{len(kept)} crossings" in entry.label()
+    assert store.get(entry.id).summary["events"] == kept          # as stored, read back

@@ -45,6 +45,16 @@ def test_phyphox_accelerometer_real(recordings_dir):
     assert any("carries gravity" in w for w in rec.warnings)
 
 
+def test_accelerometer_analyzer_real_sums_its_interval_column(recordings_dir):
+    # x y z dt, no header, CRLF; the author's metadata.json: 200 Hz, 11:37:31–11:42:24.
+    rec = read_recording(recordings_dir / "accelanalyzer-tram" / "03_L4_CKD_T3M.csv")
+    assert rec.metadata["time_column"] == "column 4"
+    assert rec.fs == pytest.approx(200.0, rel=1e-4)
+    assert rec.duration == pytest.approx(293.0, abs=1.5)
+    assert rec.acc_column == "column 3" and rec.acc.mean() == pytest.approx(9.5, abs=0.3)
+    assert not any("clipped" in w for w in rec.warnings)   # held readings, 8 g range
+
+
 def test_phyphox_linear_accelerometer_real_file_name_with_space(recordings_dir):
     rec = read_recording(recordings_dir / "phyphox-iphone-car" / "Linear Accelerometer.csv")
     assert abs(rec.acc.mean()) < 0.5  # gravity removed by the phone
