@@ -20,6 +20,7 @@ import param
 from app.layout import lazy_card
 from app.text import md_lines, md_text
 from fullcar.config import upload_limit_bytes
+from fullcar.importer.vertical import PROJECTION_PREFIX
 from fullcar.recording import (
     SEED_SENSITIVITY_MV_PER_MS2,
     ReadOptions,
@@ -29,6 +30,7 @@ from fullcar.recording import (
 )
 
 _log = logging.getLogger("fullcar.uploads")
+
 EXAMPLE = Path(__file__).resolve().parent.parent / "static" / "example_drive.csv"
 MAX_FILES = 8
 _DELIMS = {"auto": None, "comma": ",", "semicolon": ";", "tab": "\t", "whitespace": " "}
@@ -131,8 +133,9 @@ class Uploads(param.Parameterized):
         self.decimal = pn.widgets.Select(label="Decimal mark", options=["auto", ".", ","])
         self.offset_s = pn.widgets.FloatInput(label="Manual time offset (s)", value=0.0, step=0.05)
         self.vertical = pn.widgets.Select(
-            label="Vertical", value="axis",
-            options={"one axis (the column above)": "axis",
+            label="Vertical", value="auto",
+            options={"auto (x, y, z projected on gravity where the file has them)": "auto",
+                     "one axis (the column above)": "axis",
                      "x, y, z projected on gravity (a tilted mount)": "gravity"})
         self.align = pn.widgets.Checkbox(label="Align by cross-correlation", value=True)
         self.reimport = pn.widgets.Button(label="Re-import with these options",
@@ -219,10 +222,12 @@ class Uploads(param.Parameterized):
         if self.time_column.value not in ("auto", None):
             opts["time_column"] = "none" if self.time_column.value == "(none)" \
                 else self.time_column.value
-        if self.vertical.value == "gravity":   # the axes, not one column
-            opts["vertical"] = "gravity"
-        elif self.acc_column.value not in ("auto", None):
-            opts["column"] = self.acc_column.value
+        if self.vertical.value != "auto":
+            opts["vertical"] = self.vertical.value
+        projected = str(self.acc_column.value).startswith(PROJECTION_PREFIX)
+        if self.vertical.value != "gravity" and not projected and \
+                self.acc_column.value not in ("auto", None):
+            opts["column"] = self.acc_column.value   # one axis, the user's
         if self.unit.value != "auto":
             opts["unit"] = self.unit.value
         if self.fs.value:
@@ -279,8 +284,9 @@ class Uploads(param.Parameterized):
             choices.append(rec.acc_column)
         self.acc_column.options = choices
         self.acc_column.value = rec.acc_column
-        self.vertical.value = "gravity" if rec.acc_column.startswith("vertical (projection") \
-            else "axis"
+        if self.vertical.value != "auto":   # as used: auto stays auto
+            self.vertical.value = "gravity" if rec.acc_column.startswith(PROJECTION_PREFIX) \
+                else "axis"
         self.unit.value = {"m/s²": "m/s²", "g": "g", "mg": "mg", "mV": "mV", "V": "V"}.get(
             str(rec.metadata.get("acc_unit")), "auto")
         self.fs.value = round(rec.fs, 6)

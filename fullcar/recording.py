@@ -81,7 +81,7 @@ def read_recording(source: str | os.PathLike[str] | bytes | IO[bytes] | IO[str],
                    sensitivity: float | None = None, count_scale: float | None = None,
                    fs: float | None = None, delimiter: str | None = None,
                    decimal: str | None = None, name: str | None = None,
-                   max_bytes: int = MAX_BYTES, vertical: Vertical = "axis") -> Recording:
+                   max_bytes: int = MAX_BYTES, vertical: Vertical = "auto") -> Recording:
     """Read a measured recording (CSV or TXT) into a :class:`Recording`.
 
     Args:
@@ -102,10 +102,13 @@ def read_recording(source: str | os.PathLike[str] | bytes | IO[bytes] | IO[str],
         decimal: "." or ","; default sniffed.
         name: a label (default the file's name).
         max_bytes: refuse larger inputs (default :data:`MAX_BYTES`).
-        vertical: "axis" (default) takes one column as the vertical, as ``column`` or the
-            guesses above say; "gravity" projects the acceleration axes on gravity's
-            direction found from the low-passed signal (:mod:`fullcar.orientation`), for a
-            tilted mount, and reports the tilt.
+        vertical: "auto" (default): when the file has one sensor's x, y, z axes (2 or 3
+            named so, or a headerless file's varying columns) that carry gravity together,
+            the vertical is their projection on gravity's direction found from the
+            low-passed signal (:mod:`fullcar.orientation`), the mount's tilt reported —
+            a tilted phone loses nothing; else, or when ``column`` is given, one column as
+            the guesses above say. "axis": always one column. "gravity": always the
+            projection (refused when the axes carry no steady gravity).
 
     The keywords are validated first, as one :class:`ReadOptions`
     (:func:`read_with_options` takes that object).

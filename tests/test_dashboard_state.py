@@ -327,7 +327,13 @@ def test_the_import_options_project_a_tilted_mount_on_gravity(dash):
     from test_recording import _tilted_three_axes  # tests/ is on sys.path under pytest
     data, _ = _tilted_three_axes(25.0, n=1500)
     u = dash.uploads
-    assert u.add("tilted.csv", data) is not None and u.recording.acc_column == "az (m/s^2)"
+    assert u.add("tilted.csv", data) is not None           # auto: projected by default
+    assert u.recording.acc_column.startswith("vertical (projection of ax")
+    assert "column" not in u.options() and "vertical" not in u.options()   # auto, as used
+    u.vertical.value = "axis"
+    u.acc_column.value = "az (m/s^2)"
+    u.reimport_active()
+    assert u.recording.acc_column == "az (m/s^2)"                  # one axis, as chosen
     u.vertical.value = "gravity"
     u.reimport_active()
     assert u.recording.acc_column.startswith("vertical (projection of ax")

@@ -21,7 +21,7 @@ from fullcar.store import RecordingStore
     ("time_unit", "g", "time_unit must be one of s, ms, µs, ns"),
     ("delimiter", "|", "delimiter must be one of"),
     ("decimal", ";", "decimal must be one of"),
-    ("vertical", "up", "vertical must be 'axis' or 'gravity'"),
+    ("vertical", "up", "vertical must be 'auto', 'axis' or 'gravity'"),
     ("column", 1.5, "column must be a column's name or 0-based index"),
     ("max_bytes", 0, "max_bytes must be"),
 ])

@@ -36,18 +36,23 @@ def _check_basic(rec, fs=FS, n=N, acc=ACC):
 # -- real recordings ------------------------------------------------------------------
 
 def test_phyphox_accelerometer_real(recordings_dir):
-    rec = read_recording(recordings_dir / "phyphox-iphone-car" / "Accelerometer.csv")
+    path = recordings_dir / "phyphox-iphone-car" / "Accelerometer.csv"
+    rec = read_recording(path, vertical="axis")
     assert rec.name == "Accelerometer.csv"
     assert rec.fs == pytest.approx(99.6, abs=0.2)
     assert rec.duration == pytest.approx(108, abs=2)
     assert rec.acc_column == "Z (m/s^2)" and rec.acc.mean() == pytest.approx(9.7, abs=0.3)
     assert set(rec.channels) == {"X (m/s^2)", "Y (m/s^2)", "Z (m/s^2)"}
     assert any("carries gravity" in w for w in rec.warnings)
+    auto = read_recording(path)                        # by default: X, Y, Z on gravity
+    assert auto.acc_column == "vertical (projection of X (m/s^2), Y (m/s^2), Z (m/s^2) on gravity)"
+    assert auto.acc.mean() == pytest.approx(9.8, abs=0.1)   # |g| (Z alone: 9.7, tilted)
 
 
 def test_accelerometer_analyzer_real_sums_its_interval_column(recordings_dir):
     # x y z dt, no header, CRLF; the author's metadata.json: 200 Hz, 11:37:31–11:42:24.
-    rec = read_recording(recordings_dir / "accelanalyzer-tram" / "03_L4_CKD_T3M.csv")
+    rec = read_recording(recordings_dir / "accelanalyzer-tram" / "03_L4_CKD_T3M.csv",
+                         vertical="axis")
     assert rec.metadata["time_column"] == "column 4"
     assert rec.fs == pytest.approx(200.0, rel=1e-4)
     assert rec.duration == pytest.approx(293.0, abs=1.5)
@@ -69,10 +74,13 @@ def test_phyphox_gyroscope_and_location_are_refused_clearly(recordings_dir):
 
 def test_sensorlog_real_reads_beside_its_text_columns(recordings_dir):
     # Refused before ("found no table of numbers": text cells rejected every row).
-    rec = read_recording(recordings_dir / "sensorlog-iphonex-car" / "dataset1_phone.csv")
+    path = recordings_dir / "sensorlog-iphonex-car" / "dataset1_phone.csv"
+    rec = read_recording(path, vertical="axis")
     assert rec.metadata["time_column"] == "accelerometerTimestamp_sinceReboot(s)"
     assert rec.fs == pytest.approx(10.0, rel=0.02)               # not the 1 Hz GPS clock
     assert rec.acc_column == "accelerometerAccelerationX(G)"     # landscape: gravity on X
+    auto = read_recording(path)   # the raw accelerometer's X, Y, Z, not the gravity estimate
+    assert auto.acc_column.startswith("vertical (projection of accelerometerAccelerationX(G),")
     assert abs(np.mean(rec.acc)) == pytest.approx(GRAVITY, rel=0.05)
     assert rec.duration == pytest.approx(342, rel=0.02)
 
@@ -219,7 +227,7 @@ def test_milli_g_labelled_g_is_warned():
 def test_vertical_channel_by_gravity_and_by_hint():
     rows = zip(T, 0.3 * np.sin(T), ACC, 0.1 * np.cos(T))
     data = _csv(rows, header=["t (s)", "ax (m/s^2)", "ay (m/s^2)", "az (m/s^2)"])
-    rec = read_recording(data)
+    rec = read_recording(data, vertical="axis")
     assert rec.acc_column == "ay (m/s^2)"  # the phone lies on its side: gravity is on y
     assert read_recording(data, column="az (m/s^2)").acc_column == "az (m/s^2)"
     assert read_recording(data, column=3).acc_column == "az (m/s^2)"
@@ -269,7 +277,7 @@ def test_text_columns_beside_the_numbers_are_skipped():
         lines.append(f"2018-04-08 10:31:{k % 60:02d}.097,{1523201497 + k // 10},"
                      f"{5000.0 + t[k]:.3f},{1.0 + 0.1 * np.sin(2 * np.pi * 1.2 * t[k]):.5f},"
                      f"{0.01 * np.cos(t[k]):.5f},automotive")
-    rec = read_recording("\n".join(lines).encode(), name="sensorlog.csv")
+    rec = read_recording("\n".join(lines).encode(), name="sensorlog.csv", vertical="axis")
     assert rec.metadata["time_column"] == "accelerometerTimestamp_sinceReboot(s)"
     assert rec.fs == pytest.approx(10.0, rel=1e-6)
     assert rec.acc_column == "accelerometerAccelerationX(G)"
@@ -432,7 +440,8 @@ def _android_headerless(gravity: bool) -> bytes:
 
 
 def test_a_headerless_android_export_finds_its_clock_and_its_vertical_axis():
-    rec = read_recording(_android_headerless(gravity=True), name="android.tsv")
+    rec = read_recording(_android_headerless(gravity=True), name="android.tsv",
+                         vertical="axis")
     assert rec.metadata["time_column"] == "column 2"           # not the sensor id before it
     assert rec.fs == pytest.approx(200.0, rel=0.01)             # was an assumed 100 Hz
     assert rec.acc_column == "column 6"                         # the axis carrying gravity
@@ -458,7 +467,7 @@ def test_time_written_as_text_is_the_time_base(stamp):
     rows = [f"{stamp(k)};{0.1 * np.sin(k / 10):.5f};{9.81 + 0.2 * np.cos(k / 7):.5f}"
             for k in range(n)]
     data = ("time;accX (m/s^2);accZ (m/s^2)\n" + "\n".join(rows)).encode()
-    rec = read_recording(data, name="stamped.csv")
+    rec = read_recording(data, name="stamped.csv", vertical="axis")
     assert rec.metadata["time_column"] == "time"
     assert rec.fs == pytest.approx(100.0, rel=1e-6)
     assert rec.duration == pytest.approx((n - 1) / 100, rel=1e-6)
@@ -483,8 +492,10 @@ def _tilted_three_axes(tilt_deg: float, n: int = 6000, fs: float = 100.0) -> tup
 def test_the_vertical_of_a_tilted_mount_is_its_projection_on_gravity():
     # Issue 11: 25° of tilt cost one axis about 9 % of the vertical signal.
     data, up = _tilted_three_axes(25.0)
-    one_axis = read_recording(data, name="tilted.csv")
+    one_axis = read_recording(data, name="tilted.csv", vertical="axis")
     proj = read_recording(data, name="tilted.csv", vertical="gravity")
+    auto = read_recording(data, name="tilted.csv")              # the default projects
+    np.testing.assert_array_equal(auto.acc, proj.acc)
     mid = slice(1000, -1000)   # away from the low-pass's ends
     amp = np.std(up[mid])
     assert np.std(one_axis.acc[mid]) / amp == pytest.approx(0.93, abs=0.02)   # cos 25° + mix

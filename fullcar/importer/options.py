@@ -22,7 +22,7 @@ setting). The dashboard's upload limit is separate and lower (see ``app/uploads.
 DELIMITERS = {",": "comma", ";": "semicolon", "\t": "tab", " ": "whitespace"}
 """The separators a table may use, and how they are named in the metadata."""
 
-Vertical = Literal["axis", "gravity"]
+Vertical = Literal["auto", "axis", "gravity"]
 
 
 @dataclass(frozen=True)
@@ -42,8 +42,9 @@ class ReadOptions:
         fs: sampling rate (Hz) of a file with no time column, or to resample onto.
         delimiter: ",", ";", "\\t" or " " (any whitespace).
         decimal: "." or ",".
-        vertical: "axis" takes one column as the vertical; "gravity" projects the
-            acceleration axes on gravity's direction (a tilted mount).
+        vertical: "auto" (default) projects one sensor's x, y, z axes on gravity's
+            direction when the file has such axes carrying gravity together, else takes
+            one column; "axis" always takes one column; "gravity" always projects.
         max_bytes: refuse larger inputs (bytes).
     """
 
@@ -56,7 +57,7 @@ class ReadOptions:
     fs: float | None = None
     delimiter: str | None = None
     decimal: str | None = None
-    vertical: Vertical = "axis"
+    vertical: Vertical = "auto"
     max_bytes: int = MAX_BYTES
 
     def __post_init__(self) -> None:
@@ -69,8 +70,9 @@ class ReadOptions:
         _check_positive("fs", self.fs, 1e6)
         _check_choice("delimiter", self.delimiter, tuple(DELIMITERS))
         _check_choice("decimal", self.decimal, (".", ","))
-        if self.vertical not in ("axis", "gravity"):
-            raise RecordingError(f"vertical must be 'axis' or 'gravity', got {self.vertical!r}")
+        if self.vertical not in ("auto", "axis", "gravity"):
+            raise RecordingError(f"vertical must be 'auto', 'axis' or 'gravity', got "
+                                 f"{self.vertical!r}")
         if isinstance(self.max_bytes, bool) or not isinstance(self.max_bytes, int) \
                 or self.max_bytes < 1:
             raise RecordingError(f"max_bytes must be a whole number of bytes ≥ 1, got "

@@ -23,6 +23,9 @@ from .units import TIME_SCALE, split_header
 
 _VERTICAL_NAMES = re.compile(r"(^|[^a-z])(z|az|acc_?z|accel_?z|z_?acc|vertical|vert)"
                              r"([^a-z]|$)", re.I)
+PROJECTION_PREFIX = "vertical (projection"
+"""The start of the projection's channel name ("vertical (projection of ax, ay, az on
+gravity)"): no column of the file."""
 G_LEVELS = {"m/s²": GRAVITY, "g": 1.0, "mg": 1000.0}
 """Gravity in each unit an accelerometer writes."""
 
@@ -60,7 +63,26 @@ def choose_vertical(samples: Samples, all_names: list[str], options: ReadOptions
         index, tilt_unit = _guess_vertical(samples, candidates, options.unit, warnings)
     if options.vertical == "gravity":
         index = _project_axes(samples, _axis_set(candidates, names), label, warnings)
+    elif options.vertical == "auto" and options.column is None:
+        axes = _axis_set(candidates, names)
+        if _carry_gravity_together(samples, axes, options.unit):
+            try:
+                index = _project_axes(samples, axes, label, warnings)
+                tilt_unit = None
+            except RecordingError:   # no steady gravity after all: one axis, as guessed
+                pass
     return VerticalChoice(index, tilt_unit)
+
+
+def _carry_gravity_together(samples: Samples, axes: list[int], unit: str | None) -> bool:
+    """True for 2–3 axes in one unit whose means together are gravity's level in it (or,
+    without a unit, in any), so projecting them on gravity is meaningful."""
+    if not 2 <= len(axes) <= 3 or len({samples.units[j] for j in axes}) > 1:
+        return False
+    norm = float(np.sqrt(sum(np.mean(samples.values[j]) ** 2 for j in axes)))
+    u = samples.units[axes[0]] or unit
+    levels = [G_LEVELS[u]] if u in G_LEVELS else list(G_LEVELS.values())
+    return any(abs(norm - lv) < 0.15 * lv for lv in levels)
 
 
 def _guess_vertical(samples: Samples, candidates: list[int], unit: str | None,
@@ -150,7 +172,7 @@ def _project_axes(samples: Samples, axes: list[int], label: str, warnings: list[
                              " use vertical='axis'") from None
     listed = ", ".join(names[j] for j in axes)
     values.append(proj.vertical)
-    names.append(f"vertical (projection of {listed} on gravity)")
+    names.append(f"{PROJECTION_PREFIX} of {listed} on gravity)")
     units.append(units[axes[0]])
     warnings[:] = [w for w in warnings if not w.startswith("Vertical acceleration taken")]
     warnings.append(f"Vertical acceleration: the projection of {listed} on gravity; the mount "
