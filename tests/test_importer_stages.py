@@ -150,3 +150,48 @@ def test_read_with_options_is_read_recording():
     b = read_with_options(data, ReadOptions(count_scale=1 / 16384, unit="g"), name="e.csv")
     np.testing.assert_array_equal(a.acc, b.acc)
     assert a.warnings == b.warnings
+
+
+# -- exports recognised by their headers (generated with the real files' headers) -----------
+
+_ANDRO_HEADER = ("GPS LATITUDE (degrees), GPS LONGITUDE (degrees), GPS SPEED (Kmh), "
+                 "GPS ORIENTATION (°), TIME SINCE START (ms), DATE (YYYY-MO-DD HH-MI-SS_SSS), "
+                 "ACCELEROMETER X (m/s²), ACCELEROMETER Y (m/s²), ACCELEROMETER Z (m/s²), "
+                 "GRAVITY X (m/s²), GRAVITY Y (m/s²), GRAVITY Z (m/s²), "
+                 "LINEAR ACCELERATION X (m/s²), LINEAR ACCELERATION Y (m/s²), "
+                 "LINEAR ACCELERATION Z (m/s²), GYROSCOPE Yaw (rad/s)")
+
+
+@pytest.mark.parametrize("encoding, square", [("latin-1", "²"), ("utf-8", "\ufffd"),
+                                              ("utf-8", "Â²")])
+def test_androsensor_export(encoding, square):
+    # AndroSensor (Android): ", " separated, a date written 'YYYY-MO-DD HH-MI-SS_SSS', time
+    # since start in ms at 10 Hz, raw, gravity and linear acceleration sets in m/s² (the
+    # square written in Latin-1, or mangled by a re-save), GPS and gyroscope beside them.
+    rows = []
+    for k in range(600):
+        t_ms = 100 * k + (k % 3)                                # the app's jitter
+        z = 9.7 + 0.3 * np.sin(2 * np.pi * 1.5 * k / 10)
+        rows.append(f"47.49, 19.04, {30 + k % 5}, 181°, {t_ms}, 2021-05-03 10-22-"
+                    f"{k // 10 % 60:02d}_{t_ms % 1000:03d}, 0.41, 1.95, {z:.4f}, 0.40, 1.93, "
+                    f"9.60, 0.01, 0.02, {z - 9.6:.4f}, 0.003")
+    text = _ANDRO_HEADER.replace("²", square) + "\n" + "\n".join(rows) + "\n"
+    rec = read_recording(text.encode(encoding, errors="replace"), name="Sensor_record.csv")
+    assert rec.metadata["time_column"].startswith("TIME SINCE START")
+    assert rec.fs == pytest.approx(10.0, rel=1e-3)
+    # The raw accelerometer's axes (the first set), not gravity's or the linear ones.
+    assert rec.acc_column.startswith("vertical (projection of ACCELEROMETER X")
+    assert np.mean(rec.acc) == pytest.approx(np.sqrt(0.41**2 + 1.95**2 + 9.7**2), rel=0.01)
+    assert rec.units["GRAVITY Z (m/s²)".replace("²", square)] == "m/s²"
+
+
+def test_endaq_export_reads_its_range_headers_as_g():
+    # enDAQ's CSV: 'Time' in Unix seconds, axes headed by the sensor's range, values in g.
+    t = 1_650_000_000.0 + np.arange(5000) / 5000 * 1.0
+    z = 1.0 + 0.2 * np.sin(2 * np.pi * 12.0 * (t - t[0]))
+    rows = "".join(f"{a:.6f},{0.01:.4f},{-0.02:.4f},{b:.5f}\n" for a, b in zip(t, z))
+    rec = read_recording(("Time,X (100g),Y (100g),Z (100g)\n" + rows).encode(),
+                         name="endaq.csv", vertical="axis")
+    assert rec.acc_column == "Z (100g)" and rec.metadata["acc_unit"] == "g"
+    assert rec.fs == pytest.approx(5000.0, rel=1e-3)
+    np.testing.assert_allclose(rec.acc, z * GRAVITY, rtol=1e-5, atol=1e-4)

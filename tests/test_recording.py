@@ -138,7 +138,7 @@ def test_no_header_names_by_position_and_says_so():
 def test_quoted_headers_with_units_and_g():
     data = _csv(zip(T, ACC / 9.80665, 0.1 * np.ones(N)),
                 header=['"Time (s)"', '"Acc Z (g)"', '"Acc X (g)"'])
-    rec = read_recording(data)
+    rec = read_recording(data, vertical="axis")
     _check_basic(rec)
     assert rec.units["Acc X"] if False else rec.units["Acc X (g)"] == "m/s²"
 

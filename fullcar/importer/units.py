@@ -23,9 +23,19 @@ TIME_SCALE = {"s": 1.0, "ms": 1e-3, "µs": 1e-6, "ns": 1e-9}
 ACCELERATION_UNITS = ("m/s²", "g", "mg", "mV", "V")
 
 
+_MANGLED_SQUARE = re.compile(r"^m/s(\ufffd|Â²|Ã‚Â²|\?|\*\*2)$", re.I)
+# "²" as exports mangle it: AndroSensor's Latin-1 byte read as UTF-8 (U+FFFD), UTF-8 read as
+# Latin-1 ("Â²"), or a question mark from a code page without it.
+_G_RANGE = re.compile(r"^\d+(\.\d+)?\s*g$", re.I)
+# enDAQ's "X (100g)": the sensor's range in the header, the values in g.
+
+
 def parse_unit(text: str) -> str | None:
-    """A unit's canonical spelling ("m/s^2" → "m/s²", "msec" → "ms"), None if unknown."""
+    """A unit's canonical spelling ("m/s^2" → "m/s²", "msec" → "ms", a mangled "m/sÂ²" →
+    "m/s²"), None if unknown."""
     key = text.strip().lower().replace(" ", "")
+    if _MANGLED_SQUARE.match(key):
+        return "m/s²"
     for k, v in UNIT_ALIASES.items():
         if key == k.lower().replace(" ", ""):
             return v
@@ -35,11 +45,12 @@ def parse_unit(text: str) -> str | None:
 def split_header(name: str) -> tuple[str, str | None]:
     """'X (m/s^2)' → ('X', 'm/s²'); 'acc_z [g]' → ('acc_z', 'g'); 't_ms' → ('t_ms', 'ms').
 
-    A bracketed unit that is not one of ours (rad/s, °, m) comes back as '?' + its text.
+    A sensor's range in g ("X (100g)", enDAQ) is read as the unit g. A bracketed unit that
+    is not one of ours (rad/s, °, m) comes back as '?' + its text.
     """
     m = re.match(r"^(.*?)[\s_]*[\(\[\{]\s*([^\)\]\}]*)\s*[\)\]\}]\s*$", name)
     if m:
-        unit = parse_unit(m.group(2))
+        unit = "g" if _G_RANGE.match(m.group(2).strip()) else parse_unit(m.group(2))
         return m.group(1).strip() or name, unit if unit else "?" + m.group(2).strip()
     m = re.match(r"^(.*?)[\s_/]+(m/s\^?2|m/s²|mg|g|mv|v|ms|us|µs|s)$", name, re.I)
     if m and m.group(1):

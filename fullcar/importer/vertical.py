@@ -62,9 +62,10 @@ def choose_vertical(samples: Samples, all_names: list[str], options: ReadOptions
     else:
         index, tilt_unit = _guess_vertical(samples, candidates, options.unit, warnings)
     if options.vertical == "gravity":
-        index = _project_axes(samples, _axis_set(candidates, names), label, warnings)
+        index = _project_axes(samples, _axis_set(accel_like, candidates, names), label,
+                              warnings)
     elif options.vertical == "auto" and options.column is None:
-        axes = _axis_set(candidates, names)
+        axes = _axis_set(accel_like, candidates, names)
         if _carry_gravity_together(samples, axes, options.unit):
             try:
                 index = _project_axes(samples, axes, label, warnings)
@@ -137,13 +138,14 @@ def _say_tilt(name: str, mean: float, norm: float, warnings: list[str]) -> None:
                         "projects the axes on gravity.")
 
 
-def _axis_set(candidates: list[int], names: list[str]) -> list[int]:
+def _axis_set(accel_like: list[int], candidates: list[int], names: list[str]) -> list[int]:
     """The columns that are one sensor's x, y, z: names equal but for their last x/y/z
     letter ("gFx", "gFy", "gFz"; "accelerometerAccelerationX(G)" …), the first such set in
     column order (SensorLog's raw accelerometer before its gravity and user-acceleration
-    estimates). Without such names, the candidates as they are."""
+    estimates), among the acceleration columns (a constant axis too: it still carries its
+    share of gravity). Without a header, the varying ``candidates``; else none."""
     groups: dict[str, list[int]] = {}
-    for j in candidates:
+    for j in accel_like:
         base, unit = split_header(names[j])
         m = re.search(r"[xyzXYZ](?=[^xyzXYZ]*$)", base)
         if m:
@@ -153,7 +155,8 @@ def _axis_set(candidates: list[int], names: list[str]) -> list[int]:
         letters = {split_header(names[j])[0].lower() for j in members}
         if 2 <= len(members) <= 3 and len(letters) == len(members):
             return members
-    return candidates
+    positional = all(re.fullmatch(r"column \d+", names[j]) for j in candidates)
+    return candidates if positional else []
 
 
 def _project_axes(samples: Samples, axes: list[int], label: str, warnings: list[str]) -> int:
