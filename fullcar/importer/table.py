@@ -10,8 +10,11 @@ from __future__ import annotations
 
 import io
 import math
+from array import array
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import IO
 
 import numpy as np
 
@@ -69,12 +72,7 @@ def _parse_columns(data: bytes | Path, encoding: str, layout: Layout, label: str
             return _parse_columns(data, "latin-1", layout, label, warnings)
     except (ValueError, pd.errors.ParserError, IndexError):
         pass
-    if isinstance(data, Path):
-        data = data.read_bytes()
-    text = data.decode(encoding, errors="replace").replace("\r\n", "\n").replace("\r", "\n")
-    body = text.split("\n", layout.first)[-1] if layout.first else text
-    arr = _parse_lines(body, layout, label, warnings)
-    return [np.ascontiguousarray(arr[:, j]) for j in range(n_cols)]
+    return _parse_lines(data, encoding, layout, label, warnings)
 
 
 class _Cells:
@@ -124,24 +122,43 @@ class _Cells:
                 warnings.append(f"Column {j + 1} holds {what} (line {lineno}: {text!r}).")
 
 
-def _parse_lines(body: str, layout: Layout, label: str, warnings: list[str]) -> np.ndarray:
+def _lines(data: bytes | Path, encoding: str) -> Iterator[str]:
+    """The decoded lines of ``data`` one at a time (a path read as it goes): the text is never
+    held whole beside the bytes. Old Mac line ends (CR alone) are split too."""
+    fh: IO[bytes] = open(data, "rb") if isinstance(data, Path) else io.BytesIO(data)
+    with fh:
+        for raw in fh:
+            text = raw.decode(encoding, errors="replace").rstrip("\n")
+            text = text[:-1] if text.endswith("\r") else text
+            if "\r" in text:   # old Mac line ends, CR alone
+                yield from text.split("\r")
+            else:
+                yield text
+
+
+def _parse_lines(data: bytes | Path, encoding: str, layout: Layout, label: str,
+                 warnings: list[str]) -> list[np.ndarray]:
+    """The line-by-line pass: each column gathered in an ``array('d')`` (8 bytes a value, not
+    a Python float in a list), so memory stays near the file's size."""
     n_cols, delim = layout.n_cols, layout.delimiter
-    rows: list[list[float]] = []
+    columns = [array("d") for _ in range(n_cols)]
     bad: list[tuple[int, int, str]] = []
     cells = _Cells(n_cols)
-    for offset, line in enumerate(body.splitlines()):
-        if not line.strip():
+    for index, line in enumerate(_lines(data, encoding)):
+        if index < layout.first or not line.strip():
             continue
         parts = split_fields(line, delim)
         if delim != " " and len(parts) > n_cols and all(p == "" for p in parts[n_cols:]):
             parts = parts[:n_cols]
-        lineno = layout.first + offset + 1
+        lineno = index + 1
         if len(parts) != n_cols:
             bad.append((lineno, min(len(parts), n_cols) + 1,
                         f"{len(parts)} fields where the table has {n_cols}"))
             continue
-        rows.append([cells.value(p, j, lineno, layout.decimal) for j, p in enumerate(parts)])
-    if not rows:
+        for j, p in enumerate(parts):
+            columns[j].append(cells.value(p, j, lineno, layout.decimal))
+    n_rows = len(columns[0])
+    if not n_rows:
         lineno, col, why = bad[0] if bad else (layout.first + 1, 1, "no rows")
         raise RecordingError(f"{label}: line {lineno}, column {col}: {why}")
     if bad:
@@ -149,5 +166,5 @@ def _parse_lines(body: str, layout: Layout, label: str, warnings: list[str]) -> 
         more = f" and {len(bad) - 5} more" if len(bad) > 5 else ""
         warnings.append(f"Dropped {len(bad)} row{'s' if len(bad) > 1 else ''} that could not "
                         f"be read ({where}{more}; first: {bad[0][2]}).")
-    cells.say(len(rows), warnings)
-    return np.asarray(rows, dtype=float)
+    cells.say(n_rows, warnings)
+    return [np.frombuffer(c, dtype=float) for c in columns]   # (no copy: the array's buffer)
