@@ -1,6 +1,7 @@
 """The importer on real recordings and on generated files with every quirk real files have."""
 
 import io
+import re
 
 import numpy as np
 import pytest
@@ -502,6 +503,18 @@ def test_the_vertical_of_a_tilted_mount_is_its_projection_on_gravity():
     assert np.std(proj.acc[mid]) / amp == pytest.approx(1.0, abs=0.005)
     assert np.max(np.abs(proj.acc[mid] - up[mid])) < 0.01 * GRAVITY
     assert any("tilted 25.0° from 'az (m/s^2)'" in w for w in proj.warnings)
+
+
+@pytest.mark.parametrize("tilt_deg", [10.0, 30.0, 45.0])
+def test_tilts_up_to_45_degrees_are_recovered_within_3_percent(tilt_deg):
+    data, up = _tilted_three_axes(tilt_deg, n=3000)
+    rec = read_recording(data, name="tilted.csv")                  # the default: projected
+    mid = slice(500, -500)
+    dyn_true, dyn = up[mid] - up[mid].mean(), rec.acc[mid] - rec.acc[mid].mean()
+    assert np.std(dyn) / np.std(dyn_true) == pytest.approx(1.0, abs=0.03)
+    said = [float(m.group(1)) for w in rec.warnings
+            for m in [re.search(r"the mount is tilted (\d+\.\d)°", w)] if m]
+    assert said and said[0] == pytest.approx(tilt_deg, abs=1.0)
 
 
 def test_projection_needs_gravity_and_excludes_a_chosen_column():
