@@ -203,7 +203,7 @@ def _hits(env: np.ndarray, level: float, limit: float, fs: float, window_s: floa
         onset = k
         while onset > 0 and env[onset - 1] >= 0.5 * env[k]:
             onset -= 1
-        hits.append(_Hit(onset / fs, (k + offset) / fs, float(env[k]), float(prom)))
+        hits.append(_Hit(onset / fs, float((k + offset) / fs), float(env[k]), float(prom)))
     return hits
 
 
@@ -241,7 +241,8 @@ def _event(front: _Hit, rear: _Hit | None, band: np.ndarray, dynamic: np.ndarray
     if rear is not None and rear.peak_t > front.peak_t:
         speed = wheelbase / (rear.peak_t - front.peak_t) * KMH
     seg = dynamic[sel]
-    return Event(t=front.onset, t_rear=rear.peak_t if rear is not None else None,
+    return Event(t=float(front.onset), t_rear=rear.peak_t if rear is not None else None,
                  speed_kmh=speed, peak=float(np.max(np.abs(band[sel]))),
                  energy=float(signal_energy(seg, fs)) if seg.size >= 2 else 0.0,
-                 confidence=float(np.clip(confidence, 0.0, 1.0)), window=(start, end))
+                 confidence=float(np.clip(confidence, 0.0, 1.0)),
+                 window=(float(start), float(end)))

@@ -39,18 +39,46 @@ class Projection:
     drift_deg: float
 
 
+DIRECTION_RATE_HZ = 20.0
+"""Gravity's direction is found on block means at 20–40 Hz (100× its 0.2 Hz low-pass) and
+interpolated back: a 10 kHz, 6 M-sample record needs no full-rate filter temporaries."""
+
+
+def _block_means(x: np.ndarray, q: int) -> tuple[np.ndarray, np.ndarray]:
+    """(⌈T/q⌉,) means over blocks of ``q`` samples (the last block shorter) and their
+    centres (sample index): a boxcar before a 0.2 Hz low-pass, so no alias reaches it."""
+    n = x.size
+    full = n // q
+    means = [x[:full * q].reshape(full, q).mean(axis=1)]
+    centres = [np.arange(full) * q + (q - 1) / 2]
+    if n > full * q:
+        means.append(np.array([x[full * q:].mean()]))
+        centres.append(np.array([(full * q + n - 1) / 2]))
+    return np.concatenate(means), np.concatenate(centres)
+
+
 def project_on_gravity(axes: Sequence[np.ndarray], fs: float,
                        f_lowpass: float = GRAVITY_LOWPASS_HZ) -> Projection:
     """Project the axes (each (T,), one unit, gravity included) on gravity's direction.
 
+    The direction is found on block means at :data:`DIRECTION_RATE_HZ` and interpolated
+    back to every sample; the dot product is summed axis by axis (memory: two (T,) arrays).
     Raises ValueError when the axes carry no gravity (a linear-acceleration export): there is
     then no direction to project on."""
-    a = np.vstack([np.asarray(x, dtype=float) for x in axes])        # (3, T)
-    if a.shape[1] >= 16 and 0 < f_lowpass < fs / 2:
-        sos = scipy.signal.butter(2, f_lowpass, "lowpass", fs=fs, output="sos")
-        g = scipy.signal.sosfiltfilt(sos, a, axis=1)
+    a = [np.asarray(x, dtype=float) for x in axes]
+    n = a[0].size
+    q = max(1, int(fs // DIRECTION_RATE_HZ))
+    if q > 1:
+        blocks = [_block_means(x, q) for x in a]
+        coarse, centres = np.vstack([m for m, _ in blocks]), blocks[0][1]
+    else:
+        coarse, centres = np.vstack(a), np.arange(n, dtype=float)
+    fs_coarse = fs / q
+    if coarse.shape[1] >= 16 and 0 < f_lowpass < fs_coarse / 2:
+        sos = scipy.signal.butter(2, f_lowpass, "lowpass", fs=fs_coarse, output="sos")
+        g = scipy.signal.sosfiltfilt(sos, coarse, axis=1)
     else:   # too short to filter: the mean direction
-        g = np.repeat(a.mean(axis=1, keepdims=True), a.shape[1], axis=1)
+        g = np.repeat(coarse.mean(axis=1, keepdims=True), coarse.shape[1], axis=1)
     norm = np.linalg.norm(g, axis=0)
     level = float(np.median(norm))
     if not level > 0 or float(np.min(norm)) < 0.2 * level:
@@ -61,5 +89,8 @@ def project_on_gravity(axes: Sequence[np.ndarray], fs: float,
     nearest = int(np.argmax(np.abs(mean_dir)))
     tilt = float(np.degrees(np.arccos(min(1.0, abs(float(mean_dir[nearest]))))))
     drift = float(np.degrees(np.arccos(np.clip(mean_dir @ e, -1.0, 1.0))).max())
-    vertical = np.einsum("jt,jt->t", a, e)   # +|g| at rest: up is where gravity reads
+    samples = np.arange(n, dtype=float) if q > 1 else None
+    vertical = np.zeros(n)
+    for j, x in enumerate(a):   # +|g| at rest: up is where gravity reads
+        vertical += x * (np.interp(samples, centres, e[j]) if samples is not None else e[j])
     return Projection(vertical=vertical, tilt_deg=tilt, nearest_axis=nearest, drift_deg=drift)
