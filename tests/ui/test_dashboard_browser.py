@@ -204,3 +204,26 @@ def test_a_slider_moves_from_the_keyboard(dashboard: DashboardPage):
         page.keyboard.press("ArrowLeft")
     dashboard.wait_source_change("energy_bars", "delta", before)
     assert _slider_value(page, "FL") < 2.3
+
+
+def test_a_drives_crossings_are_listed_and_one_is_compared(dashboard: DashboardPage, tmp_path):
+    import fullcar
+    from tests.drives import drive, phone_csv
+    t, acc = drive((10.0, 15.0, 20.0), (12.0, 31.0, 47.0), fs=100.0)
+    path = tmp_path / "minute drive.csv"
+    path.write_bytes(phone_csv(t, acc, tilt_deg=25.0))
+    events = fullcar.find_events(fullcar.read_recording(path))
+    k = min(range(len(events)), key=lambda i: abs(events[i].t - 31.0))
+    page = dashboard.page
+    _upload(page, path)
+    page.locator(".events-table", has_text=re.compile(r"\d+ crossings in minute drive")
+                 ).first.wait_for(timeout=30000)
+    labels = page.locator(".event-choice select option").all_inner_texts()
+    assert len(labels) == len(events) + 1 and labels[0] == "the whole recording"
+    page.locator(".event-choice select").select_option(label=labels[k + 1])
+    page.get_by_text(re.compile(r"the crossing at 31\.\d\d s")).first.wait_for(timeout=20000)
+    page.locator(".use-event-speed button").click()
+    speed = round(events[k].speed_kmh, 1)
+    page.wait_for_function("(v) => window.location.search.includes('speed_kmh=' + v)",
+                           arg=str(speed), timeout=15000)
+    assert _real_errors(dashboard.errors) == []
