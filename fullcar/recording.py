@@ -18,6 +18,7 @@ import numpy as np
 from .errors import RecordingError
 from .importer.acceleration import to_si
 from .importer.layout import find_layout
+from .importer.lvm import apply_lvm, lvm_channels
 from .importer.options import DELIMITERS, MAX_BYTES, ReadOptions, Vertical
 from .importer.repair import SENTINELS, drop_sentinels, fill_missing
 from .importer.source import open_source, source_label
@@ -147,14 +148,18 @@ def read_with_options(source: str | os.PathLike[str] | bytes | IO[bytes] | IO[st
 
 
 def _run_stages(source: Any, options: ReadOptions, name: str | None) -> Recording:
-    """source → layout → table → time base → repairs → uniform grid → vertical → SI."""
+    """source → layout → table (an LVM file's channels by their Delta_X) → time base →
+    repairs → uniform grid → vertical → SI."""
     warnings: list[str] = []
     src = open_source(source, name, options.max_bytes, warnings)
     label = src.label
     layout = find_layout(src.head_lines, options.delimiter, options.decimal, label, warnings)
     table = parse_table(src.table, src.encoding, layout, label, warnings)
-    encoding = src.encoding
+    encoding, src_head = src.encoding, src.head_lines
     del src   # (the bytes of a file read whole)
+    lvm = lvm_channels(src_head, layout.names, layout.delimiter)
+    if lvm is not None:
+        table, options = apply_lvm(table, lvm, options, label, warnings)
     raw = place_samples(table, options, layout.metadata, label, warnings)
     drop_sentinels(raw.values, raw.names, warnings)
     fill_missing(raw.values, raw.names, warnings)

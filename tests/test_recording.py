@@ -87,11 +87,16 @@ def test_sensorlog_real_reads_beside_its_text_columns(recordings_dir):
 
 
 def test_labview_lvm_real_finds_its_table_after_the_header_blocks(recordings_dir):
-    # Refused before: every row starts with an empty field. The file's Delta_X gives the
-    # interval the time column must agree with (~1.65 kHz, 7.5 s).
-    rec = read_recording(recordings_dir / "labview-lvm-shaker" / "vibration_0.4.lvm")
-    assert rec.fs == pytest.approx(1652.9, rel=0.01)
-    assert rec.duration == pytest.approx(7.5, rel=0.05)
+    # Refused before: every row starts with an empty field. Its header block gives each
+    # channel's Delta_X: the accelerometers every 0.586 ms (12375 samples), the excitation
+    # channels every 0.606 ms, a user's 'time' channel by sample; the header line ends with
+    # LabVIEW's Comment column. Read with only its unit (volts) given.
+    rec = read_recording(recordings_dir / "labview-lvm-shaker" / "vibration_0.4.lvm", unit="V")
+    assert rec.fs == pytest.approx(1 / 0.000586, rel=1e-6)
+    assert rec.t.size == 12375 and rec.duration == pytest.approx(12374 * 0.000586, rel=1e-6)
+    assert rec.acc_column == "accelerometer_base"
+    assert set(rec.channels) == {"excitation_composite", "accelerometer_base",
+                                 "accelerometer_board"}
 
 
 def test_physics_toolbox_real_reads_its_clock_and_says_its_phone_is_tilted(recordings_dir):
@@ -299,6 +304,32 @@ def test_a_header_block_of_labels_and_numbers_is_not_the_table():
                          sensitivity=1000.0)
     assert rec.t.size == 400 and rec.fs == pytest.approx(1000.0, rel=1e-6)
     assert rec.t[0] == pytest.approx(0.0)
+
+
+def test_an_lvm_files_channels_keep_their_own_delta_x():
+    # Like the real shaker file: a 'time' channel written by the user (Delta_X 1), an
+    # excitation at 2 kHz (600 samples) and two accelerometers at 1.6 kHz (400 samples,
+    # empty tail fields), the header ending with Comment.
+    head = ["LabVIEW Measurement,", "Separator,Comma", "***End_of_Header***,", ",",
+            "Channels,4,,,,", "Samples,600,600,400,400,", "Delta_X,1.000000,0.000500,"
+            "0.000625,0.000625,", "***End_of_Header***,,,,,",
+            "X_Value,time,excitation,accelerometer_a,accelerometer_b,Comment"]
+    body = []
+    for k in range(600):
+        acc = (f"{np.sin(2 * np.pi * 50 * k * 0.000625):.6f},{0.5:.6f}" if k < 400 else ",")
+        body.append(f",{k * 0.0005:.6f},{np.cos(k / 9):.6f},{acc}")
+    rec = read_recording("\n".join(head + body).encode(), name="mixed.lvm", unit="V")
+    assert rec.fs == pytest.approx(1600.0) and rec.t.size == 400
+    assert rec.acc_column == "accelerometer_a" and set(rec.channels) == {"accelerometer_a",
+                                                                          "accelerometer_b"}
+    k = np.arange(400)
+    np.testing.assert_allclose(rec.acc, np.round(np.sin(2 * np.pi * 50 * k * 0.000625), 6)
+                               * 1000 / 4.986, rtol=1e-9)
+    assert any("'time', 'excitation' at other intervals left out" in w for w in rec.warnings)
+    # With the file's own time column asked for, it sets the time.
+    by_column = read_recording("\n".join(head + body).encode(), name="mixed.lvm", unit="V",
+                               time_column="time", column="excitation")
+    assert by_column.fs == pytest.approx(2000.0)
 
 
 def test_file_object_and_text_object_and_path(tmp_path):

@@ -46,6 +46,8 @@ def find_layout(lines: list[str], delimiter: str | None, decimal: str | None, la
         parts = split_fields(lines[header_idx], delim)
         if delim != " " and len(parts) > n_cols and all(p == "" for p in parts[n_cols:]):
             parts = parts[:n_cols]
+        if len(parts) == n_cols + 1 and parts[-1].lower() == "comment":
+            parts = parts[:n_cols]   # LabVIEW's trailing Comment column, empty in the rows
         if len(parts) == n_cols and _numeric_fields(parts) == 0:
             header = parts
     preamble = lines[:header_idx if header is not None else first]

@@ -3,7 +3,9 @@ projection of one sensor's axes on gravity (:mod:`fullcar.orientation`).
 
 A column in a non-acceleration unit, a constant column (a sensor id) and a magnitude are
 never the vertical. Of the rest: the one column carrying gravity (mean ≈ 1 g in its unit),
-else one named as vertical (z, acc_z, vertical), else the first. Gravity split between
+else one named as vertical (z, acc_z, vertical), else one named as an accelerometer
+(LabVIEW's "accelerometer_base" before an "excitation" channel), else the first. Gravity
+split between
 several axes is a tilted mount, and said.
 """
 
@@ -98,12 +100,15 @@ def _guess_vertical(samples: Samples, candidates: list[int], unit: str | None,
         if any(abs(abs(means[k]) - lv) < 0.15 * lv for lv in levels):
             carrying.append(j)
     named = [j for j in candidates if _VERTICAL_NAMES.search(split_header(names[j])[0])]
+    accel_named = [j for j in candidates if re.search(r"acc", split_header(names[j])[0], re.I)]
     if len(carrying) == 1:
         index, why = carrying[0], "it carries gravity"
     elif named:
         index, why = named[0], "by its name"
     elif carrying:
         index, why = carrying[0], "it carries gravity"
+    elif accel_named:
+        index, why = accel_named[0], "the first named as an accelerometer"
     else:
         index, why = candidates[0], "the first acceleration column"
     warnings.append(f"Vertical acceleration taken from column '{names[index]}' ({why}).")
