@@ -195,3 +195,20 @@ def test_endaq_export_reads_its_range_headers_as_g():
     assert rec.acc_column == "Z (100g)" and rec.metadata["acc_unit"] == "g"
     assert rec.fs == pytest.approx(5000.0, rel=1e-3)
     np.testing.assert_allclose(rec.acc, z * GRAVITY, rtol=1e-5, atol=1e-4)
+
+
+def test_matlab_mobile_export():
+    # MATLAB Mobile's acceleration log written by writetable: 'Timestamp,X,Y,Z', date-times
+    # '16-Mar-2023 13:54:33.309' at 100 Hz, m/s² without a unit in the header.
+    rows = []
+    for k in range(1500):
+        ms = 33309 + 10 * k
+        stamp = f"16-Mar-2023 13:{54 + ms // 60000:02d}:{ms // 1000 % 60:02d}.{ms % 1000:03d}"
+        z = 9.81 + 0.5 * np.sin(2 * np.pi * 2.0 * k / 100)
+        rows.append(f"{stamp},{0.12:.4f},{-0.30 + 0.01 * (k % 5):.4f},{z:.4f}")
+    rec = read_recording(("Timestamp,X,Y,Z\n" + "\n".join(rows) + "\n").encode(),
+                         name="accel.csv")
+    assert rec.metadata["time_column"] == "Timestamp" and rec.fs == pytest.approx(100.0)
+    assert rec.acc_column.startswith("vertical (projection of X, Y, Z")
+    assert rec.metadata["acc_unit"] == "m/s²"
+    assert rec.duration == pytest.approx(14.99, abs=1e-6)
