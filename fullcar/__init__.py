@@ -5,6 +5,7 @@ The library is numpy + scipy only; the dashboard in ``app/`` is built on it.
 
 from .comfort import Comfort, ride_comfort, wk_response, wk_weight
 from .compare import Comparison, compare
+from .detect import Detectability, detectability
 from .errors import FullCarInputError
 from .estimate import Estimation, PressureEstimate, estimate_pressures
 from .events import Event, find_events
@@ -41,6 +42,7 @@ __all__ = [
     "Comfort",
     "Comparison",
     "ContactPatch",
+    "Detectability",
     "Estimation",
     "Event",
     "FrequencyResponse",
@@ -63,6 +65,7 @@ __all__ = [
     "__version__",
     "compare",
     "crest_factor",
+    "detectability",
     "energy_delta_pct",
     "energy_table",
     "estimate_pressures",

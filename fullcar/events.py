@@ -204,7 +204,11 @@ def _hits(env: np.ndarray, level: float, limit: float, fs: float, window_s: floa
         while onset > 0 and env[onset - 1] >= 0.5 * env[k]:
             onset -= 1
         hits.append(_Hit(onset / fs, float((k + offset) / fs), float(env[k]), float(prom)))
-    return hits
+    # A hit shortly before one more than twice its size is that hit's leading edge (the
+    # wheel climbing the obstacle, spread by the zero-phase filter), not a crossing.
+    return [h for i, h in enumerate(hits)
+            if not any(0 < g.peak_t - h.peak_t <= PRE_S and g.envelope_peak > 2 * h.envelope_peak
+                       for g in hits[i + 1:i + 4])]
 
 
 def _pair(hits: list[_Hit], delays: tuple[float, float]) -> list[tuple[_Hit, _Hit | None]]:
