@@ -19,9 +19,10 @@ from panel.io import hold
 
 import fullcar
 from app.background import compute_or_error, run_off_loop
+from app.estimate_view import EstimateView, estimate_markdown
 from app.events_view import EventChooser
 from app.exports import comparison_markdown, energy_csv, rows_markdown, signals_csv
-from app.layout import lazy_card, slider_for, with_help
+from app.layout import lazy_card, preset_row, slider_for, with_help
 from app.library import LibraryView
 from app.plots import EnergyBars, FrequencyPlot, SpectrogramPanel, TracesPlot, modes_markdown
 from app.seed_view import SeedView
@@ -60,14 +61,13 @@ class Dashboard(pn.viewable.Viewer):
         self.modes_pane = pn.pane.Markdown("", sizing_mode="stretch_width", height=300,
                                            css_classes=["modes-table"])
         self.result: Result | None = None
-        self.estimate_pane = pn.pane.Markdown("", sizing_mode="stretch_width", height=110,
-                                              css_classes=["estimate-result"])
-        self.estimate_wheels = pn.widgets.MultiChoice(label="Wheels to estimate",
-                                                      options=list(fullcar.CORNERS),
-                                                      value=["FL"])
-        self.estimate_button = pn.widgets.Button(label="Estimate pressures", color="primary",
-                                                 css_classes=["estimate-button"])
+        self.estimate_view = EstimateView()
+        # (the names the tests and the layout use)
+        self.estimate_pane = self.estimate_view.pane
+        self.estimate_wheels = self.estimate_view.wheels
+        self.estimate_button = self.estimate_view.button
         self.estimate_button.on_click(self._estimate_in_thread)
+        self.estimate_view.detect_button.on_click(self._detect_in_thread)
         self.last_compute_ms = float("nan")
         self._computing = self._stale = False   # the served, latest-wins update (_changed)
         self.warning_pane = pn.pane.Alert("", alert_type="warning", visible=False,
@@ -134,18 +134,7 @@ class Dashboard(pn.viewable.Viewer):
         s = self.settings
         self.pressure_sliders = {c: self._slider(f"pressure_{c}") for c in fullcar.CORNERS}
         self._relabel()
-        preset_buttons = []
-        for case in table3_cases("RHD"):
-            b = pn.widgets.Button(label=case.label, color="light",
-                                  description=f"Table 3 case {case.label}: {case.description}",
-                                  width=46, margin=(5, 3),
-                                  css_classes=[f"preset-{case.label}"])
-            b.on_click(functools.partial(self._on_preset, case.label))
-            preset_buttons.append(b)
-        reset = pn.widgets.Button(label="Reset", color="warning", width=64, margin=(5, 3),
-                                  description="All pressures back to standard.",
-                                  css_classes=["preset-reset"])
-        reset.on_click(lambda _e: self.apply_preset("A"))
+        presets = preset_row(table3_cases("RHD"), self.apply_preset)
 
         def widget(name, **kw):
             p = s.param[name]
@@ -163,7 +152,7 @@ class Dashboard(pn.viewable.Viewer):
         pressures = pn.Card(*[with_help(w, s.param[f"pressure_{c}"].doc or "")
                               for c, w in self.pressure_sliders.items()],
                             pn.pane.Markdown("Table 3 presets:", margin=(0, 10)),
-                            pn.Row(*preset_buttons, reset), widget("drive"), title="Tyre pressures",
+                            presets, widget("drive"), title="Tyre pressures",
                             sizing_mode="stretch_width")
         road = pn.Card(widget("speed_kmh"), widget("road"), widget("bump_shape"),
                        widget("bump_height"), widget("bump_length"), widget("bump_width"),
@@ -189,7 +178,7 @@ class Dashboard(pn.viewable.Viewer):
                         filename="vehicle.json", label="Save vehicle JSON", color="light")]
         vehicle = lazy_card("Vehicle (Table 1)", vehicle_contents)
         measured = pn.Card(self.uploads.widgets(), *self.events.widgets(),
-                           self.estimate_wheels, self.estimate_button,
+                           *self.estimate_view.widgets(),
                            title="Measured recordings", sizing_mode="stretch_width")
         downloads = lazy_card("Downloads", lambda: [
             pn.widgets.FileDownload(callback=self._signals_csv, filename="fullcar_signals.csv",
@@ -198,13 +187,16 @@ class Dashboard(pn.viewable.Viewer):
                                     label="Energy table (CSV)", color="light"),
             pn.widgets.FileDownload(callback=self._scenario_json, filename="fullcar_scenario.json",
                                     label="Scenario (JSON)", color="light")])
-        self.sidebar = pn.Column(pressures, road, tyre, analysis, vehicle, measured,
+        detect = lazy_card("Detectability", self.estimate_view.detect_widgets)
+        self.sidebar = pn.Column(pressures, road, tyre, analysis, vehicle, measured, detect,
                                  lazy_card("Recordings library", self.library.contents),
                                  downloads, width=340, css_classes=["fullcar-sidebar"])
 
     def _on_recording(self, *_events) -> None:
         rec = self.uploads.recording
         self.events.refresh(rec, md_text(rec.name) if rec is not None else "")
+        found = self.events.found
+        self.estimate_view.prefill(rec, found.noise_rms if found is not None else None)
 
     def _use_speed(self, speed_kmh: float) -> None:
         """"Use this speed": the event's speed, within the slider's range, for the scenario."""
@@ -215,9 +207,6 @@ class Dashboard(pn.viewable.Viewer):
         labels = corner_labels(self.settings.drive)
         for c, w in self.pressure_sliders.items():
             w.label = f"{labels[c]} pressure (bar)"
-
-    def _on_preset(self, label: str, _event: object) -> None:
-        self.apply_preset(label)
 
     def apply_preset(self, label: str) -> None:
         """Table 3 case A–D for the current driving side (A is also the reset)."""
@@ -354,6 +343,11 @@ class Dashboard(pn.viewable.Viewer):
             self._show_error(f"Sweep not computed: {exc}")
 
     async def _in_thread(self, work, show, fail: str, busy) -> None:
+        if not callable(busy):   # a button: disabled while the work runs
+            button = busy
+
+            def busy(flag: bool) -> None:
+                button.disabled = flag
         await run_off_loop(work, show, lambda message: self._show_error(f"{fail}: {message}"),
                            busy)
 
@@ -372,13 +366,10 @@ class Dashboard(pn.viewable.Viewer):
     async def _seed_explorer_in_thread(self, _event=None) -> None:
         speed, drive = self.settings.speed_kmh, self.settings.drive
         vehicle = self.vehicle_settings.vehicle()
-
-        def busy(flag: bool) -> None:
-            self.seed_view.button.disabled = flag
         await self._in_thread(
             lambda: seed_explorer(speed_kmh=speed, drive=drive, vehicle=vehicle),
             lambda rows: self.seed_view.show(rows, speed, drive),
-            "Seed explorer not computed", busy)
+            "Seed explorer not computed", self.seed_view.button)
 
     def compute_seed_explorer(self) -> None:
         """Fill the seed explorer at the current speed, driving side and car."""
@@ -394,50 +385,49 @@ class Dashboard(pn.viewable.Viewer):
         if rec is None or self.result is None:
             self.estimate_pane.object = "Upload a recording (or load the example) first."
             return None
-        wheels = list(self.estimate_wheels.value) or ["FL"]
-        base, signal = self.result.scenarios["current"], self.settings.signal
-
-        def work():
-            return fullcar.estimate_pressures(rec, base, wheels=wheels, signal=signal)
+        work = self.estimate_view.estimate_job(rec, self.result.scenarios["current"],
+                                               self.settings.signal, self.events.chosen())
 
         def show(est) -> None:
-            parts = [f"{w} {e.value:.2f} bar (95 %: {e.interval[0]:.2f}–{e.interval[1]:.2f})"
-                     for w, e in est.estimates.items()]
-            if est.speed is not None:
-                parts.append(f"speed {est.speed.value:.2f} km/h (95 %: "
-                             f"{est.speed.interval[0]:.2f}–{est.speed.interval[1]:.2f})")
-            text = (f"**Estimated from {md_text(rec.name)}** (other settings from the "
-                    "current scenario): " + "; ".join(parts)
-                    + f". Residual RMS {est.residual_rms:.3g} m/s², lag {est.lag_s:.3f} s.")
-            if est.warnings:
-                text += "\n" + md_lines(est.warnings)
-            self.estimate_pane.object = text
+            self.estimate_pane.object = estimate_markdown(est, rec.name)
             self.traces.show_fitted(est.t, est.fitted)
+            self.estimate_view.prefill(rec, est.noise_rms)
             self.last_estimate = est
         return work, show
+
+    def _detect_inputs(self):
+        """(work, show) for the detectability curve at the current setting, or None."""
+        if self.result is None:
+            return None
+        speed, view = self.settings.speed_kmh, self.estimate_view
+        return (view.detect_job(self.result.scenarios["current"], self.settings.signal),
+                lambda curve: view.show_detect(curve, speed))
+
+    def detect(self) -> None:
+        """The detectability curve at the current setting, now (on this thread)."""
+        job = self._detect_inputs()
+        if job is not None:
+            job[1](job[0]())
+
+    async def _detect_in_thread(self, _event=None) -> None:
+        job = self._detect_inputs()
+        if job is not None:
+            await self._in_thread(job[0], job[1], "Detectability not computed",
+                                  self.estimate_view.detect_button)
 
     def estimate(self) -> None:
         """Fit the chosen wheels' pressures to the active recording; overlay the fitted trace."""
         job = self._estimate_inputs()
-        if job is None:
-            return
-        work, show = job
-        try:
-            est = work()
-        except ValueError as exc:
-            self.estimate_pane.object = f"Not estimated: {md_text(exc)}"
-            return
-        show(est)
+        if job is not None:
+            try:
+                job[1](job[0]())
+            except ValueError as exc:
+                self.estimate_pane.object = f"Not estimated: {md_text(exc)}"
 
     async def _estimate_in_thread(self, _event=None) -> None:
         job = self._estimate_inputs()
-        if job is None:
-            return
-        work, show = job
-
-        def busy(flag: bool) -> None:
-            self.estimate_button.disabled = flag
-        await self._in_thread(work, show, "Not estimated", busy)
+        if job is not None:
+            await self._in_thread(job[0], job[1], "Not estimated", self.estimate_button)
 
     # -- downloads ------------------------------------------------------------------------
     def _signals_csv(self) -> io.StringIO:

@@ -37,3 +37,25 @@ def with_help(widget: pn.viewable.Viewable, doc: str) -> pn.Row:
     """A widget with its help text behind an (i) icon (sliders have no description)."""
     return pn.Row(widget, pn.widgets.TooltipIcon(value=doc, width=20, margin=(18, 0, 0, 0)),
                   sizing_mode="stretch_width")
+
+
+def preset_row(cases: list, apply: Callable[[str], None]) -> pn.Row:
+    """Table 3's cases as buttons (their description as the tooltip) and Reset (case A)."""
+    buttons = []
+    for case in cases:
+        b = pn.widgets.Button(label=case.label, color="light",
+                              description=f"Table 3 case {case.label}: {case.description}",
+                              width=46, margin=(5, 3), css_classes=[f"preset-{case.label}"])
+        b.on_click(_caller(apply, case.label))
+        buttons.append(b)
+    reset = pn.widgets.Button(label="Reset", color="warning", width=64, margin=(5, 3),
+                              description="All pressures back to standard.",
+                              css_classes=["preset-reset"])
+    reset.on_click(lambda _e: apply("A"))
+    return pn.Row(*buttons, reset)
+
+
+def _caller(apply: Callable[[str], None], label: str) -> Callable[[object], None]:
+    def on_click(_event: object) -> None:
+        apply(label)
+    return on_click

@@ -75,6 +75,43 @@ def quiet_noise_rms(recording: Recording, highpassed: np.ndarray) -> float:
     return float(np.sqrt(np.mean(highpassed[quiet] ** 2))) if quiet.sum() > 16 else float("nan")
 
 
+def _ratio(a: float | np.ndarray, b: float | np.ndarray) -> float:
+    return float(a / b) if b > 0 else float("nan")
+
+
+def _metrics(m: np.ndarray, s: np.ndarray, fs: float, low_band_hz: float,
+             window_s: float | None, noise_rms: float
+             ) -> tuple[Spectrogram, Spectrogram, np.ndarray, dict[str, float]]:
+    """The spectrograms, their dB difference and the metrics of aligned ``m`` and ``s``."""
+    err = float(np.sqrt(np.mean((m - s) ** 2)))
+    corr = float(np.corrcoef(m, s)[0, 1]) if np.std(m) > 0 and np.std(s) > 0 else float("nan")
+    band = (0.0, low_band_hz)
+    duration = m.size / fs
+    win = window_s or min(0.5, max(4 / fs, duration / 4))
+    spec_m = spectrogram(m, fs, window_s=win, f_max=min(50.0, fs / 2))
+    spec_s = spectrogram(s, fs, window_s=win, f_max=min(50.0, fs / 2))
+    # Both on one floor 60 dB below the louder peak, so quiet cells (where the model is
+    # silent and the sensor shows its noise) count as 60 dB at most, not as −200 dB.
+    top = float(to_db(max(spec_m.energy.max(), spec_s.energy.max())))
+    db_m = np.maximum(spec_m.db()[0], top - 60)
+    db_s = np.maximum(spec_s.db()[0], top - 60)
+    diff = db_m - db_s
+    loud = np.maximum(db_m, db_s) > top - 40
+    e_m, e_s = signal_energy(m, fs), signal_energy(s, fs)
+    metrics = {
+        "rms_error": err, "correlation": corr,
+        "peak_ratio": _ratio(np.max(np.abs(m)), np.max(np.abs(s))),
+        "energy_ratio": _ratio(e_m, e_s),
+        "energy_ratio_low": _ratio(signal_energy(m, fs, band), signal_energy(s, fs, band)),
+        "spectrogram_difference_db": float(np.mean(np.abs(diff[loud]))) if loud.any()
+        else float("nan"),
+        "overlap_s": duration, "noise_rms": noise_rms,
+        # NaN where the noise could not be measured
+        "energy_ratio_above_noise": _ratio(e_m - noise_rms ** 2 * duration, e_s),
+    }
+    return spec_m, spec_s, diff, metrics
+
+
 def compare(recording: Recording, simulated: np.ndarray, fs_sim: float, *,
             offset_s: float = 0.0, align: bool = True,
             f_highpass: float = SEED_SENSOR_HIGHPASS_HZ,
@@ -132,36 +169,8 @@ def compare(recording: Recording, simulated: np.ndarray, fs_sim: float, *,
     m = meas[k0 + shift:k1 + shift]
     s = sim[k0:k1]
     t = np.arange(k0, k1) / fs
-    err = float(np.sqrt(np.mean((m - s) ** 2)))
-    corr = float(np.corrcoef(m, s)[0, 1]) if np.std(m) > 0 and np.std(s) > 0 else float("nan")
-    band = (0.0, low_band_hz)
-
-    def ratio(a: float | np.ndarray, b: float | np.ndarray) -> float:
-        return float(a / b) if b > 0 else float("nan")
-
-    duration = (k1 - k0) / fs
-    win = window_s or min(0.5, max(4 / fs, duration / 4))
-    spec_m = spectrogram(m, fs, window_s=win, f_max=min(50.0, fs / 2))
-    spec_s = spectrogram(s, fs, window_s=win, f_max=min(50.0, fs / 2))
-    # Both on one floor 60 dB below the louder peak, so quiet cells (where the model is
-    # silent and the sensor shows its noise) count as 60 dB at most, not as −200 dB.
-    top = float(to_db(max(spec_m.energy.max(), spec_s.energy.max())))
-    db_m = np.maximum(spec_m.db()[0], top - 60)
-    db_s = np.maximum(spec_s.db()[0], top - 60)
-    diff = db_m - db_s
-    loud = np.maximum(db_m, db_s) > top - 40
-    metrics = {
-        "rms_error": err, "correlation": corr,
-        "peak_ratio": ratio(np.max(np.abs(m)), np.max(np.abs(s))),
-        "energy_ratio": ratio(signal_energy(m, fs), signal_energy(s, fs)),
-        "energy_ratio_low": ratio(signal_energy(m, fs, band), signal_energy(s, fs, band)),
-        "spectrogram_difference_db": float(np.mean(np.abs(diff[loud]))) if loud.any()
-        else float("nan"),
-        "lag_s": lag + start,
-        "overlap_s": duration, "noise_rms": noise_rms,
-        "energy_ratio_above_noise": ratio(signal_energy(m, fs) - noise_rms ** 2 * duration,
-                                          signal_energy(s, fs)),   # NaN with the noise
-    }
+    spec_m, spec_s, diff, metrics = _metrics(m, s, fs, low_band_hz, window_s, noise_rms)
+    metrics["lag_s"] = lag + start
     return Comparison(fs=fs, t=t, measured=m, simulated=s, lag_s=lag + start, metrics=metrics,
                       spectrogram_measured=spec_m, spectrogram_simulated=spec_s,
                       difference_db=diff)

@@ -371,3 +371,27 @@ def test_a_drives_crossings_are_listed_chosen_and_give_their_speed(dash):
     assert dash.result.comparison.metrics["overlap_s"] > ev.window[1] - ev.window[0]
     # The whole file is aligned by cross-correlation on one of its crossings, any one.
     assert min(abs(whole_lag + t_start - e.t) for e in found.events) < 0.1
+
+
+def test_the_estimate_card_fits_every_crossing_and_says_the_detectable_drop(dash):
+    from tests.drives import drive, phone_csv
+    t, acc = drive((10.0, 15.0, 20.0), (12.0, 31.0, 47.0), fs=100.0)
+    dash.uploads.add("drive.csv", phone_csv(t, acc, tilt_deg=0.0))
+    dash.settings.bump_height = 0.02
+    view = dash.estimate_view
+    assert view.rate.value == 100.0                                  # from the recording
+    assert view.noise.value == pytest.approx(dash.events.found.noise_rms)
+    view.crossings.value = "all"
+    dash.estimate()
+    text = dash.estimate_pane.object
+    est = dash.last_estimate
+    assert est.events_used == len(dash.events.found.events) >= 3
+    assert f"{est.events_used} crossings" in text and "speed #3" in text
+    assert "noise floor" in text and "FL " in text
+    dash.detect()
+    assert "Detectability" in view.detect_pane.object and "FMVSS 138 warns at 0.57" in \
+        view.detect_pane.object
+    assert len(view.source.data["speed"]) >= 9
+    drops = view.source.data["drop"]
+    assert all(d > 0 for d in drops)
+    assert view.spans["UN R141"].location == pytest.approx(0.2 * 2.3)

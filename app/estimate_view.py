@@ -1,0 +1,156 @@
+"""The Estimate card: fit the tyres (and the drive) to the active recording, and say how
+small a pressure drop a drive at the current setting can reveal.
+
+The work (:meth:`EstimateView.estimate_job`, :meth:`EstimateView.detect_job`) is built on
+the session's thread and run in a worker; what it gives is formatted by pure functions
+(:func:`estimate_markdown`, :func:`detect_markdown`) that tests call.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Callable, Sequence
+from typing import Literal
+
+import panel as pn
+from bokeh.models import ColumnDataSource
+from bokeh.models.annotations import Span
+from bokeh.plotting import figure
+
+import fullcar
+from app.text import md_lines, md_text
+from fullcar.detect import Detectability, detectability_curve
+
+FIT_CHOICES = {"speed": "speed", "bump height": "bump_height", "bump length": "bump_length"}
+DETECT_SPEEDS_KMH = (5, 7.5, 10, 12.5, 15, 20, 25, 30, 40)
+"""Speeds of the detectability curve (km/h)."""
+
+
+def estimate_markdown(est: fullcar.Estimation, name: str) -> str:
+    """The estimate in words: pressures, the fitted drive, the noise floor and misfit, the
+    crossings used; ``name`` (the recording's) shown as text."""
+    parts = [f"{w} {e.value:.2f} bar (95 %: {e.interval[0]:.2f}–{e.interval[1]:.2f})"
+             for w, e in est.estimates.items()]
+    for k, v in enumerate(est.speeds):
+        label = "speed" if len(est.speeds) == 1 else f"speed #{k + 1}"
+        parts.append(f"{label} {v.value:.2f} km/h ({v.interval[0]:.2f}–{v.interval[1]:.2f})")
+    for key, v in est.drive.items():
+        parts.append(f"{key.replace('_', ' ')} {1000 * v.value:.1f} mm "
+                     f"({1000 * v.interval[0]:.1f}–{1000 * v.interval[1]:.1f})")
+    noise = (f"noise floor {est.noise_rms:.3g} m/s² where the road is quiet, residual "
+             f"{est.misfit:.2f}× it" if est.noise_rms is not None and est.misfit is not None
+             else "no quiet stretch to measure the noise on")
+    crossings = f"{est.events_used} crossing{'s' if est.events_used > 1 else ''}"
+    text = (f"**Estimated from {md_text(name)}** ({crossings}; other settings from the "
+            "current scenario): " + "; ".join(parts)
+            + f". Residual RMS {est.residual_rms:.3g} m/s², {noise}, lag {est.lag_s:.3f} s.")
+    if est.warnings:
+        text += "\n" + md_lines(est.warnings)
+    return text
+
+
+def detect_markdown(d: Detectability) -> str:
+    """One line: the smallest drop a drive reveals, beside the regulations' thresholds."""
+    regs = "; ".join(f"{k} warns at {v:.2f} bar ({'revealed' if d.reveals(k) else 'not'})"
+                     for k, v in d.thresholds_bar.items())
+    crossings = f"{d.events} crossing{'s' if d.events > 1 else ''}"
+    return (f"**Detectability** at {d.speed_kmh:g} km/h, {crossings}, sensor noise "
+            f"{d.noise_rms:.3g} m/s² at {d.fs:g} Hz: a drop of {d.min_drop_bar:.3f} bar from "
+            f"{d.base_bar:.2f} bar in {d.wheel} is detected with 95 % confidence and 95 % "
+            f"power (σ {d.std_bar:.3f} bar). {regs}.")
+
+
+class EstimateView:
+    """Widgets and panes of the Estimate card (the dashboard runs the work)."""
+
+    def __init__(self) -> None:
+        self.wheels = pn.widgets.MultiChoice(label="Wheels to estimate",
+                                             options=list(fullcar.CORNERS), value=["FL"])
+        self.fit = pn.widgets.MultiChoice(label="Also fit", options=FIT_CHOICES,
+                                          value=["speed"], css_classes=["estimate-fit"])
+        self.crossings = pn.widgets.Select(
+            label="Crossings", value="one", css_classes=["estimate-crossings"],
+            options={"the one chosen above (else the strongest)": "one",
+                     "every crossing found, fitted together": "all"})
+        self.button = pn.widgets.Button(label="Estimate pressures", color="primary",
+                                        css_classes=["estimate-button"])
+        self.pane = pn.pane.Markdown("", sizing_mode="stretch_width", height=110,
+                                     css_classes=["estimate-result"])
+        self.noise = pn.widgets.FloatInput(label="Sensor noise (m/s² RMS)", value=0.05,
+                                           start=1e-4, end=100.0, step=0.01)
+        self.rate = pn.widgets.FloatInput(label="Sensor rate (Hz)", value=100.0, start=10.0,
+                                          end=20_000.0, step=10.0)
+        self.events = pn.widgets.IntInput(label="Crossings per drive", value=1, start=1,
+                                          end=1000)
+        self.detect_button = pn.widgets.Button(label="How small a drop can a drive reveal?",
+                                               css_classes=["detect-button"])
+        self.detect_pane = pn.pane.Markdown("", sizing_mode="stretch_width",
+                                            css_classes=["detect-result"])
+        self.source = ColumnDataSource({"speed": [], "drop": []}, name="detect_curve")
+        self.spans = {k: Span(dimension="width", line_dash="dashed", line_color=c, location=0)
+                      for k, c in (("FMVSS 138", "#D55E00"), ("UN R141", "#009E73"))}
+
+    @functools.cached_property
+    def plot(self) -> figure:
+        """The detectable drop against speed, the regulations' thresholds dashed (made when
+        its card is first opened)."""
+        fig = figure(height=220, sizing_mode="stretch_width", tools="save",
+                     x_axis_label="speed (km/h)", y_axis_label="smallest drop (bar)",
+                     title="Detectable drop against speed (dashed: FMVSS 138, UN R141)")
+        fig.line("speed", "drop", source=self.source, line_width=2, color="#0072B2")
+        fig.scatter("speed", "drop", source=self.source, size=5, color="#0072B2")
+        for span in self.spans.values():
+            fig.add_layout(span)
+        return fig
+
+    def prefill(self, recording: fullcar.Recording | None, noise_rms: float | None) -> None:
+        """The detectability's sensor from the active recording: its rate, its noise."""
+        if recording is not None:
+            self.rate.value = float(min(max(recording.fs, 10.0), 20_000.0))
+        if noise_rms:
+            self.noise.value = float(noise_rms)
+
+    def estimate_job(self, rec: fullcar.Recording, base: fullcar.Scenario, signal: str,
+                     event: fullcar.Event | None) -> Callable[[], fullcar.Estimation]:
+        wheels = list(self.wheels.value) or ["FL"]
+        fit = tuple(self.fit.value)
+        if not isinstance(base.road, fullcar.Bump):
+            fit = tuple(f for f in fit if not f.startswith("bump_"))
+        events: Sequence[fullcar.Event] | Literal["all"] | None = \
+            "all" if self.crossings.value == "all" else ([event] if event is not None else None)
+
+        def work() -> fullcar.Estimation:
+            return fullcar.estimate_pressures(rec, base, wheels=wheels, fit=fit,
+                                              events=events, signal=signal)
+        return work
+
+    def detect_job(self, base: fullcar.Scenario, signal: str
+                   ) -> Callable[[], list[Detectability]]:
+        wheel = (list(self.wheels.value) or ["FL"])[0]
+        speeds = sorted({*DETECT_SPEEDS_KMH, round(float(base.speed_kmh), 1)})
+        nan = float("nan")   # a cleared field: refused by name, below
+        noise = float(self.noise.value) if self.noise.value is not None else nan
+        rate = float(self.rate.value) if self.rate.value is not None else nan
+        events = int(self.events.value) if self.events.value is not None else 0
+
+        def work() -> list[Detectability]:
+            return detectability_curve(base, wheel, speeds, noise_rms=noise, fs=rate,
+                                       events=events, signal=signal)
+        return work
+
+    def show_detect(self, curve: list[Detectability], speed_kmh: float) -> None:
+        here = min(curve, key=lambda d: abs(d.speed_kmh - speed_kmh))
+        self.detect_pane.object = detect_markdown(here)
+        self.source.data = {"speed": [d.speed_kmh for d in curve],
+                            "drop": [d.min_drop_bar for d in curve]}
+        for k, span in self.spans.items():
+            span.location = here.thresholds_bar[k]
+
+    def widgets(self) -> list:
+        """The estimate's controls (its result shows under the energy table)."""
+        return [self.wheels, self.fit, self.crossings, self.button]
+
+    def detect_widgets(self) -> list:
+        """The detectability card's contents."""
+        return [self.noise, self.rate, self.events, self.detect_button, self.detect_pane,
+                pn.pane.Bokeh(self.plot, sizing_mode="stretch_width")]
