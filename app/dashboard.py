@@ -10,6 +10,7 @@ from __future__ import annotations
 import asyncio
 import functools
 import io
+import math
 import time
 from pathlib import Path
 
@@ -37,6 +38,7 @@ from app.state import (
 from app.sweeps import SweepViews
 from app.text import md_lines, md_text
 from app.uploads import Uploads
+from fullcar.compare import quiet_noise_rms
 from fullcar.seed import table3_cases
 from fullcar.study import seed_explorer
 
@@ -195,8 +197,8 @@ class Dashboard(pn.viewable.Viewer):
     def _on_recording(self, *_events) -> None:
         rec = self.uploads.recording
         self.events.refresh(rec, md_text(rec.name) if rec is not None else "")
-        found = self.events.found
-        self.estimate_view.prefill(rec, found.noise_rms if found is not None else None)
+        noise = quiet_noise_rms(rec, fullcar.highpass(rec.acc, rec.fs)) if rec else None
+        self.estimate_view.prefill(rec, noise if noise and math.isfinite(noise) else None)
 
     def _use_speed(self, speed_kmh: float) -> None:
         """"Use this speed": the event's speed, within the slider's range, for the scenario."""

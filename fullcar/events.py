@@ -2,10 +2,10 @@
 
 Method (:func:`find_events`):
 
-1. The vertical acceleration high-passed like the seed's sensor (0.5 Hz, :func:`highpass`),
-   then band-passed to ``band_hz`` (default 2–20 Hz, capped at 0.4 fs): the band where a
-   short obstacle's wheel-hop and body response stand out and the slow body motion of an
-   ordinary road does not. A 4th-order Butterworth run forward and backward (zero phase).
+1. The vertical acceleration, its mean removed, band-passed to ``band_hz`` (default
+   2–20 Hz, capped at 0.4 fs): the band where a short obstacle's wheel-hop and body
+   response stand out and the slow body motion of an ordinary road does not. A 2nd-order
+   Butterworth run forward and backward (zero phase, :data:`BAND_ORDER`).
 2. Its envelope: the moving RMS over ``window_s`` (0.1 s), centred.
 3. The road's own level, robustly: the envelope's median m and its median absolute
    deviation s (× 1.4826, a Gaussian's σ). A *hit* is a local maximum of the envelope
@@ -48,6 +48,13 @@ from .vehicle import Vehicle
 
 KMH = 3.6
 """km/h per m/s."""
+BAND_ORDER = 2
+"""Order of the Butterworth band-pass (run forward and backward). Second order: its poles'
+damping (ζ = 0.71) lets the backward pass's pre-echo die within a cycle; a 4th-order one's
+(ζ = 0.38 for its slowest pair) reached 1.3 s ahead of a crossing above a DAQ's noise."""
+SETTLE_MAX_S = 5.0
+"""An event's response lasts until its envelope falls back below the threshold, at most 5 s
+after a hit (ringing above a very low noise floor is still the same crossing)."""
 PRE_S, POST_S = 0.3, 1.5
 """An event's window: from 0.3 s before the front onset to 1.5 s after the rear hit (or the
 front one): the body's response to the obstacle has died down by then (ζ ≈ 0.3 at 1–2 Hz)."""
@@ -98,6 +105,8 @@ class _Hit:
     peak_t: float
     envelope_peak: float
     prominence: float
+    settle: float
+    """When the envelope next falls back below the threshold (s): the response's end."""
 
 
 def find_events(recording: Recording, vehicle: Vehicle | None = None, *,
@@ -130,13 +139,16 @@ def search_events(recording: Recording, vehicle: Vehicle | None = None, *,
     band = _check_settings(fs, band_hz, window_s, threshold, speed_kmh_range)
     wheelbase = (vehicle or Vehicle()).wheelbase
     dynamic = highpass(recording.acc, fs, SEED_SENSOR_HIGHPASS_HZ)
-    sos = scipy.signal.butter(4, band, "bandpass", fs=fs, output="sos")
-    x = scipy.signal.sosfiltfilt(sos, dynamic) if dynamic.size > 27 else dynamic
+    sos = scipy.signal.butter(BAND_ORDER, band, "bandpass", fs=fs, output="sos")
+    # The band-pass alone on the mean-free signal (no 0.5 Hz high-pass before it: its
+    # slow, symmetric pre-echo would reach seconds ahead of a crossing).
+    centred = recording.acc - float(np.mean(recording.acc))
+    x = scipy.signal.sosfiltfilt(sos, centred) if centred.size > 27 else centred
     env = _moving_rms(x, max(1, int(round(window_s * fs))))
     level = float(np.median(env))
     spread = 1.4826 * float(np.median(np.abs(env - level)))
     limit = level + threshold * max(spread, 1e-12 * max(level, 1e-300))
-    hits = _hits(env, level, limit, fs, window_s)
+    hits = _hits(env, level, limit, fs, window_s, band[0])
     delays = (wheelbase / (speed_kmh_range[1] / KMH), wheelbase / (speed_kmh_range[0] / KMH))
     events = [_event(front, rear, x, dynamic, fs, limit, wheelbase)
               for front, rear in _pair(hits, delays)]
@@ -181,8 +193,8 @@ def _moving_rms(x: np.ndarray, width: int) -> np.ndarray:
     return np.sqrt(np.maximum(sq[hi] - sq[lo], 0.0) / np.maximum(hi - lo, 1))
 
 
-def _hits(env: np.ndarray, level: float, limit: float, fs: float, window_s: float
-          ) -> list[_Hit]:
+def _hits(env: np.ndarray, level: float, limit: float, fs: float, window_s: float,
+          band_lo: float) -> list[_Hit]:
     """The envelope's local maxima that stand out: above ``limit``, and prominent — each
     rises from the envelope around it by at least the threshold's margin over the level
     and by half its own height over the level (a shoulder on a bigger hit's flank or a
@@ -191,10 +203,11 @@ def _hits(env: np.ndarray, level: float, limit: float, fs: float, window_s: floa
     margin = limit - level
     peaks, props = scipy.signal.find_peaks(env, height=limit, prominence=margin,
                                            distance=max(1, int(window_s * fs)))
-    hits = []
+    hits, kept = [], []
     for k, prom in zip(peaks, props["prominences"]):
         if prom < 0.5 * (env[k] - level):
             continue
+        kept.append(int(k))
         offset = 0.0
         if 0 < k < env.size - 1:   # a parabola through the peak and its neighbours
             y0, y1, y2 = env[k - 1], env[k], env[k + 1]
@@ -203,12 +216,26 @@ def _hits(env: np.ndarray, level: float, limit: float, fs: float, window_s: floa
         onset = k
         while onset > 0 and env[onset - 1] >= 0.5 * env[k]:
             onset -= 1
-        hits.append(_Hit(onset / fs, float((k + offset) / fs), float(env[k]), float(prom)))
-    # A hit shortly before one more than twice its size is that hit's leading edge (the
-    # wheel climbing the obstacle, spread by the zero-phase filter), not a crossing.
+        below = np.flatnonzero(env[k:k + int(SETTLE_MAX_S * fs)] < limit)
+        settle = (k + (below[0] if below.size else int(SETTLE_MAX_S * fs))) / fs
+        hits.append(_Hit(onset / fs, float((k + offset) / fs), float(env[k]), float(prom),
+                         float(settle)))
+    # A hit before a much bigger one is that hit's leading edge: within PRE_S, the wheel
+    # climbing the obstacle (a quarter of the size or less); else, where the envelope never
+    # falls back below the threshold between them, the zero-phase filters' pre-echo (a tenth
+    # or less), which grows towards the hit by a factor of about three per cycle. (At a
+    # rear-mounted sensor a rear axle's hit more than ten times its front's would lose it.)
+    def leading(i: int, j: int) -> bool:
+        h, g = hits[i], hits[j]
+        ahead = g.peak_t - h.peak_t
+        if ahead <= 0:
+            return False
+        if ahead <= PRE_S and g.envelope_peak > 4 * h.envelope_peak:
+            return True
+        return g.envelope_peak > 10 * h.envelope_peak and \
+            float(env[kept[i]:kept[j]].min()) >= limit
     return [h for i, h in enumerate(hits)
-            if not any(0 < g.peak_t - h.peak_t <= PRE_S and g.envelope_peak > 2 * h.envelope_peak
-                       for g in hits[i + 1:i + 4])]
+            if not any(leading(i, j) for j in range(i + 1, min(len(hits), i + 8)))]
 
 
 def _pair(hits: list[_Hit], delays: tuple[float, float]) -> list[tuple[_Hit, _Hit | None]]:
@@ -216,7 +243,8 @@ def _pair(hits: list[_Hit], delays: tuple[float, float]) -> list[tuple[_Hit, _Hi
     later, the most prominent (the rear axle's response at a sensor near the front is often
     a twentieth of the front's, so amplitude does not tell it; prominence over the front's
     decaying response does). Hits inside a paired or lone event's response (up to POST_S
-    after its last hit) belong to it and are no events of their own."""
+    after its last hit, or until its envelope settles below the threshold) belong to it and
+    are no events of their own."""
     pairs: list[tuple[_Hit, _Hit | None]] = []
     i = 0
     while i < len(hits):
@@ -225,7 +253,8 @@ def _pair(hits: list[_Hit], delays: tuple[float, float]) -> list[tuple[_Hit, _Hi
                   if delays[0] <= h.peak_t - front.peak_t <= delays[1]]
         rear = max(window, key=lambda h: h.prominence) if window else None
         pairs.append((front, rear))
-        end = (rear or front).peak_t + POST_S
+        last = rear or front
+        end = max(last.peak_t + POST_S, last.settle)
         i += 1
         while i < len(hits) and hits[i].peak_t <= end and \
                 hits[i].envelope_peak < front.envelope_peak:

@@ -114,8 +114,15 @@ def signal_energy(x: np.ndarray, fs: float, band: tuple[float, float] | None = N
 
 
 def energy_delta_pct(energy: np.ndarray, baseline: float | np.ndarray) -> np.ndarray:
-    """Energy change against a baseline: 100 · (E / E_baseline − 1) %."""
-    return 100.0 * (np.asarray(energy, dtype=float) / baseline - 1.0)
+    """Energy change against a baseline: 100 · (E / E_baseline − 1) %. Where both are zero
+    (a signal the setting never excites, e.g. the road under a wheel the bump misses) the
+    change is 0 %; against a zero baseline alone it is undefined (NaN), never ±inf."""
+    e = np.asarray(energy, dtype=float)
+    b = np.broadcast_to(np.asarray(baseline, dtype=float), e.shape)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = 100.0 * (e / b - 1.0)
+    out = np.where(b == 0, np.where(e == 0, 0.0, np.nan), out)
+    return out if out.ndim else np.float64(out)
 
 
 def rms(x: np.ndarray) -> np.ndarray:

@@ -380,7 +380,10 @@ def test_the_estimate_card_fits_every_crossing_and_says_the_detectable_drop(dash
     dash.settings.bump_height = 0.02
     view = dash.estimate_view
     assert view.rate.value == 100.0                                  # from the recording
-    assert view.noise.value == pytest.approx(dash.events.found.noise_rms)
+    # The sensor's noise: the high-passed recording's RMS where no crossing is.
+    quiet = dash.events.found.quiet
+    hp = fullcar.highpass(dash.uploads.recording.acc, 100.0)
+    assert view.noise.value == pytest.approx(float(np.sqrt(np.mean(hp[quiet] ** 2))))
     view.crossings.value = "all"
     dash.estimate()
     text = dash.estimate_pane.object

@@ -55,8 +55,15 @@ def test_a_quiet_road_has_no_events_and_its_noise_is_measured():
                             channels={}, units={})
     found = search_events(rec)
     assert len(found.events) <= 1
-    # White noise 0.05 m/s² rms in a 2–20 Hz band of 0–50 Hz: rms 0.05·√(18/50) = 0.030.
-    assert found.noise_rms == pytest.approx(0.05 * np.sqrt(18 / 50), rel=0.15)
+    # White noise 0.05 m/s² rms through the documented band-pass (2nd-order Butterworth,
+    # 2–20 Hz, forward and backward: power gain |H|⁴): rms 0.05·√(2/fs ∫|H|⁴ df) = 0.0275;
+    # the median of a 0.1 s moving RMS of noise this wide sits below its rms (a χ with few
+    # degrees of freedom: measured 0.0253, −8 %).
+    import scipy.signal
+    sos = scipy.signal.butter(2, (2.0, 20.0), "bandpass", fs=100.0, output="sos")
+    f, h = scipy.signal.sosfreqz(sos, worN=8192, fs=100.0)
+    rms = 0.05 * np.sqrt(np.trapezoid(np.abs(h) ** 4, f) / 50.0)
+    assert found.noise_rms == pytest.approx(rms, rel=0.15)
     assert found.quiet.mean() > 0.9
 
 
@@ -111,3 +118,15 @@ def test_the_library_keeps_a_recordings_events(tmp_path):
         assert e["t"] == pytest.approx(t0, abs=0.15) and e["speed_kmh"] == pytest.approx(v, rel=0.1)
     assert f"{len(kept)} crossings" in entry.label()
     assert store.get(entry.id).summary["events"] == kept          # as stored, read back
+
+
+def test_a_nearly_silent_road_gives_one_event_per_crossing():
+    # With a DAQ's noise (2 mm/s²), the filters' pre-echo before a crossing and the body's
+    # ringing after it stand above the threshold: they are the crossing's, not events.
+    t, acc = drive(SPEEDS, ARRIVALS, fs=100.0, noise_rms=0.002, road_rms=0.0)
+    rec = fullcar.Recording(name="daq", fs=100.0, t=t, acc=9.80665 + acc, acc_column="a",
+                            channels={}, units={})
+    events = fullcar.find_events(rec)
+    assert len(events) == 3, [(e.t, e.speed_kmh) for e in events]
+    for ev, t0, v in zip(events, ARRIVALS, SPEEDS):
+        assert ev.t == pytest.approx(t0, abs=0.15) and ev.speed_kmh == pytest.approx(v, rel=0.1)

@@ -47,3 +47,12 @@ def test_band_energy_of_a_sinusoid_sits_in_its_band():
     assert low == pytest.approx(10 * 0.5, rel=3e-3)
     assert high == pytest.approx(10 * 0.125, rel=1.2e-2)
     assert low + high == pytest.approx(total, rel=1e-9)   # the bands tile the spectrum
+
+
+def test_energy_change_of_a_signal_never_excited_is_zero_not_nan():
+    # The dashboard fuzz found it: road_FL with the bump beside the FL track is zero in
+    # every case, and 0/0 made every bar NaN.
+    from fullcar import energy_delta_pct
+    assert energy_delta_pct(0.0, 0.0) == 0.0
+    out = energy_delta_pct(np.array([0.0, 2.0, 3.0]), np.array([0.0, 0.0, 2.0]))
+    assert out[0] == 0.0 and np.isnan(out[1]) and out[2] == pytest.approx(50.0)

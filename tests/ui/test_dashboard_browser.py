@@ -213,7 +213,8 @@ def test_a_drives_crossings_are_listed_and_one_is_compared(dashboard: DashboardP
     path = tmp_path / "minute drive.csv"
     path.write_bytes(phone_csv(t, acc, tilt_deg=25.0))
     events = fullcar.find_events(fullcar.read_recording(path))
-    k = min(range(len(events)), key=lambda i: abs(events[i].t - 31.0))
+    # The 10 km/h crossing: its speed differs from the dashboard's 15 km/h default.
+    k = min(range(len(events)), key=lambda i: abs(events[i].t - 12.0))
     page = dashboard.page
     _upload(page, path)
     page.locator(".events-table", has_text=re.compile(r"\d+ crossings in minute drive")
@@ -221,9 +222,10 @@ def test_a_drives_crossings_are_listed_and_one_is_compared(dashboard: DashboardP
     labels = page.locator(".event-choice select option").all_inner_texts()
     assert len(labels) == len(events) + 1 and labels[0] == "the whole recording"
     page.locator(".event-choice select").select_option(label=labels[k + 1])
-    page.get_by_text(re.compile(r"the crossing at 31\.\d\d s")).first.wait_for(timeout=20000)
+    page.get_by_text(re.compile(r"the crossing at 12\.\d\d s")).first.wait_for(timeout=20000)
     page.locator(".use-event-speed button").click()
     speed = round(events[k].speed_kmh, 1)
-    page.wait_for_function("(v) => window.location.search.includes('speed_kmh=' + v)",
-                           arg=str(speed), timeout=15000)
+    page.wait_for_function(
+        "(v) => Math.abs(parseFloat(new URLSearchParams(window.location.search)"
+        ".get('speed_kmh')) - v) < 0.01", arg=speed, timeout=15000)
     assert _real_errors(dashboard.errors) == []
