@@ -122,7 +122,7 @@ def energy_delta_pct(energy: np.ndarray, baseline: float | np.ndarray) -> np.nda
     with np.errstate(divide="ignore", invalid="ignore"):
         out = 100.0 * (e / b - 1.0)
     out = np.where(b == 0, np.where(e == 0, 0.0, np.nan), out)
-    return out if out.ndim else np.float64(out)
+    return out[()]   # (a scalar for scalar inputs)
 
 
 def rms(x: np.ndarray) -> np.ndarray:
