@@ -86,7 +86,8 @@ class EstimateView:
                                                css_classes=["detect-button"])
         self.detect_pane = pn.pane.Markdown("", sizing_mode="stretch_width",
                                             css_classes=["detect-result"])
-        self.source = ColumnDataSource({"speed": [], "drop": []}, name="detect_curve")
+        self.source = ColumnDataSource({"speed": [], "drop": [], "drop_half": [],
+                                        "drop_double": []}, name="detect_curve")
         self.spans = {k: Span(dimension="width", line_dash="dashed", line_color=c, location=0)
                       for k, c in (("FMVSS 138", "#D55E00"), ("UN R141", "#009E73"))}
 
@@ -97,8 +98,16 @@ class EstimateView:
         fig = figure(height=220, sizing_mode="stretch_width", tools="save",
                      x_axis_label="speed (km/h)", y_axis_label="smallest drop (bar)",
                      title="Detectable drop against speed (dashed: FMVSS 138, UN R141)")
-        fig.line("speed", "drop", source=self.source, line_width=2, color="#0072B2")
+        fig.line("speed", "drop", source=self.source, line_width=2, color="#0072B2",
+                 legend_label="the sensor's noise")
         fig.scatter("speed", "drop", source=self.source, size=5, color="#0072B2")
+        # The drop is proportional to the noise (Fisher): half and twice it, exactly.
+        fig.line("speed", "drop_half", source=self.source, line_dash="dotted", color="#56B4E9",
+                 legend_label="half the noise")
+        fig.line("speed", "drop_double", source=self.source, line_dash="dotdash",
+                 color="#CC79A7", legend_label="twice the noise")
+        fig.legend.location = "top_right"
+        fig.legend.label_text_font_size = "9px"
         for span in self.spans.values():
             fig.add_layout(span)
         return fig
@@ -141,8 +150,10 @@ class EstimateView:
     def show_detect(self, curve: list[Detectability], speed_kmh: float) -> None:
         here = min(curve, key=lambda d: abs(d.speed_kmh - speed_kmh))
         self.detect_pane.object = detect_markdown(here)
-        self.source.data = {"speed": [d.speed_kmh for d in curve],
-                            "drop": [d.min_drop_bar for d in curve]}
+        drops = [d.min_drop_bar for d in curve]
+        self.source.data = {"speed": [d.speed_kmh for d in curve], "drop": drops,
+                            "drop_half": [0.5 * d for d in drops],
+                            "drop_double": [2.0 * d for d in drops]}
         for k, span in self.spans.items():
             span.location = here.thresholds_bar[k]
 

@@ -229,3 +229,17 @@ def test_a_drives_crossings_are_listed_and_one_is_compared(dashboard: DashboardP
         "(v) => Math.abs(parseFloat(new URLSearchParams(window.location.search)"
         ".get('speed_kmh')) - v) < 0.01", arg=speed, timeout=15000)
     assert _real_errors(dashboard.errors) == []
+
+
+def test_the_detectability_card_draws_its_curve(dashboard: DashboardPage):
+    page = dashboard.page
+    page.get_by_text("Detectability", exact=True).first.click()
+    page.locator(".detect-button button").first.click()
+    page.wait_for_function("() => { const s = Bokeh.documents[0].get_model_by_name("
+                           "'detect_curve'); return s && s.data.drop.length >= 9; }",
+                           timeout=30000)
+    page.get_by_text(re.compile(r"FMVSS 138 warns at 0\.57")).first.wait_for(timeout=10000)
+    drops = dashboard.source("detect_curve", "drop")
+    assert all(d > 0 for d in drops)
+    assert dashboard.source("detect_curve", "drop_double") == [2 * d for d in drops]
+    assert _real_errors(dashboard.errors) == []
