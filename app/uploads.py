@@ -17,9 +17,9 @@ from typing import Any
 import panel as pn
 import param
 
+from app.config import upload_limit_bytes
 from app.layout import lazy_card
 from app.text import md_lines, md_text
-from fullcar.config import upload_limit_bytes
 from fullcar.importer.vertical import PROJECTION_PREFIX
 from fullcar.recording import (
     SEED_SENSITIVITY_MV_PER_MS2,

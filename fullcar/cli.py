@@ -17,9 +17,23 @@ from .metrics import DEFAULT_LOW_BAND_HZ, energy_table
 from .model import SIGNALS
 from .road import BUMP_SHAPES, Bump
 from .simulation import DEFAULT_SPEED_KMH, Scenario, simulate
+from .sweep import sweep_config
 from .vehicle import Vehicle
 
 APP_DIR = Path(__file__).resolve().parent.parent / "app"
+
+
+def _check_upload_limit(app: Path) -> None:
+    """The dashboard's own check of ``$FULLCAR_UPLOAD_LIMIT_MB`` (``app/config.py``: the limit
+    is the app's), run before the server starts so a bad value stops it with its message."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("fullcar_app_config", app / "config.py")
+    if spec is None or spec.loader is None:
+        return
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    module.upload_limit_bytes()
 
 
 def _serve(args: argparse.Namespace) -> int:
@@ -51,8 +65,7 @@ def _serve(args: argparse.Namespace) -> int:
             env_name = "FULLCAR_BASIC_AUTH" if flag == "--basic-auth" else "FULLCAR_COOKIE_SECRET"
             raise InputError(f"{flag}: a secret on the command line is readable by every user "
                              f"of the machine (ps); set {env_name} or use {flag}-file")
-    from .config import upload_limit_bytes
-    upload_limit_bytes()   # a bad FULLCAR_UPLOAD_LIMIT_MB stops the start, with its message
+    _check_upload_limit(app)   # a bad FULLCAR_UPLOAD_LIMIT_MB stops the start, with its message
     env = dict(os.environ)
     password = _secret(args.basic_auth_file, "FULLCAR_BASIC_AUTH", "password")
     if password:
@@ -159,55 +172,6 @@ def _sweep(args: argparse.Namespace) -> int:
     print(f"{len(table):,} scenarios → {args.output} (delta_pct against the base; "
           f"{int(table['lift_off'].sum()):,} with a wheel leaving the ground)")
     return 0
-
-
-def sweep_config(config: dict, source: str = "config") -> tuple:
-    """Parse a sweep config: {"base": {...}, "grid": {...}, "samples", "signal", "fs",
-    "duration", "low_band_hz", "seed"}. Grid values are lists or {"start", "stop", "num"}."""
-    import numpy as np
-
-    from .sweep import GRID_NAMES
-    if not isinstance(config, dict):
-        raise InputError(f"{source}: expected a JSON object with 'base' and 'grid'")
-    known = {"base", "grid", "samples", "signal", "fs", "duration", "low_band_hz", "seed",
-             "chunk_size"}
-    unknown = sorted(set(config) - known)
-    if unknown:
-        raise InputError(f"{source}: unknown key(s) {', '.join(unknown)}; expected some of "
-                         f"{', '.join(sorted(known))}")
-    b = config.get("base", {})
-    base_known = {"pressures", "speed_kmh", "bump", "vehicle", "t_start", "contact"}
-    if not isinstance(b, dict) or set(b) - base_known:
-        raise InputError(f"{source}: 'base' takes {', '.join(sorted(base_known))}")
-    vehicle = b.get("vehicle")
-    if isinstance(vehicle, str):
-        vehicle = Vehicle.load(Path(source).parent / vehicle)
-    elif isinstance(vehicle, dict):
-        vehicle = Vehicle.from_dict(vehicle, source=f"{source}: base.vehicle")
-    else:
-        vehicle = Vehicle()
-    bump = b.get("bump", {})
-    if not isinstance(bump, dict):
-        raise InputError(f"{source}: base.bump must be an object of Bump fields")
-    base = Scenario(vehicle=vehicle, pressures=tuple(b.get("pressures", (2.3,) * 4)),
-                    speed_kmh=float(b.get("speed_kmh", DEFAULT_SPEED_KMH)), road=Bump(**bump),
-                    t_start=float(b.get("t_start", 0.5)),
-                    contact=b.get("contact", "unilateral"))
-    grid = {}
-    for name, values in dict(config.get("grid", {})).items():
-        if name not in GRID_NAMES:
-            raise InputError(f"{source}: grid name {name!r} is not one of "
-                             f"{', '.join(GRID_NAMES)}")
-        if isinstance(values, dict):
-            try:
-                values = np.linspace(float(values["start"]), float(values["stop"]),
-                                     int(values["num"]))
-            except (KeyError, TypeError, ValueError):
-                raise InputError(f"{source}: grid.{name} needs start, stop and num") from None
-        grid[name] = values
-    options = {k: config[k] for k in ("samples", "signal", "fs", "duration", "low_band_hz",
-                                      "seed", "chunk_size") if k in config}
-    return base, grid, options
 
 
 def _library(args: argparse.Namespace) -> int:

@@ -30,12 +30,8 @@ from .metrics import SEED_SENSOR_HIGHPASS_HZ, highpass
 from .timebase import uniform_time
 
 __all__ = ["DEFAULT_FS_HZ", "MAX_BYTES", "MAX_ROWS", "SEED_SENSITIVITY_MV_PER_MS2",
-           "SENTINELS", "UPLOAD_LIMIT_BYTES", "ReadOptions", "Recording", "RecordingError",
+           "SENTINELS", "ReadOptions", "Recording", "RecordingError",
            "read_recording", "read_with_options"]
-
-UPLOAD_LIMIT_BYTES = 200 * 1024 * 1024
-"""Default upload limit of the dashboard (200 MiB)."""
-
 
 @dataclass
 class Recording:

@@ -14,6 +14,7 @@ import math
 import sys
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import replace
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -22,8 +23,8 @@ from .comfort import ride_comfort
 from .errors import InputError
 from .metrics import DEFAULT_LOW_BAND_HZ, peak, rms, signal_energy
 from .road import Bump
-from .simulation import Scenario, simulate
-from .vehicle import CORNERS
+from .simulation import DEFAULT_SPEED_KMH, Scenario, simulate
+from .vehicle import CORNERS, Vehicle
 
 GRID_NAMES = ("pressure_FL", "pressure_FR", "pressure_RL", "pressure_RR", "speed_kmh",
               "bump_height", "bump_length")
@@ -171,3 +172,50 @@ def text_progress(stream=sys.stderr, width: int = 30) -> Callable[[int, int], No
             stream.write("\n")
         stream.flush()
     return show
+
+
+def sweep_config(config: dict, source: str = "config"
+                 ) -> tuple[Scenario, dict[str, Any], dict[str, Any]]:
+    """Parse a sweep config: {"base": {...}, "grid": {...}, "samples", "signal", "fs",
+    "duration", "low_band_hz", "seed"}. Grid values are lists or {"start", "stop", "num"}."""
+    if not isinstance(config, dict):
+        raise InputError(f"{source}: expected a JSON object with 'base' and 'grid'")
+    known = {"base", "grid", "samples", "signal", "fs", "duration", "low_band_hz", "seed",
+             "chunk_size"}
+    unknown = sorted(set(config) - known)
+    if unknown:
+        raise InputError(f"{source}: unknown key(s) {', '.join(unknown)}; expected some of "
+                         f"{', '.join(sorted(known))}")
+    b = config.get("base", {})
+    base_known = {"pressures", "speed_kmh", "bump", "vehicle", "t_start", "contact"}
+    if not isinstance(b, dict) or set(b) - base_known:
+        raise InputError(f"{source}: 'base' takes {', '.join(sorted(base_known))}")
+    vehicle = b.get("vehicle")
+    if isinstance(vehicle, str):
+        vehicle = Vehicle.load(Path(source).parent / vehicle)
+    elif isinstance(vehicle, dict):
+        vehicle = Vehicle.from_dict(vehicle, source=f"{source}: base.vehicle")
+    else:
+        vehicle = Vehicle()
+    bump = b.get("bump", {})
+    if not isinstance(bump, dict):
+        raise InputError(f"{source}: base.bump must be an object of Bump fields")
+    base = Scenario(vehicle=vehicle, pressures=tuple(b.get("pressures", (2.3,) * 4)),
+                    speed_kmh=float(b.get("speed_kmh", DEFAULT_SPEED_KMH)), road=Bump(**bump),
+                    t_start=float(b.get("t_start", 0.5)),
+                    contact=b.get("contact", "unilateral"))
+    grid = {}
+    for name, values in dict(config.get("grid", {})).items():
+        if name not in GRID_NAMES:
+            raise InputError(f"{source}: grid name {name!r} is not one of "
+                             f"{', '.join(GRID_NAMES)}")
+        if isinstance(values, dict):
+            try:
+                values = np.linspace(float(values["start"]), float(values["stop"]),
+                                     int(values["num"]))
+            except (KeyError, TypeError, ValueError):
+                raise InputError(f"{source}: grid.{name} needs start, stop and num") from None
+        grid[name] = values
+    options = {k: config[k] for k in ("samples", "signal", "fs", "duration", "low_band_hz",
+                                      "seed", "chunk_size") if k in config}
+    return base, grid, options

@@ -93,7 +93,7 @@ def test_contact_setting_reaches_simulate_and_sweep_configs(tmp_path):
     assert "FL airborne for" in uni.stdout and "linear tyre pulls" in lin.stdout
     bad = run("simulate", "--contact", "sticky")
     assert bad.returncode == 2 and "invalid choice" in bad.stderr
-    from fullcar.cli import sweep_config
+    from fullcar.sweep import sweep_config
     base, _, _ = sweep_config({"base": {"contact": "linear"}, "grid": {"pressure_FL": [2.0]}})
     assert base.contact == "linear"
     with pytest.raises(ValueError, match="contact"):

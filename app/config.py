@@ -1,12 +1,17 @@
-"""Settings a lab's server takes from its environment, checked once with a clear message."""
+"""Settings a lab's server takes from its environment, checked once with a clear message.
+
+The upload limit is the dashboard's, not the library's (:func:`fullcar.read_recording` has
+its own ``max_bytes``, 1 GiB by default); ``fullcar serve`` checks it before starting."""
 
 from __future__ import annotations
 
 import math
 import os
 
-from .errors import InputError
-from .recording import UPLOAD_LIMIT_BYTES
+from fullcar.errors import InputError
+
+UPLOAD_LIMIT_BYTES = 200 * 1024 * 1024
+"""Default upload limit of the dashboard (200 MiB)."""
 
 UPLOAD_LIMIT_ENV = "FULLCAR_UPLOAD_LIMIT_MB"
 MAX_UPLOAD_LIMIT_MB = 2048.0
