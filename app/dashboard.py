@@ -20,12 +20,20 @@ from panel.io import hold
 
 import fullcar
 from app.background import compute_or_error, run_off_loop
-from app.estimate_view import EstimateView, estimate_markdown
+from app.estimate_view import EstimateView, estimate_text
 from app.events_view import EventChooser
-from app.exports import comparison_markdown, energy_csv, rows_markdown, signals_csv
+from app.exports import (
+    energy_csv,
+    has_warnings,
+    measured_markdown,
+    modes_text,
+    rows_markdown,
+    signals_csv,
+    warnings_markdown,
+)
 from app.layout import lazy_card, preset_row, slider_for, with_help
 from app.library import LibraryView
-from app.plots import EnergyBars, FrequencyPlot, SpectrogramPanel, TracesPlot, modes_markdown
+from app.plots import EnergyBars, FrequencyPlot, SpectrogramPanel, TracesPlot
 from app.seed_view import SeedView
 from app.state import (
     SCENARIO_PARAMS,
@@ -36,7 +44,7 @@ from app.state import (
     scenario_json,
 )
 from app.sweeps import SweepViews
-from app.text import md_lines, md_text
+from app.text import md_text
 from app.uploads import Uploads
 from fullcar.compare import quiet_noise_rms
 from fullcar.seed import table3_cases
@@ -50,6 +58,12 @@ class Dashboard(pn.viewable.Viewer):
     """One session's dashboard. Everything here is per session: nothing is shared."""
 
     status = param.String(default="", doc="Timing of the last update, for the curious.")
+    result = param.ClassSelector(class_=Result, default=None, allow_None=True,
+                                 doc="What the views show for the current setting.")
+    estimation = param.ClassSelector(class_=fullcar.Estimation, default=None,
+                                     allow_None=True, doc="The last pressure estimate.")
+    estimate_message = param.String(default="", doc="Why there is no estimate, in words.")
+    last_compute_ms = param.Number(default=float("nan"), doc="The last update's work (ms).")
 
     def __init__(self, **params) -> None:
         super().__init__(**params)
@@ -59,28 +73,29 @@ class Dashboard(pn.viewable.Viewer):
         self.library = LibraryView(self.uploads)
         self.traces = TracesPlot()
         self.energy = EnergyBars()
-        # Fixed heights: a pane whose text changes then never re-lays-out the whole page.
-        self.modes_pane = pn.pane.Markdown("", sizing_mode="stretch_width", height=300,
+        # The text panes are bound to the results (pure formatting functions of them); fixed
+        # heights, so a pane whose text changes never re-lays-out the whole page.
+        self.modes_pane = pn.pane.Markdown(pn.bind(modes_text, self.param.result),
+                                           sizing_mode="stretch_width", height=300,
                                            css_classes=["modes-table"])
-        self.result: Result | None = None
         self.estimate_view = EstimateView()
-        # (the names the tests and the layout use)
-        self.estimate_pane = self.estimate_view.pane
-        self.estimate_wheels = self.estimate_view.wheels
-        self.estimate_button = self.estimate_view.button
-        self.estimate_button.on_click(self._estimate_in_thread)
+        self.estimate_view.pane.object = pn.bind(estimate_text, self.param.estimation,
+                                                 self.param.estimate_message)
+        self.estimate_view.button.on_click(self._estimate_in_thread)
         self.estimate_view.detect_button.on_click(self._detect_in_thread)
-        self.last_compute_ms = float("nan")
         self._computing = self._stale = False   # the served, latest-wins update (_changed)
-        self.warning_pane = pn.pane.Alert("", alert_type="warning", visible=False,
-                                          sizing_mode="stretch_width",
-                                          css_classes=["model-warnings"])
+        self.warning_pane = pn.pane.Alert(
+            pn.bind(warnings_markdown, self.param.result), alert_type="warning",
+            visible=pn.bind(has_warnings, self.param.result),
+            sizing_mode="stretch_width", css_classes=["model-warnings"])
         self.error_pane = pn.pane.Alert("", alert_type="danger", visible=False,
                                         sizing_mode="stretch_width",
                                         css_classes=["model-error"])
-        self.table_pane = pn.pane.Markdown("", sizing_mode="stretch_width", height=230,
+        self.table_pane = pn.pane.Markdown(pn.bind(rows_markdown, self.param.result),
+                                           sizing_mode="stretch_width", height=230,
                                            css_classes=["energy-table"])
-        self.metrics_pane = pn.pane.Markdown("", sizing_mode="stretch_width", height=80,
+        self.metrics_pane = pn.pane.Markdown(pn.bind(measured_markdown, self.param.result),
+                                             sizing_mode="stretch_width", height=80,
                                              css_classes=["comparison-metrics"])
         self.settings.param.watch(self._changed, list(SCENARIO_PARAMS))
         self.vehicle_settings.param.watch(self._changed, list(self.vehicle_settings.param)[1:])
@@ -293,9 +308,9 @@ class Dashboard(pn.viewable.Viewer):
         if isinstance(outcome, str):
             self._show_error(outcome)
             return
-        self.result = outcome
         t1 = time.perf_counter()
         with hold():
+            self.result = outcome   # (the bound text panes follow)
             self._push(outcome)
         self.last_compute_ms = (t1 - t0) * 1e3
         self.status = (f"simulated and analysed in {self.last_compute_ms:.1f} ms, "
@@ -320,17 +335,6 @@ class Dashboard(pn.viewable.Viewer):
         self.traces.update(result.t, traces, f"{result.signal} ({result.unit})")
         self.energy.update(result.deltas, result.reported)
         self._push_lazy(result)
-        self.modes_pane.object = modes_markdown(result.modes)
-        self.table_pane.object = rows_markdown(result)
-        if c is not None:
-            self.metrics_pane.object = comparison_markdown(c, self.uploads.recording.name,
-                                                           self.events.chosen())
-        else:
-            self.metrics_pane.object = md_text(result.measured_error) if result.measured_error \
-                else "No measured recording: drop a CSV in the sidebar or load the example."
-        warnings = list(result.warnings)
-        self.warning_pane.param.update(object=md_lines(warnings) or " ",
-                                       visible=bool(warnings))
         self.error_pane.visible = False
 
     # -- beyond the seed: sweeps and estimation --------------------------------------------
@@ -385,16 +389,15 @@ class Dashboard(pn.viewable.Viewer):
         """(work, show) for an estimate of the active recording, or None (and a message)."""
         rec = self.uploads.recording
         if rec is None or self.result is None:
-            self.estimate_pane.object = "Upload a recording (or load the example) first."
+            self.estimate_message = "Upload a recording (or load the example) first."
             return None
         work = self.estimate_view.estimate_job(rec, self.result.scenarios["current"],
                                                self.settings.signal, self.events.chosen())
 
         def show(est) -> None:
-            self.estimate_pane.object = estimate_markdown(est, rec.name)
             self.traces.show_fitted(est.t, est.fitted)
             self.estimate_view.prefill(rec, est.noise_rms)
-            self.last_estimate = est
+            self.param.update(estimation=est, estimate_message="")
         return work, show
 
     def _detect_inputs(self):
@@ -424,12 +427,12 @@ class Dashboard(pn.viewable.Viewer):
             try:
                 job[1](job[0]())
             except ValueError as exc:
-                self.estimate_pane.object = f"Not estimated: {md_text(exc)}"
+                self.estimate_message = f"Not estimated: {md_text(exc)}"
 
     async def _estimate_in_thread(self, _event=None) -> None:
         job = self._estimate_inputs()
         if job is not None:
-            await self._in_thread(job[0], job[1], "Not estimated", self.estimate_button)
+            await self._in_thread(job[0], job[1], "Not estimated", self.estimate_view.button)
 
     # -- downloads ------------------------------------------------------------------------
     def _signals_csv(self) -> io.StringIO:
@@ -482,7 +485,7 @@ class Dashboard(pn.viewable.Viewer):
         ride = pn.Column(pn.pane.Bokeh(self.traces.figure, sizing_mode="stretch_width"),
                          pn.Row(pn.pane.Bokeh(self.energy.figure, sizing_mode="stretch_width"),
                                 pn.Column(self.table_pane, self.metrics_pane,
-                                          self.estimate_pane, sizing_mode="stretch_width"),
+                                          self.estimate_view.pane, sizing_mode="stretch_width"),
                                 sizing_mode="stretch_width"),
                          status, sizing_mode="stretch_width")
         # Tabs are dynamic (a tab's plots reach the browser when it is opened) and their

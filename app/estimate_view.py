@@ -49,6 +49,13 @@ def estimate_markdown(est: fullcar.Estimation, name: str) -> str:
     return text
 
 
+def estimate_text(est: fullcar.Estimation | None, message: str) -> str:
+    """What the estimate pane shows: a message (why there is none), else the estimate."""
+    if message or est is None:
+        return message
+    return estimate_markdown(est, est.recording_name)
+
+
 def detect_markdown(d: Detectability) -> str:
     """One line: the smallest drop a drive reveals, beside the regulations' thresholds."""
     regs = "; ".join(f"{k} warns at {v:.2f} bar ({'revealed' if d.reveals(k) else 'not'})"

@@ -9,14 +9,17 @@ import io
 import numpy as np
 
 import fullcar
+from app.plots import modes_markdown
 from app.state import Result
-from app.text import md_text
+from app.text import md_lines, md_text
 from fullcar.compare import Comparison
 from fullcar.export import csv_safe, csv_writer
 
 
-def rows_markdown(result: Result) -> str:
+def rows_markdown(result: Result | None) -> str:
     """The energy table (full and low band, the seed's reported Δ, RMS, peak) in Markdown."""
+    if result is None:
+        return ""
     head = "| case | energy (m/s²)²·s | Δ full | Δ low | seed Δ | RMS | peak |\n" \
            "|---|---:|---:|---:|---:|---:|---:|\n"
     body = ""
@@ -71,3 +74,30 @@ def comparison_markdown(c: Comparison, name: str, event: fullcar.Event | None) -
             f"{m['correlation']:.3f}, peak ratio {m['peak_ratio']:.3g}, energy ratio "
             f"{m['energy_ratio']:.3g}{above} (low band {m['energy_ratio_low']:.3g}), mean "
             f"spectrogram difference {m['spectrogram_difference_db']:.1f} dB.")
+
+
+def measured_markdown(result: Result | None) -> str:
+    """The comparison with the measured recording, why there is none, or how to get one."""
+    if result is None:
+        return ""
+    if result.comparison is not None:
+        return comparison_markdown(result.comparison, result.recording_name or "recording",
+                                   result.event)
+    if result.measured_error:
+        return md_text(result.measured_error)
+    return "No measured recording: drop a CSV in the sidebar or load the example."
+
+
+def warnings_markdown(result: Result | None) -> str:
+    """The model's facts for the current setting as a bullet list (" " when none)."""
+    return md_lines(list(result.warnings)) if result is not None and result.warnings else " "
+
+
+def modes_text(result: Result | None) -> str:
+    """The current car's modes table, or nothing before the first result."""
+    return modes_markdown(result.modes) if result is not None else ""
+
+
+def has_warnings(result: Result | None) -> bool:
+    """Whether the model's facts pane is shown."""
+    return bool(result is not None and result.warnings)

@@ -163,6 +163,8 @@ class Result:
     comparison: Comparison | None = None
     measured_error: str | None = None
     frf: dict | None = None
+    recording_name: str | None = None
+    event: fullcar.Event | None = None
 
 
 @functools.lru_cache(maxsize=16)
@@ -247,6 +249,7 @@ def compute(s: Settings, vehicle: fullcar.Vehicle, recording: fullcar.Recording 
                     spectrograms=specs, modes=modes, warnings=warnings, scenarios=sc,
                     frf=frequency_view(sc, s.signal, modes))
     if recording is not None:
+        result.recording_name, result.event = recording.name, event
         try:
             c = compare(recording, y[-1], r.fs, offset_s=offset_s, align=align,
                         window_s=s.window_s, event=event)

@@ -86,7 +86,8 @@ class Estimation:
     noise floor). events_used: how many crossings were fitted. lag_s: where the (first)
     simulation's t = 0 falls in the recording. fs: the fit's rate. t, measured, fitted: the
     first crossing's aligned, high-passed signals. scenario: the base scenario with the
-    fitted values (the first crossing's speed). warnings: plain sentences.
+    fitted values (the first crossing's speed). warnings: plain sentences. recording_name:
+    the recording's.
     """
 
     estimates: dict[str, PressureEstimate]
@@ -104,6 +105,7 @@ class Estimation:
     noise_rms: float | None = None
     misfit: float | None = None
     events_used: int = 1
+    recording_name: str = ""
 
     def __getitem__(self, wheel: str) -> PressureEstimate:
         return self.estimates[wheel]
@@ -140,7 +142,9 @@ def estimate_pressures(recording: Recording, base_scenario: Scenario,
     problem, noise = _build(recording, base_scenario, wheels, tuple(fit), events, signal,
                             f_highpass, bounds)
     result = problem.solve()
-    return _report(problem, result, noise)
+    est = _report(problem, result, noise)
+    est.recording_name = recording.name
+    return est
 
 
 def _check(wheels: Sequence[str], fit: tuple[str, ...], base: Scenario) -> list[str]:

@@ -113,11 +113,11 @@ def test_csv_cells_are_escaped():
 
 def test_estimate_and_sweep_views(dash):
     dash.estimate()
-    assert "first" in dash.estimate_pane.object  # no recording yet
+    assert "first" in dash.estimate_view.pane.object  # no recording yet
     dash.uploads.load_example()  # synthetic: 2.3 bar at 14 km/h
     dash.settings.speed_kmh = 14.0
     dash.estimate()
-    est = dash.last_estimate
+    est = dash.estimation
     assert abs(est["FL"].value - 2.3) < 0.15
     assert len(dash.traces.sources["fitted"].data["y"]) > 100
     dash.compute_sweeps()
@@ -386,8 +386,8 @@ def test_the_estimate_card_fits_every_crossing_and_says_the_detectable_drop(dash
     assert view.noise.value == pytest.approx(float(np.sqrt(np.mean(hp[quiet] ** 2))))
     view.crossings.value = "all"
     dash.estimate()
-    text = dash.estimate_pane.object
-    est = dash.last_estimate
+    text = dash.estimate_view.pane.object
+    est = dash.estimation
     assert est.events_used == len(dash.events.found.events) >= 3
     assert f"{est.events_used} crossings" in text and "speed #3" in text
     assert "noise floor" in text and "FL " in text

@@ -20,15 +20,16 @@ def _synthetic(truth, *, start, noise=0.05, fs=500.0, seed=0, signal="body_acc_F
 
 
 @pytest.mark.parametrize("truth, start, seed", [(1.2, 1.13, 1), (1.8, 0.87, 2), (2.7, 2.41, 3)])
-def test_recovers_fl_within_0_15_bar_at_5_percent_noise(truth, start, seed):
+def test_recovers_fl_at_5_percent_noise(truth, start, seed):
     rec = _synthetic((truth, 2.3, 2.3, 2.3), start=start, seed=seed)
     est = fullcar.estimate_pressures(rec, fullcar.Scenario(speed_kmh=15.0), wheels=("FL",))
     fl = est["FL"]
-    assert abs(fl.value - truth) <= 0.15
+    # Measured: errors 0.009–0.022 bar, intervals 0.02–0.075 bar wide, lags within 0.1 ms.
+    assert abs(fl.value - truth) <= 0.07
     lo, hi = fl.interval
-    assert lo < fl.value < hi and hi - lo < 0.5
+    assert lo < fl.value < hi and hi - lo < 0.25
     # The start time was not given: the fit found it (base t_start is 0.5 s).
-    assert est.lag_s == pytest.approx(start - 0.5, abs=2e-3)
+    assert est.lag_s == pytest.approx(start - 0.5, abs=3e-4)
     assert est.fitted.shape == est.measured.shape
     assert not est.warnings
 

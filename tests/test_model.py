@@ -88,7 +88,7 @@ def test_single_wheel_hop_mode_named_by_corner(table1):
     # Undamped and nearly decoupled from the body: the wheel on its spring and tyre,
     # sqrt((kf + kt) / mf) / 2π (quarter-car wheel hop).
     approx = np.sqrt((v.kf + kt[0]) / v.mf) / (2 * np.pi)
-    assert m.frequency_hz[0, fl] == pytest.approx(approx, rel=0.05)
+    assert m.frequency_hz[0, fl] == pytest.approx(approx, rel=0.02)   # measured 0.8 %
 
 
 def test_undamped_modes_match_generalised_eigenproblem(table1):

@@ -55,5 +55,5 @@ def test_sweep_on_a_random_road_matches_the_analysis_of_each_scenario():
         r = fullcar.simulate(sc, duration=8.0, outputs=["body_acc_FL"])
         y = r["body_acc_FL"][0]
         assert row.energy == pytest.approx(fullcar.signal_energy(y, r.fs), rel=1e-9)
-        assert row.iso_aw == pytest.approx(fullcar.ride_comfort(y, r.fs).a_w, rel=0.02)
+        assert row.iso_aw == pytest.approx(fullcar.ride_comfort(y, r.fs).a_w, rel=1e-9)
     assert table.energy.is_monotonic_increasing or table.energy.is_monotonic_decreasing
