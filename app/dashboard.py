@@ -31,7 +31,7 @@ from app.exports import (
     signals_csv,
     warnings_markdown,
 )
-from app.layout import lazy_card, preset_row, slider_for, with_help
+from app.layout import lazy_card, preset_row, road_card, slider_for, with_help
 from app.library import LibraryView
 from app.plots import EnergyBars, FrequencyPlot, SpectrogramPanel, TracesPlot
 from app.seed_view import SeedView
@@ -171,10 +171,7 @@ class Dashboard(pn.viewable.Viewer):
                             pn.pane.Markdown("Table 3 presets:", margin=(0, 10)),
                             presets, widget("drive"), title="Tyre pressures",
                             sizing_mode="stretch_width")
-        road = pn.Card(widget("speed_kmh"), widget("road"), widget("bump_shape"),
-                       widget("bump_height"), widget("bump_length"), widget("bump_width"),
-                       widget("bump_offset"), widget("iso_class"), widget("road_length"),
-                       widget("road_seed"), title="Speed and road", sizing_mode="stretch_width")
+        road = road_card(s, widget)
         # Collapsed cards are filled when first opened (app/layout.py): a new session's page
         # then builds only what it shows.
         tyre = lazy_card("Tyre model", lambda: [widget("contact"), widget("tyre_law"),
@@ -195,8 +192,8 @@ class Dashboard(pn.viewable.Viewer):
                         filename="vehicle.json", label="Save vehicle JSON", color="light")]
         vehicle = lazy_card("Vehicle (Table 1)", vehicle_contents)
         measured = pn.Card(self.uploads.widgets(), *self.events.widgets(),
-                           *self.estimate_view.widgets(),
                            title="Measured recordings", sizing_mode="stretch_width")
+        estimate = lazy_card("Estimate pressures", self.estimate_view.widgets)
         downloads = lazy_card("Downloads", lambda: [
             pn.widgets.FileDownload(callback=self._signals_csv, filename="fullcar_signals.csv",
                                     label="Signals (CSV)", color="light"),
@@ -205,7 +202,8 @@ class Dashboard(pn.viewable.Viewer):
             pn.widgets.FileDownload(callback=self._scenario_json, filename="fullcar_scenario.json",
                                     label="Scenario (JSON)", color="light")])
         detect = lazy_card("Detectability", self.estimate_view.detect_widgets)
-        self.sidebar = pn.Column(pressures, road, tyre, analysis, vehicle, measured, detect,
+        self.sidebar = pn.Column(pressures, road, tyre, analysis, vehicle, measured, estimate,
+                                 detect,
                                  lazy_card("Recordings library", self.library.contents),
                                  downloads, width=340, css_classes=["fullcar-sidebar"])
 

@@ -3,9 +3,13 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import panel as pn
 import param
+
+if TYPE_CHECKING:
+    from app.state import Settings
 
 
 def lazy_card(title: str, build: Callable[[], list], **params) -> pn.Card:
@@ -59,3 +63,28 @@ def _caller(apply: Callable[[str], None], label: str) -> Callable[[object], None
     def on_click(_event: object) -> None:
         apply(label)
     return on_click
+
+
+ROAD_SETTINGS = {"bump": ("bump_shape", "bump_height", "bump_length", "bump_width",
+                          "bump_offset"),
+                 "random": ("iso_class", "road_length", "road_seed")}
+"""The settings of each kind of road, shown only while that road is chosen."""
+
+
+def road_card(settings: Settings, widget: Callable[[str], pn.viewable.Viewable]
+              ) -> pn.Card:
+    """Speed and road: the speed, the road's kind, and that road's own settings — the
+    other kind's made when it is first chosen (fewer widgets for a new session to lay
+    out)."""
+    made: dict[str, list] = {}
+    features = pn.Column(sizing_mode="stretch_width", margin=0)
+
+    def show(*_events: object) -> None:
+        kind = "bump" if settings.road == "bump" else "random"
+        if kind not in made:
+            made[kind] = [widget(name) for name in ROAD_SETTINGS[kind]]
+        features.objects = made[kind]
+    show()
+    settings.param.watch(show, "road")
+    return pn.Card(widget("speed_kmh"), widget("road"), features, title="Speed and road",
+                   sizing_mode="stretch_width")

@@ -15,7 +15,7 @@ from app.dashboard import Dashboard  # noqa: E402
 
 # Sliders send their value while dragged; the dashboard draws the latest setting as fast as it
 # can compute it (Dashboard._changed), so a pressure can be felt.
-pn.extension("filedropper", throttled=False, notifications=True)
+pn.extension("filedropper", throttled=False)
 
 dashboard = Dashboard()
 dashboard.sync_url()

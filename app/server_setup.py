@@ -8,6 +8,12 @@ ROOT = str(Path(__file__).resolve().parent.parent)
 if ROOT not in sys.path:
     sys.path.insert(0, ROOT)
 
+import bokeh.resources  # noqa: E402
+
 from app.hardening import install  # noqa: E402
 
 install()
+# The page loads only the BokehJS parts the dashboard uses: no figure draws with WebGL, so
+# bokeh-gl.min.js (194 kB to fetch, parse and compile on every new session) stays out.
+bokeh.resources.Resources._default_components = [
+    c for c in bokeh.resources.Resources._default_components if c != "bokeh-gl"]

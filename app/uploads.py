@@ -114,6 +114,7 @@ class Uploads(param.Parameterized):
             max_file_size=f"{mb}MB", max_total_file_size=f"{mb * 2}MB",
             max_files=MAX_FILES, accepted_filetypes=[".csv", ".txt", ".tsv", ".dat", "text/*"],
             label="Drop CSV recordings here", sizing_mode="stretch_width", height=110,
+            previews=[],   # text files: no image or PDF preview plugins to start
             css_classes=["recording-dropper"])
         self.dropper.param.watch(self._on_drop, "value")
         self.example_button = pn.widgets.Button(label="Load the example recording",

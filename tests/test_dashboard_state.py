@@ -398,3 +398,16 @@ def test_the_estimate_card_fits_every_crossing_and_says_the_detectable_drop(dash
     drops = view.source.data["drop"]
     assert all(d > 0 for d in drops)
     assert view.spans["UN R141"].location == pytest.approx(0.2 * 2.3)
+
+
+def test_the_road_card_shows_the_chosen_roads_settings(dash):
+    from app.layout import ROAD_SETTINGS
+    features = dash.sidebar.objects[1].objects[2]          # Speed and road: its third row
+    def names():
+        return {w.objects[0].name if hasattr(w, "objects") else w.name for w in features}
+    bump_labels = {dash.settings.param[n].label for n in ROAD_SETTINGS["bump"]}
+    assert names() == bump_labels
+    dash.settings.road = "random road (ISO 8608)"
+    assert names() == {dash.settings.param[n].label for n in ROAD_SETTINGS["random"]}
+    dash.settings.road = "bump"
+    assert names() == bump_labels

@@ -147,6 +147,7 @@ def test_estimate_and_sweeps_in_the_browser(dashboard: DashboardPage):
     page.wait_for_function(
         "() => Bokeh.documents[0].get_model_by_name('trace_measured').data.y.length > 0",
         timeout=30000)
+    page.get_by_text("Estimate pressures", exact=True).first.click()   # its card opens
     page.locator(".estimate-button button").click()
     page.wait_for_function(
         "() => Bokeh.documents[0].get_model_by_name('trace_fitted').data.y.length > 0",
