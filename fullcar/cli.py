@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 from . import __version__
+from .cli_drive import add_drive_commands
 from .contact import CONTACT_MODELS
 from .errors import InputError
 from .export import csv_safe, csv_writer, terminal_safe
@@ -308,6 +309,7 @@ def build_parser() -> argparse.ArgumentParser:
     w.set_defaults(func=_sweep)
 
     _add_library_parser(sub)
+    add_drive_commands(sub)
 
     sub.add_parser("reproduce", help="Table 3 cases A–D beside the seed's reported values "
                    "(fullcar reproduce --help)")

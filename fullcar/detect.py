@@ -21,9 +21,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import InputError
-from .estimate_fit import FitProblem, Segment
-from .metrics import SEED_SENSOR_HIGHPASS_HZ, highpass
-from .simulation import Scenario, simulate
+from .estimate_fit import FitProblem, Segment, sensor_signal
+from .metrics import SEED_SENSOR_HIGHPASS_HZ
+from .simulation import Scenario
 from .vehicle import CORNERS
 
 Z95_ONE_SIDED = 1.644854
@@ -107,9 +107,8 @@ def _problem(base: Scenario, wheel: str, speeds: list[float], fs: float, signal:
     """A fit problem whose segments are the noiseless crossings at each speed (targets the
     simulation itself: only its Jacobian is used)."""
     duration = base.with_(speed_kmh=min(speeds)).default_duration()
-    sims = simulate([base.with_(speed_kmh=v) for v in speeds], fs=fs, duration=duration,
-                    outputs=[signal])
-    y = highpass(sims[signal], fs, f_highpass)
+    y = sensor_signal([base.with_(speed_kmh=v) for v in speeds], fs, duration, signal,
+                      f_highpass)
     segments = [Segment(y[i], 0, 0, y.shape[1], v, (0.5 * v, 1.5 * v))
                 for i, v in enumerate(speeds)]
     return FitProblem(base, [wheel], ("speed",), signal, fs, duration, segments, f_highpass,

@@ -34,11 +34,12 @@ from .estimate_fit import (
     Segment,
     best_start,
     bump_attr,
+    sensor_signal,
 )
 from .events import Event, search_events
 from .metrics import SEED_SENSOR_HIGHPASS_HZ, highpass
 from .recording import Recording
-from .simulation import Scenario, simulate
+from .simulation import Scenario
 from .uncertainty import spectral_covariance
 from .vehicle import CORNERS
 
@@ -194,8 +195,8 @@ def _build(recording: Recording, base: Scenario, wheels: Sequence[str], fit: tup
     if "bump_length" in fit:
         duration += bump_attr(base.road, "length") * (BUMP_RANGE[1] - 1) / (v_min / 3.6)
     flat = [v for c in candidates for v in c]
-    sims = highpass(simulate([base.with_(speed_kmh=v) for v in flat], fs=fs,
-                             duration=duration, outputs=[signal])[signal], fs, f_highpass)
+    sims = sensor_signal([base.with_(speed_kmh=v) for v in flat], fs, duration, signal,
+                         f_highpass)
     windows = [(max(0, int(ev.window[0] * fs)), min(meas.size, int(np.ceil((ev.t + duration)
                                                                            * fs))))
                for ev in crossings] or [(0, meas.size)]

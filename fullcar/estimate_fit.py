@@ -15,11 +15,12 @@ from typing import cast
 
 import numpy as np
 import scipy.optimize
+import scipy.signal
 
 from .compare import find_lag
 from .errors import InputError
 from .road import Bump
-from .simulation import Scenario, simulate
+from .simulation import Scenario, sample_count, simulate
 from .vehicle import CORNERS
 
 PRESSURE_BOUNDS_BAR = (0.8, 3.5)
@@ -127,11 +128,8 @@ class FitProblem:
     # -- residuals and their Jacobian, batched ---------------------------------------------
     def simulated(self, xs: list[np.ndarray]) -> np.ndarray:
         """(len(xs), S, T) the high-passed simulated signal for each parameter vector."""
-        from .metrics import highpass
-
         scenarios = [sc for x in xs for sc in self.scenarios(x)]
-        r = simulate(scenarios, fs=self.fs, duration=self.duration, outputs=[self.signal])
-        y = highpass(r[self.signal], self.fs, self.f_highpass)
+        y = sensor_signal(scenarios, self.fs, self.duration, self.signal, self.f_highpass)
         return y.reshape(len(xs), len(self.segments), -1)
 
     def residual_of(self, y: np.ndarray) -> np.ndarray:
@@ -162,6 +160,31 @@ class FitProblem:
         x0 = np.clip(self.x0(), lo, hi)
         return scipy.optimize.least_squares(self.residual, x0, jac=self.jacobian,
                                             bounds=(lo, hi), x_scale=scale)
+
+
+SIMULATION_MIN_RATE_HZ = 500.0
+"""The model is simulated at no less than this rate and brought to the recording's through
+an anti-alias low-pass, as the sensor sampled the continuous motion: simulated at a phone's
+100 Hz directly, a bump crossed in 8 samples biased FL by +0.05 bar (2 %)."""
+
+
+def sensor_signal(scenarios: list[Scenario], fs: float, duration: float, signal: str,
+                  f_highpass: float) -> np.ndarray:
+    """(N, T) the simulated ``signal`` as a sensor sampling at ``fs`` records it, high-passed:
+    simulated at an integer multiple k of ``fs`` of at least :data:`SIMULATION_MIN_RATE_HZ`,
+    low-passed at 0.45 fs (8th-order Butterworth, zero phase) and every k-th sample kept."""
+    from .metrics import highpass
+
+    k = max(1, int(np.ceil(SIMULATION_MIN_RATE_HZ / fs - 1e-9)))
+    if k == 1:
+        y = simulate(scenarios, fs=fs, duration=duration, outputs=[signal])[signal]
+    else:   # (one step more, so every k-th sample covers the rate's own time base)
+        n = sample_count(duration, fs)
+        y = simulate(scenarios, fs=fs * k, duration=duration + 1 / fs, outputs=[signal])[signal]
+        sos = scipy.signal.butter(8, 0.45 * fs, "lowpass", fs=fs * k, output="sos")
+        y = scipy.signal.sosfiltfilt(sos, y, axis=-1)[:, ::k][:, :n]
+    return highpass(y, fs, f_highpass)
+
 
 
 def bump_attr(road: object, name: str) -> float:

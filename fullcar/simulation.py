@@ -136,6 +136,11 @@ class Scenario:
         return float(default_durations([self])[0])
 
 
+def sample_count(duration: float, fs: float) -> int:
+    """Samples of a run of ``duration`` s at ``fs`` Hz, both ends included."""
+    return round(duration * fs) + 1
+
+
 def default_durations(scenarios: Sequence[Scenario], chunk: int = 2048) -> np.ndarray:
     """:meth:`Scenario.default_duration` for many scenarios at once, (N,) s.
 
@@ -255,7 +260,7 @@ def _check_run(items: list[Scenario], fs: float, duration: float | None,
     elif not isinstance(duration, (int, float, np.floating, np.integer)) \
             or not math.isfinite(duration) or duration <= 0:
         raise InputError(f"simulate: duration must be > 0 s, got {duration!r}")
-    n_t = round(duration * fs) + 1
+    n_t = sample_count(duration, fs)
     if n_t > MAX_SAMPLES_PER_SCENARIO:
         raise InputError(f"simulate: duration × fs = {n_t:,} samples per scenario exceeds the "
                          f"limit of {MAX_SAMPLES_PER_SCENARIO:,}; shorten the run or lower fs")

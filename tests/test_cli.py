@@ -18,7 +18,7 @@ def run(*args):
 def test_version_and_help_on_every_command():
     done = run("--version")
     assert done.returncode == 0 and done.stdout.strip() == f"fullcar {fullcar.__version__}"
-    for cmd in ("serve", "simulate", "sweep", "library", "reproduce"):
+    for cmd in ("serve", "simulate", "sweep", "library", "reproduce", "events", "estimate"):
         done = run(cmd, "--help")
         assert done.returncode == 0 and "usage: fullcar" in done.stdout, cmd
 
@@ -98,3 +98,27 @@ def test_contact_setting_reaches_simulate_and_sweep_configs(tmp_path):
     assert base.contact == "linear"
     with pytest.raises(ValueError, match="contact"):
         sweep_config({"base": {"contact": "sticky"}, "grid": {"pressure_FL": [2.0]}})
+
+
+def test_events_and_estimate_from_the_command_line(tmp_path, capsys):
+    from fullcar.cli import main
+    from tests.drives import drive, phone_csv
+    t, acc = drive((10.0, 15.0, 20.0), (12.0, 31.0, 47.0), fs=100.0)
+    path = tmp_path / "drive.csv"
+    path.write_bytes(phone_csv(t, acc, tilt_deg=25.0))
+    out_csv = tmp_path / "events.csv"
+    assert main(["events", str(path), "-o", str(out_csv)]) == 0
+    text = capsys.readouterr().out
+    assert "3 crossing(s)" in text and "projection of ax" in text
+    rows = list(csv.DictReader(out_csv.open()))
+    assert [round(float(r["t_s"])) for r in rows] == [12, 31, 47]
+    assert float(rows[1]["speed_kmh"]) == pytest.approx(15.0, rel=0.1)
+    assert main(["estimate", str(path), "--speed-kmh", "14", "--bump-height", "0.02",
+                 "--all-crossings"]) == 0
+    text = capsys.readouterr().out
+    assert "fitted on 3 crossing(s)" in text and "speed #3" in text
+    fl = float(text.split("FL: ")[1].split(" bar")[0])
+    assert fl == pytest.approx(2.3, abs=0.03)             # the drive's tyres are standard
+    assert "detectable drop in FL" in text and "FMVSS 138" in text
+    assert main(["estimate", str(path), "--fs", "-1"]) == 2   # a bad option, one clear line
+    assert "fs must be" in capsys.readouterr().err

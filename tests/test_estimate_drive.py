@@ -118,3 +118,19 @@ def test_several_crossings_one_estimate():
         assert min(abs(f - v) for f in found) < 0.5
     one = fullcar.estimate_pressures(rec, base)
     assert both["FL"].std < one["FL"].std     # measured: 0.0058 against 0.0087 bar
+
+
+def test_a_phones_100_hz_is_not_a_bias():
+    # The model is simulated at ≥ 500 Hz and brought to the recording's rate as a sensor
+    # samples: simulated at 100 Hz directly, the 2 cm bump at 12 km/h (14 samples) gave FL
+    # +0.04 bar; now the low-noise error is 0.001 bar.
+    fs = 100.0
+    sc = fullcar.Scenario(pressures=TRUTH, speed_kmh=12.0, t_start=1.0,
+                          road=fullcar.Bump(height=0.02))
+    t = np.arange(0, 5.0, 1 / fs)
+    acc = fullcar.GRAVITY + reference_body_acc_fl(sc, t) + 0.005 * _noise("white", 1, t.size)
+    rec = fullcar.Recording(name="phone.csv", fs=fs, t=t, acc=acc, acc_column="a",
+                            channels={}, units={})
+    est = fullcar.estimate_pressures(rec, _base(13.0))
+    assert est["FL"].value == pytest.approx(1.7, abs=0.005)
+    assert est["FL"].interval[0] <= 1.7 <= est["FL"].interval[1]

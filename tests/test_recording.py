@@ -103,14 +103,19 @@ def test_physics_toolbox_real_reads_its_clock_and_says_its_phone_is_tilted(recor
     # Refused before (the clock-time text column): now its clock (hh:mm:ss:ffff) is the
     # time base (~200 Hz, 306 s, irregular); gravity is split between gFx and gFz, which is
     # said rather than hidden, and gives the axes' unit (g, though no header says so).
-    rec = read_recording(recordings_dir / "physics-toolbox-citroen-c1" /
-                         "2023-03-0119.00.24.csv")
+    path = recordings_dir / "physics-toolbox-citroen-c1" / "2023-03-0119.00.24.csv"
+    rec = read_recording(path, vertical="axis")
     assert rec.metadata["time_column"] == "time"
     assert rec.fs == pytest.approx(200.0, rel=0.02)
     assert rec.duration == pytest.approx(306.0, rel=0.01)
     assert rec.acc_column != "TgF"                                # the magnitude, never an axis
     assert rec.metadata["acc_unit"] == "g"
     assert any("sensor is tilted" in w for w in rec.warnings)
+    # By default the axes are projected on gravity, the tilt said once, by the projection.
+    auto = read_recording(path)
+    assert auto.acc_column == "vertical (projection of gFx, gFy, gFz on gravity)"
+    assert any("the mount is tilted" in w for w in auto.warnings)
+    assert not any("sensor is tilted" in w for w in auto.warnings)
 
 
 def test_smartphone_bumps_real(recordings_dir):

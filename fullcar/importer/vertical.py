@@ -182,7 +182,9 @@ def _project_axes(samples: Samples, axes: list[int], label: str, warnings: list[
     values.append(proj.vertical)
     names.append(f"{PROJECTION_PREFIX} of {listed} on gravity)")
     units.append(units[axes[0]])
-    warnings[:] = [w for w in warnings if not w.startswith("Vertical acceleration taken")]
+    # The one-axis guess and its tilt advice are superseded by the projection.
+    superseded = ("Vertical acceleration taken", "The mount is tilted", "No single column")
+    warnings[:] = [w for w in warnings if not w.startswith(superseded)]
     warnings.append(f"Vertical acceleration: the projection of {listed} on gravity; the mount "
                     f"is tilted {proj.tilt_deg:.1f}° from '{names[axes[proj.nearest_axis]]}'"
                     f" and turned by up to {proj.drift_deg:.1f}° during the record.")
