@@ -2,8 +2,8 @@
 
 Run:  python bench/bench_estimate.py [--repeat 5]
 
-A 12 km/h drive over a 2 cm bump with FL at 1.7 bar (fullcar's own simulation, 5 % noise,
-gravity added) is fitted from a 13 km/h assumption: FL and the speed (and the arrival). Beside
+A 12 km/h drive over a 2 cm bump with FL at 1.7 bar (fullcar's own simulation as a sensor
+at the recording's rate samples it, 5 % noise, gravity added) is fitted from a 13 km/h assumption: FL and the speed (and the arrival). Beside
 fullcar's batched Jacobian (every perturbed parameter vector in one simulate call), the same
 problem with scipy.optimize.least_squares' own 2-point differences (one simulation per
 parameter: what a user would otherwise write), in the same run. Then three crossings of one
@@ -25,6 +25,7 @@ import scipy.optimize
 import fullcar
 from fullcar.detect import detectability_curve
 from fullcar.estimate import _build
+from fullcar.estimate_fit import sensor_signal
 
 
 def _recording(fs: float, arrivals=(1.0,), speeds=(12.0,), duration=5.0, seed=0):
@@ -33,7 +34,8 @@ def _recording(fs: float, arrivals=(1.0,), speeds=(12.0,), duration=5.0, seed=0)
     for v, t0 in zip(speeds, arrivals):
         sc = fullcar.Scenario(pressures=(1.7, 2.3, 2.3, 2.3), speed_kmh=v, t_start=0.5,
                               road=fullcar.Bump(height=0.02))
-        y = fullcar.simulate(sc, fs=fs, duration=4.0, outputs=["body_acc_FL"])["body_acc_FL"][0]
+        # As a sensor at fs records it (simulated at ≥ 500 Hz, anti-aliased, decimated).
+        y = sensor_signal([sc], fs, 4.0, "body_acc_FL", 0.5)[0]
         k = int((t0 - 0.5) * fs)
         acc[k:k + y.size] += y[:t.size - k]
     rng = np.random.default_rng(seed)
