@@ -3,11 +3,12 @@
 Run:  python bench/bench_estimate.py [--repeat 5]
 
 A 12 km/h drive over a 2 cm bump with FL at 1.7 bar (fullcar's own simulation as a sensor
-at the recording's rate samples it, 5 % noise, gravity added) is fitted from a 13 km/h assumption: FL and the speed (and the arrival). Beside
-fullcar's batched Jacobian (every perturbed parameter vector in one simulate call), the same
-problem with scipy.optimize.least_squares' own 2-point differences (one simulation per
-parameter: what a user would otherwise write), in the same run. Then three crossings of one
-drive fitted together (the time per crossing), and the detectability curve over nine speeds.
+at the recording's rate samples it, 5 % noise, gravity added) is fitted from a 13 km/h
+assumption: FL and the speed (and the arrival). Beside fullcar's batched Jacobian (every
+perturbed parameter vector in one simulate call), the same problem with
+scipy.optimize.least_squares' own 2-point differences (one simulation per parameter: what a
+user would otherwise write), in the same run. Then three crossings of one drive fitted
+together (the time per crossing), and the detectability curve over nine speeds.
 Goal: one estimate (speed and one wheel) ≤ 0.5 s.
 """
 
