@@ -36,7 +36,7 @@ from .estimate_fit import (
     bump_attr,
     sensor_signal,
 )
-from .events import Event, search_events
+from .events import Event, EventSearch, search_events
 from .metrics import SEED_SENSOR_HIGHPASS_HZ, highpass
 from .recording import Recording
 from .simulation import Scenario
@@ -209,9 +209,9 @@ def _build(recording: Recording, base: Scenario, wheels: Sequence[str], fit: tup
                       bounds), noise
 
 
-def _nearest(found: object) -> Event | None:
+def _nearest(found: EventSearch | None) -> Event | None:
     """The recording's most confident crossing (None when none was found)."""
-    events = getattr(found, "events", None) or []
+    events = found.events if found is not None else []
     return max(events, key=lambda e: e.confidence) if events else None
 
 
@@ -224,12 +224,13 @@ def _start_speed(event: Event | None, base: Scenario) -> float:
     return float(base.speed_kmh)
 
 
-def _noise_floor(meas: np.ndarray, found: object, fs_rec: float, fs: float) -> float | None:
+def _noise_floor(meas: np.ndarray, found: EventSearch | None, fs_rec: float, fs: float
+                 ) -> float | None:
     """RMS (m/s²) of the high-passed recording where no crossing is (at least 0.5 s of it),
     else None."""
-    quiet = getattr(found, "quiet", None)
-    if quiet is None:
+    if found is None:
         return None
+    quiet = found.quiet
     idx = np.minimum((np.arange(meas.size) * fs_rec / fs).astype(int), quiet.size - 1)
     sel = quiet[idx]
     return float(np.sqrt(np.mean(meas[sel] ** 2))) if sel.sum() >= 0.5 * fs else None

@@ -155,8 +155,10 @@ def test_estimate_and_sweeps_in_the_browser(dashboard: DashboardPage):
     page.get_by_text(re.compile(r"Estimated from example_drive\.csv")).wait_for(timeout=10000)
     dashboard.open_tab("Sweeps", "sweep_heat")
     page.locator(".sweep-compute button").click()
+    # The heat map and the speed sweep arrive in their own messages: wait for both.
     page.wait_for_function(
-        "() => Bokeh.documents[0].get_model_by_name('sweep_heat').data.delta.length === 169",
+        "() => Bokeh.documents[0].get_model_by_name('sweep_heat').data.delta.length === 169"
+        " && Bokeh.documents[0].get_model_by_name('sweep_speed_B').data.delta.length > 0",
         timeout=60000)
     assert len(dashboard.source("sweep_speed_B", "delta")) == 11
     assert _real_errors(dashboard.errors) == []
