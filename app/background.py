@@ -17,12 +17,12 @@ _log = logging.getLogger("fullcar.dashboard")
 
 
 def compute_or_error(snapshot: tuple) -> Result | str:
-    """compute() for a snapshot (settings, vehicle, recording, offset_s, align, event), or the
-    sentence that says why not. Never raises: it runs in a worker thread."""
-    settings, vehicle, recording, offset_s, align, event = snapshot
+    """compute() for a snapshot (settings, vehicle, recording, offset_s, align, event,
+    noise_rms), or the sentence that says why not. Never raises: it runs in a worker thread."""
+    settings, vehicle, recording, offset_s, align, event, noise_rms = snapshot
     try:
         return compute(settings, vehicle, recording, offset_s=offset_s, align=align,
-                       event=event)
+                       event=event, noise_rms=noise_rms)
     except ValueError as exc:  # an implausible setting: say so, keep the last views
         return f"Not simulated: {exc}"
     except MemoryError:

@@ -99,7 +99,8 @@ class Dashboard(pn.viewable.Viewer):
                                              css_classes=["comparison-metrics"])
         self.settings.param.watch(self._changed, list(SCENARIO_PARAMS))
         self.vehicle_settings.param.watch(self._changed, list(self.vehicle_settings.param)[1:])
-        self.events = EventChooser(self._use_speed)
+        self.events = EventChooser(self.settings)
+        self._noise_rms: float | None = None   # the active recording's, found with its events
         # (registered first: the events are found before the update that uses them)
         self.uploads.param.watch(self._on_recording, ["revision"])
         self.uploads.param.watch(self._changed, ["revision"])
@@ -210,13 +211,11 @@ class Dashboard(pn.viewable.Viewer):
     def _on_recording(self, *_events) -> None:
         rec = self.uploads.recording
         self.events.refresh(rec, md_text(rec.name) if rec is not None else "")
-        noise = quiet_noise_rms(rec, fullcar.highpass(rec.acc, rec.fs)) if rec else None
-        self.estimate_view.prefill(rec, noise if noise and math.isfinite(noise) else None)
-
-    def _use_speed(self, speed_kmh: float) -> None:
-        """"Use this speed": the event's speed, within the slider's range, for the scenario."""
-        lo, hi = self.settings.param["speed_kmh"].bounds
-        self.settings.speed_kmh = round(min(max(speed_kmh, lo), hi), 1)
+        found = self.events.found   # (searched once per recording, not per update)
+        noise = quiet_noise_rms(rec, fullcar.highpass(rec.acc, rec.fs), found.quiet) if found \
+            else math.nan
+        self._noise_rms = noise if math.isfinite(noise) else None
+        self.estimate_view.prefill(rec, self._noise_rms)
 
     def _relabel(self, *_events) -> None:
         labels = corner_labels(self.settings.drive)
@@ -266,7 +265,7 @@ class Dashboard(pn.viewable.Viewer):
         values = {k: v for k, v in self.settings.param.values().items() if k != "name"}
         return (Settings(**values), self.vehicle_settings.vehicle(), self.uploads.recording,
                 float(self.uploads.offset_s.value or 0.0), bool(self.uploads.align.value),
-                self.events.chosen())
+                self.events.chosen(), self._noise_rms)
 
     def _start_update(self, doc) -> None:
         self._computing, self._stale = True, False

@@ -6,9 +6,8 @@ Formatting is pure functions (:func:`event_label`, :func:`events_markdown`) that
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import panel as pn
+import param
 
 import fullcar
 from app.text import md_text
@@ -48,7 +47,7 @@ def events_markdown(found: EventSearch | None, name: str) -> str:
 class EventChooser:
     """The events of the active recording and the one chosen for the comparison."""
 
-    def __init__(self, use_speed: Callable[[float], None]) -> None:
+    def __init__(self, settings: param.Parameterized) -> None:
         self.found: EventSearch | None = None
         self._for: fullcar.Recording | None = None
         self.select = pn.widgets.Select(label="Compare", options={"the whole recording": WHOLE},
@@ -57,7 +56,7 @@ class EventChooser:
                                            css_classes=["use-event-speed"])
         self.table = pn.pane.Markdown("", sizing_mode="stretch_width",
                                       css_classes=["events-table"])
-        self._apply_speed = use_speed
+        self._settings = settings   # "Use this speed" sets its speed_kmh
         self.use_speed.on_click(self._on_use_speed)
         self.select.param.watch(self._on_select, "value")
 
@@ -93,7 +92,9 @@ class EventChooser:
     def _on_use_speed(self, _event: object) -> None:
         ev = self.chosen()
         if ev is not None and ev.speed_kmh is not None:
-            self._apply_speed(ev.speed_kmh)
+            # The event's speed, within the slider's range, for the scenario.
+            lo, hi = self._settings.param["speed_kmh"].bounds
+            self._settings.param.update(speed_kmh=round(min(max(ev.speed_kmh, lo), hi), 1))
 
     def widgets(self) -> list[pn.viewable.Viewable]:
         return [self.select, self.use_speed, self.table]

@@ -208,9 +208,10 @@ def _table3_run(cases: tuple[fullcar.Scenario, ...], duration: float, signal: st
 
 def compute(s: Settings, vehicle: fullcar.Vehicle, recording: fullcar.Recording | None = None,
             offset_s: float = 0.0, align: bool = True,
-            event: fullcar.Event | None = None) -> Result:
+            event: fullcar.Event | None = None, noise_rms: float | None = None) -> Result:
     """One batched simulation of every case on screen, then the analysis of each; with a
-    recording, its comparison with the current setting (on ``event`` alone when given)."""
+    recording, its comparison with the current setting (on ``event`` alone when given;
+    ``noise_rms`` its noise floor, when the caller has measured it already)."""
     sc = scenarios_on_screen(s, vehicle)
     labels = list(sc)
     # Bound the work before it starts: the run a setting implies, per case on screen.
@@ -252,7 +253,7 @@ def compute(s: Settings, vehicle: fullcar.Vehicle, recording: fullcar.Recording 
         result.recording_name, result.event = recording.name, event
         try:
             c = compare(recording, y[-1], r.fs, offset_s=offset_s, align=align,
-                        window_s=s.window_s, event=event)
+                        window_s=s.window_s, event=event, noise_rms=noise_rms)
             result.comparison = c
             result.spectrograms["measured"] = spectrogram(c.measured, c.fs, s.window_s,
                                                           s.overlap, min(f_max, c.fs / 2))

@@ -65,13 +65,16 @@ def find_lag(measured: np.ndarray, simulated: np.ndarray, fs: float) -> float:
     return float(lags[int(np.argmax(c))]) / fs
 
 
-def quiet_noise_rms(recording: Recording, highpassed: np.ndarray) -> float:
+def quiet_noise_rms(recording: Recording, highpassed: np.ndarray,
+                    quiet: np.ndarray | None = None) -> float:
     """RMS (m/s²) of the high-passed recording where :func:`fullcar.events.search_events`
-    finds no crossing; NaN when the rate is too low to search or nothing is quiet."""
-    try:
-        quiet = search_events(recording).quiet
-    except InputError:
-        return float("nan")
+    finds no crossing (``quiet``: that search's mask, when the caller has it already); NaN
+    when the rate is too low to search or nothing is quiet."""
+    if quiet is None:
+        try:
+            quiet = search_events(recording).quiet
+        except InputError:
+            return float("nan")
     return float(np.sqrt(np.mean(highpassed[quiet] ** 2))) if quiet.sum() > 16 else float("nan")
 
 

@@ -411,3 +411,19 @@ def test_the_road_card_shows_the_chosen_roads_settings(dash):
     assert names() == {dash.settings.param[n].label for n in ROAD_SETTINGS["random"]}
     dash.settings.road = "bump"
     assert names() == bump_labels
+
+
+def test_a_slider_move_does_not_search_the_recording_again(dash, monkeypatch):
+    # The crossings and the noise floor are found once per recording, not on every update.
+    dash.uploads.load_example()
+    import sys
+
+    import fullcar.events
+    compare_module = sys.modules["fullcar.compare"]   # (fullcar.compare is the function)
+    calls = []
+    real = fullcar.events.search_events
+    monkeypatch.setattr(compare_module, "search_events",
+                        lambda *a, **k: calls.append(1) or real(*a, **k))
+    dash.settings.pressure_FL = 1.9
+    assert dash.result.comparison is not None and calls == []
+    assert np.isfinite(dash.result.comparison.metrics["noise_rms"])
