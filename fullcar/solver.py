@@ -9,12 +9,12 @@ with h = 1/fs, Φ = e^{Ah}, Γ1 = ∫₀ʰ e^{Aσ} dσ, Γ2 = ∫₀ʰ e^{Aσ} (
 Workman, Digital Control of Dynamic Systems, §6.3). The matrix exponential is evaluated in
 modal coordinates, A = V Λ V⁻¹, where each of Φ, Γ1, Γ2 is diagonal and closed-form:
 e^{λh}, (e^{λh} − 1)/λ, (e^{λh} − 1 − λh)/(λ² h). The 14 decoupled scalar recurrences
-z[k+1] = e^{λh} z[k] + w[k] are then solved for all scenarios at once by a blocked
-prefix sum, z = d^j (z₀ + Σ d^{−i} w_i) inside blocks short enough that d^{−L} cannot
-overflow, with the block-to-block carry the only loop (over T/L blocks, never over scenarios).
-Complex-conjugate modes are computed once and doubled. A scenario whose eigenvector matrix is
-ill-conditioned (a defective A) falls back to the direct state recurrence with
-``scipy.linalg.expm`` of the augmented matrix.
+z[k+1] = e^{λh} z[k] + w[k] are then run over the samples where the road changes, in one
+compiled pass (:func:`fullcar.lti_kernel.modal_recurrence`); before them the state is at rest
+and after them a fixed point plus free decay, both in closed form. Complex-conjugate
+modes are computed once and doubled. A scenario whose eigenvector matrix is ill-conditioned
+(a defective A) falls back to the direct state recurrence with ``scipy.linalg.expm`` of the
+augmented matrix.
 """
 
 from __future__ import annotations
@@ -22,8 +22,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 
-_MAX_GROWTH = 1e100  # bound on |d|^{-L} inside a block: far from overflow, no loss of accuracy
-_MAX_BLOCK = 256  # short blocks keep the power tables small
+from .lti_kernel import add_direct, modal_recurrence
+
 _COND_LIMIT = 1e8
 
 
@@ -57,40 +57,6 @@ def _direct(a: np.ndarray, b: np.ndarray, b_rate: np.ndarray, c: np.ndarray, u: 
     for k in range(u.shape[2] - 1):
         x[:, :, k + 1] = (phi @ x[:, :, k, None])[..., 0] + drive[:, :, k]
     return c @ x
-
-
-def _block_length(d: np.ndarray, n_steps: int) -> int:
-    """Steps per block of the prefix-sum scan: |d|^{-L} ≤ _MAX_GROWTH, at most _MAX_BLOCK."""
-    decay = float(np.max(-np.log(np.abs(d)), initial=1e-300))  # the fastest-decaying mode
-    block = int(np.clip(np.log(_MAX_GROWTH) / max(decay, 1e-300), 1, _MAX_BLOCK))
-    return min(block, max(n_steps, 1))
-
-
-def _scan(d: np.ndarray, z: np.ndarray, n_steps: int, block: int) -> np.ndarray:
-    """Solve z[k+1] = d z[k] + w[k] in place for all rows.
-
-    ``d`` (N, M) complex poles; ``z`` (N, M, 1 + nb·L) holds z[0] at time index 0 and w[k] at
-    k + 1 (zero-padded to whole blocks of ``block`` = L steps). Time is the last axis so every
-    elementwise pass runs over long contiguous rows. Returns z[:, :, :1 + n_steps].
-    """
-    n, m, _ = z.shape
-    nb = (z.shape[2] - 1) // block
-    body = z[:, :, 1:].reshape(n, m, nb, block)
-    pow_j = np.exp(np.log(d)[:, :, None, None] * np.arange(block))  # d^j, the only exp
-    body *= 1.0 / pow_j                          # d^{-j} w_j
-    np.cumsum(body, axis=3, out=body)
-    # Block b from rest ends at d^{L-1} S_b[L-1]; the carries (the state entering each block)
-    # follow from those alone, so the whole correction is one fused pass afterwards.
-    ends = body[:, :, :, -1] * (d ** (block - 1))[:, :, None]
-    d_block = d ** block
-    carry = np.empty((n, m, nb), dtype=complex)
-    c = z[:, :, 0].copy()
-    for k in range(nb):
-        carry[:, :, k] = c
-        c = d_block * c + ends[:, :, k]
-    body += (d[:, :, None] * carry)[..., None]   # S + d·carry ...
-    body *= pow_j                                # ... times d^j
-    return z[:, :, :1 + n_steps]
 
 
 class LinearTrajectory:
@@ -129,6 +95,34 @@ class LinearTrajectory:
     def add_direct(self, rows: np.ndarray, x: np.ndarray) -> None:
         self.modal[rows] = False
         self._parts.append((rows, {"x": x}))
+
+    def kernel_view(self) -> tuple:
+        """The solution as flat arrays for :func:`fullcar.contact_instant.linear_state`: (modal (N,),
+        vectors (N, 14, M), poles (N, M), z0 (N, M), the scan buffer (N, M, L) (L = 0 where
+        the road never changes), k_first, k_last, z_fixed (N, M), start (N, M), the direct
+        rows' state histories (N_direct, 14, T) and each row's index into them (−1: modal))."""
+        n, m = self.poles.shape
+        z0 = np.zeros((n, m), complex)
+        z_fixed, start = np.zeros((n, m), complex), np.zeros((n, m), complex)
+        zbuf, k_first, k_last = np.zeros((n, m, 0), complex), 0, 0
+        hist, hidx = np.zeros((0, self.n_state, 0)), np.full(n, -1, dtype=np.int64)
+        for rows, data in self._parts:
+            if "x" in data:
+                hist, hidx[rows] = data["x"], np.arange(rows.size)
+                continue
+            mm = data["z0"].shape[1]
+            z0[rows, :mm] = data["z0"]
+            if data["z"] is None:
+                continue
+            k_first, k_last = data["k_first"], data["k_last"]
+            if rows.size == n and mm == m:
+                zbuf = data["z"]
+            else:
+                zbuf = np.zeros((n, m, data["z"].shape[2]), complex)
+                zbuf[rows, :mm] = data["z"]
+            z_fixed[rows, :mm], start[rows, :mm] = data["z_fixed"], data["start"]
+        return (self.modal, self.vectors, self.poles, z0, zbuf, int(k_first), int(k_last),
+                z_fixed, start, np.ascontiguousarray(hist), hidx)
 
     def state(self, idx: np.ndarray, k: np.ndarray) -> np.ndarray:
         """States (len(idx), 14) of scenarios ``idx`` at samples ``k`` (one each)."""
@@ -199,7 +193,7 @@ def simulate_lti(a: np.ndarray, b: np.ndarray, b_rate: np.ndarray, c: np.ndarray
         if np.any(good):
             y[good] = _modal(a[good], b[good], b_rate[good], c[good], u[good], x0[good], fs,
                              lam[good], vec[good], vinv[good], trajectory, np.flatnonzero(good))
-    y += d @ u
+    add_direct(y, d, u)
     if np.any(d_rate):
         y += d_rate @ np.gradient(u, h, axis=2)
     return y
@@ -247,16 +241,15 @@ def _modal(a, b, b_rate, c, u, x0, fs, lam, vec, vinv, trajectory=None, rows=Non
     y = np.empty((n_s, c.shape[1], k_last + 2 + -(-max(n_tail, 0) // tail_block) * tail_block))
     y[:, :, :k_first + 1] = (cv @ z0[:, :, None]).real
     steps = k_last - k_first + 1
-    block = _block_length(d_pole, steps)
-    z = np.zeros((n_s, n_keep, 1 + -(-steps // block) * block), dtype=complex)
+    z = np.empty((n_s, n_keep, 1 + steps), dtype=complex)
     z[:, :, 0] = z0
-    # Drive w[k] = P0 u[k] + P1 u[k+1], written straight into the scan's buffer.
+    # Drive w[k] = P0 u[k] + P1 u[k+1], written straight into the recurrence's buffer.
     seg = u[:, :, k_first:k_last + 2]
     u2 = np.concatenate([seg[:, :, :-1], seg[:, :, 1:]], axis=1)
     pm = np.concatenate([p0, p1], axis=2)
-    np.matmul(pm.real, u2, out=z.real[:, :, 1:1 + steps])
-    np.matmul(pm.imag, u2, out=z.imag[:, :, 1:1 + steps])
-    z = _scan(d_pole, z, steps, block)
+    np.matmul(pm.real, u2, out=z.real[:, :, 1:])
+    np.matmul(pm.imag, u2, out=z.imag[:, :, 1:])
+    modal_recurrence(d_pole, z)
     y[:, :, k_first:k_last + 2] = (cv @ z).real
     u_end = u[:, :, -1:]
     z_fixed = ((p0 + p1) @ u_end)[..., 0] / (1 - d_pole)

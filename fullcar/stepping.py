@@ -20,10 +20,10 @@ import numpy as np
 from .contact import ALL_ON_ROAD, N_GUARDS, PieceSystem, piece_system
 from .vehicle import Vehicle
 
-WINDOW_BLOCK = 32   # samples per block off the linear state (log2: 5 doublings)
 _PIECE_CACHE: OrderedDict[tuple, dict[str, np.ndarray]] = OrderedDict()
 _PIECE_CACHE_SIZE = 2048   # (scenario, contact state) pieces kept across runs, ≈ 12 kB each
 _PIECE_LOCK = threading.Lock()
+_SEEN: OrderedDict[tuple, set[int]] = OrderedDict()   # scenario key → contact states cached
 
 
 @dataclass
@@ -52,6 +52,17 @@ class PieceTables:
                     out[key] = np.empty((scen.size, *value.shape[1:]))
                 out[key][rows] = value[scen[rows]]
         return out
+
+    def seen(self, scen: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Pairs (row, state) of the contact states earlier runs built for these scenarios
+        (rows ``scen``): a re-run (the dashboard's) can have them all at hand at once."""
+        rows, states = [], []
+        with _PIECE_LOCK:
+            for i in scen:
+                for st in sorted(_SEEN.get(self._key(int(i), 0)[:-1], ())):
+                    rows.append(int(i))
+                    states.append(st)
+        return np.array(rows, dtype=np.int64), np.array(states, dtype=np.int64)
 
     def _key(self, i: int, state: int) -> tuple:
         return (self.vehicles[i], self.kt[i].tobytes(), self.fs, tuple(self.names), state)
@@ -83,7 +94,12 @@ class PieceTables:
                 table[key][build] = value
             with _PIECE_LOCK:
                 for r, i in enumerate(build):
-                    _PIECE_CACHE[self._key(int(i), state)] = {k: v[r] for k, v in fresh.items()}
+                    cache_key = self._key(int(i), state)
+                    _PIECE_CACHE[cache_key] = {k: v[r] for k, v in fresh.items()}
+                    _SEEN.setdefault(cache_key[:-1], set()).add(state)
+                    _SEEN.move_to_end(cache_key[:-1])
+                while len(_SEEN) > _PIECE_CACHE_SIZE:
+                    _SEEN.popitem(last=False)
                 while len(_PIECE_CACHE) > _PIECE_CACHE_SIZE:
                     _PIECE_CACHE.popitem(last=False)
         table["built"][need] = True
@@ -122,11 +138,8 @@ class PieceTables:
         phi, g1, g2 = step_matrices(sys.a, h)
         g2b = g2 @ sys.b / h
         g1r = g1 @ sys.b_rate
-        powers = [phi]
-        for _ in range(int(np.log2(WINDOW_BLOCK)) - 1):
-            powers.append(powers[-1] @ powers[-1])
         return {"phi": phi, "p0": g1 @ sys.b - g2b - g1r / h, "p1": g2b + g1r / h,
-                "q": np.einsum("nij,nj->ni", g1, sys.f), "pow": np.stack(powers, axis=1),
+                "q": np.einsum("nij,nj->ni", g1, sys.f),
                 "a": sys.a, "b": sys.b, "b_rate": sys.b_rate, "f": sys.f, "c": sys.c,
                 "d": sys.d, "d_rate": sys.d_rate, "e": sys.e}
 

@@ -1,0 +1,126 @@
+"""Bounds that let the piecewise-linear solver skip work, compiled (numba, ``nogil``): where the
+linear solution first leaves the all-on-road state and each guard's smallest margin from each
+block of samples on; the free tail of a deviation that can no longer switch anything."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .contact_instant import road_slope
+
+SAFE_BLOCK = 64   # samples between checks that a deviation can no longer reach a guard
+
+@njit(cache=True, nogil=True)
+def stays_safe(safe, cm_abs, i, s, block, n_out, n_g, zr, zi):
+    """Whether the deviation z (at the sample before block ``block``) can no longer take any
+    guard across: its free response on guard g is at most Σ_m |C_g v_m| |z_m| (every
+    |e^{λh}| < 1), below the linear run's smallest margin to g from the block on."""
+    for g in range(n_g):
+        bound = 0.0
+        for m in range(zr.size):
+            bound += cm_abs[i, n_out + g, m] * math.sqrt(zr[m] * zr[m] + zi[m] * zi[m])
+        if bound >= safe[s, g, block]:
+            return False
+    return True
+
+
+@njit(cache=True, nogil=True)
+def triggers(y, n_out, u, fs, gd, damped, safe):
+    """Each scenario's first sample whose linear solution leaves the all-on-road state (−1:
+    never), and into ``safe`` (N, G, blocks) the smallest margin of each guard to its switch
+    from each block of SAFE_BLOCK samples on (+inf for disabled guards). The margin of a tyre
+    is its load plus tol (with the road-rate term of the worse side of each sample, damped
+    tyres), of a stop its clearance plus tol."""
+    gr, g0, enabled, tol = gd[2], gd[3], gd[4], gd[5]
+    n, n_t, n_g = y.shape[0], u.shape[2], y.shape[1] - n_out
+    n_b = safe.shape[2]
+    first = np.full(n, -1, dtype=np.int64)
+    for s in range(n):
+        for g in range(n_g):
+            running = np.inf
+            for b in range(n_b - 1, -1, -1):
+                low = np.inf
+                if enabled[s, g]:
+                    for j in range(b * SAFE_BLOCK, min((b + 1) * SAFE_BLOCK, n_t)):
+                        val = y[s, n_out + g, j]
+                        if g < 4:
+                            if damped:
+                                left, right = 0.0, 0.0
+                                for w in range(4):
+                                    left += gr[s, g, w] * road_slope(u, fs, s, w, j - 1)
+                                    right += gr[s, g, w] * road_slope(u, fs, s, w, j)
+                                val += min(left, right)
+                            margin = val + g0[s, g] + tol[s, g]
+                        else:
+                            margin = tol[s, g] - g0[s, g] - val
+                        if margin < low:
+                            low = margin
+                        if margin < 0 and (first[s] < 0 or j < first[s]):
+                            first[s] = j
+                running = min(running, low)
+                safe[s, g, b] = running
+    return first
+
+
+@njit(cache=True, nogil=True)
+def add_free_tail(y, n_out, u, fs, gd, scen, j_free, z, cm_re, cm_im, poles, safe, k_last):
+    """Add the deviation's free response Re Σ_m (C v_m) z_m d_m^l, l = 1, 2, …, from sample
+    j_free + 1 on, where no guard can be reached any more: to every output row to the end;
+    to the guard rows only until it can no longer change a tyre's smallest load (the stored
+    linear loads beyond are then each above that minimum too, so the statistics read from
+    them stay exact; nothing else reads those rows)."""
+    tol = gd[5]
+    n_t, n_p = u.shape[2], y.shape[1]
+    n_g = n_p - n_out
+    m_count = poles.shape[1]
+    zr, zi = np.empty(m_count), np.empty(m_count)
+    for i in range(scen.size):
+        s, j0 = scen[i], j_free[i]
+        if j0 < 0 or j0 >= n_t - 1:
+            continue
+        low = np.full(4, np.inf)          # each tyre's smallest load up to the current sample
+        for g in range(min(n_g, 4)):
+            for j in range(j0 + 1):
+                low[g] = min(low[g], _load(y, n_out, u, fs, gd, s, g, j))
+        for m in range(m_count):
+            zr[m], zi[m] = z[i, m].real, z[i, m].imag
+        rows = n_p
+        for j in range(j0 + 1, n_t):
+            if rows > n_out and j % SAFE_BLOCK == 0 and j >= k_last + 2:
+                done = True
+                for g in range(min(n_g, 4)):
+                    bound = 0.0
+                    for m in range(m_count):
+                        bound += math.hypot(cm_re[i, n_out + g, m], cm_im[i, n_out + g, m]) \
+                            * math.hypot(zr[m], zi[m])
+                    done = done and safe[s, g, j // SAFE_BLOCK] - tol[s, g] - bound >= low[g]
+                if done:
+                    rows = n_out
+            for m in range(m_count):
+                pr, pi = poles[s, m].real, poles[s, m].imag
+                zr[m], zi[m] = zr[m] * pr - zi[m] * pi, zr[m] * pi + zi[m] * pr
+            for p in range(rows):
+                acc = 0.0
+                for m in range(m_count):
+                    acc += cm_re[i, p, m] * zr[m] - cm_im[i, p, m] * zi[m]
+                y[s, p, j] += acc
+            if rows > n_out:
+                for g in range(min(n_g, 4)):
+                    low[g] = min(low[g], _load(y, n_out, u, fs, gd, s, g, j))
+
+
+@njit(cache=True, nogil=True)
+def _load(y, n_out, u, fs, gd, s, g, j):
+    """Tyre g's total load at sample j as :meth:`fullcar.switching.PiecewiseRun.tyre_loads`
+    reads it (road rate by central differences, one-sided at the ends)."""
+    gr, g0 = gd[2], gd[3]
+    n_t = u.shape[2]
+    lo, hi = max(j - 1, 0), min(j + 1, n_t - 1)
+    val = y[s, n_out + g, j] + g0[s, g]
+    if hi > lo:
+        for w in range(4):
+            val += gr[s, g, w] * (u[s, w, hi] - u[s, w, lo]) * fs / (hi - lo)
+    return val
