@@ -7,14 +7,16 @@
 
 # -- build: resolve and install the pinned dependencies into a virtual environment --------
 FROM python:3.12-slim AS build
-ENV PIP_NO_CACHE_DIR=1 PIP_DISABLE_PIP_VERSION_CHECK=1
+ENV PIP_NO_CACHE_DIR=1 PIP_DISABLE_PIP_VERSION_CHECK=1 NUMBA_CACHE_DIR=/opt/numba-cache
 WORKDIR /src
 COPY constraints.txt pyproject.toml README.md ./
 COPY fullcar ./fullcar
 RUN python -m venv /opt/venv \
  && /opt/venv/bin/pip install --upgrade pip \
  && /opt/venv/bin/pip install -c constraints.txt . \
- && /opt/venv/bin/pip uninstall -y pip
+ && /opt/venv/bin/pip uninstall -y pip \
+ && /opt/venv/bin/python -c "import fullcar; fullcar.warm_up()"
+# (the solver's numba kernels compiled once here, ~25 s, not at the first visitor's request)
 
 # -- run: the venv, the dashboard and its static files; no compilers, no pip -------------
 FROM python:3.12-slim
@@ -22,10 +24,12 @@ RUN useradd --create-home --uid 10001 --shell /usr/sbin/nologin fullcar \
  && mkdir -p /data \
  && chown fullcar:fullcar /data
 COPY --from=build /opt/venv /opt/venv
+COPY --from=build --chown=fullcar:fullcar /opt/numba-cache /opt/numba-cache
 COPY app /srv/fullcar/app
 COPY static /srv/fullcar/static
 ENV PATH=/opt/venv/bin:$PATH \
     PYTHONUNBUFFERED=1 \
+    NUMBA_CACHE_DIR=/opt/numba-cache \
     FULLCAR_APP_DIR=/srv/fullcar/app \
     FULLCAR_DATA_DIR=/data \
     FULLCAR_ADDRESS=0.0.0.0 \

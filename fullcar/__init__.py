@@ -23,7 +23,7 @@ from .metrics import (
 from .model import SIGNAL_SPECS, SIGNAL_UNITS, SIGNALS, Modes, modes, output_matrices, state_space
 from .recording import ReadOptions, Recording, RecordingError, read_recording, read_with_options
 from .road import BUMP_SHAPES, Bump, Profile, RandomRoad, RoadFeature
-from .simulation import Response, Scenario, simulate
+from .simulation import Response, Scenario, simulate, warm_up
 from .spectral import Spectrogram, spectrogram
 from .sweep import sweep
 from .tyre import ContactPatch, MagicFormula, MeasuredTable, Proportional, tyre_stiffness
@@ -86,6 +86,7 @@ __all__ = [
     "sweep",
     "to_db",
     "tyre_stiffness",
+    "warm_up",
     "wk_response",
     "wk_weight",
 ]

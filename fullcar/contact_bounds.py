@@ -28,14 +28,15 @@ def stays_safe(safe, cm_abs, i, s, block, n_out, n_g, zr, zi):
 
 
 @njit(cache=True, nogil=True)
-def triggers(y, n_out, u, fs, gd, damped, safe):
+def triggers(y, n_out, u, fs, gd, damped, safe, filled, tail_margin):
     """Each scenario's first sample whose linear solution leaves the all-on-road state (−1:
     never), and into ``safe`` (N, G, blocks) the smallest margin of each guard to its switch
     from each block of SAFE_BLOCK samples on (+inf for disabled guards). The margin of a tyre
     is its load plus tol (with the road-rate term of the worse side of each sample, damped
-    tyres), of a stop its clearance plus tol."""
+    tyres), of a stop its clearance plus tol. Rows are read below ``filled``; beyond, each
+    guard's margin is at least ``tail_margin`` (N, G)."""
     gr, g0, enabled, tol = gd[2], gd[3], gd[4], gd[5]
-    n, n_t, n_g = y.shape[0], u.shape[2], y.shape[1] - n_out
+    n, n_g = y.shape[0], y.shape[1] - n_out
     n_b = safe.shape[2]
     first = np.full(n, -1, dtype=np.int64)
     for s in range(n):
@@ -43,8 +44,10 @@ def triggers(y, n_out, u, fs, gd, damped, safe):
             running = np.inf
             for b in range(n_b - 1, -1, -1):
                 low = np.inf
+                if (b + 1) * SAFE_BLOCK > filled:
+                    low = tail_margin[s, g]
                 if enabled[s, g]:
-                    for j in range(b * SAFE_BLOCK, min((b + 1) * SAFE_BLOCK, n_t)):
+                    for j in range(b * SAFE_BLOCK, min((b + 1) * SAFE_BLOCK, filled)):
                         val = y[s, n_out + g, j]
                         if g < 4:
                             if damped:
@@ -66,17 +69,22 @@ def triggers(y, n_out, u, fs, gd, damped, safe):
 
 
 @njit(cache=True, nogil=True)
-def add_free_tail(y, n_out, u, fs, gd, scen, j_free, z, cm_re, cm_im, poles, safe, k_last):
+def add_free_tail(y, n_out, u, fs, gd, scen, j_free, z, cm_re, cm_im, poles, safe, tail, valid):
     """Add the deviation's free response Re Σ_m (C v_m) z_m d_m^l, l = 1, 2, …, from sample
     j_free + 1 on, where no guard can be reached any more: to every output row to the end;
     to the guard rows only until it can no longer change a tyre's smallest load (the stored
     linear loads beyond are then each above that minimum too, so the statistics read from
-    them stay exact; nothing else reads those rows)."""
+    them stay exact; nothing else reads those rows). ``tail`` = (filled, fixed (N, G),
+    start (N, M), k_last): guard rows at samples ≥ filled hold no linear values; there they
+    are written whole, fixed + Re Σ_m c_m (start_m d_m^(j − k_last − 1) + the deviation).
+    ``valid`` (n,) gets the sample up to which each scenario's guard rows are final."""
     tol = gd[5]
+    filled, fixed, start, k_last = tail
     n_t, n_p = u.shape[2], y.shape[1]
     n_g = n_p - n_out
     m_count = poles.shape[1]
     zr, zi = np.empty(m_count), np.empty(m_count)
+    lr, li = np.empty(m_count), np.empty(m_count)
     for i in range(scen.size):
         s, j0 = scen[i], j_free[i]
         if j0 < 0 or j0 >= n_t - 1:
@@ -87,7 +95,10 @@ def add_free_tail(y, n_out, u, fs, gd, scen, j_free, z, cm_re, cm_im, poles, saf
                 low[g] = min(low[g], _load(y, n_out, u, fs, gd, s, g, j))
         for m in range(m_count):
             zr[m], zi[m] = z[i, m].real, z[i, m].imag
+            lin = start[s, m] * poles[s, m] ** max(j0 - k_last - 1, 0)
+            lr[m], li[m] = lin.real, lin.imag
         rows = n_p
+        valid[i] = n_t
         for j in range(j0 + 1, n_t):
             if rows > n_out and j % SAFE_BLOCK == 0 and j >= k_last + 2:
                 done = True
@@ -99,14 +110,23 @@ def add_free_tail(y, n_out, u, fs, gd, scen, j_free, z, cm_re, cm_im, poles, saf
                     done = done and safe[s, g, j // SAFE_BLOCK] - tol[s, g] - bound >= low[g]
                 if done:
                     rows = n_out
+                    valid[i] = max(j, filled)
             for m in range(m_count):
                 pr, pi = poles[s, m].real, poles[s, m].imag
                 zr[m], zi[m] = zr[m] * pr - zi[m] * pi, zr[m] * pi + zi[m] * pr
+                if j > k_last + 1:
+                    lr[m], li[m] = lr[m] * pr - li[m] * pi, lr[m] * pi + li[m] * pr
             for p in range(rows):
                 acc = 0.0
+                whole = p >= n_out and j >= filled
                 for m in range(m_count):
                     acc += cm_re[i, p, m] * zr[m] - cm_im[i, p, m] * zi[m]
-                y[s, p, j] += acc
+                    if whole:
+                        acc += cm_re[i, p, m] * lr[m] - cm_im[i, p, m] * li[m]
+                if whole:
+                    y[s, p, j] = fixed[s, p - n_out] + acc
+                else:
+                    y[s, p, j] += acc
             if rows > n_out:
                 for g in range(min(n_g, 4)):
                     low[g] = min(low[g], _load(y, n_out, u, fs, gd, s, g, j))

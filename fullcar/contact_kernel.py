@@ -60,6 +60,7 @@ def _scan(ctx, run, i, s):
     exactly) or the run ends."""
     y, n_out, u, fs, damped, gd, lin, cm_re, cm_im = ctx[:9]
     safe, cm_abs = ctx[13], ctx[14]
+    filled, fixed, start, k_last = ctx[15]
     k, x, z, phase = run[0], run[1], run[2], run[3]
     poles, vec = lin[2], lin[1]
     gr, g0, enabled, tol = gd[2], gd[3], gd[4], gd[5]
@@ -79,6 +80,12 @@ def _scan(ctx, run, i, s):
                 low[g] = -tol[s, g] - g0[s, g]
             else:
                 high[g] = tol[s, g] - g0[s, g]
+    # Past `filled` the guard rows hold no linear values: they come from the closed form,
+    # fixed + Re Σ c_m start_m d_m^(j − k_last − 1), rotated along (lr, li).
+    lr, li = np.empty(m_count), np.empty(m_count)
+    for m in range(m_count):
+        free_lin = start[s, m] * poles[s, m] ** max(k[i] - k_last - 1, 0)
+        lr[m], li[m] = free_lin.real, free_lin.imag
     j = k[i] + 1
     while j < n_t:
         if j % SAFE_BLOCK == 0 and stays_safe(safe, cm_abs, i, s, j // SAFE_BLOCK, n_out,
@@ -96,8 +103,17 @@ def _scan(ctx, run, i, s):
             for m in range(m_count):
                 acc += cr[p, m] * nr[m] - ci[p, m] * ni[m]
             free[p] = acc
+        if j > k_last + 1:
+            for m in range(m_count):
+                lr[m], li[m] = lr[m] * dr[m] - li[m] * di[m], lr[m] * di[m] + li[m] * dr[m]
+        if j >= filled:   # the linear part joins the rows' increments: written whole below
+            for g in range(n_g):
+                acc = fixed[s, g]
+                for m in range(m_count):
+                    acc += cr[n_out + g, m] * lr[m] - ci[n_out + g, m] * li[m]
+                free[n_out + g] += acc
         for g in range(n_g):
-            val = y[s, n_out + g, j] + free[n_out + g]
+            val = free[n_out + g] + (0.0 if j >= filled else y[s, n_out + g, j])
             if damped and g < 4:
                 left, right = val, val
                 for w in range(4):
@@ -109,7 +125,10 @@ def _scan(ctx, run, i, s):
         if hit:
             break
         for p in range(n_p):
-            y[s, p, j] += free[p]
+            if p >= n_out and j >= filled:
+                y[s, p, j] = free[p]
+            else:
+                y[s, p, j] += free[p]
         zr[:] = nr
         zi[:] = ni
         j += 1

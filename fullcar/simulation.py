@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import os
+import time
 from collections.abc import Iterable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
@@ -351,6 +352,16 @@ def simulate(scenarios: Scenario | Sequence[Scenario], fs: float = 1000.0,
                     lift_off=stats["lift_offs"] > 0, **stats)
 
 
+def warm_up() -> float:
+    """Compile the solver's kernels, or load them from numba's cache, before a user waits on
+    them: a 3 s run of the seed's bump at 200 Hz, whose wheels leave the road, so every kernel
+    runs once. Returns the seconds it took (about 25 s the first time after an install, then
+    ~0.3 s: numba keeps the machine code beside the sources, or in ``NUMBA_CACHE_DIR``)."""
+    start = time.perf_counter()
+    simulate(Scenario(), fs=200.0, duration=3.0, outputs=["body_acc_FL"])
+    return time.perf_counter() - start
+
+
 def _simulate_chunk(chunk: list[Scenario], t: np.ndarray, fs: float, names: list[str]
                     ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """(n, len(names), T) outputs for a chunk of scenarios, and the contact statistics.
@@ -387,7 +398,9 @@ def _simulate_chunk(chunk: list[Scenario], t: np.ndarray, fs: float, names: list
     d_all = np.concatenate([d, g.j], axis=1)
     r_all = np.concatenate([d_rate, np.zeros_like(g.j)], axis=1)
     trajectory = LinearTrajectory(len(chunk), a.shape[1]) if g.enabled.any() else None
-    y = simulate_lti(a, b, b_rate, c_all, d_all, r_all, u, fs, trajectory)
+    # With guards to follow, their rows' linear tails are filled only as far as they matter.
+    y = simulate_lti(a, b, b_rate, c_all, d_all, r_all, u, fs, trajectory,
+                     tail_rows=len(names) if trajectory is not None else None)
     n_out = len(names)
     piecewise = PiecewiseRun(y, n_out, names, c, g, trajectory, u, fs, vehicles, kt)
     if trajectory is not None:

@@ -19,6 +19,8 @@ augmented matrix.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import scipy.linalg
 
@@ -59,6 +61,19 @@ def _direct(a: np.ndarray, b: np.ndarray, b_rate: np.ndarray, c: np.ndarray, u: 
     return c @ x
 
 
+@dataclass(frozen=True)
+class Tail:
+    """The linear solution after the road's last change (sample k_last), where the outputs are
+    Re(cv z_fixed) + Re Σ_m cv_m start_m d_m^l at sample k_last + 1 + l, plus the direct term
+    D u of the final road height: cv (N, p, M), z_fixed and start (N, M), d (N, M) = e^{λh}."""
+
+    k_last: int
+    cv: np.ndarray
+    z_fixed: np.ndarray
+    start: np.ndarray
+    d: np.ndarray
+
+
 class LinearTrajectory:
     """The states of :func:`simulate_lti`'s solution, readable at any sample afterwards.
 
@@ -76,6 +91,7 @@ class LinearTrajectory:
         self.vectors = np.zeros((n, n_state, 0), dtype=complex)
         self.inverse = np.zeros((n, 0, n_state), dtype=complex)
         self.poles = np.zeros((n, 0), dtype=complex)
+        self.tail: Tail | None = None     # set where rows' tails were left to the caller
 
     def add_modal(self, rows: np.ndarray, data: dict) -> None:
         self._parts.append((rows, data))
@@ -97,10 +113,11 @@ class LinearTrajectory:
         self._parts.append((rows, {"x": x}))
 
     def kernel_view(self) -> tuple:
-        """The solution as flat arrays for :func:`fullcar.contact_instant.linear_state`: (modal (N,),
-        vectors (N, 14, M), poles (N, M), z0 (N, M), the scan buffer (N, M, L) (L = 0 where
-        the road never changes), k_first, k_last, z_fixed (N, M), start (N, M), the direct
-        rows' state histories (N_direct, 14, T) and each row's index into them (−1: modal))."""
+        """The solution as flat arrays for :func:`fullcar.contact_instant.linear_state`:
+        (modal (N,), vectors (N, 14, M), poles (N, M), z0 (N, M), the scan buffer (N, M, L)
+        (L = 0 where the road never changes), k_first, k_last, z_fixed (N, M), start (N, M),
+        the direct rows' state histories (N_direct, 14, T) and each row's index into them
+        (−1: modal))."""
         n, m = self.poles.shape
         z0 = np.zeros((n, m), complex)
         z_fixed, start = np.zeros((n, m), complex), np.zeros((n, m), complex)
@@ -154,7 +171,8 @@ class LinearTrajectory:
 
 def simulate_lti(a: np.ndarray, b: np.ndarray, b_rate: np.ndarray, c: np.ndarray,
                  d: np.ndarray, d_rate: np.ndarray, u: np.ndarray, fs: float,
-                 trajectory: LinearTrajectory | None = None) -> np.ndarray:
+                 trajectory: LinearTrajectory | None = None,
+                 tail_rows: int | None = None) -> np.ndarray:
     """Outputs y = C x + D u + D_rate u̇ of N linear systems driven by sampled inputs.
 
     Args:
@@ -167,7 +185,9 @@ def simulate_lti(a: np.ndarray, b: np.ndarray, b_rate: np.ndarray, c: np.ndarray
     Returns:
         (N, p, T) outputs. u̇ in the output's direct term is the central difference of u
         (one-sided at the ends); inside the solver it is the exact slope of each hold segment.
-        With ``trajectory`` given, the solution's states are recorded in it for later reads.
+        With ``trajectory`` given, the solution's states are recorded in it for later reads;
+        with ``tail_rows`` too, rows from ``tail_rows`` on are left at zero after the road's
+        last change, for the caller to fill as far as it needs (``trajectory.tail``).
     """
     n_s, _m, n_t = u.shape
     h = 1.0 / fs
@@ -179,7 +199,7 @@ def simulate_lti(a: np.ndarray, b: np.ndarray, b_rate: np.ndarray, c: np.ndarray
     good = np.isfinite(cond) & (cond < _COND_LIMIT)
     if np.all(good):
         y = _modal(a, b, b_rate, c, u, x0, fs, lam, vec, vinv, trajectory,
-                   np.arange(n_s))
+                   np.arange(n_s), tail_rows)
     else:
         y = np.empty((n_s, c.shape[1], n_t))
         bad = ~good
@@ -199,8 +219,8 @@ def simulate_lti(a: np.ndarray, b: np.ndarray, b_rate: np.ndarray, c: np.ndarray
     return y
 
 
-def _modal(a, b, b_rate, c, u, x0, fs, lam, vec, vinv, trajectory=None, rows=None
-           ) -> np.ndarray:
+def _modal(a, b, b_rate, c, u, x0, fs, lam, vec, vinv, trajectory=None, rows=None,
+           tail_rows=None) -> np.ndarray:
     h = 1.0 / fs
     # Keep one of each complex-conjugate pair (doubled at the output) and every real mode.
     order = np.argsort(-lam.imag, axis=1, kind="stable")
@@ -237,8 +257,7 @@ def _modal(a, b, b_rate, c, u, x0, fs, lam, vec, vinv, trajectory=None, rows=Non
     k_first, k_last = int(varies[0]), int(varies[-1])
     n_tail = n_t - (k_last + 2)
     tail_block = int(np.clip(n_tail, 1, 256))
-    # The tail is filled block by block in place, so y is padded to whole blocks.
-    y = np.empty((n_s, c.shape[1], k_last + 2 + -(-max(n_tail, 0) // tail_block) * tail_block))
+    y = np.empty((n_s, c.shape[1], n_t))
     y[:, :, :k_first + 1] = (cv @ z0[:, :, None]).real
     steps = k_last - k_first + 1
     z = np.empty((n_s, n_keep, 1 + steps), dtype=complex)
@@ -255,23 +274,28 @@ def _modal(a, b, b_rate, c, u, x0, fs, lam, vec, vinv, trajectory=None, rows=Non
     z_fixed = ((p0 + p1) @ u_end)[..., 0] / (1 - d_pole)
     start = z[:, :, -1] - z_fixed
     record.update(z=z, k_first=k_first, k_last=k_last, z_fixed=z_fixed, start=start)
+    p_tail = c.shape[1] if tail_rows is None or trajectory is None else tail_rows
+    if trajectory is not None and p_tail < c.shape[1]:
+        y[:, p_tail:, k_last + 2:] = 0.0
+        trajectory.tail = Tail(k_last=k_last, cv=cv, z_fixed=z_fixed, start=start, d=d_pole)
     if n_tail > 0:
-        tail = y[:, :, k_last + 2:]
-        _free_response(cv * start[:, None, :], d_pole, tail_block, out=tail)
-        tail += (cv @ z_fixed[:, :, None]).real
-    return y[:, :, :n_t]
+        tail = y[:, :p_tail, k_last + 2:]
+        free_response(cv[:, :p_tail] * start[:, None, :], d_pole, tail_block, out=tail)
+        tail += (cv[:, :p_tail] @ z_fixed[:, :, None]).real
+    return y
 
 
-def _free_response(g: np.ndarray, d: np.ndarray, block: int, out: np.ndarray) -> None:
-    """Write Re Σ_m g[:, p, m] d_m^j, j = 1 … nb·L, into ``out`` (N, p, nb·L).
+def free_response(g: np.ndarray, d: np.ndarray, block: int, out: np.ndarray) -> None:
+    """Write Re Σ_m g[:, p, m] d_m^j, j = 1 … L_out, into ``out`` (N, p, L_out).
 
     The free decay of the modal states, blocked so the work is one real matrix product with a
     short inner dimension: per block b, the coefficients g d^{Lb} (small) times the in-block
     powers d^i, i = 1 … L (shared by all blocks, so they stay in cache) — instead of
-    materialising d^j for every sample.
+    materialising d^j for every sample. A last partial block is written from a padded one.
     """
     n_s, p, _m = g.shape
-    nb = out.shape[2] // block
+    length = out.shape[2]
+    nb = -(-length // block)
     logd = np.log(d)
     inner = np.exp(logd[:, :, None] * np.arange(1, block + 1))           # (N, M, L)
     starts = np.exp(logd[:, None, :] * (block * np.arange(nb))[None, :, None])  # (N, nb, M)
@@ -279,4 +303,10 @@ def _free_response(g: np.ndarray, d: np.ndarray, block: int, out: np.ndarray) ->
     # Re(c · w) = c_re w_re − c_im w_im, one real product on stacked (re, im) parts.
     coef_ri = np.concatenate([coef.real, -coef.imag], axis=3)             # (N, p, nb, 2M)
     inner_ri = np.concatenate([inner.real, inner.imag], axis=1)[:, None]  # (N, 1, 2M, L)
-    np.matmul(coef_ri, inner_ri, out=out.reshape(n_s, p, nb, block))
+    whole = length // block
+    if whole:   # splitting the last axis of a slice is a view: written in place
+        np.matmul(coef_ri[:, :, :whole], inner_ri,
+                  out=out[:, :, :whole * block].reshape(n_s, p, whole, block))
+    if whole < nb:
+        out[:, :, whole * block:] = (coef_ri[:, :, whole:] @ inner_ri)[:, :, 0,
+                                                                      :length - whole * block]

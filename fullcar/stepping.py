@@ -14,6 +14,7 @@ from __future__ import annotations
 import threading
 from collections import OrderedDict
 from dataclasses import dataclass, field
+from typing import cast
 
 import numpy as np
 
@@ -41,6 +42,11 @@ class PieceTables:
     def get(self, scen: np.ndarray, state: np.ndarray) -> dict[str, np.ndarray]:
         """Matrices for pairs (scen[i], state[i]), stacked; builds the missing ones in a batch
         per state."""
+        with _PIECE_LOCK:   # all seen before (a re-run): stacked straight from the cache
+            hits = [_PIECE_CACHE.get(self._key(int(i), int(st))) for i, st in zip(scen, state)]
+        if hits and all(h is not None for h in hits):
+            found = cast(list[dict[str, np.ndarray]], hits)
+            return {key: np.stack([h[key] for h in found]) for key in found[0]}
         out: dict[str, np.ndarray] = {}
         for st in np.unique(state):
             rows = np.flatnonzero(state == st)

@@ -39,7 +39,7 @@ from . import contact_bounds as bounds
 from . import contact_kernel as kernel
 from .contact import ALL_ON_ROAD, Guards
 from .errors import InputError
-from .solver import LinearTrajectory
+from .solver import LinearTrajectory, free_response
 from .stepping import PieceTables, spectral_bound
 from .vehicle import Vehicle
 
@@ -73,27 +73,99 @@ class PiecewiseRun:
         self._gd = tuple(np.ascontiguousarray(a) for a in
                          (guards.h, guards.j, guards.r, guards.g0, guards.enabled, self.tol))
         n = len(vehicles)
+        # Guard rows hold their final values at samples < valid_until (beyond: certified not
+        # to matter, see _fill_guard_tail); the linear tail is in them below `filled`.
+        self.filled = self.n_t
+        self.valid_until = np.full(n, self.n_t, dtype=np.int64)
+        self.tail_margin = np.full((n, self.n_g), np.inf)
+        self.tail_fixed = np.zeros((n, self.n_g))
         self.airborne = np.zeros((n, 4))
         self.lift_offs = np.zeros((n, 4), dtype=np.int64)
         self.stop_hits = np.zeros((n, 4), dtype=np.int64)
 
     def tyre_loads(self) -> np.ndarray:
-        """Total tyre loads s = F0 + k_t (z_r − z_u) + c_t (ż_r − ż_u), (N, 4, T) in N, at
-        the samples (road rate by central differences, as the outputs)."""
-        load = self.y[:, -self.n_g:][:, :4] + self.g.g0[:, :4, None]
+        """Total tyre loads s = F0 + k_t (z_r − z_u) + c_t (ż_r − ż_u), (N, 4, L) in N, at
+        the samples (road rate by central differences, as the outputs), +inf past each
+        scenario's ``valid_until``: there no load is below the smallest before it, nor below
+        zero unless one before it was (certified by :meth:`_fill_guard_tail` and
+        :func:`fullcar.contact_bounds.add_free_tail`), so minima and counts of negative loads
+        read from it are those of the whole run."""
+        length = int(self.valid_until.max())
+        load = self.y[:, self.n_out:self.n_out + 4, :length] + self.g.g0[:, :4, None]
         if self.damped and self.n_t > 1:
             ct = np.einsum("nii->ni", self.g.r[:, :4])
-            load += ct[:, :, None] * np.gradient(self.u, self.h, axis=2)
+            rate = np.gradient(self.u[:, :, :min(length + 1, self.n_t)], self.h, axis=2)
+            load += ct[:, :, None] * rate[:, :, :length]
+        load[np.arange(length)[None, None, :] >= self.valid_until[:, None, None]
+             + np.zeros((1, 4, 1), dtype=np.int64)] = np.inf
         return load
+
+    def _fill_guard_tail(self) -> None:
+        """Fill the guard rows after the road's last change only as far as they can matter.
+
+        There the linear guard is fixed + Re Σ_m c_m start_m d_m^l, within
+        B(l) = Σ_m |c_m start_m| |d_m|^l of its final value, B falling with l. From the first
+        l (on a grid of SAFE_BLOCK) where, for every tyre, B < fixed load − max(smallest load
+        so far, 0), and for every engaged-able stop B < tol − fixed clearance, no guard of the
+        linear solution switches, no tyre load is below the minimum or negative, so the rows
+        stop there (``filled``); ``tail_margin`` bounds each guard's margin beyond."""
+        tail = self.traj.tail if self.traj is not None else None
+        if tail is None:
+            return
+        n_out, k_tail = self.n_out, tail.k_last + 2            # first sample of the tail
+        n_tail = self.n_t - k_tail
+        if n_tail <= 0:
+            return
+        cg = tail.cv[:, n_out:]
+        u_end = self.u[:, :, -1]
+        fixed = (cg @ tail.z_fixed[:, :, None])[..., 0].real + \
+            np.einsum("ngw,nw->ng", self.g.j, u_end)
+        g0, tol, en = self.g.g0, self.tol, self.g.enabled
+        rows = self.y[:, n_out:n_out + 4, :k_tail] + g0[:, :4, None]
+        if self.damped:
+            ct = np.einsum("nii->ni", self.g.r[:, :4])
+            rows = rows + ct[:, :, None] * np.gradient(self.u[:, :, :k_tail + 1], self.h,
+                                                       axis=2)[:, :, :k_tail]
+        low = rows.min(axis=2)
+        grid = np.arange(1, n_tail + 1, bounds.SAFE_BLOCK)
+        size = np.abs(cg * tail.start[:, None, :])                        # (N, G, M)
+        decay = np.abs(tail.d)[:, :, None] ** grid                        # (N, M, L)
+        bound = size @ decay                                              # (N, G, L)
+        room = np.full(fixed.shape, np.inf)
+        room[:, :4] = fixed[:, :4] + g0[:, :4] - np.maximum(low, 0.0)
+        if self.n_g > 4:
+            room[:, 4:] = np.where(en[:, 4:], tol[:, 4:] - fixed[:, 4:] - g0[:, 4:], np.inf)
+        ok = (bound < room[:, :, None]).all(axis=1)                       # (N, L)
+        first = np.where(ok.any(axis=1), np.argmax(ok, axis=1), grid.size)
+        if first.max() >= grid.size:
+            length = n_tail
+        else:
+            length = int(grid[first.max()]) - 1
+        if length:
+            out = self.y[:, n_out:, k_tail:k_tail + length]
+            free_response(cg * tail.start[:, None, :], tail.d, int(np.clip(length, 1, 256)),
+                          out)
+            out += fixed[:, :, None]
+        self.filled = k_tail + length
+        self.valid_until[:] = self.filled
+        if length < n_tail:   # each guard's margin past `filled`, from the bound there
+            b_end = size @ (np.abs(tail.d) ** (length + 1))[:, :, None]
+            margin = np.full(fixed.shape, np.inf)
+            margin[:, :4] = fixed[:, :4] + g0[:, :4] + tol[:, :4] - b_end[:, :4, 0]
+            if self.n_g > 4:
+                margin[:, 4:] = tol[:, 4:] - fixed[:, 4:] - g0[:, 4:] - b_end[:, 4:, 0]
+            self.tail_margin = np.where(en, margin, np.inf)
+        self.tail_fixed = fixed
 
     def initial_triggers(self) -> tuple[np.ndarray, np.ndarray]:
         """Scenarios whose linear solution leaves the all-on-road state, and the sample
         before the first step where it does; sets ``safe``, each guard's smallest margin
         from each block of samples on (:func:`fullcar.contact_bounds.triggers`)."""
+        self._fill_guard_tail()
         n_b = -(-self.n_t // bounds.SAFE_BLOCK)
         self.safe = np.empty((self.y.shape[0], self.n_g, n_b))
         first = bounds.triggers(self.y, self.n_out, self.u, float(self.fs), self._gd,
-                                self.damped, self.safe)
+                                self.damped, self.safe, self.filled, self.tail_margin)
         hit = first >= 0
         return np.flatnonzero(hit), np.maximum(first[hit] - 1, 0)
 
@@ -125,19 +197,23 @@ class PiecewiseRun:
         known = np.isin(rows * 4096 + states, scen * 4096 + ALL_ON_ROAD)
         self._add_pieces(np.concatenate([scen, rows[~known]]),
                          np.concatenate([run[4], states[~known]]))
+        lin = fixed[6]
+        tail = (int(self.filled), np.ascontiguousarray(self.tail_fixed), lin[8], lin[6])
         status = np.zeros(n, dtype=np.int64)
         todo = np.arange(n)
         while todo.size:
             ctx = (*fixed, self._pool_tuple(), self._slots, self._count, self.safe,
-                   np.abs(c_modal))
+                   np.abs(c_modal), tail)
             kernel.advance(todo, scen, ctx, run, stats, status)
             self._check(status, run, stats)
             todo = np.flatnonzero(status == kernel.NEED)
             if todo.size:
                 self._add_pieces(scen[todo], run[7][todo])
+        valid = np.full(n, self.n_t, dtype=np.int64)
         bounds.add_free_tail(self.y, self.n_out, self.u, float(self.fs), self._gd, scen, run[8],
-                             run[2], fixed[7], fixed[8], self.traj.poles, self.safe,
-                             fixed[6][6])
+                             run[2], fixed[7], fixed[8], self.traj.poles, self.safe, tail,
+                             valid)
+        self.valid_until[scen] = valid
         airborne, lift_offs, stop_hits, t_off, _ = stats
         off = ((run[4][:, None] >> np.arange(4)) & 1) == 0       # still in the air at the end
         airborne += np.where(off, (self.n_t - 1) * self.h - t_off, 0.0)
