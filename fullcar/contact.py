@@ -30,7 +30,7 @@ from typing import Literal
 import numpy as np
 
 from .model import N_DOF, N_STATE, output_rows, state_space_full
-from .vehicle import Vehicle
+from .vehicle import Vehicle, vehicle_table
 
 ContactModel = Literal["unilateral", "linear"]
 CONTACT_MODELS: tuple[ContactModel, ...] = ("unilateral", "linear")
@@ -43,14 +43,13 @@ ALL_ON_ROAD = 0b1111
 
 
 def _params(vehicles: Sequence[Vehicle]) -> dict[str, np.ndarray]:
+    tab = vehicle_table(list(vehicles))
     return {
-        "static": np.stack([v.static_wheel_loads() for v in vehicles]),
-        "k_stop": np.stack([v.stop_stiffness for v in vehicles]),
-        "bump": np.stack([v.bump_travel for v in vehicles]),
-        "rebound": np.stack([v.rebound_travel for v in vehicles]),
-        "arm_x": np.stack([v.corner_x for v in vehicles]),
-        "arm_y": np.stack([v.corner_y for v in vehicles]),
-        "ct": np.stack([v.tyre_damping for v in vehicles]),
+        "static": tab["static_wheel_loads"], "k_stop": tab["stop_stiffness"],
+        "bump": tab["bump_travel"], "rebound": tab["rebound_travel"],
+        "arm_x": tab["corner_x"], "arm_y": tab["corner_y"], "ct": tab["tyre_damping"],
+        "minv": 1.0 / np.concatenate([np.stack([tab["ms"], tab["Ip"], tab["Ir"]], 1),
+                                      tab["unsprung_masses"]], axis=1),
     }
 
 
@@ -142,7 +141,7 @@ def piece_system(vehicles: Sequence[Vehicle], kt: np.ndarray, state: np.ndarray,
     force[:, 2] = (preload * p["arm_y"]).sum(1)
     force[:, 3:] = -preload - (1 - on) * p["static"]
     a, b, b_rate = state_space_full(vehicles, kt, on, stop_k)
-    minv = 1.0 / np.stack([[v.ms, v.Ip, v.Ir, *v.unsprung_masses] for v in vehicles])
+    minv = p["minv"]
     f = np.zeros((len(vehicles), N_STATE))
     f[:, N_DOF:] = force * minv
     c, d, d_rate, e = output_rows(vehicles, kt, names, on, stop_k, force)

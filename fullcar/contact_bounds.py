@@ -111,6 +111,8 @@ def add_free_tail(y, n_out, u, fs, gd, scen, j_free, z, cm_re, cm_im, poles, saf
                 if done:
                     rows = n_out
                     valid[i] = max(j, filled)
+                    _add_outputs_blocked(y, n_out, s, j, cm_re[i], cm_im[i], poles[s], zr, zi)
+                    break
             for m in range(m_count):
                 pr, pi = poles[s, m].real, poles[s, m].imag
                 zr[m], zi[m] = zr[m] * pr - zi[m] * pi, zr[m] * pi + zi[m] * pr
@@ -130,6 +132,41 @@ def add_free_tail(y, n_out, u, fs, gd, scen, j_free, z, cm_re, cm_im, poles, saf
             if rows > n_out:
                 for g in range(min(n_g, 4)):
                     low[g] = min(low[g], _load(y, n_out, u, fs, gd, s, g, j))
+
+
+@njit(cache=True, nogil=True)
+def _add_outputs_blocked(y, n_out, s, j0, cr, ci, poles, zr, zi):
+    """y[s, p, j] += Re Σ_m (cr + i ci)[p, m] z_m d_m^(j − j0 + 1) for the output rows, j ≥ j0
+    (z at sample j0 − 1): blocks of L samples, each the block's coefficients c z d^(bL) times
+    the powers d^1 … d^L computed once, a product with no chain from sample to sample."""
+    n_t, m_count, block = y.shape[2], poles.size, 64
+    pr, pi = np.empty((m_count, block)), np.empty((m_count, block))
+    for m in range(m_count):
+        power = 1.0 + 0j
+        for l in range(block):
+            power *= poles[m]
+            pr[m, l], pi[m, l] = power.real, power.imag
+    step = np.empty(m_count, dtype=np.complex128)
+    z = np.empty(m_count, dtype=np.complex128)
+    for m in range(m_count):
+        step[m] = complex(pr[m, block - 1], pi[m, block - 1])
+        z[m] = complex(zr[m], zi[m])
+    acc = np.empty(block)
+    start = j0
+    while start < n_t:
+        length = min(block, n_t - start)
+        for p in range(n_out):
+            acc[:length] = 0.0
+            for m in range(m_count):
+                coef = complex(cr[p, m], ci[p, m]) * z[m]
+                a, b = coef.real, coef.imag
+                for l in range(length):
+                    acc[l] += a * pr[m, l] - b * pi[m, l]
+            for l in range(length):
+                y[s, p, start + l] += acc[l]
+        for m in range(m_count):
+            z[m] *= step[m]
+        start += block
 
 
 @njit(cache=True, nogil=True)

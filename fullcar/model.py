@@ -22,7 +22,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from .errors import InputError
-from .vehicle import CORNERS, Vehicle
+from .vehicle import CORNERS, Vehicle, vehicle_table
 
 N_DOF = 7
 N_STATE = 14
@@ -84,10 +84,6 @@ def _as_vehicles(vehicle: Vehicle | Sequence[Vehicle], n: int) -> list[Vehicle]:
     return vehicles
 
 
-def _field(vehicles: list[Vehicle], name: str) -> np.ndarray:
-    return np.array([getattr(v, name) for v in vehicles], dtype=float)
-
-
 def _check_kt(kt: np.ndarray, name: str = "kt") -> tuple[np.ndarray, bool]:
     kt = np.asarray(kt, dtype=float)
     single = kt.ndim == 1
@@ -114,16 +110,16 @@ def matrices(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray,
     ct_scale = np.ones_like(kt2) if contact is None else np.asarray(contact, dtype=float)
     kt2 = kt2 * ct_scale
     n = kt2.shape[0]
-    vs = _as_vehicles(vehicle, n)
-    ms, ip, ir = _field(vs, "ms"), _field(vs, "Ip"), _field(vs, "Ir")
-    mu = np.stack([_field(vs, "mf"), _field(vs, "mf"), _field(vs, "mr"), _field(vs, "mr")], 1)
-    l1, l2 = _field(vs, "l1"), _field(vs, "l2")
-    wf, wr = _field(vs, "wf"), _field(vs, "wr")
-    kf, kr, cf, cr = (_field(vs, k) for k in ("kf", "kr", "cf", "cr"))
-    ctf, ctr = _field(vs, "ctf"), _field(vs, "ctr")
+    tab = vehicle_table(_as_vehicles(vehicle, n))
+    ms, ip, ir = tab["ms"], tab["Ip"], tab["Ir"]
+    mu = tab["unsprung_masses"]
+    l1, l2 = tab["l1"], tab["l2"]
+    wf, wr = tab["wf"], tab["wr"]
+    kf, kr, cf, cr = (tab[k] for k in ("kf", "kr", "cf", "cr"))
+    ctf, ctr = tab["ctf"], tab["ctr"]
 
     a = np.stack([l1, l1, -l2, -l2], 1)
-    arm = _field(vs, "roll_arm")
+    arm = tab["roll_arm"]
     b = np.stack([wf * arm, -wf * arm, wr * arm, -wr * arm], 1)
     k = np.stack([kf, kf, kr, kr], 1)
     if stop_stiffness is not None:
@@ -232,12 +228,13 @@ def output_rows(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray, names: Seq
     a_mat, b_mat, b_rate = state_space_full(vs, kt2, contact, stop_stiffness)
     on = np.ones((n, 4)) if contact is None else np.asarray(contact, dtype=float)
     kt_on = kt2 * on
-    static = np.stack([v.static_wheel_loads() for v in vs])
+    tab = vehicle_table(vs)
+    static = tab["static_wheel_loads"]
     acc_f = np.zeros((n, N_DOF)) if force is None else \
-        force / np.stack([[v.ms, v.Ip, v.Ir, *v.unsprung_masses] for v in vs])
-    arm_x = np.stack([v.corner_x for v in vs])
-    arm_y = np.stack([v.corner_y for v in vs])
-    ct = np.stack([v.tyre_damping for v in vs]) * on
+        force / np.concatenate([np.stack([tab["ms"], tab["Ip"], tab["Ir"]], 1),
+                                tab["unsprung_masses"]], axis=1)
+    arm_x, arm_y = tab["corner_x"], tab["corner_y"]
+    ct = tab["tyre_damping"] * on
     n_out = len(names)
     c_out = np.zeros((n, n_out, N_STATE))
     d_out = np.zeros((n, n_out, N_INPUT))

@@ -19,7 +19,7 @@ from .road import Bump, RoadFeature, wheel_inputs
 from .solver import LinearTrajectory, simulate_lti
 from .switching import PiecewiseRun
 from .tyre import P_MAX_BAR, ContactPatch, MagicFormula, TyreLaw, check_pressures
-from .vehicle import CORNERS, Vehicle
+from .vehicle import CORNERS, Vehicle, vehicle_table
 
 DEFAULT_SPEED_KMH = 15.0
 """The seed gives no speed over its bump; 15 km/h is a usual speed-bump crossing speed and lies
@@ -381,10 +381,11 @@ def _simulate_chunk(chunk: list[Scenario], t: np.ndarray, fs: float, names: list
                          "state-space matrix that is not finite: its masses, stiffnesses or "
                          "lengths are outside what the model can represent")
     c, d, d_rate = output_matrices(vehicles, kt, names)
-    lateral = np.stack([v.wheel_y for v in vehicles])
+    table = vehicle_table(vehicles)
+    lateral = table["wheel_y"]
     speed = np.array([s.speed for s in chunk])
     t_start = np.array([s.t_start for s in chunk])
-    wheelbase = np.array([v.wheelbase for v in vehicles])
+    wheelbase = table["wheelbase"]
     lengths = [s.contact_length() for s in chunk]
     contact = None if all(x is None for x in lengths) else \
         np.stack([np.full(4, 1e-9) if x is None else x for x in lengths])
@@ -416,7 +417,7 @@ def _simulate_chunk(chunk: list[Scenario], t: np.ndarray, fs: float, names: list
     for j, name in enumerate(names):
         if name.startswith("tyre_force_") and unilateral.any():
             corner = CORNERS.index(name.rsplit("_", 1)[1])
-            f0 = np.array([v.static_wheel_loads()[corner] for v in vehicles])
+            f0 = table["static_wheel_loads"][:, corner]
             floor = np.where(unilateral, -f0, -np.inf)[:, None]
             np.maximum(y[:, j], floor, out=y[:, j])
     linear = np.flatnonzero(~unilateral)

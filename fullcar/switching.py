@@ -41,7 +41,7 @@ from .contact import ALL_ON_ROAD, Guards
 from .errors import InputError
 from .solver import LinearTrajectory, free_response
 from .stepping import PieceTables, spectral_bound
-from .vehicle import Vehicle
+from .vehicle import Vehicle, vehicle_table
 
 _POOL_KEYS = ("phi", "p0", "p1", "q", "a", "b", "b_rate", "f", "c", "d", "d_rate", "e")
 _SLOTS = 16    # contact states per scenario before its slot table grows
@@ -67,7 +67,7 @@ class PiecewiseRun:
         self.c_all = np.concatenate([c_base, guards.h], axis=1)        # (N, P, 14)
         self.pieces = PieceTables(vehicles, kt, names, fs)
         self.damped = bool(np.any(guards.r))
-        static = np.stack([v.static_wheel_loads() for v in vehicles])
+        static = vehicle_table(vehicles)["static_wheel_loads"]
         self.tol = np.concatenate([1e-9 * static, np.full((len(vehicles), 8), 1e-12)],
                                   axis=1)[:, :self.n_g]
         self._gd = tuple(np.ascontiguousarray(a) for a in

@@ -9,9 +9,13 @@ dampers are in N·s/m.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import math
 import os
+import threading
+from collections import OrderedDict
+from collections.abc import Sequence
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
@@ -289,3 +293,59 @@ def vehicle_fields() -> tuple[VehicleField, ...]:
     return tuple(VehicleField(f.name, float(getattr(table1, f.name)), _UNITS[f.name],
                               _LABELS[f.name], _LOWER.get(f.name, 0.0), _UPPER[f.name])
                  for f in fields(Vehicle))
+
+
+_DERIVED = ("static_wheel_loads", "corner_x", "corner_y", "tyre_damping", "unsprung_masses",
+            "stop_stiffness", "bump_travel", "rebound_travel", "wheel_y", "wheelbase")
+
+
+@functools.lru_cache(maxsize=1024)
+def _vehicle_row(vehicle: Vehicle) -> dict[str, np.ndarray]:
+    row = {f.name: np.asarray(float(getattr(vehicle, f.name))) for f in fields(Vehicle)}
+    row["static_wheel_loads"] = vehicle.static_wheel_loads()
+    for name in _DERIVED[1:]:
+        row[name] = np.asarray(getattr(vehicle, name), dtype=float)
+    return row
+
+
+class VehicleTable:
+    """Parameters of N vehicles, and the per-corner quantities derived from them
+    (``static_wheel_loads``, ``corner_x``, …, each (N, 4); scalars (N,)), stacked on first
+    access: computed once per distinct vehicle, since a batch of scenarios mostly shares one
+    car."""
+
+    def __init__(self, vehicles: list[Vehicle]) -> None:
+        self._lock = threading.Lock()
+        index: dict[Vehicle, int] = {}
+        self._rows = np.array([index.setdefault(v, len(index)) for v in vehicles], dtype=int)
+        self._distinct = [_vehicle_row(v) for v in index]
+        self._cache: dict[str, np.ndarray] = {}
+
+    def __getitem__(self, key: str) -> np.ndarray:
+        with self._lock:
+            if key not in self._cache:
+                value = np.stack([r[key] for r in self._distinct])[self._rows]
+                value.flags.writeable = False     # shared between callers
+                self._cache[key] = value
+            return self._cache[key]
+
+
+_TABLES: OrderedDict[tuple[int, ...], tuple[list[Vehicle], VehicleTable]] = OrderedDict()
+_TABLES_LOCK = threading.Lock()
+
+
+def vehicle_table(vehicles: Sequence[Vehicle]) -> VehicleTable:
+    """:class:`VehicleTable` of ``vehicles``; the same batch (the same objects) asked again
+    — a simulation asks for its chunk's table many times — gets the same table."""
+    key = tuple(map(id, vehicles))
+    with _TABLES_LOCK:
+        hit = _TABLES.get(key)
+        if hit is not None:
+            _TABLES.move_to_end(key)
+            return hit[1]
+    table = VehicleTable(list(vehicles))
+    with _TABLES_LOCK:   # the list is kept with it, so the ids in the key stay these objects'
+        _TABLES[key] = (list(vehicles), table)
+        while len(_TABLES) > 64:
+            _TABLES.popitem(last=False)
+    return table
