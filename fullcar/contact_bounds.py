@@ -143,9 +143,9 @@ def _add_outputs_blocked(y, n_out, s, j0, cr, ci, poles, zr, zi):
     pr, pi = np.empty((m_count, block)), np.empty((m_count, block))
     for m in range(m_count):
         power = 1.0 + 0j
-        for l in range(block):
+        for q in range(block):
             power *= poles[m]
-            pr[m, l], pi[m, l] = power.real, power.imag
+            pr[m, q], pi[m, q] = power.real, power.imag
     step = np.empty(m_count, dtype=np.complex128)
     z = np.empty(m_count, dtype=np.complex128)
     for m in range(m_count):
@@ -160,10 +160,10 @@ def _add_outputs_blocked(y, n_out, s, j0, cr, ci, poles, zr, zi):
             for m in range(m_count):
                 coef = complex(cr[p, m], ci[p, m]) * z[m]
                 a, b = coef.real, coef.imag
-                for l in range(length):
-                    acc[l] += a * pr[m, l] - b * pi[m, l]
-            for l in range(length):
-                y[s, p, start + l] += acc[l]
+                for q in range(length):
+                    acc[q] += a * pr[m, q] - b * pi[m, q]
+            for q in range(length):
+                y[s, p, start + q] += acc[q]
         for m in range(m_count):
             z[m] *= step[m]
         start += block
