@@ -16,12 +16,16 @@ with enough zero padding that the causal impulse response does not wrap around.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.fft
 
 from .errors import InputError
 from .metrics import crest_factor, rms
+
+_FFT_WORKERS = min(os.cpu_count() or 1, 4)   # rows of a batch transformed on several cores
 
 WK = {"f1": 0.4, "f2": 100.0, "f3": 12.5, "f4": 12.5, "q4": 0.63, "f5": 2.37, "q5": 0.91,
       "f6": 3.35, "q6": 0.91, "k": 1.0}
@@ -58,9 +62,15 @@ def wk_weight(x: np.ndarray, fs: float) -> np.ndarray:
     # that would otherwise dominate a short record.
     centred = arr - arr.mean(axis=-1, keepdims=True)
     n_fft = 1 << int(np.ceil(np.log2(n + int(20 * fs) + 1)))
-    spec = np.fft.rfft(centred, n_fft, axis=-1)
-    f = np.fft.rfftfreq(n_fft, 1 / fs)
-    return np.fft.irfft(spec * wk_response(f), n_fft, axis=-1)[..., :n]
+    spec = scipy.fft.rfft(centred, n_fft, axis=-1, workers=_FFT_WORKERS)
+    spec *= wk_response(np.fft.rfftfreq(n_fft, 1 / fs))
+    return scipy.fft.irfft(spec, n_fft, axis=-1, workers=_FFT_WORKERS)[..., :n]
+
+
+def weighted_rms(x: np.ndarray, fs: float) -> np.ndarray:
+    """ISO 2631-1 a_w alone, eq. (1): the RMS of :func:`wk_weight` (as :func:`ride_comfort`
+    gives it, without the VDV and MTVV a sweep's table does not show)."""
+    return rms(wk_weight(x, fs))
 
 
 @dataclass(frozen=True)

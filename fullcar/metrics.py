@@ -15,6 +15,7 @@ ISO 2631-1's frequency weighting and a_w live in :mod:`fullcar.comfort`, which u
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from typing import Any
 
@@ -100,9 +101,10 @@ def signal_energy(x: np.ndarray, fs: float, band: tuple[float, float] | None = N
         # the response has decayed; Parseval holds for the padded transform too.
         n = scipy.fft.next_fast_len(max(xb.shape[1], int(np.ceil(fs / BAND_RESOLUTION_HZ))),
                                     real=True)
-        spec = scipy.fft.rfft(xb, n, axis=1)
-        f = np.fft.rfftfreq(n, 1 / fs)
-        weight = one_sided_weights(f.size, n)
+        n_bins = min(n // 2 + 1, int(np.ceil(f_hi * n / fs)) + 2)    # the bins that count
+        spec = _dft_bins(xb, n, n_bins)
+        f = np.arange(n_bins) * (fs / n)
+        weight = one_sided_weights(n // 2 + 1, n)[:n_bins]
         # Each bin stands for [f_k − Δf/2, f_k + Δf/2]: weigh it by the share of that interval
         # inside the band, so the band edges cut bins rather than round to them.
         df = fs / n
@@ -111,6 +113,29 @@ def signal_energy(x: np.ndarray, fs: float, band: tuple[float, float] | None = N
         share[0] = 1.0 if f_lo <= 0 <= f_hi else share[0]
         e = np.sum((weight * share) * np.abs(spec) ** 2, axis=1) / (fs * n)
     return e[0] if single else e
+
+
+_DFT_MATRIX_LIMIT = 4_000_000   # entries (32 MB) of a cached DFT matrix; longer: an FFT
+
+
+@functools.lru_cache(maxsize=4)
+def _dft_matrix(n_samples: int, n_fft: int, n_bins: int) -> np.ndarray:
+    """[cos | −sin](2π k t / n_fft), t < n_samples, k < n_bins: (n_samples, 2 n_bins)."""
+    kt = np.outer(np.arange(n_samples), np.arange(n_bins)) % n_fft    # exact before scaling
+    angle = (2 * np.pi / n_fft) * kt
+    matrix = np.concatenate([np.cos(angle), -np.sin(angle)], axis=1)
+    matrix.flags.writeable = False
+    return matrix
+
+
+def _dft_bins(x: np.ndarray, n_fft: int, n_bins: int) -> np.ndarray:
+    """The first ``n_bins`` bins of the ``n_fft``-point DFT of rows x (N, T) zero-padded:
+    a product with the DFT matrix where that is small (a low band of a 10 s record: ~25×
+    faster than the whole padded FFT), else the FFT itself."""
+    if x.shape[1] * 2 * n_bins > _DFT_MATRIX_LIMIT or n_bins * 8 > n_fft:
+        return scipy.fft.rfft(x, n_fft, axis=1)[:, :n_bins]
+    both = x @ _dft_matrix(x.shape[1], n_fft, n_bins)
+    return both[:, :n_bins] + 1j * both[:, n_bins:]
 
 
 def energy_delta_pct(energy: np.ndarray, baseline: float | np.ndarray) -> np.ndarray:

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from .comfort import ride_comfort
+from .comfort import weighted_rms
 from .errors import InputError
 from .metrics import DEFAULT_LOW_BAND_HZ, peak, rms, signal_energy
 from .road import Bump
@@ -83,10 +83,11 @@ def grid_points(grid: Mapping[str, Sequence[float] | np.ndarray], *, samples: in
 def _metrics(y: np.ndarray, fs: float, low_band_hz: float) -> dict[str, np.ndarray]:
     """Energy (full, low band), peak, RMS and ISO 2631-1 a_w for each row of y (N, T), by the
     same functions the analysis of one scenario uses (:func:`fullcar.signal_energy`,
-    :func:`fullcar.peak`, :func:`fullcar.rms`, :func:`fullcar.ride_comfort`), so a sweep's row
-    equals the analysis of the same scenario to rounding."""
+    :func:`fullcar.peak`, :func:`fullcar.rms`, and for a_w :func:`fullcar.comfort.weighted_rms`,
+    the RMS of the Wk weighting as in :func:`fullcar.ride_comfort`), so a sweep's row equals
+    the analysis of the same scenario to rounding."""
     return {"energy": signal_energy(y, fs), "energy_low": signal_energy(y, fs, (0.0, low_band_hz)),
-            "peak": peak(y), "rms": rms(y), "iso_aw": ride_comfort(y, fs).a_w}
+            "peak": peak(y), "rms": rms(y), "iso_aw": weighted_rms(y, fs)}
 
 
 def _run_chunk(scenarios: list[Scenario], signal: str, fs: float, duration: float,
