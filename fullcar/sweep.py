@@ -13,6 +13,7 @@ import itertools
 import math
 import sys
 from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -29,7 +30,7 @@ from .vehicle import CORNERS, Vehicle
 GRID_NAMES = ("pressure_FL", "pressure_FR", "pressure_RL", "pressure_RR", "speed_kmh",
               "bump_height", "bump_length")
 """What a grid may vary."""
-DEFAULT_CHUNK = 500
+DEFAULT_CHUNK = 250
 MAX_SCENARIOS = 2_000_000
 
 
@@ -146,10 +147,15 @@ def sweep(base_scenario: Scenario, grid: Mapping[str, Sequence[float] | np.ndarr
             if progress:
                 progress(min((i + 1) * chunk_size, len(scenarios)), len(scenarios))
     else:
-        for i, chunk in enumerate(chunks):
-            parts.append(_run_chunk(chunk, signal, fs, duration, low_band_hz))
-            if progress:
-                progress(min((i + 1) * chunk_size, len(scenarios)), len(scenarios))
+        # Two chunks at a time: one's metrics (FFTs, which release the GIL) overlap the
+        # other's simulation; results are taken in order, so progress and rows stay in order.
+        with ThreadPoolExecutor(max_workers=2) as pool:
+            runs = pool.map(lambda chunk: _run_chunk(chunk, signal, fs, duration, low_band_hz),
+                            chunks)
+            for i, part in enumerate(runs):
+                parts.append(part)
+                if progress:
+                    progress(min((i + 1) * chunk_size, len(scenarios)), len(scenarios))
     table = pd.DataFrame(points)
     for key in ("energy", "energy_low", "peak", "rms", "iso_aw", "lift_off",
                 *(f"airborne_s_{c}" for c in CORNERS)):
