@@ -314,8 +314,7 @@ def wheel_inputs(roads: list[RoadFeature], lateral: np.ndarray, speed: np.ndarra
             else:
                 cl = np.broadcast_to(contact_length[idx_s][:, :, None], x.shape)[sel]
                 vals[sel] = smoothed_elevation(road, x[sel], ys, cl)
-            before[sel] = road.elevation(np.array([lo - 1.0]), ys)[0]
-            after[sel] = road.elevation(np.array([hi + 1.0]), ys)[0]
+            before[sel], after[sel] = road.elevation(np.array([lo - 1.0, hi + 1.0]), ys)
         whole = len(members) == n
         block = out if whole else np.empty((len(members), 4, n_t))
         block[:] = after[:, :, None]
