@@ -125,3 +125,55 @@ def test_contact_state_systems_are_the_base_plus_one_difference_per_guard():
             ref = getattr(direct, key)
             np.testing.assert_allclose(getattr(summed, key), ref,
                                        atol=1e-12 * max(np.abs(ref).max(), 1.0), err_msg=key)
+
+
+@pytest.mark.parametrize("height, length, ct, contact", [
+    (0.01, 0.45, 0.0, "unilateral"),    # never leaves the road: the minimum is a dip
+    (0.01, 0.10, 0.0, "unilateral"),    # a short bump: the rear tyres' minimum comes after
+                                        # the road's last change, in the free decay
+    (0.02, 0.45, 500.0, "unilateral"),  # damped tyres, near lift-off
+    (0.05, 0.45, 0.0, "unilateral"),    # the seed's bump: every wheel flies
+    (0.08, 0.45, 500.0, "unilateral"),
+    (0.05, 0.45, 0.0, "linear"),        # the tyre pulls: its time below zero and the count
+])
+def test_contact_statistics_equal_those_read_off_the_whole_tyre_forces(height, length, ct,
+                                                                      contact):
+    # The statistics come from the solver's guard rows, which stop once a bound certifies
+    # that the rest cannot matter; the tyre-force outputs run the whole record. F0 plus the
+    # dynamic force is the total load, so both must tell the same minimum, time off and count.
+    vehicle = fullcar.Vehicle(ctf=ct, ctr=ct)
+    speeds = (8.0, 15.0, 27.0, 40.0)
+    scenarios = [fullcar.Scenario(vehicle=vehicle, road=fullcar.Bump(height=height,
+                                                                     length=length),
+                                  speed_kmh=v, pressures=(1.6, 2.3, 2.0, 2.9), contact=contact)
+                 for v in speeds]
+    names = [f"tyre_force_{c}" for c in ("FL", "FR", "RL", "RR")]
+    r = fullcar.simulate(scenarios, fs=1000.0, duration=12.0, outputs=names)
+    f0 = vehicle.static_wheel_loads()
+    load = f0[None, :, None] + np.stack([r[n] for n in names], axis=1)      # (N, 4, T)
+    tol = 1e-6 * f0.max()
+    if contact == "unilateral":
+        np.testing.assert_allclose(r.min_tyre_load, np.maximum(load.min(axis=2), 0.0),
+                                   atol=tol)
+    else:
+        pulls = load < 0
+        np.testing.assert_allclose(r.min_tyre_load, load.min(axis=2), atol=tol)
+        np.testing.assert_allclose(r.airborne_s, pulls.sum(axis=2) / r.fs, atol=1.5 / r.fs)
+        assert (r.lift_offs == (pulls[:, :, 1:] & ~pulls[:, :, :-1]).sum(axis=2)
+                + pulls[:, :, 0]).all()
+
+
+def test_scenarios_with_different_cars_in_one_batch_match_each_alone():
+    # Vehicle parameters are stacked once per distinct car (fullcar.vehicle.vehicle_table):
+    # a batch mixing cars must give each the result it gets alone.
+    light = fullcar.Vehicle(ms=900.0, ctf=300.0)
+    stiff = fullcar.Vehicle(kf=40_000.0, k_stop_f=2e5, bump_travel_f=0.02)
+    batch = [fullcar.Scenario(), fullcar.Scenario(vehicle=light), fullcar.Scenario(vehicle=stiff),
+             fullcar.Scenario(vehicle=light, speed_kmh=22.0)]
+    together = fullcar.simulate(batch, duration=4.0, outputs=["body_acc_FL", "susp_defl_FL"])
+    for j, sc in enumerate(batch):
+        alone = fullcar.simulate([sc], duration=4.0, outputs=["body_acc_FL", "susp_defl_FL"])
+        for name in together.names:
+            np.testing.assert_allclose(together[name][j], alone[name][0], rtol=0,
+                                       atol=1e-9 * np.abs(alone[name][0]).max())
+        np.testing.assert_array_equal(together.lift_offs[j], alone.lift_offs[0])
