@@ -8,8 +8,8 @@ Run:  python bench/bench_dashboard.py [--changes 30]
     Beside it, what the same five cases cost through a loop over scipy.signal.lsim.
 (2) Slider release to every plot updated, in headless Chromium (Debian's, via Playwright)
     against `panel serve app/` on a free port: the FL pressure slider is dragged and released;
-    the clock runs from the release to the last of the traces', energy bars' and
-    spectrogram's data-change events in the browser.
+    the clock runs from the release to the last of the traces' and energy bars' data-change
+    events in the browser (the spectrograms have a tab of their own).
 Goals: (1) ≤ 20 ms; (2) ≤ 150 ms median on this machine.
 """
 
