@@ -47,7 +47,9 @@ def server():
          "--setup", "app/server_setup.py"],
         cwd=ROOT, stdout=log, stderr=subprocess.STDOUT, env=env)
     url = f"http://127.0.0.1:{port}"
-    deadline = time.time() + 60
+    # The setup script loads the solver's compiled kernels before serving; right after an
+    # install it compiles them first (~25 s, more on a busy machine).
+    deadline = time.time() + 150
     while time.time() < deadline:
         try:
             with urllib.request.urlopen(url + "/liveness", timeout=2) as r:
@@ -59,7 +61,7 @@ def server():
             raise RuntimeError(f"panel serve exited with {proc.returncode}; see {log.name}")
     else:
         proc.kill()
-        raise RuntimeError(f"panel serve did not answer within 60 s; see {log.name}")
+        raise RuntimeError(f"panel serve did not answer within 150 s; see {log.name}")
     yield url
     proc.terminate()
     try:
