@@ -144,5 +144,5 @@ def piece_system(vehicles: Sequence[Vehicle], kt: np.ndarray, state: np.ndarray,
     minv = p["minv"]
     f = np.zeros((len(vehicles), N_STATE))
     f[:, N_DOF:] = force * minv
-    c, d, d_rate, e = output_rows(vehicles, kt, names, on, stop_k, force)
+    c, d, d_rate, e = output_rows(vehicles, kt, names, on, stop_k, force, system=(a, b, b_rate))
     return PieceSystem(a, b, b_rate, f, c, d, d_rate, e)

@@ -197,26 +197,29 @@ def state_space(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray
 
 
 def output_matrices(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray,
-                    names: Sequence[str]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                    names: Sequence[str], system: tuple[np.ndarray, ...] | None = None
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Rows of y = C x + D u + D_rate u̇ for the named outputs (see :data:`SIGNALS`).
 
     Returns C (N, n_out, 14), D (N, n_out, 4), D_rate (N, n_out, 4). Accelerations are rows
-    of A and B: they have a direct feed-through of the road.
+    of A and B: they have a direct feed-through of the road. ``system``: (A, B, B_rate) of
+    :func:`state_space_full` for the same cars and tyres, if the caller has it already.
     """
-    c_out, d_out, r_out, _ = output_rows(vehicle, kt, names)
+    c_out, d_out, r_out, _ = output_rows(vehicle, kt, names, system=system)
     return c_out, d_out, r_out
 
 
 def output_rows(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray, names: Sequence[str],
                 contact: np.ndarray | None = None, stop_stiffness: np.ndarray | None = None,
-                force: np.ndarray | None = None
+                force: np.ndarray | None = None, system: tuple[np.ndarray, ...] | None = None
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Rows of y = C x + D u + D_rate u̇ + e for one contact state of the piecewise model.
 
     ``contact``, ``stop_stiffness`` as in :func:`matrices`; ``force`` (N, 7) is the constant
     generalised force of that state (N, N·m): −F0 on a wheel off the road, a stop's preload.
     Returns C (N, n_out, 14), D, D_rate (N, n_out, 4) and e (N, n_out). A wheel off the road
-    has the dynamic tyre force −F0 (its total load is zero).
+    has the dynamic tyre force −F0 (its total load is zero). ``system``: that state's
+    (A, B, B_rate) from :func:`state_space_full`, if the caller has it already.
     """
     unknown = [s for s in names if s not in SIGNALS]
     if unknown:
@@ -225,7 +228,8 @@ def output_rows(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray, names: Seq
     kt2, _ = _check_kt(kt)
     n = kt2.shape[0]
     vs = _as_vehicles(vehicle, n)
-    a_mat, b_mat, b_rate = state_space_full(vs, kt2, contact, stop_stiffness)
+    a_mat, b_mat, b_rate = system if system is not None else \
+        state_space_full(vs, kt2, contact, stop_stiffness)
     on = np.ones((n, 4)) if contact is None else np.asarray(contact, dtype=float)
     kt_on = kt2 * on
     tab = vehicle_table(vs)

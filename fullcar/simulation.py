@@ -380,7 +380,7 @@ def _simulate_chunk(chunk: list[Scenario], t: np.ndarray, fs: float, names: list
         raise InputError(f"simulate: a scenario ({chunk[bad].name or 'unnamed'}) has a "
                          "state-space matrix that is not finite: its masses, stiffnesses or "
                          "lengths are outside what the model can represent")
-    c, d, d_rate = output_matrices(vehicles, kt, names)
+    c, d, d_rate = output_matrices(vehicles, kt, names, system=(a, b, b_rate))
     table = vehicle_table(vehicles)
     lateral = table["wheel_y"]
     speed = np.array([s.speed for s in chunk])

@@ -29,35 +29,38 @@ _SEEN: OrderedDict[tuple, set[int]] = OrderedDict()   # scenario key → contact
 
 @dataclass
 class PieceTables:
-    """Lazily built systems and one-step maps of each contact state, per scenario: one table
-    of (N, …) arrays per state, filled for the scenarios that reach it."""
+    """Lazily built systems and one-step maps of contact states, per (scenario, state) pair:
+    those asked for together are built in one batch, whatever their states."""
 
     vehicles: list[Vehicle]
     kt: np.ndarray
     names: list[str]
     fs: float
-    tables: dict[int, dict[str, np.ndarray]] = field(default_factory=dict)
     parts: dict[int, dict[str, np.ndarray]] = field(default_factory=dict)
 
     def get(self, scen: np.ndarray, state: np.ndarray) -> dict[str, np.ndarray]:
-        """Matrices for pairs (scen[i], state[i]), stacked; builds the missing ones in a batch
-        per state."""
-        with _PIECE_LOCK:   # all seen before (a re-run): stacked straight from the cache
-            hits = [_PIECE_CACHE.get(self._key(int(i), int(st))) for i, st in zip(scen, state)]
-        if hits and all(h is not None for h in hits):
-            found = cast(list[dict[str, np.ndarray]], hits)
-            return {key: np.stack([h[key] for h in found]) for key in found[0]}
-        out: dict[str, np.ndarray] = {}
-        for st in np.unique(state):
-            rows = np.flatnonzero(state == st)
-            table = self._table(int(st), scen[rows])
-            for key, value in table.items():
-                if key == "built":
-                    continue
-                if key not in out:
-                    out[key] = np.empty((scen.size, *value.shape[1:]))
-                out[key][rows] = value[scen[rows]]
-        return out
+        """Matrices for pairs (scen[i], state[i]), stacked (i along the first axis): from
+        the cache of earlier runs (the dashboard re-runs Table 3's cases on every change),
+        the missing ones built in one batch and cached."""
+        keys = [self._key(int(i), int(st)) for i, st in zip(scen, state)]
+        with _PIECE_LOCK:
+            found = [_PIECE_CACHE.get(k) for k in keys]
+        missing = [r for r, f in enumerate(found) if f is None]
+        if missing:
+            fresh = self._build(scen[missing], state[missing])
+            with _PIECE_LOCK:
+                for r_fresh, r in enumerate(missing):
+                    piece = {k: v[r_fresh] for k, v in fresh.items()}
+                    found[r] = piece
+                    _PIECE_CACHE[keys[r]] = piece
+                    _SEEN.setdefault(keys[r][:-1], set()).add(int(state[r]))
+                    _SEEN.move_to_end(keys[r][:-1])
+                while len(_SEEN) > _PIECE_CACHE_SIZE:
+                    _SEEN.popitem(last=False)
+                while len(_PIECE_CACHE) > _PIECE_CACHE_SIZE:
+                    _PIECE_CACHE.popitem(last=False)
+        pieces = cast(list[dict[str, np.ndarray]], found)
+        return {key: np.stack([p[key] for p in pieces]) for key in pieces[0]}
 
     def seen(self, scen: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Pairs (row, state) of the contact states earlier runs built for these scenarios
@@ -73,73 +76,47 @@ class PieceTables:
     def _key(self, i: int, state: int) -> tuple:
         return (self.vehicles[i], self.kt[i].tobytes(), self.fs, tuple(self.names), state)
 
-    def _table(self, state: int, scen: np.ndarray) -> dict[str, np.ndarray]:
-        table = self.tables.get(state)
-        need = np.unique(scen) if table is None else np.unique(scen[~table["built"][scen]])
-        if need.size == 0 and table is not None:
-            return table
-        # Pieces seen in earlier runs (the dashboard re-runs Table 3's cases on every change).
-        with _PIECE_LOCK:
-            cached = {int(i): _PIECE_CACHE.get(self._key(int(i), state)) for i in need}
-        known = {i: v for i, v in cached.items() if v is not None}
-        hits = list(known)
-        build = np.array([i for i, v in cached.items() if v is None], dtype=int)
-        fresh = self._build(state, build) if build.size else {}
-        if table is None:
-            n = len(self.vehicles)
-            template = fresh or known[hits[0]]
-            table = {key: np.zeros((n, *np.shape(v)[1 if fresh else 0:]))
-                     for key, v in template.items()}
-            table["built"] = np.zeros(n, dtype=bool)
-            self.tables[state] = table
-        for i in hits:
-            for key, value in known[i].items():
-                table[key][i] = value
-        if build.size:
-            for key, value in fresh.items():
-                table[key][build] = value
-            with _PIECE_LOCK:
-                for r, i in enumerate(build):
-                    cache_key = self._key(int(i), state)
-                    _PIECE_CACHE[cache_key] = {k: v[r] for k, v in fresh.items()}
-                    _SEEN.setdefault(cache_key[:-1], set()).add(state)
-                    _SEEN.move_to_end(cache_key[:-1])
-                while len(_SEEN) > _PIECE_CACHE_SIZE:
-                    _SEEN.popitem(last=False)
-                while len(_PIECE_CACHE) > _PIECE_CACHE_SIZE:
-                    _PIECE_CACHE.popitem(last=False)
-        table["built"][need] = True
-        return table
-
-    def system(self, state: int, need: np.ndarray) -> PieceSystem:
-        """Contact state ``state``'s system for scenarios ``need``: the all-on-road system plus
-        one difference per guard that is flipped. Each guard's terms (a tyre's k_t, c_t and
-        −F0; a stop's k_stop and preload) enter the equations additively and apart from the
-        others', so the sum is exactly :func:`fullcar.contact.piece_system` of that state."""
+    def system(self, rows: np.ndarray, states: np.ndarray) -> PieceSystem:
+        """The systems of contact states ``states[i]`` for chunk rows ``rows[i]``: the
+        all-on-road system plus one difference per guard that is flipped. Each guard's terms
+        (a tyre's k_t, c_t and −F0; a stop's k_stop and preload) enter the equations additively
+        and apart from the others', so the sum is exactly :func:`fullcar.contact.piece_system`
+        of that state."""
         base = self._part(ALL_ON_ROAD)
-        total = {key: value[need].copy() for key, value in base.items()}
+        total = {key: value[rows].copy() for key, value in base.items()}
+        flipped = np.asarray(states) ^ ALL_ON_ROAD
         for j in range(N_GUARDS):
-            if (state ^ ALL_ON_ROAD) >> j & 1:
-                delta = self._part(ALL_ON_ROAD ^ (1 << j), base)
+            on = np.flatnonzero((flipped >> j) & 1)
+            if on.size:
+                delta = self._part(ALL_ON_ROAD ^ (1 << j))
                 for key in total:
-                    total[key] += delta[key][need]
+                    total[key][on] += delta[key][rows[on]]
         return PieceSystem(**total)
 
-    def _part(self, state: int, base: dict | None = None) -> dict[str, np.ndarray]:
+    def _part(self, state: int) -> dict[str, np.ndarray]:
         """The all-on-road system (state ALL_ON_ROAD) or one guard's difference from it, for
         every scenario of the chunk; built once per run."""
         if state not in self.parts:
-            sys = piece_system(self.vehicles, self.kt, np.full(len(self.vehicles), state),
-                               self.names)
-            full = {k: getattr(sys, k) for k in ("a", "b", "b_rate", "f", "c", "d", "d_rate",
-                                                 "e")}
-            self.parts[state] = full if base is None else \
-                {k: v - base[k] for k, v in full.items()}
+            # The base and the four tyres' differences come from one batched call (a flight
+            # flips tyres first); a stop's difference from a call of its own, when reached.
+            tyres = [ALL_ON_ROAD, *(ALL_ON_ROAD ^ (1 << j) for j in range(4))]
+            wanted = tyres if state in tyres else [state]
+            n = len(self.vehicles)
+            sys = piece_system(self.vehicles * len(wanted), np.tile(self.kt, (len(wanted), 1)),
+                               np.repeat(np.array(wanted), n), self.names)
+            blocks = {st: {k: getattr(sys, k)[r * n:(r + 1) * n]
+                           for k in ("a", "b", "b_rate", "f", "c", "d", "d_rate", "e")}
+                      for r, st in enumerate(wanted)}
+            base = blocks.get(ALL_ON_ROAD) or self.parts[ALL_ON_ROAD]
+            for st, full in blocks.items():
+                if st not in self.parts:
+                    self.parts[st] = full if st == ALL_ON_ROAD else \
+                        {k: v - base[k] for k, v in full.items()}
         return self.parts[state]
 
-    def _build(self, state: int, need: np.ndarray) -> dict[str, np.ndarray]:
-        """The system of ``state`` and its exact one-step map at fs, for scenarios ``need``."""
-        sys = self.system(state, need)
+    def _build(self, rows: np.ndarray, states: np.ndarray) -> dict[str, np.ndarray]:
+        """The systems of pairs (rows[i], states[i]) and their exact one-step maps at fs."""
+        sys = self.system(rows, states)
         h = 1.0 / self.fs
         phi, g1, g2 = step_matrices(sys.a, h)
         g2b = g2 @ sys.b / h

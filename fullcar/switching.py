@@ -45,6 +45,7 @@ from .vehicle import Vehicle, vehicle_table
 
 _POOL_KEYS = ("phi", "p0", "p1", "q", "a", "b", "b_rate", "f", "c", "d", "d_rate", "e")
 _SLOTS = 16    # contact states per scenario before its slot table grows
+_SPECULATE = 8   # runs of up to this many lifting scenarios build a state's neighbours too
 
 
 class PiecewiseRun:
@@ -190,13 +191,10 @@ class PiecewiseRun:
                  np.ascontiguousarray(c_modal.imag), self.traj.inverse)
         self._pool: dict[str, list[np.ndarray]] = {key: [] for key in (*_POOL_KEYS, "bound")}
         self._pool_size = 0
+        self._built: set[tuple[int, int]] = set()
         self._slots = np.zeros((self.y.shape[0], _SLOTS, 2), dtype=np.int64)
         self._count = np.zeros(self.y.shape[0], dtype=np.int64)
-        # Every state is built on first need; those earlier runs built come at once.
-        rows, states = self.pieces.seen(scen)
-        known = np.isin(rows * 4096 + states, scen * 4096 + ALL_ON_ROAD)
-        self._add_pieces(np.concatenate([scen, rows[~known]]),
-                         np.concatenate([run[4], states[~known]]))
+        self._add_pieces(*self._first_pieces(scen))
         lin = fixed[6]
         tail = (int(self.filled), np.ascontiguousarray(self.tail_fixed), lin[8], lin[6])
         status = np.zeros(n, dtype=np.int64)
@@ -208,7 +206,7 @@ class PiecewiseRun:
             self._check(status, run, stats)
             todo = np.flatnonzero(status == kernel.NEED)
             if todo.size:
-                self._add_pieces(scen[todo], run[7][todo])
+                self._add_pieces(*self._with_neighbours(scen[todo], run[7][todo], n))
         valid = np.full(n, self.n_t, dtype=np.int64)
         bounds.add_free_tail(self.y, self.n_out, self.u, float(self.fs), self._gd, scen, run[8],
                              run[2], fixed[7], fixed[8], self.traj.poles, self.safe, tail,
@@ -219,6 +217,15 @@ class PiecewiseRun:
         airborne += np.where(off, (self.n_t - 1) * self.h - t_off, 0.0)
         self.airborne[scen], self.lift_offs[scen], self.stop_hits[scen] = \
             airborne, lift_offs, stop_hits
+
+    def _first_pieces(self, scen: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The contact states built before the walk starts (the rest on first need): the
+        all-on-road state and those earlier runs built for these scenarios."""
+        rows, states = self.pieces.seen(scen)
+        first = np.isin(rows * 4096 + states, scen * 4096 + ALL_ON_ROAD)
+        return (np.concatenate([scen, rows[~first]]),
+                np.concatenate([np.full(scen.size, ALL_ON_ROAD, dtype=np.int64),
+                                states[~first]]))
 
     def _check(self, status: np.ndarray, run: tuple, stats: tuple) -> None:
         if np.any(status == kernel.CHATTER):
@@ -234,9 +241,24 @@ class PiecewiseRun:
                 "faster than the rate resolves; raise fs, soften the stops (k_stop_f, k_stop_r) "
                 "or lower the bump")
 
+    def _with_neighbours(self, rows: np.ndarray, states: np.ndarray, n_run: int
+                         ) -> tuple[np.ndarray, np.ndarray]:
+        """The pairs asked for, and, in a run of a few scenarios (the dashboard's), the states
+        one tyre away from each, not built yet: a wheel that lifts or lands next needs one
+        of them, and building them in this batch saves a round trip per contact change."""
+        if n_run > _SPECULATE:
+            return rows, states
+        extra = [(int(r), int(st) ^ (1 << j)) for r, st in zip(rows, states) for j in range(4)]
+        extra = sorted({p for p in extra if p not in self._built} - set(zip(rows, states)))
+        if not extra:
+            return rows, states
+        more = np.array(extra, dtype=np.int64)
+        return np.concatenate([rows, more[:, 0]]), np.concatenate([states, more[:, 1]])
+
     def _add_pieces(self, scen: np.ndarray, states: np.ndarray) -> None:
         """Build the matrices of contact states[i] for chunk rows scen[i] (one pair each) and
         give each its slot."""
+        self._built.update(zip(scen.tolist(), states.tolist()))
         fresh = self.pieces.get(scen, states)
         for key in _POOL_KEYS:
             self._pool[key].append(fresh[key])

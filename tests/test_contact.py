@@ -118,9 +118,11 @@ def test_contact_state_systems_are_the_base_plus_one_difference_per_guard():
     kt = np.stack([s.tyre_stiffness for s in scen])
     names = ["body_acc_FL", "wheel_acc_RR", "tyre_force_FR", "susp_defl_RL"]
     pieces = PieceTables([v] * 4, kt, names, 1000.0)
-    for state in (0b0000_0000_0110, 0b0001_0010_0011, 0b1000_0100_1110, 0):
-        direct = piece_system([v] * 4, kt, np.full(4, state), names)
-        summed = pieces.system(state, np.arange(4))
+    states = np.array([0b0000_0000_0110, 0b0001_0010_0011, 0b1000_0100_1110, 0])
+    for shift in range(4):   # every scenario in every state, states mixed in one batch
+        mixed = np.roll(states, shift)
+        direct = piece_system([v] * 4, kt, mixed, names)
+        summed = pieces.system(np.arange(4), mixed)
         for key in ("a", "b", "b_rate", "f", "c", "d", "d_rate", "e"):
             ref = getattr(direct, key)
             np.testing.assert_allclose(getattr(summed, key), ref,
