@@ -257,3 +257,10 @@ def locate(gd, pool, sl, s, state, h, x0, u0, rho, theta0, x1, g1, u1):
         th = min(max(th - g_star[jsw] / slope, theta0), h)
         propagate(pool, sl, x0, u0, rho, th - theta0, x_star)
     return th, flips
+
+
+@njit(cache=True, nogil=True)
+def linear_states(lin, scen, k, out):
+    """:func:`linear_state` for each pair (scen[i], k[i]) into out (n, 14)."""
+    for i in range(scen.size):
+        linear_state(lin, scen[i], k[i], out[i])

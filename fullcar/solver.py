@@ -78,8 +78,9 @@ class LinearTrajectory:
     """The states of :func:`simulate_lti`'s solution, readable at any sample afterwards.
 
     Kept in modal coordinates (the scan's buffer over the samples where the road changes,
-    closed form before and after), so reading a state costs one small product; scenarios on
-    the direct fallback keep their full state history. ``modal`` (N,) says which is which;
+    closed form before and after), so reading a state costs one small product
+    (:func:`fullcar.contact_instant.linear_state`, on :meth:`kernel_view`); scenarios on the
+    direct fallback keep their full state history. ``modal`` (N,) says which is which;
     for those, ``vectors`` (N, 14, M) (columns of V, conjugate pairs doubled), ``inverse``
     (N, M, 14) (rows of V⁻¹) and ``poles`` (N, M) = e^{λh} describe the free response.
     """
@@ -140,33 +141,6 @@ class LinearTrajectory:
             z_fixed[rows, :mm], start[rows, :mm] = data["z_fixed"], data["start"]
         return (self.modal, self.vectors, self.poles, z0, zbuf, int(k_first), int(k_last),
                 z_fixed, start, np.ascontiguousarray(hist), hidx)
-
-    def state(self, idx: np.ndarray, k: np.ndarray) -> np.ndarray:
-        """States (len(idx), 14) of scenarios ``idx`` at samples ``k`` (one each)."""
-        idx, k = np.asarray(idx), np.asarray(k)
-        out = np.empty((idx.size, self.n_state))
-        for rows, data in self._parts:
-            local = np.searchsorted(rows, idx)
-            hit = (local < rows.size) & (rows[np.minimum(local, rows.size - 1)] == idx)
-            if not hit.any():
-                continue
-            li, kk = local[hit], k[hit]
-            if "x" in data:
-                out[hit] = data["x"][li, :, kk]
-                continue
-            z = np.broadcast_to(data["z0"][li], (li.size, data["z0"].shape[1])).copy()
-            if data["z"] is not None:
-                k0, k1 = data["k_first"], data["k_last"] + 1
-                inside = (kk >= k0) & (kk <= k1)
-                z[inside] = data["z"][li[inside], :, kk[inside] - k0]
-                after = kk > k1
-                if after.any():
-                    la = li[after]
-                    power = np.exp(np.log(data["d"][la]) * (kk[after] - k1)[:, None])
-                    z[after] = data["z_fixed"][la] + power * data["start"][la]
-            out[hit] = np.einsum("nsm,nm->ns", data["vec"][li] * data["weight"][li][:, None],
-                                 z).real
-        return out
 
 
 def simulate_lti(a: np.ndarray, b: np.ndarray, b_rate: np.ndarray, c: np.ndarray,

@@ -38,6 +38,7 @@ import numpy as np
 from . import contact_bounds as bounds
 from . import contact_kernel as kernel
 from .contact import ALL_ON_ROAD, Guards
+from .contact_instant import linear_states
 from .errors import InputError
 from .solver import LinearTrajectory, free_response
 from .stepping import PieceTables, spectral_bound
@@ -177,7 +178,10 @@ class PiecewiseRun:
         if scen.size == 0:
             return
         n, m = scen.size, self.traj.poles.shape[1]
-        run = (k.astype(np.int64), self.traj.state(scen, k), np.zeros((n, m), complex),
+        lin = self.traj.kernel_view()
+        x0 = np.empty((n, self.traj.n_state))
+        linear_states(lin, scen, k.astype(np.int64), x0)
+        run = (k.astype(np.int64), x0, np.zeros((n, m), complex),
                np.full(n, kernel.WINDOW, dtype=np.int64),
                np.full(n, ALL_ON_ROAD, dtype=np.int64), np.zeros(n),
                np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64),
@@ -187,7 +191,7 @@ class PiecewiseRun:
                  np.zeros(n, dtype=np.int64))
         c_modal = self.c_all[scen] @ self.traj.vectors[scen]           # (n, P, M)
         fixed = (self.y, self.n_out, self.u, float(self.fs), self.damped, self._gd,
-                 self.traj.kernel_view(), np.ascontiguousarray(c_modal.real),
+                 lin, np.ascontiguousarray(c_modal.real),
                  np.ascontiguousarray(c_modal.imag), self.traj.inverse)
         self._pool: dict[str, list[np.ndarray]] = {key: [] for key in (*_POOL_KEYS, "bound")}
         self._pool_size = 0
@@ -195,7 +199,6 @@ class PiecewiseRun:
         self._slots = np.zeros((self.y.shape[0], _SLOTS, 2), dtype=np.int64)
         self._count = np.zeros(self.y.shape[0], dtype=np.int64)
         self._add_pieces(*self._first_pieces(scen))
-        lin = fixed[6]
         tail = (int(self.filled), np.ascontiguousarray(self.tail_fixed), lin[8], lin[6])
         status = np.zeros(n, dtype=np.int64)
         todo = np.arange(n)
