@@ -21,7 +21,7 @@ import numpy as np
 from .contact import ALL_ON_ROAD, N_GUARDS, PieceSystem, piece_system
 from .vehicle import Vehicle
 
-_PIECE_CACHE: OrderedDict[tuple, dict[str, np.ndarray]] = OrderedDict()
+_PIECE_CACHE: OrderedDict[tuple, np.ndarray] = OrderedDict()   # one flat vector per piece
 _PIECE_CACHE_SIZE = 2048   # (scenario, contact state) pieces kept across runs, ≈ 12 kB each
 _PIECE_LOCK = threading.Lock()
 _SEEN: OrderedDict[tuple, set[int]] = OrderedDict()   # scenario key → contact states cached
@@ -48,9 +48,11 @@ class PieceTables:
         missing = [r for r, f in enumerate(found) if f is None]
         if missing:
             fresh = self._build(scen[missing], state[missing])
+            flat = np.concatenate([v.reshape(len(missing), -1) for v in fresh.values()], axis=1)
+            assert [(k, v.shape[1:]) for k, v in fresh.items()] == self._piece_layout()
             with _PIECE_LOCK:
                 for r_fresh, r in enumerate(missing):
-                    piece = {k: v[r_fresh] for k, v in fresh.items()}
+                    piece = flat[r_fresh].copy()     # one vector per piece: one stack below
                     found[r] = piece
                     _PIECE_CACHE[keys[r]] = piece
                     _SEEN.setdefault(keys[r][:-1], set()).add(int(state[r]))
@@ -59,8 +61,21 @@ class PieceTables:
                     _SEEN.popitem(last=False)
                 while len(_PIECE_CACHE) > _PIECE_CACHE_SIZE:
                     _PIECE_CACHE.popitem(last=False)
-        pieces = cast(list[dict[str, np.ndarray]], found)
-        return {key: np.stack([p[key] for p in pieces]) for key in pieces[0]}
+        stacked = np.stack(cast(list[np.ndarray], found))
+        out, start = {}, 0
+        for key, shape in self._piece_layout():
+            size = int(np.prod(shape))
+            out[key] = stacked[:, start:start + size].reshape(len(found), *shape)
+            start += size
+        return out
+
+    def _piece_layout(self) -> list[tuple[str, tuple[int, ...]]]:
+        """Each key's shape within a piece's vector: (14, 14) for Φ and A, (14, 4) for P0,
+        P1, B, B_rate, (14,) for q and f, (p, 14), (p, 4), (p, 4), (p,) for C, D, D_rate, e."""
+        p = len(self.names)
+        return [("phi", (14, 14)), ("p0", (14, 4)), ("p1", (14, 4)), ("q", (14,)),
+                ("a", (14, 14)), ("b", (14, 4)), ("b_rate", (14, 4)), ("f", (14,)),
+                ("c", (p, 14)), ("d", (p, 4)), ("d_rate", (p, 4)), ("e", (p,))]
 
     def seen(self, scen: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Pairs (row, state) of the contact states earlier runs built for these scenarios
