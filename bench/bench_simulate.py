@@ -8,7 +8,7 @@ Every case simulates 10 s at 1 kHz with one output, the seed's sensor ``body_acc
 seed's bump, with the default unilateral tyre (most scenarios leave the road):
   (a) interactive: the four Table 3 scenarios at 15 km/h;
   (b) sweep: 2,000 scenarios, random pressures 1.2–3.0 bar and speeds 8–30 km/h;
-  (c) one scenario alone.
+  (c) one scenario alone, repeated (as a re-run), and one never seen before (nothing cached).
 Baselines: a loop over scipy.signal.lsim (and python-control) on the same systems and road —
 the seed's linear model, which is what those tools can do, checked against fullcar with
 contact="linear" — and a loop over scipy.integrate.solve_ivp with the max(0, ·) tyre, the tool
@@ -199,6 +199,12 @@ def main(argv=None) -> None:
     t_one, _ = _median_time(lambda: run_fullcar(one), reps)
     t_one_lsim, _ = _median_time(lambda: run_lsim(*_systems(one)), 3)
     rows.append(("(c) 1 scenario", "scipy.signal.lsim (linear tyre)", t_one_lsim, t_one))
+    # A scenario never seen before (the dashboard's current setting after a slider move):
+    # its contact states' one-step maps are built on the way, nothing comes from a cache.
+    fresh = iter(_random_scenarios(reps, seed=7))
+    t_new, _ = _median_time(lambda: run_fullcar([next(fresh)]), reps)
+    rows.append(("(c) 1 new scenario (no cache)", "scipy.signal.lsim (linear tyre)",
+                 t_one_lsim, t_new))
 
     print()
     print("| case | baseline | baseline | fullcar.simulate (unilateral) | speed-up |")

@@ -300,34 +300,39 @@ _DERIVED = ("static_wheel_loads", "corner_x", "corner_y", "tyre_damping", "unspr
 
 
 @functools.lru_cache(maxsize=1024)
-def _vehicle_row(vehicle: Vehicle) -> dict[str, np.ndarray]:
+def _vehicle_row(vehicle: Vehicle) -> tuple[np.ndarray, tuple[tuple[str, int, int], ...]]:
+    """One vehicle's parameters and derived quantities as one vector, and each name's
+    (name, start, size) in it (the same layout for every vehicle)."""
     row = {f.name: np.asarray(float(getattr(vehicle, f.name))) for f in fields(Vehicle)}
     row["static_wheel_loads"] = vehicle.static_wheel_loads()
     for name in _DERIVED[1:]:
         row[name] = np.asarray(getattr(vehicle, name), dtype=float)
-    return row
+    layout, start = [], 0
+    for name, value in row.items():
+        layout.append((name, start, value.size))
+        start += value.size
+    return np.concatenate([v.ravel() for v in row.values()]), tuple(layout)
 
 
 class VehicleTable:
     """Parameters of N vehicles, and the per-corner quantities derived from them
-    (``static_wheel_loads``, ``corner_x``, …, each (N, 4); scalars (N,)), stacked on first
-    access: computed once per distinct vehicle, since a batch of scenarios mostly shares one
-    car."""
+    (``static_wheel_loads``, ``corner_x``, …, each (N, 4); scalars (N,)): computed once per
+    distinct vehicle, since a batch of scenarios mostly shares one car, and stacked in one
+    array whose columns each name reads (read-only views)."""
 
     def __init__(self, vehicles: list[Vehicle]) -> None:
-        self._lock = threading.Lock()
         index: dict[Vehicle, int] = {}
-        self._rows = np.array([index.setdefault(v, len(index)) for v in vehicles], dtype=int)
-        self._distinct = [_vehicle_row(v) for v in index]
-        self._cache: dict[str, np.ndarray] = {}
+        rows = [index.setdefault(v, len(index)) for v in vehicles]
+        distinct = [_vehicle_row(v) for v in index]
+        self._table = np.stack([flat for flat, _ in distinct])[rows]
+        self._table.flags.writeable = False     # shared between callers
+        self._layout = {name: (start, size) for name, start, size in distinct[0][1]}
 
     def __getitem__(self, key: str) -> np.ndarray:
-        with self._lock:
-            if key not in self._cache:
-                value = np.stack([r[key] for r in self._distinct])[self._rows]
-                value.flags.writeable = False     # shared between callers
-                self._cache[key] = value
-            return self._cache[key]
+        start, size = self._layout[key]
+        if size == 1:
+            return self._table[:, start]
+        return self._table[:, start:start + size]
 
 
 _TABLES: OrderedDict[tuple[int, ...], tuple[list[Vehicle], VehicleTable]] = OrderedDict()
