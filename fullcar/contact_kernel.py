@@ -63,7 +63,7 @@ def _scan(ctx, run, i, s):
     filled, fixed, start, k_last = ctx[15]
     k, x, z, phase = run[0], run[1], run[2], run[3]
     poles, vec = lin[2], lin[1]
-    gr, g0, enabled, tol = gd[2], gd[3], gd[4], gd[5]
+    gr = gd[2]
     n_t, n_p, m_count = u.shape[2], y.shape[1], z.shape[1]
     n_g = n_p - n_out
     zr, zi = z[i].real.copy(), z[i].imag.copy()
@@ -71,15 +71,7 @@ def _scan(ctx, run, i, s):
     cr, ci = cm_re[i].copy(), cm_im[i].copy()
     nr, ni = np.empty(m_count), np.empty(m_count)
     free = np.empty(n_p)
-    # All on the road: a tyre guard is left below −tol, a stop guard above +tol.
-    low = np.full(n_g, -np.inf)
-    high = np.full(n_g, np.inf)
-    for g in range(n_g):
-        if enabled[s, g]:
-            if g < 4:
-                low[g] = -tol[s, g] - g0[s, g]
-            else:
-                high[g] = tol[s, g] - g0[s, g]
+    low, high = _all_on_limits(gd, s, n_g)
     # Past `filled` the guard rows hold no linear values: they come from the closed form,
     # fixed + Re Σ c_m start_m d_m^(j − k_last − 1), rotated along (lr, li).
     lr, li = np.empty(m_count), np.empty(m_count)
@@ -91,13 +83,12 @@ def _scan(ctx, run, i, s):
         if j % SAFE_BLOCK == 0 and stays_safe(safe, cm_abs, i, s, j // SAFE_BLOCK, n_out,
                                                n_g, zr, zi):
             # No guard can be reached again: the rest of the deviation's free response is
-            # added to every row afterwards, vectorised (fullcar.switching).
+            # added afterwards in one pass (fullcar.contact_bounds.add_free_tail).
             run[8][i] = j - 1
             break
         for m in range(m_count):
             nr[m] = zr[m] * dr[m] - zi[m] * di[m]
             ni[m] = zr[m] * di[m] + zi[m] * dr[m]
-        hit = False
         for p in range(n_p):
             acc = 0.0
             for m in range(m_count):
@@ -112,17 +103,7 @@ def _scan(ctx, run, i, s):
                 for m in range(m_count):
                     acc += cr[n_out + g, m] * lr[m] - ci[n_out + g, m] * li[m]
                 free[n_out + g] += acc
-        for g in range(n_g):
-            val = free[n_out + g] + (0.0 if j >= filled else y[s, n_out + g, j])
-            if damped and g < 4:
-                left, right = val, val
-                for w in range(4):
-                    left += gr[s, g, w] * road_slope(u, fs, s, w, j - 1)
-                    right += gr[s, g, w] * road_slope(u, fs, s, w, j)
-                val = min(left, right)
-            if val < low[g] or val > high[g]:
-                hit = True
-        if hit:
+        if _guard_hit(y, n_out, u, fs, damped, gr, s, j, j >= filled, free, low, high):
             break
         for p in range(n_p):
             if p >= n_out and j >= filled:
@@ -138,13 +119,47 @@ def _scan(ctx, run, i, s):
     if j >= n_t or run[8][i] >= 0:
         phase[i] = DONE
         return
-    linear_state(lin, s, k[i], x[i])
+    linear_state(lin, s, k[i], x[i])      # the state there: linear plus the deviation
     for r in range(x.shape[1]):
         acc = 0.0
         for m in range(m_count):
             acc += (vec[s, r, m] * z[i, m]).real
         x[i, r] += acc
     phase[i] = WINDOW
+
+
+@njit(cache=True, nogil=True)
+def _all_on_limits(gd, s, n_g):
+    """Where each guard row (H x + J u, no g0) leaves the all-on-road side: a tyre below
+    −tol − g0, a stop above tol − g0 (±inf for disabled guards)."""
+    g0, enabled, tol = gd[3], gd[4], gd[5]
+    low = np.full(n_g, -np.inf)
+    high = np.full(n_g, np.inf)
+    for g in range(n_g):
+        if enabled[s, g]:
+            if g < 4:
+                low[g] = -tol[s, g] - g0[s, g]
+            else:
+                high[g] = tol[s, g] - g0[s, g]
+    return low, high
+
+
+@njit(cache=True, nogil=True)
+def _guard_hit(y, n_out, u, fs, damped, gr, s, j, whole, free, low, high):
+    """Whether sample j leaves the all-on-road state: each guard row's value is the stored
+    linear one plus its increment in ``free`` (or, ``whole``, the increment alone), with a
+    damped tyre's road-rate term on the worse side of the sample."""
+    for g in range(low.size):
+        val = free[n_out + g] + (0.0 if whole else y[s, n_out + g, j])
+        if damped and g < 4:
+            left, right = val, val
+            for w in range(4):
+                left += gr[s, g, w] * road_slope(u, fs, s, w, j - 1)
+                right += gr[s, g, w] * road_slope(u, fs, s, w, j)
+            val = min(left, right)
+        if val < low[g] or val > high[g]:
+            return True
+    return False
 
 
 @njit(cache=True, nogil=True)
