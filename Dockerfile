@@ -15,8 +15,9 @@ RUN python -m venv /opt/venv \
  && /opt/venv/bin/pip install --upgrade pip \
  && /opt/venv/bin/pip install -c constraints.txt . \
  && /opt/venv/bin/pip uninstall -y pip \
- && /opt/venv/bin/python -c "import fullcar; fullcar.warm_up()"
-# (the solver's numba kernels compiled once here, ~25 s, not at the first visitor's request)
+ && cd / && /opt/venv/bin/python -c "import fullcar; fullcar.warm_up()"
+# The solver's numba kernels compiled once here (~25 s), not at the first visitor's request;
+# from / so the installed package is imported (numba keys its cache by the source's path).
 
 # -- run: the venv, the dashboard and its static files; no compilers, no pip -------------
 FROM python:3.12-slim
