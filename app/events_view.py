@@ -57,6 +57,8 @@ class EventChooser:
         self.table = pn.pane.Markdown("", sizing_mode="stretch_width",
                                       css_classes=["events-table"])
         self._settings = settings   # "Use this speed" sets its speed_kmh
+        # Shown once there is a recording: a new session's page builds fewer models.
+        self._box = pn.Column(sizing_mode="stretch_width", margin=0)
         self.use_speed.on_click(self._on_use_speed)
         self.select.param.watch(self._on_select, "value")
 
@@ -77,6 +79,8 @@ class EventChooser:
                             for k, ev in enumerate(self.found.events[:MAX_LISTED])})
         self.select.param.update(options=options, value=WHOLE)
         self.table.object = note or events_markdown(self.found, name)
+        if recording is not None and not self._box.objects:
+            self._box.objects = [self.select, self.use_speed, self.table]
 
     def chosen(self) -> fullcar.Event | None:
         """The event the comparison is windowed on, None for the whole recording."""
@@ -97,4 +101,6 @@ class EventChooser:
             self._settings.param.update(speed_kmh=round(min(max(ev.speed_kmh, lo), hi), 1))
 
     def widgets(self) -> list[pn.viewable.Viewable]:
-        return [self.select, self.use_speed, self.table]
+        """The crossing chooser, "Use this speed" and the crossings table, in a column that
+        fills when the first recording arrives."""
+        return [self._box]

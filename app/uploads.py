@@ -325,7 +325,16 @@ class Uploads(param.Parameterized):
         options = lazy_card("Import options", lambda: [
             self.time_column, self.acc_column, self.unit, self.fs, self.sensitivity,
             self.delimiter, self.decimal, self.vertical, self.reimport])
-        return pn.Column(self.dropper, self.example_button,
-                         pn.widgets.Select.from_param(self.param.active),
-                         self.offset_s, self.align, options, alert,
+        # Which recording, its offset and alignment mean something only once there is one:
+        # they are made then, as the crossings' controls (app/events_view.py): a new
+        # session's page has fewer models to build and lay out (bench/bench_live.py).
+        chosen = pn.Column(sizing_mode="stretch_width", margin=0)
+
+        def show_choice(*_events) -> None:
+            if self.recording is not None and not chosen.objects:
+                chosen.objects = [pn.widgets.Select.from_param(self.param.active),
+                                  self.offset_s, self.align]
+        self.param.watch(show_choice, ["recording"])
+        show_choice()
+        return pn.Column(self.dropper, self.example_button, chosen, options, alert,
                          sizing_mode="stretch_width")

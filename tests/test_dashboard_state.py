@@ -427,3 +427,21 @@ def test_a_slider_move_does_not_search_the_recording_again(dash, monkeypatch):
     dash.settings.pressure_FL = 1.9
     assert dash.result.comparison is not None and calls == []
     assert np.isfinite(dash.result.comparison.metrics["noise_rms"])
+
+
+def test_recording_controls_appear_once_there_is_a_recording(dash):
+    # A new session's page leaves out what means nothing without a recording (which one,
+    # its offset and alignment, the crossings): fewer models to build and lay out.
+    def shown(widget) -> bool:
+        return any(widget is w for w in _walk(dash.sidebar))
+    assert not shown(dash.uploads.offset_s) and not shown(dash.events.select)
+    assert shown(dash.uploads.dropper)
+    dash.uploads.load_example()
+    assert shown(dash.uploads.offset_s) and shown(dash.uploads.align)
+    assert shown(dash.events.select) and shown(dash.events.use_speed)
+
+
+def _walk(layout):
+    for obj in getattr(layout, "objects", []):
+        yield obj
+        yield from _walk(obj)
