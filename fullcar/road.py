@@ -298,7 +298,8 @@ def wheel_inputs(roads: list[RoadFeature], lateral: np.ndarray, speed: np.ndarra
         hi_w = hi + np.broadcast_to(half, d.shape)
         k_lo = np.floor(fs * (t0[:, None] + (d + lo_w) / v[:, None]) - t[0] * fs).astype(int) - 1
         k_hi = np.ceil(fs * (t0[:, None] + (d + hi_w) / v[:, None]) - t[0] * fs).astype(int) + 1
-        k_lo, k_hi = np.clip(k_lo, 0, n_t - 1), np.clip(k_hi, 0, n_t - 1)
+        k_lo = np.minimum(np.maximum(k_lo, 0), n_t - 1)
+        k_hi = np.minimum(np.maximum(k_hi, 0), n_t - 1)
         width = int(np.max(k_hi - k_lo)) + 1
         idx = np.minimum(k_lo[:, :, None] + np.arange(width), n_t - 1)
         x = v[:, None, None] * (t[idx] - t0[:, None, None]) - d[:, :, None]

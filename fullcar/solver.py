@@ -230,7 +230,7 @@ def _modal(a, b, b_rate, c, u, x0, fs, lam, vec, vinv, trajectory=None, rows=Non
         return np.repeat((cv @ z0[:, :, None]).real, n_t, axis=2)
     k_first, k_last = int(varies[0]), int(varies[-1])
     n_tail = n_t - (k_last + 2)
-    tail_block = int(np.clip(n_tail, 1, 256))
+    tail_block = min(max(n_tail, 1), 256)
     y = np.empty((n_s, c.shape[1], n_t))
     y[:, :, :k_first + 1] = (cv @ z0[:, :, None]).real
     steps = k_last - k_first + 1

@@ -145,7 +145,7 @@ class PiecewiseRun:
             length = int(grid[first.max()]) - 1
         if length:
             out = self.y[:, n_out:, k_tail:k_tail + length]
-            free_response(cg * tail.start[:, None, :], tail.d, int(np.clip(length, 1, 256)),
+            free_response(cg * tail.start[:, None, :], tail.d, min(max(length, 1), 256),
                           out)
             out += fixed[:, :, None]
         self.filled = k_tail + length
