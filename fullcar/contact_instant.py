@@ -18,7 +18,7 @@ from numba import njit
 SERIES_TERMS = 16
 SERIES_RADIUS = 0.5
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def slot_of(slots, count, s, state):
     for j in range(count[s]):
         if slots[s, j, 0] == state:
@@ -51,7 +51,7 @@ def linear_state(lin, s, k, out):
         out[r] = acc
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def road_slope(u, fs, s, w, seg):
     """Road slope of hold segment seg (clipped to the run), wheel w."""
     n_t = u.shape[2]
@@ -61,7 +61,7 @@ def road_slope(u, fs, s, w, seg):
     return (u[s, w, seg + 1] - u[s, w, seg]) * fs
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def guard_values(gd, s, x, u_now, rate, out):
     """g = H x + J u + R u̇ + g0 at one instant: x (14), u_now (4), rate (4) → out (G)."""
     gh, gj, gr, g0 = gd[0], gd[1], gd[2], gd[3]
@@ -74,7 +74,7 @@ def guard_values(gd, s, x, u_now, rate, out):
         out[g] = acc
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def violated(gd, s, g_val, state, gi):
     """Guard gi has left its state's side: set and below −tol, or clear and above tol."""
     enabled, tol = gd[4], gd[5]
@@ -155,7 +155,7 @@ def hermite_root(g0, g1, s0, s1, dt):
     return tau * dt
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def write_sample(y, n_out, u, fs, gd, pool, sl, s, k, x):
     """Outputs (current piece's C x + D u + D_rate u̇ + e, u̇ by central differences as the
     linear path's outputs) and guard rows (H x + J u) at sample k."""

@@ -162,7 +162,7 @@ def _guard_hit(y, n_out, u, fs, damped, gr, s, j, whole, free, low, high):
     return False
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _after_step(ctx, run, i, s):
     """Back to the closed form where every tyre is down and no stop engaged."""
     if run[4][i] == 0b1111 and ctx[6][0][s]:
@@ -171,7 +171,7 @@ def _after_step(ctx, run, i, s):
         run[3][i] = WINDOW
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _window_step(ctx, run, stats, i, s, sl):
     """One exact step in the current contact state by its one-step map; a guard that
     changes sign inside it hands over to :func:`_cross` (given the step's end state)."""
@@ -182,7 +182,7 @@ def _window_step(ctx, run, stats, i, s, sl):
     k, x, state = run[0], run[1], run[4]
     kk = k[i]
     n = x.shape[1]
-    xn = np.empty(n)
+    xn = run[9][i]        # scratch row: no allocation per step
     for r in range(n):
         acc = q[sl, r]
         for c in range(n):

@@ -185,7 +185,7 @@ class PiecewiseRun:
                np.full(n, kernel.WINDOW, dtype=np.int64),
                np.full(n, ALL_ON_ROAD, dtype=np.int64), np.zeros(n),
                np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64),
-               np.full(n, -1, dtype=np.int64))
+               np.full(n, -1, dtype=np.int64), np.zeros((n, self.traj.n_state)))
         stats = (np.zeros((n, 4)), np.zeros((n, 4), dtype=np.int64),
                  np.zeros((n, 4), dtype=np.int64), np.zeros((n, 4)),
                  np.zeros(n, dtype=np.int64))
