@@ -100,6 +100,10 @@ class Bump:
         """The trapezoid's ramp (m): ``ramp`` or, by default, a quarter of the length."""
         return self.ramp if self.ramp is not None else self.length / 4
 
+    def lateral_class(self, y: float) -> bool:
+        """Lateral positions of one class see the same heights: here, under it or not."""
+        return _lateral_cover(self.width, self.offset, y)
+
     def elevation(self, x: np.ndarray, y: float) -> np.ndarray:
         x = np.asarray(x, dtype=float)
         if not _lateral_cover(self.width, self.offset, y):
@@ -154,6 +158,10 @@ class Profile:
     @property
     def support(self) -> tuple[float, float]:
         return (self.distance[0], self.distance[-1])
+
+    def lateral_class(self, y: float) -> bool:
+        """Lateral positions of one class see the same heights: here, under it or not."""
+        return _lateral_cover(self.width, self.offset, y)
 
     def elevation(self, x: np.ndarray, y: float) -> np.ndarray:
         x = np.asarray(x, dtype=float)
@@ -229,6 +237,10 @@ class RandomRoad:
     def track(self, y: float) -> np.ndarray:
         """Heights (m) of the left (y ≥ 0) or right track at spacing ``dx``."""
         return self._tracks[0] if y >= 0 else self._tracks[1]
+
+    def lateral_class(self, y: float) -> bool:
+        """Lateral positions of one class see the same heights: here, the left track."""
+        return y >= 0
 
     def elevation(self, x: np.ndarray, y: float) -> np.ndarray:
         z = self.track(y)
@@ -306,10 +318,19 @@ def wheel_inputs(roads: list[RoadFeature], lateral: np.ndarray, speed: np.ndarra
         vals = np.empty_like(x)
         before = np.empty(d.shape)
         after = np.empty(d.shape)
+        # Wheels whose lateral positions see the same heights (a bump's width covers both
+        # tracks, a random road has two) are evaluated together: a feature may say so by
+        # lateral_class(y); otherwise each position is its own class.
         lat = lateral[idx_s]
-        for y in np.unique(lat):
-            sel = lat == y
-            ys = float(y)
+        classify = getattr(road, "lateral_class", None)
+        classes: dict[object, int] = {}
+        positions = np.unique(lat)
+        of_position = [classes.setdefault(classify(float(p)) if classify else float(p),
+                                          len(classes)) for p in positions]
+        label = np.asarray(of_position)[np.searchsorted(positions, lat)]
+        for c in range(len(classes)):
+            sel = label == c
+            ys = float(positions[of_position.index(c)])
             if contact_length is None:
                 vals[sel] = road.elevation(x[sel], ys)
             else:
