@@ -181,3 +181,75 @@ def _load(y, n_out, u, fs, gd, s, g, j):
         for w in range(4):
             val += gr[s, g, w] * (u[s, w, hi] - u[s, w, lo]) * fs / (hi - lo)
     return val
+
+
+@njit(cache=True, nogil=True)
+def fill_guard_tail(y, n_out, u, fs, gd, k_last, cg, start, poles, fixed, tail_margin):
+    """Fill the guard rows after the road's last change (sample k_last) only as far as they
+    can matter; returns how many tail samples were filled (the same for every scenario).
+
+    There a guard is fixed + Re Σ_m c_m start_m d_m^l at sample k_last + 1 + l, within
+    B(l) = Σ_m |c_m start_m| |d_m|^l of its final value, B falling with l. From the first l
+    (on a grid of SAFE_BLOCK) where, for every tyre, B < fixed load − max(smallest load so
+    far, 0), and for every engaged-able stop B < tol − fixed clearance, no guard of the
+    linear solution switches and no tyre load falls below the minimum or below zero, so the
+    rows stop there; ``tail_margin`` (N, G) gets each guard's margin beyond (from B there).
+    ``cg`` (N, G, M) complex: the guards' C v_m; ``fixed`` (N, G) their final values."""
+    g0, enabled, tol = gd[3], gd[4], gd[5]
+    n, n_g, m_count = y.shape[0], y.shape[1] - n_out, poles.shape[1]
+    k_tail = k_last + 2
+    n_tail = u.shape[2] - k_tail
+    room = np.full((n, n_g), np.inf)
+    size = np.empty((n, n_g, m_count))
+    length = 0
+    for s in range(n):
+        for g in range(n_g):
+            for m in range(m_count):
+                size[s, g, m] = abs(cg[s, g, m] * start[s, m])
+            if g < 4:
+                low = np.inf
+                for j in range(k_tail):
+                    low = min(low, _load(y, n_out, u, fs, gd, s, g, j))
+                room[s, g] = fixed[s, g] + g0[s, g] - max(low, 0.0)
+            elif enabled[s, g]:
+                room[s, g] = tol[s, g] - fixed[s, g] - g0[s, g]
+        first = n_tail                       # certified from l = first + 1 on
+        for l0 in range(1, n_tail + 1, SAFE_BLOCK):
+            if _tail_bound_below(size, poles, s, l0, room):
+                first = l0 - 1
+                break
+        length = max(length, first)
+    for s in range(n):                       # the rows, by rotation, up to the longest
+        z = start[s].copy()
+        for q in range(length):
+            for m in range(m_count):
+                z[m] *= poles[s, m]
+            for g in range(n_g):
+                acc = fixed[s, g]
+                for m in range(m_count):
+                    acc += (cg[s, g, m] * z[m]).real
+                y[s, n_out + g, k_tail + q] = acc
+        if length < n_tail:                  # margins past the filled stretch
+            for g in range(n_g):
+                bound = 0.0
+                for m in range(m_count):
+                    bound += size[s, g, m] * abs(poles[s, m]) ** (length + 1)
+                if not enabled[s, g]:
+                    tail_margin[s, g] = np.inf
+                elif g < 4:
+                    tail_margin[s, g] = fixed[s, g] + g0[s, g] + tol[s, g] - bound
+                else:
+                    tail_margin[s, g] = tol[s, g] - fixed[s, g] - g0[s, g] - bound
+    return length
+
+
+@njit(cache=True, nogil=True)
+def _tail_bound_below(size, poles, s, l0, room):
+    """Whether B(l0) = Σ_m size_m |d_m|^l0 is below ``room`` for every guard of s."""
+    for g in range(size.shape[1]):
+        bound = 0.0
+        for m in range(size.shape[2]):
+            bound += size[s, g, m] * abs(poles[s, m]) ** l0
+        if bound >= room[s, g]:
+            return False
+    return True

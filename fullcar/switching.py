@@ -40,7 +40,7 @@ from . import contact_kernel as kernel
 from .contact import ALL_ON_ROAD, Guards
 from .contact_instant import linear_states
 from .errors import InputError
-from .solver import LinearTrajectory, free_response
+from .solver import LinearTrajectory
 from .stepping import PieceTables, spectral_bound
 from .vehicle import Vehicle, vehicle_table
 
@@ -103,60 +103,20 @@ class PiecewiseRun:
         return load
 
     def _fill_guard_tail(self) -> None:
-        """Fill the guard rows after the road's last change only as far as they can matter.
-
-        There the linear guard is fixed + Re Σ_m c_m start_m d_m^l, within
-        B(l) = Σ_m |c_m start_m| |d_m|^l of its final value, B falling with l. From the first
-        l (on a grid of SAFE_BLOCK) where, for every tyre, B < fixed load − max(smallest load
-        so far, 0), and for every engaged-able stop B < tol − fixed clearance, no guard of the
-        linear solution switches, no tyre load is below the minimum or negative, so the rows
-        stop there (``filled``); ``tail_margin`` bounds each guard's margin beyond."""
+        """Fill the guard rows after the road's last change only as far as they can matter
+        (:func:`fullcar.contact_bounds.fill_guard_tail` states the bound): ``filled``, and
+        ``tail_margin`` bounding each guard's margin beyond."""
         tail = self.traj.tail if self.traj is not None else None
-        if tail is None:
+        if tail is None or self.n_t - (tail.k_last + 2) <= 0:
             return
-        n_out, k_tail = self.n_out, tail.k_last + 2            # first sample of the tail
-        n_tail = self.n_t - k_tail
-        if n_tail <= 0:
-            return
-        cg = tail.cv[:, n_out:]
-        u_end = self.u[:, :, -1]
+        cg = np.ascontiguousarray(tail.cv[:, self.n_out:])
         fixed = (cg @ tail.z_fixed[:, :, None])[..., 0].real + \
-            np.einsum("ngw,nw->ng", self.g.j, u_end)
-        g0, tol, en = self.g.g0, self.tol, self.g.enabled
-        rows = self.y[:, n_out:n_out + 4, :k_tail] + g0[:, :4, None]
-        if self.damped:
-            ct = np.einsum("nii->ni", self.g.r[:, :4])
-            rows = rows + ct[:, :, None] * np.gradient(self.u[:, :, :k_tail + 1], self.h,
-                                                       axis=2)[:, :, :k_tail]
-        low = rows.min(axis=2)
-        grid = np.arange(1, n_tail + 1, bounds.SAFE_BLOCK)
-        size = np.abs(cg * tail.start[:, None, :])                        # (N, G, M)
-        decay = np.abs(tail.d)[:, :, None] ** grid                        # (N, M, L)
-        bound = size @ decay                                              # (N, G, L)
-        room = np.full(fixed.shape, np.inf)
-        room[:, :4] = fixed[:, :4] + g0[:, :4] - np.maximum(low, 0.0)
-        if self.n_g > 4:
-            room[:, 4:] = np.where(en[:, 4:], tol[:, 4:] - fixed[:, 4:] - g0[:, 4:], np.inf)
-        ok = (bound < room[:, :, None]).all(axis=1)                       # (N, L)
-        first = np.where(ok.any(axis=1), np.argmax(ok, axis=1), grid.size)
-        if first.max() >= grid.size:
-            length = n_tail
-        else:
-            length = int(grid[first.max()]) - 1
-        if length:
-            out = self.y[:, n_out:, k_tail:k_tail + length]
-            free_response(cg * tail.start[:, None, :], tail.d, min(max(length, 1), 256),
-                          out)
-            out += fixed[:, :, None]
-        self.filled = k_tail + length
+            np.einsum("ngw,nw->ng", self.g.j, self.u[:, :, -1])
+        length = bounds.fill_guard_tail(self.y, self.n_out, self.u, float(self.fs), self._gd,
+                                        tail.k_last, cg, tail.start, tail.d, fixed,
+                                        self.tail_margin)
+        self.filled = tail.k_last + 2 + length
         self.valid_until[:] = self.filled
-        if length < n_tail:   # each guard's margin past `filled`, from the bound there
-            b_end = size @ (np.abs(tail.d) ** (length + 1))[:, :, None]
-            margin = np.full(fixed.shape, np.inf)
-            margin[:, :4] = fixed[:, :4] + g0[:, :4] + tol[:, :4] - b_end[:, :4, 0]
-            if self.n_g > 4:
-                margin[:, 4:] = tol[:, 4:] - fixed[:, 4:] - g0[:, 4:] - b_end[:, 4:, 0]
-            self.tail_margin = np.where(en, margin, np.inf)
         self.tail_fixed = fixed
 
     def initial_triggers(self) -> tuple[np.ndarray, np.ndarray]:
