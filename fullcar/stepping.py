@@ -24,6 +24,10 @@ from .vehicle import Vehicle
 _PIECE_CACHE: OrderedDict[tuple, np.ndarray] = OrderedDict()   # one flat vector per piece
 _PIECE_CACHE_SIZE = 2048   # (scenario, contact state) pieces kept across runs, ≈ 12 kB each
 _PIECE_LOCK = threading.Lock()
+PIECE_KEYS = ("phi", "p0", "p1", "q", "a", "b", "b_rate", "f", "c", "d", "d_rate", "e")
+"""A contact state's matrices, in the order the compiled kernels index them (then its
+spectral bound): Φ, P0, P1, q of the one-step map; A, B, B_rate, f of the system; C, D,
+D_rate, e of the outputs."""
 _SEEN: OrderedDict[tuple, set[int]] = OrderedDict()   # scenario key → contact states cached
 
 
@@ -73,9 +77,9 @@ class PieceTables:
         """Each key's shape within a piece's vector: (14, 14) for Φ and A, (14, 4) for P0,
         P1, B, B_rate, (14,) for q and f, (p, 14), (p, 4), (p, 4), (p,) for C, D, D_rate, e."""
         p = len(self.names)
-        return [("phi", (14, 14)), ("p0", (14, 4)), ("p1", (14, 4)), ("q", (14,)),
-                ("a", (14, 14)), ("b", (14, 4)), ("b_rate", (14, 4)), ("f", (14,)),
-                ("c", (p, 14)), ("d", (p, 4)), ("d_rate", (p, 4)), ("e", (p,))]
+        shapes = [(14, 14), (14, 4), (14, 4), (14,), (14, 14), (14, 4), (14, 4), (14,),
+                  (p, 14), (p, 4), (p, 4), (p,)]
+        return list(zip(PIECE_KEYS, shapes))
 
     def seen(self, scen: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Pairs (row, state) of the contact states earlier runs built for these scenarios

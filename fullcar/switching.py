@@ -41,10 +41,9 @@ from .contact import ALL_ON_ROAD, Guards
 from .contact_instant import linear_states
 from .errors import InputError
 from .solver import LinearTrajectory
-from .stepping import PieceTables, spectral_bound
+from .stepping import PIECE_KEYS, PieceTables, spectral_bound
 from .vehicle import Vehicle, vehicle_table
 
-_POOL_KEYS = ("phi", "p0", "p1", "q", "a", "b", "b_rate", "f", "c", "d", "d_rate", "e")
 _SLOTS = 16    # contact states per scenario before its slot table grows
 _SPECULATE = 8   # runs of up to this many lifting scenarios build a state's neighbours too
 
@@ -153,7 +152,7 @@ class PiecewiseRun:
         fixed = (self.y, self.n_out, self.u, float(self.fs), self.damped, self._gd,
                  lin, np.ascontiguousarray(c_modal.real),
                  np.ascontiguousarray(c_modal.imag), self.traj.inverse)
-        self._pool: dict[str, list[np.ndarray]] = {key: [] for key in (*_POOL_KEYS, "bound")}
+        self._pool: dict[str, list[np.ndarray]] = {key: [] for key in (*PIECE_KEYS, "bound")}
         self._pool_size = 0
         self._built: set[tuple[int, int]] = set()
         self._slots = np.zeros((self.y.shape[0], _SLOTS, 2), dtype=np.int64)
@@ -223,7 +222,7 @@ class PiecewiseRun:
         give each its slot."""
         self._built.update(zip(scen.tolist(), states.tolist()))
         fresh = self.pieces.get(scen, states)
-        for key in _POOL_KEYS:
+        for key in PIECE_KEYS:
             self._pool[key].append(fresh[key])
         self._pool["bound"].append(spectral_bound(fresh["a"]))
         slot = self._pool_size + np.arange(scen.size)
@@ -245,4 +244,4 @@ class PiecewiseRun:
             if len(parts) > 1:
                 self._pool[key] = [np.concatenate(parts)]
         return tuple(np.ascontiguousarray(self._pool[key][0])
-                     for key in (*_POOL_KEYS, "bound"))
+                     for key in (*PIECE_KEYS, "bound"))
