@@ -81,22 +81,24 @@ def guards(vehicles: Sequence[Vehicle], kt: np.ndarray) -> Guards:
     j = np.zeros((n, N_GUARDS, 4))
     r = np.zeros((n, N_GUARDS, 4))
     g0 = np.zeros((n, N_GUARDS))
-    for i in range(4):
-        # Tyre i: s = F0 + k_t (z_r − z_u) + c_t (ż_r − ż_u), on the road while s > 0.
-        h[:, i, 3 + i] = -kt[:, i]
-        h[:, i, N_DOF + 3 + i] = -p["ct"][:, i]
-        j[:, i, i] = kt[:, i]
-        r[:, i, i] = p["ct"][:, i]
-        g0[:, i] = p["static"][:, i]
-        # Deflection δ = z_u − (z_s + a θ + b φ); bump stop while δ − travel > 0, rebound
-        # stop while −δ − travel > 0.
-        delta = np.zeros((n, N_STATE))
-        delta[:, 0], delta[:, 1], delta[:, 2] = -1.0, -p["arm_x"][:, i], -p["arm_y"][:, i]
-        delta[:, 3 + i] = 1.0
-        h[:, 4 + i] = delta
-        g0[:, 4 + i] = -p["bump"][:, i]
-        h[:, 8 + i] = -delta
-        g0[:, 8 + i] = -p["rebound"][:, i]
+    w = np.arange(4)
+    # Tyre i: s = F0 + k_t (z_r − z_u) + c_t (ż_r − ż_u), on the road while s > 0.
+    h[:, w, 3 + w] = -kt
+    h[:, w, N_DOF + 3 + w] = -p["ct"]
+    j[:, w, w] = kt
+    r[:, w, w] = p["ct"]
+    g0[:, :4] = p["static"]
+    # Deflection δ = z_u − (z_s + a θ + b φ); bump stop while δ − travel > 0, rebound stop
+    # while −δ − travel > 0.
+    delta = np.zeros((n, 4, N_STATE))
+    delta[:, :, 0] = -1.0
+    delta[:, :, 1] = -p["arm_x"]
+    delta[:, :, 2] = -p["arm_y"]
+    delta[:, w, 3 + w] = 1.0
+    h[:, 4:8] = delta
+    h[:, 8:12] = -delta
+    g0[:, 4:8] = -p["bump"]
+    g0[:, 8:12] = -p["rebound"]
     enabled = np.ones((n, N_GUARDS), dtype=bool)
     enabled[:, 4:] = np.tile(p["k_stop"] > 0, 2)
     return Guards(h, j, r, g0, enabled)
