@@ -10,13 +10,9 @@ if ROOT not in sys.path:
 
 import bokeh.resources  # noqa: E402
 
-import fullcar  # noqa: E402
 from app.hardening import install  # noqa: E402
 
 install()
-# The solver's compiled kernels load (or, right after an install, compile) now, not in the
-# first visitor's session.
-print(f"fullcar: solver kernels ready in {fullcar.warm_up():.1f} s", flush=True)
 # The page loads only the BokehJS parts the dashboard uses: no figure draws with WebGL, so
 # bokeh-gl.min.js (194 kB to fetch, parse and compile on every new session) stays out.
 bokeh.resources.Resources._default_components = [

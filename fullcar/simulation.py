@@ -356,7 +356,8 @@ def warm_up() -> float:
     """Compile the solver's kernels, or load them from numba's cache, before a user waits on
     them: a 3 s run of the seed's bump at 200 Hz, whose wheels leave the road, so every kernel
     runs once. Returns the seconds it took (about 25 s the first time after an install, then
-    ~0.3 s: numba keeps the machine code beside the sources, or in ``NUMBA_CACHE_DIR``)."""
+    ~0.3 s: numba keeps the machine code beside the sources, or in ``NUMBA_CACHE_DIR``).
+    ``panel serve app/`` calls it at start (``app/server_lifecycle.py``)."""
     start = time.perf_counter()
     simulate(Scenario(), fs=200.0, duration=3.0, outputs=["body_acc_FL"])
     return time.perf_counter() - start

@@ -47,8 +47,8 @@ def server():
          "--setup", "app/server_setup.py"],
         cwd=ROOT, stdout=log, stderr=subprocess.STDOUT, env=env)
     url = f"http://127.0.0.1:{port}"
-    # The setup script loads the solver's compiled kernels before serving; right after an
-    # install it compiles them first (~25 s, more on a busy machine).
+    # The app's server hook (app/server_lifecycle.py) loads the solver's compiled kernels
+    # before serving; right after an install it compiles them first (~25 s, more when busy).
     deadline = time.time() + 150
     while time.time() < deadline:
         try:
