@@ -15,7 +15,7 @@ import math
 import numpy as np
 from numba import njit
 
-SERIES_TERMS = 16
+SERIES_TERMS = 16   # Taylor terms at ρ dt ≤ 0.5 (ρ a bound on |λ|): 0.5¹⁶/16! ≈ 7e-19
 SERIES_RADIUS = 0.5
 
 @njit(cache=True, nogil=True, inline="always")
@@ -101,8 +101,8 @@ def derivative(pool, sl, x, u_now, rho, out):
 @njit(cache=True, nogil=True)
 def propagate(pool, sl, x, u0, rho, dt, out):
     """Exact solution of ẋ = A x + B (u0 + ρ t) + B_rate ρ + f at t = dt: its Taylor series
-    over sub-steps with (spectral bound) × sub-step ≤ 0.5 (:func:`fullcar.stepping.propagate`,
-    valid for defective A)."""
+    over sub-steps with (spectral bound) × sub-step ≤ 0.5 (the bound of
+    :func:`fullcar.stepping.spectral_bound`); valid for defective A."""
     a, b, bound = pool[4], pool[5], pool[12]
     n = x.size
     subs = int(math.ceil(max(bound[sl] * dt / SERIES_RADIUS, 1.0)))
@@ -142,7 +142,7 @@ def propagate(pool, sl, x, u0, rho, dt, out):
 @njit(cache=True, nogil=True)
 def hermite_root(g0, g1, s0, s1, dt):
     """A zero in (0, dt] of the cubic Hermite interpolant with ends g0, g1 (straddling zero)
-    and slopes s0, s1 (:func:`fullcar.stepping.hermite_root`)."""
+    and slopes s0, s1: from the chord's root, Newton on the cubic kept inside the bracket."""
     c0, c1 = g0, dt * s0
     c2 = 3 * (g1 - g0) - dt * (2 * s0 + s1)
     c3 = 2 * (g0 - g1) + dt * (s0 + s1)

@@ -1,12 +1,11 @@
 """The pieces of the piecewise-linear solver: each contact state's system and exact one-step
-map, and the exact solution inside a sample step.
+map (the exact solution inside a step and a crossing's location are compiled, in
+:mod:`fullcar.contact_instant`).
 
 * :func:`step_matrices` — Φ = e^{A h}, G1 = ∫₀ʰ e^{Aσ} dσ, G2 = ∫₀ʰ e^{Aσ}(h − σ) dσ by the Taylor
   series with scaling and squaring (valid for a defective A).
-* :func:`propagate` — the state at any instant inside a step, the road linear there.
 * :class:`PieceTables` — for each contact state reached, its system (the all-on-road system plus
   one difference per flipped guard) and one-step map, per scenario, cached across runs.
-* :func:`hermite_root` — a guard's crossing inside a step from its end values and slopes.
 """
 
 from __future__ import annotations
@@ -19,6 +18,7 @@ from typing import cast
 import numpy as np
 
 from .contact import ALL_ON_ROAD, N_GUARDS, PieceSystem, piece_system
+from .contact_instant import SERIES_RADIUS, SERIES_TERMS
 from .vehicle import Vehicle
 
 _PIECE_CACHE: OrderedDict[tuple, np.ndarray] = OrderedDict()   # one flat vector per piece
@@ -146,8 +146,6 @@ class PieceTables:
                 "d": sys.d, "d_rate": sys.d_rate, "e": sys.e}
 
 
-_SERIES_TERMS = 16   # Taylor terms at ρ dt ≤ 0.5 (ρ a bound on |λ|): 0.5¹⁶/16! ≈ 7e-19
-_SERIES_RADIUS = 0.5
 
 
 def spectral_bound(a: np.ndarray) -> np.ndarray:
@@ -169,15 +167,15 @@ def step_matrices(a: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, np.
     """
     _n, m, _ = a.shape
     squarings = int(np.ceil(np.log2(max(float(spectral_bound(a).max(initial=0.0)) * dt
-                                        / _SERIES_RADIUS, 1.0))))
+                                        / SERIES_RADIUS, 1.0))))
     t = dt / 2 ** squarings
     eye = np.broadcast_to(np.eye(m), a.shape)
     at = a * t
     fact = [1.0]
-    for k in range(1, _SERIES_TERMS + 3):
+    for k in range(1, SERIES_TERMS + 3):
         fact.append(fact[-1] * k)
-    poly = eye / fact[_SERIES_TERMS + 1]
-    for k in range(_SERIES_TERMS - 1, -1, -1):
+    poly = eye / fact[SERIES_TERMS + 1]
+    for k in range(SERIES_TERMS - 1, -1, -1):
         poly = eye / fact[k + 2] + at @ poly
     g2 = poly * t * t
     g1 = eye * t + a @ g2
@@ -188,53 +186,3 @@ def step_matrices(a: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, np.
         phi = phi @ phi
         t *= 2
     return phi, g1, g2
-
-
-def propagate(a: np.ndarray, b: np.ndarray, b_rate: np.ndarray, f: np.ndarray,
-              x: np.ndarray, u0: np.ndarray, rho: np.ndarray, dt: np.ndarray) -> np.ndarray:
-    """Exact solution of ẋ = A x + B (u0 + ρ t) + B_rate ρ + f at t = dt, for N systems.
-
-    a (N, 14, 14), b and b_rate (N, 14, 4), f (N, 14), x (N, 14), u0 and rho (N, 4) (m, m/s),
-    dt (N,) s. The Taylor series of the solution, whose derivatives are x⁽¹⁾ = A x + w0,
-    x⁽²⁾ = A x⁽¹⁾ + w1, x⁽ᵏ⁺¹⁾ = A x⁽ᵏ⁾ (w0 = B u0 + B_rate ρ + f, w1 = B ρ), summed over
-    sub-steps short enough that the spectral bound times the sub-step is ≤ 0.5; valid for
-    defective A.
-    """
-    dt = np.asarray(dt, dtype=float)
-    if x.shape[0] == 0:
-        return x.copy()
-    subs = int(np.ceil(max(float((spectral_bound(a) * dt).max()) / _SERIES_RADIUS, 1.0)))
-    tau = (dt / subs)[:, None, None]
-    w1 = b @ rho[:, :, None]
-    u = u0[:, :, None]
-    x = x[:, :, None]
-    rate_f = b_rate @ rho[:, :, None] + f[:, :, None]
-    for _ in range(subs):
-        term = a @ x + b @ u + rate_f                  # x⁽¹⁾
-        term *= tau
-        total = x + term
-        term = (a @ term + w1 * tau) * (tau / 2)       # τ² x⁽²⁾ / 2
-        total += term
-        for k in range(3, _SERIES_TERMS + 1):
-            term = (a @ term) * (tau / k)
-            total += term
-        x = total
-        u = u + rho[:, :, None] * tau
-    return x[:, :, 0]
-
-
-def hermite_root(g0, g1, s0, s1, dt, iters: int = 5) -> np.ndarray:
-    """A zero in (0, dt] of the cubic Hermite interpolant with ends g0, g1 and slopes s0, s1
-    (any shape, broadcast), where g0 and g1 straddle zero: from the chord's root, Newton on
-    the cubic kept inside the bracket (then refined on the exact solution by the caller)."""
-    # p(τ) = c0 + c1 τ + c2 τ² + c3 τ³ on τ ∈ [0, 1].
-    c0, c1 = g0, dt * s0
-    c2 = 3 * (g1 - g0) - dt * (2 * s0 + s1)
-    c3 = 2 * (g0 - g1) + dt * (s0 + s1)
-    tau = np.clip(g0 / np.where(g0 == g1, 1.0, g0 - g1), 0.0, 1.0)
-    for _ in range(iters):
-        p = ((c3 * tau + c2) * tau + c1) * tau + c0
-        dp = (3 * c3 * tau + 2 * c2) * tau + c1
-        step = np.where(dp != 0, p / np.where(dp == 0, 1.0, dp), 0.0)
-        tau = np.clip(tau - step, 0.0, 1.0)
-    return tau * dt
