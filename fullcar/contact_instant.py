@@ -102,7 +102,7 @@ def derivative(pool, sl, x, u_now, rho, out):
 def propagate(pool, sl, x, u0, rho, dt, out):
     """Exact solution of ẋ = A x + B (u0 + ρ t) + B_rate ρ + f at t = dt: its Taylor series
     over sub-steps with (spectral bound) × sub-step ≤ 0.5 (the bound of
-    :func:`fullcar.stepping.spectral_bound`); valid for defective A."""
+    :func:`fullcar.contact_pieces.spectral_bound`); valid for defective A."""
     a, b, bound = pool[4], pool[5], pool[12]
     n = x.size
     subs = int(math.ceil(max(bound[sl] * dt / SERIES_RADIUS, 1.0)))

@@ -2,17 +2,21 @@
 a time, sample by sample, in the three kinds of stretch the module doc of
 :mod:`fullcar.switching` describes. Compiled with numba (``nogil``: chunks run on threads).
 
-Each scenario's run is resumable: it stops where it reaches a contact state whose matrices
-are not built yet (status ``NEED``, the state in ``need``), the caller builds them for every
-scenario that asked, in one batch per state, and calls again. Run state per scenario (index
-i of the triggered scenarios): sample ``k``, state vector ``x`` (14), deviation's modal
-coordinates ``z`` (M), ``phase`` (SCAN, WINDOW, CROSS, FLIP, DONE), contact ``state``, the
-switch time inside the step ``theta`` and the switches taken in it ``attempt``.
+A contact state's matrices are built where a scenario first reaches it
+(:func:`fullcar.contact_pieces.add_piece`), into the next free slot of a pool the caller sized.
+Each scenario's run is resumable: where the pool or its slot table is full it stops (status
+``NEED``, the state in ``need``), the caller grows them and calls again. Run state per
+scenario (index i of the triggered scenarios): sample ``k``, state vector ``x`` (14),
+deviation's modal coordinates ``z`` (M), ``phase`` (SCAN, WINDOW, CROSS, FLIP, DONE),
+contact ``state``, the switch time inside the step ``theta`` and the switches taken in it
+``attempt``.
 
 The chunk's data come as one tuple ``ctx``: y, n_out, u, fs, damped, the guards ``gd``, the
 linear solution ``lin``, the projected modal coefficients C v_m (real and imaginary parts),
 V⁻¹, the built states' matrices ``pool``, each scenario's slot table and its fill count, the
-guards' block margins ``safe`` and |C v_m| (:mod:`fullcar.contact_bounds`).
+guards' block margins ``safe`` and |C v_m| (:mod:`fullcar.contact_bounds`), the linear tail,
+then the systems' ``parts`` (:mod:`fullcar.contact_pieces`), each slot's ``owner`` (row, state)
+and the pool's fill count ``pool_n`` (1,).
 """
 
 from __future__ import annotations
@@ -32,11 +36,23 @@ from .contact_instant import (
     violated,
     write_sample,
 )
+from .contact_pieces import add_piece
 
 SCAN, WINDOW, CROSS, FLIP, DONE = 0, 1, 2, 3, 4
 OK, NEED, TOO_MANY_SWITCHES, CHATTER = 0, 1, 2, 3
 MAX_SWITCHES_PER_STEP = 16
 MAX_SWITCHES_PER_RUN = 10_000   # a guard against chattering, not a physical limit
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _piece(ctx, s, state):
+    """The slot of contact ``state`` for chunk row s, built now if it is not yet (−1: the
+    pool or the row's slot table is full)."""
+    slots, count = ctx[11], ctx[12]
+    sl = slot_of(slots, count, s, state)
+    if sl < 0:
+        sl = add_piece(ctx[16], ctx[10], ctx[17], ctx[18], slots, count, s, state, 1.0 / ctx[3])
+    return sl
 
 
 @njit(cache=True, nogil=True)
@@ -222,7 +238,7 @@ def _cross(ctx, run, stats, i, s, sl, xe_first):
     sign: each crossing located in continuous time, the state switched there. Resumable:
     the state reached, θ and the switches taken so far live in ``run``."""
     y, n_out, u, fs, damped, gd = ctx[:6]
-    pool, slots, count = ctx[10], ctx[11], ctx[12]
+    pool = ctx[10]
     k, x, state, theta, attempt, need = run[0], run[1], run[4], run[5], run[6], run[7]
     h = 1.0 / fs
     kk = k[i]
@@ -255,7 +271,7 @@ def _cross(ctx, run, stats, i, s, sl, xe_first):
         x[i] = xe                     # x(θ*), from locate
         theta[i] = th
         attempt[i] += 1
-        sl = slot_of(slots, count, s, state[i])
+        sl = _piece(ctx, s, state[i])
         if sl < 0:
             need[i] = state[i]
             return NEED
@@ -275,7 +291,7 @@ def _flip(ctx, run, stats, i, s):
     """A damped tyre's load jumps at a sample (the hold's slope changes there): switch the
     guards now on the wrong side at the sample itself, and write it in the new state."""
     y, n_out, u, fs, _, gd = ctx[:6]
-    pool, slots, count = ctx[10], ctx[11], ctx[12]
+    pool = ctx[10]
     k, x, state, need = run[0], run[1], run[4], run[7]
     kk = k[i]
     n_g = gd[0].shape[1]
@@ -294,7 +310,7 @@ def _flip(ctx, run, stats, i, s):
         return OK
     set_state(i, state[i] ^ flips, kk / fs, state, stats)
     run[3][i] = FLIP
-    sl = slot_of(slots, count, s, state[i])
+    sl = _piece(ctx, s, state[i])
     if sl < 0:
         need[i] = state[i]
         return NEED
@@ -305,8 +321,7 @@ def _flip(ctx, run, stats, i, s):
 
 @njit(cache=True, nogil=True)
 def _run_one(ctx, run, stats, i, s):
-    """Advance scenario i (chunk row s) until its run ends or it needs a piece."""
-    slots, count = ctx[11], ctx[12]
+    """Advance scenario i (chunk row s) until its run ends or the pool is full."""
     k, phase, state, need = run[0], run[3], run[4], run[7]
     n_t = ctx[2].shape[2]
     while True:
@@ -319,7 +334,7 @@ def _run_one(ctx, run, stats, i, s):
         if ph == SCAN:
             _scan(ctx, run, i, s)
             continue
-        sl = slot_of(slots, count, s, state[i])
+        sl = _piece(ctx, s, state[i])
         if sl < 0:
             need[i] = state[i]
             return NEED
@@ -338,7 +353,7 @@ def _run_one(ctx, run, stats, i, s):
 @njit(cache=True, nogil=True)
 def advance(todo, scen, ctx, run, stats, status):
     """Run the scenarios ``todo`` (indices of the triggered scenarios; chunk rows ``scen``)
-    until each ends (status OK) or needs a piece (NEED, the state in ``run[7]``)."""
+    until each ends (status OK) or finds the pool full (NEED, the state in ``run[7]``)."""
     for t in range(todo.size):
         i = todo[t]
         status[i] = _run_one(ctx, run, stats, i, scen[i])

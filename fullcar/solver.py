@@ -8,13 +8,13 @@ samples, as ``scipy.signal.lsim`` does), the exact step is
 with h = 1/fs, Φ = e^{Ah}, Γ1 = ∫₀ʰ e^{Aσ} dσ, Γ2 = ∫₀ʰ e^{Aσ} (h − σ)/h dσ (Franklin, Powell &
 Workman, Digital Control of Dynamic Systems, §6.3). The matrix exponential is evaluated in
 modal coordinates, A = V Λ V⁻¹, where each of Φ, Γ1, Γ2 is diagonal and closed-form:
-e^{λh}, (e^{λh} − 1)/λ, (e^{λh} − 1 − λh)/(λ² h). The 14 decoupled scalar recurrences
-z[k+1] = e^{λh} z[k] + w[k] are then run over the samples where the road changes, in one
-compiled pass (:func:`fullcar.lti_kernel.modal_recurrence`); before them the state is at rest
-and after them a fixed point plus free decay, both in closed form. Complex-conjugate
-modes are computed once and doubled. A scenario whose eigenvector matrix is ill-conditioned
-(a defective A) falls back to the direct state recurrence with ``scipy.linalg.expm`` of the
-augmented matrix.
+e^{λh}, (e^{λh} − 1)/λ, (e^{λh} − 1 − λh)/(λ² h) (:func:`fullcar.lti_kernel.modal_setup`). The
+14 decoupled scalar recurrences z[k+1] = e^{λh} z[k] + w[k] are then run over the samples where
+the road changes, in one compiled pass with the outputs (:func:`fullcar.lti_kernel.modal_scan`);
+before them the state is at rest and after them a fixed point plus free decay, both in closed
+form. Complex-conjugate modes are computed once and doubled. A scenario whose eigenvector
+matrix is ill-conditioned (a defective A) falls back to the direct state recurrence with
+``scipy.linalg.expm`` of the augmented matrix.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from .lti_kernel import add_direct, modal_recurrence
+from .lti_kernel import add_direct, change_span, modal_scan, modal_setup
 
 _COND_LIMIT = 1e8
 
@@ -165,87 +165,59 @@ def simulate_lti(a: np.ndarray, b: np.ndarray, b_rate: np.ndarray, c: np.ndarray
     """
     n_s, _m, n_t = u.shape
     h = 1.0 / fs
-    x0 = -np.linalg.solve(a, b @ u[:, :, :1])[..., 0]
     lam, vec = np.linalg.eig(a)
+    # eig returns real arrays where every eigenvalue is real; the kernels take complex ones.
+    lam, vec = lam.astype(complex, copy=False), vec.astype(complex, copy=False)
     vinv = np.linalg.inv(vec)
     # 1-norm condition number of V from the inverse we need anyway (an SVD would cost more).
     cond = np.abs(vec).sum(1).max(1) * np.abs(vinv).sum(1).max(1)
-    good = np.isfinite(cond) & (cond < _COND_LIMIT)
+    # The modal path starts from z0 = −Λ⁻¹ V⁻¹ B u0: it needs every λ ≠ 0.
+    good = np.isfinite(cond) & (cond < _COND_LIMIT) & np.all(lam != 0, axis=1)
     if np.all(good):
-        y = _modal(a, b, b_rate, c, u, x0, fs, lam, vec, vinv, trajectory,
-                   np.arange(n_s), tail_rows)
+        y = _modal(a, b, b_rate, c, u, fs, lam, vec, vinv, trajectory, np.arange(n_s),
+                   tail_rows)
     else:
         y = np.empty((n_s, c.shape[1], n_t))
         bad = ~good
+        x0 = -np.linalg.solve(a[bad], b[bad] @ u[bad][:, :, :1])[..., 0]
         if trajectory is not None:
             x_bad = _direct(a[bad], b[bad], b_rate[bad], np.broadcast_to(
-                np.eye(a.shape[1]), (int(bad.sum()), *a.shape[1:])), u[bad], x0[bad], fs)
+                np.eye(a.shape[1]), (int(bad.sum()), *a.shape[1:])), u[bad], x0, fs)
             trajectory.add_direct(np.flatnonzero(bad), x_bad)
             y[bad] = c[bad] @ x_bad
         else:
-            y[bad] = _direct(a[bad], b[bad], b_rate[bad], c[bad], u[bad], x0[bad], fs)
+            y[bad] = _direct(a[bad], b[bad], b_rate[bad], c[bad], u[bad], x0, fs)
         if np.any(good):
-            y[good] = _modal(a[good], b[good], b_rate[good], c[good], u[good], x0[good], fs,
-                             lam[good], vec[good], vinv[good], trajectory, np.flatnonzero(good))
+            y[good] = _modal(a[good], b[good], b_rate[good], c[good], u[good], fs, lam[good],
+                             vec[good], vinv[good], trajectory, np.flatnonzero(good))
     add_direct(y, d, u)
     if np.any(d_rate):
         y += d_rate @ np.gradient(u, h, axis=2)
     return y
 
 
-def _modal(a, b, b_rate, c, u, x0, fs, lam, vec, vinv, trajectory=None, rows=None,
+def _modal(a, b, b_rate, c, u, fs, lam, vec, vinv, trajectory=None, rows=None,
            tail_rows=None) -> np.ndarray:
     h = 1.0 / fs
-    # Keep one of each complex-conjugate pair (doubled at the output) and every real mode.
-    order = np.argsort(-lam.imag, axis=1, kind="stable")
-    n_keep = int((lam.imag >= 0).sum(1).max())
-    order = order[:, :n_keep]
-    lam_k = np.take_along_axis(lam, order, 1)
-    weight = np.where(lam_k.imag > 0, 2.0, np.where(lam_k.imag == 0, 1.0, 0.0))
-    vinv_k = np.take_along_axis(vinv, order[:, :, None], 1)     # rows of V⁻¹ (N, M, n)
-    vec_k = np.take_along_axis(vec, order[:, None, :], 2)       # columns of V (N, n, M)
-    lh = lam_k * h
-    em1 = np.expm1(lh)
-    g1 = em1 / lam_k
-    g2 = (em1 - lh) / (lam_k * lh)
-    beta = vinv_k @ b
-    beta_r = vinv_k @ b_rate
-    p0 = (g1 - g2)[:, :, None] * beta - g1[:, :, None] * beta_r / h
-    p1 = g2[:, :, None] * beta + g1[:, :, None] * beta_r / h
+    # One of each complex-conjugate pair (doubled at the output) and every real mode; the
+    # modal drive, poles and output rows in one compiled pass (lti_kernel.modal_setup).
+    weight, vinv_k, vec_k, p0, p1, d_pole, cv, z0 = modal_setup(
+        lam, vec, vinv, b, b_rate, c, np.ascontiguousarray(u[:, :, 0]), h)
     n_s, _m, n_t = u.shape
-    # A mode decaying by more than e^-700 per step has no memory worth keeping; flooring its
-    # pole there (instead of underflowing to 0) keeps log(d) finite, at an error of 1e-304.
-    d_pole = np.exp(np.maximum(lh.real, -700.0) + 1j * lh.imag)
-    cv = (c @ vec_k) * weight[:, None, :]                        # (N, p, M)
-    z0 = (vinv_k @ x0[:, :, None])[..., 0]
     # Where the road is level (constant input) the modal states are known in closed form:
     # at rest before the first change, and a fixed point plus free decay after the last. Only
     # the samples in between need the scan — for a bump, a small share of the run.
-    varies = np.flatnonzero(np.any(u[:, :, 1:] != u[:, :, :-1], axis=(0, 1)))
+    k_first, k_last = change_span(u)
     record = {"vec": vec_k, "weight": weight, "vinv": vinv_k, "d": d_pole, "z0": z0,
               "z": None}
     if trajectory is not None:
         trajectory.add_modal(rows, record)
-    if varies.size == 0:
+    if k_first < 0:
         return np.repeat((cv @ z0[:, :, None]).real, n_t, axis=2)
-    k_first, k_last = int(varies[0]), int(varies[-1])
     n_tail = n_t - (k_last + 2)
     tail_block = min(max(n_tail, 1), 256)
     y = np.empty((n_s, c.shape[1], n_t))
-    y[:, :, :k_first + 1] = (cv @ z0[:, :, None]).real
-    steps = k_last - k_first + 1
-    z = np.empty((n_s, n_keep, 1 + steps), dtype=complex)
-    z[:, :, 0] = z0
-    # Drive w[k] = P0 u[k] + P1 u[k+1], written straight into the recurrence's buffer.
-    seg = u[:, :, k_first:k_last + 2]
-    u2 = np.concatenate([seg[:, :, :-1], seg[:, :, 1:]], axis=1)
-    pm = np.concatenate([p0, p1], axis=2)
-    np.matmul(pm.real, u2, out=z.real[:, :, 1:])
-    np.matmul(pm.imag, u2, out=z.imag[:, :, 1:])
-    modal_recurrence(d_pole, z)
-    y[:, :, k_first:k_last + 2] = (cv @ z).real
-    u_end = u[:, :, -1:]
-    z_fixed = ((p0 + p1) @ u_end)[..., 0] / (1 - d_pole)
+    z, z_fixed = modal_scan(d_pole, p0, p1, cv, u, z0, k_first, k_last, y)
     start = z[:, :, -1] - z_fixed
     record.update(z=z, k_first=k_first, k_last=k_last, z_fixed=z_fixed, start=start)
     p_tail = c.shape[1] if tail_rows is None or trajectory is None else tail_rows

@@ -9,7 +9,7 @@ linear solution in three kinds of stretch:
    x(t_k + ih) = x_lin[k + i] + Re Σ_m v_m e^{λ_m i h} (V⁻¹ δ)_m — exact, in closed form. A
    scenario that never leaves this state is the linear solution itself.
 2. *Any other contact state*: the exact one-step map of that state's system,
-   x[k+1] = Φ x[k] + P0 u[k] + P1 u[k+1] + q (:func:`fullcar.stepping.step_matrices`: the
+   x[k+1] = Φ x[k] + P0 u[k] + P1 u[k+1] + q (:func:`fullcar.contact_pieces.step_maps`: the
    exponential's Taylor series with scaling and squaring, so a defective system, e.g. a body
    pivoting about the rear axle with both front wheels in the air, is no special case).
 3. *A switch*: where a guard changes sign inside a sample step, its crossing time is found on
@@ -24,9 +24,10 @@ Switches are located in continuous time, not at sample boundaries, so the result
 the piecewise-linear model's solution, not to a sampled approximation of it.
 
 The stretches are walked scenario by scenario, sample by sample, in compiled code
-(:mod:`fullcar.contact_kernel`); this module prepares its arrays, builds each contact state's
-matrices when a scenario first reaches it (:class:`fullcar.stepping.PieceTables`, in one batch
-per state) and turns the kernel's status codes into messages.
+(:mod:`fullcar.contact_kernel`), which also builds each contact state's matrices where a
+scenario first reaches it (:mod:`fullcar.contact_pieces`); this module prepares its arrays,
+sizes the pool the pieces go to, keeps a small run's pieces for the next
+(:class:`fullcar.stepping.PieceTables`) and turns the kernel's status codes into messages.
 """
 
 from __future__ import annotations
@@ -41,11 +42,10 @@ from .contact import ALL_ON_ROAD, Guards
 from .contact_instant import linear_states
 from .errors import InputError
 from .solver import LinearTrajectory
-from .stepping import PIECE_KEYS, PieceTables, spectral_bound
+from .stepping import CACHED_RUNS, PieceTables
 from .vehicle import Vehicle, vehicle_table
 
 _SLOTS = 16    # contact states per scenario before its slot table grows
-_SPECULATE = 8   # runs of up to this many lifting scenarios build a state's neighbours too
 
 
 class PiecewiseRun:
@@ -66,7 +66,7 @@ class PiecewiseRun:
         self.g, self.traj = guards, cast(LinearTrajectory, trajectory)
         self.n_g = guards.h.shape[1]
         self.c_all = np.concatenate([c_base, guards.h], axis=1)        # (N, P, 14)
-        self.pieces = PieceTables(vehicles, kt, names, fs)
+        self.pieces = PieceTables(vehicles, kt, names, fs, guards.h.shape[1])
         self.damped = bool(np.any(guards.r))
         static = vehicle_table(vehicles)["static_wheel_loads"]
         self.tol = np.concatenate([1e-9 * static, np.full((len(vehicles), 8), 1e-12)],
@@ -152,23 +152,24 @@ class PiecewiseRun:
         fixed = (self.y, self.n_out, self.u, float(self.fs), self.damped, self._gd,
                  lin, np.ascontiguousarray(c_modal.real),
                  np.ascontiguousarray(c_modal.imag), self.traj.inverse)
-        self._pool: dict[str, list[np.ndarray]] = {key: [] for key in (*PIECE_KEYS, "bound")}
-        self._pool_size = 0
-        self._built: set[tuple[int, int]] = set()
-        self._slots = np.zeros((self.y.shape[0], _SLOTS, 2), dtype=np.int64)
-        self._count = np.zeros(self.y.shape[0], dtype=np.int64)
-        self._add_pieces(*self._first_pieces(scen))
+        parts = self.pieces.parts()
+        cache = n <= CACHED_RUNS
+        self._start_pool(scen, cache)
+        n_cached = int(self._pool_n[0])
         tail = (int(self.filled), np.ascontiguousarray(self.tail_fixed), lin[8], lin[6])
         status = np.zeros(n, dtype=np.int64)
         todo = np.arange(n)
         while todo.size:
-            ctx = (*fixed, self._pool_tuple(), self._slots, self._count, self.safe,
-                   np.abs(c_modal), tail)
+            ctx = (*fixed, self._pool, self._slots, self._count, self.safe,
+                   np.abs(c_modal), tail, parts, self._owner, self._pool_n)
             kernel.advance(todo, scen, ctx, run, stats, status)
             self._check(status, run, stats)
             todo = np.flatnonzero(status == kernel.NEED)
             if todo.size:
-                self._add_pieces(*self._with_neighbours(scen[todo], run[7][todo], n))
+                self._grow()
+        if cache and self._pool_n[0] > n_cached:
+            built = slice(n_cached, int(self._pool_n[0]))
+            self.pieces.store(self._owner[built], tuple(part[built] for part in self._pool))
         valid = np.full(n, self.n_t, dtype=np.int64)
         bounds.add_free_tail(self.y, self.n_out, self.u, float(self.fs), self._gd, scen, run[8],
                              run[2], fixed[7], fixed[8], self.traj.poles, self.safe, tail,
@@ -180,14 +181,36 @@ class PiecewiseRun:
         self.airborne[scen], self.lift_offs[scen], self.stop_hits[scen] = \
             airborne, lift_offs, stop_hits
 
-    def _first_pieces(self, scen: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The contact states built before the walk starts (the rest on first need): the
-        all-on-road state and those earlier runs built for these scenarios."""
-        rows, states = self.pieces.seen(scen)
-        first = np.isin(rows * 4096 + states, scen * 4096 + ALL_ON_ROAD)
-        return (np.concatenate([scen, rows[~first]]),
-                np.concatenate([np.full(scen.size, ALL_ON_ROAD, dtype=np.int64),
-                                states[~first]]))
+    def _start_pool(self, scen: np.ndarray, cache: bool) -> None:
+        """The pool the walk builds contact states into (:mod:`fullcar.contact_pieces`),
+        sized for a few states per scenario, holding first the pieces earlier runs built for
+        these scenarios (``cache``: runs small enough to keep theirs)."""
+        rows, states, flat = self.pieces.cached(scen) if cache else (
+            np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), None)
+        cap = rows.size + 6 * scen.size
+        self._pool = tuple(np.empty((cap, *shape)) for _, shape in self.pieces.layout())
+        self._owner = np.full((cap, 2), -1, dtype=np.int64)
+        self._pool_n = np.array([rows.size], dtype=np.int64)
+        self._slots = np.zeros((self.y.shape[0], _SLOTS, 2), dtype=np.int64)
+        self._count = np.zeros(self.y.shape[0], dtype=np.int64)
+        if flat is None:
+            return
+        for part, value in zip(self._pool, self.pieces.unpack(flat)):
+            part[:rows.size] = value
+        self._owner[:rows.size] = np.stack([rows, states], axis=1)
+        for slot, (row, state) in enumerate(zip(rows.tolist(), states.tolist())):
+            if self._count[row] == self._slots.shape[1]:
+                self._slots = np.concatenate([self._slots, np.zeros_like(self._slots)], axis=1)
+            self._slots[row, self._count[row]] = (state, slot)
+            self._count[row] += 1
+
+    def _grow(self) -> None:
+        """Double the pool where it is full, and the slot tables where a row's is."""
+        if self._pool_n[0] >= self._pool[0].shape[0]:
+            self._pool = tuple(np.concatenate([part, np.empty_like(part)]) for part in self._pool)
+            self._owner = np.concatenate([self._owner, np.full_like(self._owner, -1)])
+        if self._count.max() >= self._slots.shape[1]:
+            self._slots = np.concatenate([self._slots, np.zeros_like(self._slots)], axis=1)
 
     def _check(self, status: np.ndarray, run: tuple, stats: tuple) -> None:
         if np.any(status == kernel.CHATTER):
@@ -202,46 +225,3 @@ class PiecewiseRun:
                 f"near t = {run[0][bad[0]] * self.h:.3f} s: the wheels or stops chatter "
                 "faster than the rate resolves; raise fs, soften the stops (k_stop_f, k_stop_r) "
                 "or lower the bump")
-
-    def _with_neighbours(self, rows: np.ndarray, states: np.ndarray, n_run: int
-                         ) -> tuple[np.ndarray, np.ndarray]:
-        """The pairs asked for, and, in a run of a few scenarios (the dashboard's), the states
-        one tyre away from each, not built yet: a wheel that lifts or lands next needs one
-        of them, and building them in this batch saves a round trip per contact change."""
-        if n_run > _SPECULATE:
-            return rows, states
-        extra = [(int(r), int(st) ^ (1 << j)) for r, st in zip(rows, states) for j in range(4)]
-        extra = sorted({p for p in extra if p not in self._built} - set(zip(rows, states)))
-        if not extra:
-            return rows, states
-        more = np.array(extra, dtype=np.int64)
-        return np.concatenate([rows, more[:, 0]]), np.concatenate([states, more[:, 1]])
-
-    def _add_pieces(self, scen: np.ndarray, states: np.ndarray) -> None:
-        """Build the matrices of contact states[i] for chunk rows scen[i] (one pair each) and
-        give each its slot."""
-        self._built.update(zip(scen.tolist(), states.tolist()))
-        fresh = self.pieces.get(scen, states)
-        for key in PIECE_KEYS:
-            self._pool[key].append(fresh[key])
-        self._pool["bound"].append(spectral_bound(fresh["a"]))
-        slot = self._pool_size + np.arange(scen.size)
-        self._pool_size += scen.size
-        # A row may get several states at once: each takes the next free place of its row.
-        order = np.argsort(scen, kind="stable")
-        rows = scen[order]
-        group_start = np.flatnonzero(np.r_[True, rows[1:] != rows[:-1]])
-        rank = np.arange(rows.size) - np.repeat(group_start, np.diff(np.r_[group_start,
-                                                                           rows.size]))
-        place = self._count[rows] + rank
-        while place.max() >= self._slots.shape[1]:
-            self._slots = np.concatenate([self._slots, np.zeros_like(self._slots)], axis=1)
-        self._slots[rows, place] = np.stack([states[order], slot[order]], axis=1)
-        np.add.at(self._count, rows, 1)
-
-    def _pool_tuple(self) -> tuple[np.ndarray, ...]:
-        for key, parts in self._pool.items():
-            if len(parts) > 1:
-                self._pool[key] = [np.concatenate(parts)]
-        return tuple(np.ascontiguousarray(self._pool[key][0])
-                     for key in (*PIECE_KEYS, "bound"))

@@ -117,7 +117,7 @@ def test_contact_state_systems_are_the_base_plus_one_difference_per_guard():
     scen = [fullcar.Scenario(vehicle=v, pressures=p) for p in TABLE3]
     kt = np.stack([s.tyre_stiffness for s in scen])
     names = ["body_acc_FL", "wheel_acc_RR", "tyre_force_FR", "susp_defl_RL"]
-    pieces = PieceTables([v] * 4, kt, names, 1000.0)
+    pieces = PieceTables([v] * 4, kt, names, 1000.0, n_guards=12)
     states = np.array([0b0000_0000_0110, 0b0001_0010_0011, 0b1000_0100_1110, 0])
     for shift in range(4):   # every scenario in every state, states mixed in one batch
         mixed = np.roll(states, shift)
