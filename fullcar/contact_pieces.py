@@ -95,10 +95,11 @@ def _system(parts, s, state):
 @njit(cache=True, nogil=True)
 def add_piece(parts, pool, owner, pool_n, slots, count, s, state, h):
     """Build contact ``state`` of chunk row s into the pool's next slot and enter it in the
-    row's slot table; returns the slot, or −1 where the pool or the table is full (the caller
-    grows them and resumes). ``owner[slot]`` = (s, state) tells the caller what was built."""
+    row's slot table; returns the slot, or −1 where the pool or the table is full or the parts
+    are not made yet (empty: a re-run may find every state it reaches built; the caller makes
+    or grows them and resumes). ``owner[slot]`` = (s, state) tells the caller what was built."""
     slot = pool_n[0]
-    if slot >= pool[0].shape[0] or count[s] >= slots.shape[1]:
+    if slot >= pool[0].shape[0] or count[s] >= slots.shape[1] or parts[0].shape[1] == 0:
         return -1
     a, b, b_rate, f, c, d, d_rate, e = _system(parts, s, state)
     phi, g1, g2 = step_maps(a, h)

@@ -324,7 +324,7 @@ def wheel_inputs(roads: list[RoadFeature], lateral: np.ndarray, speed: np.ndarra
         lat = lateral[idx_s]
         classify = getattr(road, "lateral_class", None)
         classes: dict[object, int] = {}
-        positions = np.unique(lat)
+        positions = np.array(sorted(set(lat.ravel().tolist())))   # np.unique, minus its overhead
         of_position = [classes.setdefault(classify(float(p)) if classify else float(p),
                                           len(classes)) for p in positions]
         label = np.asarray(of_position)[np.searchsorted(positions, lat)]

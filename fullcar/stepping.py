@@ -10,6 +10,7 @@ built across runs.
 
 from __future__ import annotations
 
+import math
 import threading
 from collections import OrderedDict
 from dataclasses import dataclass, field
@@ -56,11 +57,15 @@ class PieceTables:
                   (p, 14), (p, 4), (p, 4), (p,), ()]
         return list(zip(PIECE_KEYS, shapes))
 
-    def parts(self) -> tuple[np.ndarray, ...]:
+    def parts(self, empty: bool = False) -> tuple[np.ndarray, ...]:
         """A, B, B_rate, f, C, D, D_rate, e, each (G + 1, N, …): index 0 the all-on-road system
         of every scenario of the chunk, 1 + j guard j's difference from it (G = ``n_guards``:
         the tyres, and the stops where a car has them). Built once per chunk, in one batched
-        :func:`fullcar.contact.piece_system` call."""
+        :func:`fullcar.contact.piece_system` call. ``empty``: arrays of the same kinds with no
+        scenarios (N = 0), unless they are built already."""
+        if self._parts is None and empty:
+            return tuple(np.zeros((self.n_guards + 1, 0, *shape))
+                         for _, shape in self.layout()[4:12])     # A … e
         if self._parts is None:
             states = [ALL_ON_ROAD, *(ALL_ON_ROAD ^ (1 << j) for j in range(self.n_guards))]
             n = len(self.vehicles)
@@ -115,7 +120,7 @@ class PieceTables:
         """Flat pieces (n, size) → the arrays of :data:`PIECE_KEYS`, each (n, …)."""
         out, start = [], 0
         for _key, shape in self.layout():
-            size = int(np.prod(shape))
+            size = math.prod(shape)
             out.append(flat[:, start:start + size].reshape(flat.shape[0], *shape))
             start += size
         return out

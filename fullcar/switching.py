@@ -152,7 +152,8 @@ class PiecewiseRun:
         fixed = (self.y, self.n_out, self.u, float(self.fs), self.damped, self._gd,
                  lin, np.ascontiguousarray(c_modal.real),
                  np.ascontiguousarray(c_modal.imag), self.traj.inverse)
-        parts = self.pieces.parts()
+        # The systems' parts only once a state is reached that no earlier run built.
+        parts = self.pieces.parts(empty=True)
         cache = n <= CACHED_RUNS
         self._start_pool(scen, cache)
         n_cached = int(self._pool_n[0])
@@ -166,6 +167,7 @@ class PiecewiseRun:
             self._check(status, run, stats)
             todo = np.flatnonzero(status == kernel.NEED)
             if todo.size:
+                parts = self.pieces.parts()
                 self._grow()
         if cache and self._pool_n[0] > n_cached:
             built = slice(n_cached, int(self._pool_n[0]))
