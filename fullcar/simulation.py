@@ -17,6 +17,7 @@ from .errors import InputError
 from .model import SIGNAL_UNITS, SIGNALS, output_matrices, state_space_full
 from .road import Bump, RoadFeature, wheel_inputs
 from .solver import LinearTrajectory, simulate_lti
+from .stepping import CACHED_RUNS
 from .switching import PiecewiseRun
 from .tyre import P_MAX_BAR, ContactPatch, MagicFormula, TyreLaw, check_pressures
 from .vehicle import CORNERS, Vehicle, vehicle_table
@@ -321,10 +322,13 @@ def simulate(scenarios: Scenario | Sequence[Scenario], fs: float = 1000.0,
              for key in ("min_tyre_load", "airborne_s", "lift_offs", "stop_hits")}
     if chunk_size is None:
         chunk_size = max(1, _CHUNK_ELEMENTS // (8 * n_t))
+    # A small run's contact states are kept for the next (the dashboard re-runs its cases);
+    # a large one's would only push those out of the cache.
+    keep_pieces = n <= CACHED_RUNS
 
     def run(start: int) -> None:
         chunk = items[start:start + chunk_size]
-        y, chunk_stats = _simulate_chunk(chunk, t, fs, names)
+        y, chunk_stats = _simulate_chunk(chunk, t, fs, names, keep_pieces)
         finite = np.isfinite(y).all(axis=(1, 2))
         if not finite.all():
             bad = start + int(np.flatnonzero(~finite)[0])
@@ -363,8 +367,8 @@ def warm_up() -> float:
     return time.perf_counter() - start
 
 
-def _simulate_chunk(chunk: list[Scenario], t: np.ndarray, fs: float, names: list[str]
-                    ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+def _simulate_chunk(chunk: list[Scenario], t: np.ndarray, fs: float, names: list[str],
+                    keep_pieces: bool = False) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """(n, len(names), T) outputs for a chunk of scenarios, and the contact statistics.
 
     The linear solution comes first (exact, :mod:`fullcar.solver`); it carries the guards of
@@ -404,7 +408,8 @@ def _simulate_chunk(chunk: list[Scenario], t: np.ndarray, fs: float, names: list
     y = simulate_lti(a, b, b_rate, c_all, d_all, r_all, u, fs, trajectory,
                      tail_rows=len(names) if trajectory is not None else None)
     n_out = len(names)
-    piecewise = PiecewiseRun(y, n_out, names, c, g, trajectory, u, fs, vehicles, kt)
+    piecewise = PiecewiseRun(y, n_out, names, c, g, trajectory, u, fs, vehicles, kt,
+                             keep_pieces)
     if trajectory is not None:
         piecewise.run()
     load = piecewise.tyre_loads()                         # (n, 4, T) total tyre load, N

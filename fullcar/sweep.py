@@ -92,8 +92,8 @@ def _metrics(y: np.ndarray, fs: float, low_band_hz: float) -> dict[str, np.ndarr
 
 
 def _run_chunk(scenarios: list[Scenario], signal: str, fs: float, duration: float,
-               low_band_hz: float) -> dict[str, np.ndarray]:
-    r = simulate(scenarios, fs=fs, duration=duration, outputs=[signal])
+               low_band_hz: float, workers: int | None = None) -> dict[str, np.ndarray]:
+    r = simulate(scenarios, fs=fs, duration=duration, outputs=[signal], workers=workers)
     out = _metrics(r[signal], r.fs, low_band_hz)
     out["lift_off"] = r.lifted
     for j, corner in enumerate(CORNERS):
@@ -149,9 +149,11 @@ def sweep(base_scenario: Scenario, grid: Mapping[str, Sequence[float] | np.ndarr
     else:
         # Two chunks at a time: one's metrics (FFTs, which release the GIL) overlap the
         # other's simulation; results are taken in order, so progress and rows stay in order.
+        # Each chunk simulates on its own thread (threads within threads thrash: measured
+        # 1.65 against 1.22 ms per scenario on two cores).
         with ThreadPoolExecutor(max_workers=2) as pool:
-            runs = pool.map(lambda chunk: _run_chunk(chunk, signal, fs, duration, low_band_hz),
-                            chunks)
+            runs = pool.map(lambda chunk: _run_chunk(chunk, signal, fs, duration, low_band_hz,
+                                                     workers=1), chunks)
             for i, part in enumerate(runs):
                 parts.append(part)
                 if progress:

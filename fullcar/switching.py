@@ -42,7 +42,7 @@ from .contact import ALL_ON_ROAD, Guards
 from .contact_instant import linear_states
 from .errors import InputError
 from .solver import LinearTrajectory
-from .stepping import CACHED_RUNS, PieceTables
+from .stepping import PieceTables
 from .vehicle import Vehicle, vehicle_table
 
 _SLOTS = 16    # contact states per scenario before its slot table grows
@@ -58,7 +58,7 @@ class PiecewiseRun:
 
     def __init__(self, y: np.ndarray, n_out: int, names: list[str], c_base: np.ndarray,
                  guards: Guards, trajectory: LinearTrajectory | None, u: np.ndarray, fs: float,
-                 vehicles: list[Vehicle], kt: np.ndarray) -> None:
+                 vehicles: list[Vehicle], kt: np.ndarray, keep_pieces: bool = False) -> None:
         self.y, self.n_out, self.u, self.fs, self.h = y, n_out, u, fs, 1.0 / fs
         self.n_t = u.shape[2]
         # None only where no guard is enabled: then run() finds nothing to correct and the
@@ -67,6 +67,7 @@ class PiecewiseRun:
         self.n_g = guards.h.shape[1]
         self.c_all = np.concatenate([c_base, guards.h], axis=1)        # (N, P, 14)
         self.pieces = PieceTables(vehicles, kt, names, fs, guards.h.shape[1])
+        self.keep_pieces = keep_pieces   # take and keep contact states in the cross-run cache
         self.damped = bool(np.any(guards.r))
         static = vehicle_table(vehicles)["static_wheel_loads"]
         self.tol = np.concatenate([1e-9 * static, np.full((len(vehicles), 8), 1e-12)],
@@ -154,7 +155,7 @@ class PiecewiseRun:
                  np.ascontiguousarray(c_modal.imag), self.traj.inverse)
         # The systems' parts only once a state is reached that no earlier run built.
         parts = self.pieces.parts(empty=True)
-        cache = n <= CACHED_RUNS
+        cache = self.keep_pieces
         self._start_pool(scen, cache)
         n_cached = int(self._pool_n[0])
         tail = (int(self.filled), np.ascontiguousarray(self.tail_fixed), lin[8], lin[6])

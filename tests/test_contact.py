@@ -179,3 +179,23 @@ def test_scenarios_with_different_cars_in_one_batch_match_each_alone():
             np.testing.assert_allclose(together[name][j], alone[name][0], rtol=0,
                                        atol=1e-9 * np.abs(alone[name][0]).max())
         np.testing.assert_array_equal(together.lift_offs[j], alone.lift_offs[0])
+
+
+def test_a_rerun_from_cached_contact_states_equals_a_fresh_run():
+    # Small runs keep the contact states they built (fullcar.stepping's cache) and a re-run
+    # starts from them; in another order, so each must reach its own row's slots.
+    from fullcar import stepping
+    v = fullcar.Vehicle(ctf=300.0)
+    scen = [fullcar.Scenario(vehicle=v, pressures=p) for p in TABLE3]
+    with stepping._PIECE_LOCK:
+        stepping._PIECE_CACHE.clear()
+        stepping._SEEN.clear()
+    fresh = fullcar.simulate(scen, fs=500.0, duration=3.0)
+    assert len(stepping._PIECE_CACHE) >= 2 * len(scen)   # all-on-road and a flight each
+    again = fullcar.simulate(scen[::-1], fs=500.0, duration=3.0)
+    assert fresh.lift_off.any()
+    for name in ("body_acc_FL", "wheel_acc_FR", "tyre_force_RL"):
+        np.testing.assert_allclose(again[name][::-1], fresh[name], rtol=0, atol=1e-12,
+                                   err_msg=name)
+    np.testing.assert_array_equal(again.lift_offs[::-1], fresh.lift_offs)
+    np.testing.assert_allclose(again.airborne_s[::-1], fresh.airborne_s, atol=1e-15)
