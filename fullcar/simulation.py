@@ -12,13 +12,14 @@ from functools import cached_property
 
 import numpy as np
 
-from .contact import CONTACT_MODELS, ContactModel, guards
+from .contact import CONTACT_MODELS, ContactModel
 from .errors import InputError
-from .model import SIGNAL_UNITS, SIGNALS, output_matrices, state_space_full
+from .model import SIGNAL_UNITS, SIGNALS, state_space_full
 from .road import Bump, RoadFeature, wheel_inputs
 from .solver import LinearTrajectory, simulate_lti
 from .stepping import CACHED_RUNS
 from .switching import PiecewiseRun
+from .systems import car_systems
 from .tyre import P_MAX_BAR, ContactPatch, MagicFormula, TyreLaw, check_pressures
 from .vehicle import CORNERS, Vehicle, vehicle_table
 
@@ -378,14 +379,9 @@ def _simulate_chunk(chunk: list[Scenario], t: np.ndarray, fs: float, names: list
     """
     vehicles = [s.vehicle for s in chunk]
     kt = np.stack([s.tyre_stiffness for s in chunk])
-    a, b, b_rate = state_space_full(vehicles, kt)
-    finite = np.isfinite(a).all(axis=(1, 2)) & np.isfinite(b).all(axis=(1, 2))
-    if not finite.all():   # before any solver sees them (it would fail with LinAlgError)
-        bad = int(np.flatnonzero(~finite)[0])
-        raise InputError(f"simulate: a scenario ({chunk[bad].name or 'unnamed'}) has a "
-                         "state-space matrix that is not finite: its masses, stiffnesses or "
-                         "lengths are outside what the model can represent")
-    c, d, d_rate = output_matrices(vehicles, kt, names, system=(a, b, b_rate))
+    systems = car_systems(vehicles, kt, names, [s.name for s in chunk], keep=keep_pieces)
+    a, b, b_rate = systems.a, systems.b, systems.b_rate
+    c, d, d_rate = systems.c, systems.d, systems.d_rate
     table = vehicle_table(vehicles)
     lateral = table["wheel_y"]
     speed = np.array([s.speed for s in chunk])
@@ -395,7 +391,7 @@ def _simulate_chunk(chunk: list[Scenario], t: np.ndarray, fs: float, names: list
     contact = None if all(x is None for x in lengths) else \
         np.stack([np.full(4, 1e-9) if x is None else x for x in lengths])
     u = wheel_inputs([s.road for s in chunk], lateral, speed, t_start, wheelbase, t, contact)
-    g = guards(vehicles, kt)
+    g = systems.guards
     unilateral = np.array([s.contact == "unilateral" for s in chunk])
     g.enabled[:, :4] = unilateral[:, None]
     n_g = 12 if g.enabled[:, 4:].any() else 4     # stop guards only where a car has stops
@@ -406,7 +402,8 @@ def _simulate_chunk(chunk: list[Scenario], t: np.ndarray, fs: float, names: list
     trajectory = LinearTrajectory(len(chunk), a.shape[1]) if g.enabled.any() else None
     # With guards to follow, their rows' linear tails are filled only as far as they matter.
     y = simulate_lti(a, b, b_rate, c_all, d_all, r_all, u, fs, trajectory,
-                     tail_rows=len(names) if trajectory is not None else None)
+                     tail_rows=len(names) if trajectory is not None else None,
+                     modes=(systems.lam, systems.vec, systems.vinv))
     n_out = len(names)
     piecewise = PiecewiseRun(y, n_out, names, c, g, trajectory, u, fs, vehicles, kt,
                              keep_pieces)

@@ -146,7 +146,8 @@ class LinearTrajectory:
 def simulate_lti(a: np.ndarray, b: np.ndarray, b_rate: np.ndarray, c: np.ndarray,
                  d: np.ndarray, d_rate: np.ndarray, u: np.ndarray, fs: float,
                  trajectory: LinearTrajectory | None = None,
-                 tail_rows: int | None = None) -> np.ndarray:
+                 tail_rows: int | None = None,
+                 modes: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """Outputs y = C x + D u + D_rate u̇ of N linear systems driven by sampled inputs.
 
     Args:
@@ -162,13 +163,17 @@ def simulate_lti(a: np.ndarray, b: np.ndarray, b_rate: np.ndarray, c: np.ndarray
         With ``trajectory`` given, the solution's states are recorded in it for later reads;
         with ``tail_rows`` too, rows from ``tail_rows`` on are left at zero after the road's
         last change, for the caller to fill as far as it needs (``trajectory.tail``).
+        ``modes``: A's eigenvalues, eigenvectors and their inverse (complex), where the
+        caller has them (:mod:`fullcar.systems`); computed here otherwise.
     """
     n_s, _m, n_t = u.shape
     h = 1.0 / fs
-    lam, vec = np.linalg.eig(a)
-    # eig returns real arrays where every eigenvalue is real; the kernels take complex ones.
-    lam, vec = lam.astype(complex, copy=False), vec.astype(complex, copy=False)
-    vinv = np.linalg.inv(vec)
+    if modes is None:
+        lam, vec = np.linalg.eig(a)
+        # eig returns real arrays where every eigenvalue is real; the kernels take complex.
+        lam, vec = lam.astype(complex, copy=False), vec.astype(complex, copy=False)
+        modes = (lam, vec, np.linalg.inv(vec))
+    lam, vec, vinv = modes
     # 1-norm condition number of V from the inverse we need anyway (an SVD would cost more).
     cond = np.abs(vec).sum(1).max(1) * np.abs(vinv).sum(1).max(1)
     # The modal path starts from z0 = −Λ⁻¹ V⁻¹ B u0: it needs every λ ≠ 0.

@@ -181,15 +181,17 @@ def test_scenarios_with_different_cars_in_one_batch_match_each_alone():
         np.testing.assert_array_equal(together.lift_offs[j], alone.lift_offs[0])
 
 
-def test_a_rerun_from_cached_contact_states_equals_a_fresh_run():
-    # Small runs keep the contact states they built (fullcar.stepping's cache) and a re-run
-    # starts from them; in another order, so each must reach its own row's slots.
-    from fullcar import stepping
+def test_a_rerun_from_cached_systems_and_contact_states_equals_a_fresh_run():
+    # Small runs keep the systems and contact states they built (fullcar.systems' and
+    # fullcar.stepping's caches) and a re-run starts from them; in another order, so each
+    # must reach its own row's systems and slots.
+    from fullcar import stepping, systems
     v = fullcar.Vehicle(ctf=300.0)
     scen = [fullcar.Scenario(vehicle=v, pressures=p) for p in TABLE3]
-    with stepping._PIECE_LOCK:
+    with stepping._PIECE_LOCK, systems._LOCK:
         stepping._PIECE_CACHE.clear()
         stepping._SEEN.clear()
+        systems._CACHE.clear()
     fresh = fullcar.simulate(scen, fs=500.0, duration=3.0)
     assert len(stepping._PIECE_CACHE) >= 2 * len(scen)   # all-on-road and a flight each
     again = fullcar.simulate(scen[::-1], fs=500.0, duration=3.0)
@@ -199,3 +201,11 @@ def test_a_rerun_from_cached_contact_states_equals_a_fresh_run():
                                    err_msg=name)
     np.testing.assert_array_equal(again.lift_offs[::-1], fresh.lift_offs)
     np.testing.assert_allclose(again.airborne_s[::-1], fresh.airborne_s, atol=1e-15)
+    # Some seen, some not: the two middle cases from the cache, the outer ones built.
+    with stepping._PIECE_LOCK, systems._LOCK:
+        stepping._PIECE_CACHE.clear()
+        stepping._SEEN.clear()
+        systems._CACHE.clear()
+    fullcar.simulate(scen[1:3], fs=500.0, duration=3.0)
+    mixed = fullcar.simulate(scen, fs=500.0, duration=3.0)
+    np.testing.assert_allclose(mixed["body_acc_FL"], fresh["body_acc_FL"], rtol=0, atol=1e-12)
