@@ -46,6 +46,7 @@ from .stepping import PieceTables
 from .vehicle import Vehicle, vehicle_table
 
 _SLOTS = 16    # contact states per scenario before its slot table grows
+_POOL_PER_SCENARIO = 6   # contact states per scenario the pool has room for before it grows
 
 
 class PiecewiseRun:
@@ -190,7 +191,7 @@ class PiecewiseRun:
         these scenarios (``cache``: runs small enough to keep theirs)."""
         rows, states, flat = self.pieces.cached(scen) if cache else (
             np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), None)
-        cap = rows.size + 6 * scen.size
+        cap = rows.size + _POOL_PER_SCENARIO * scen.size
         self._pool = tuple(np.empty((cap, *shape)) for _, shape in self.pieces.layout())
         self._owner = np.full((cap, 2), -1, dtype=np.int64)
         self._pool_n = np.array([rows.size], dtype=np.int64)

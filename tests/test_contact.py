@@ -209,3 +209,32 @@ def test_a_rerun_from_cached_systems_and_contact_states_equals_a_fresh_run():
     fullcar.simulate(scen[1:3], fs=500.0, duration=3.0)
     mixed = fullcar.simulate(scen, fs=500.0, duration=3.0)
     np.testing.assert_allclose(mixed["body_acc_FL"], fresh["body_acc_FL"], rtol=0, atol=1e-12)
+
+
+def test_a_pool_or_slot_table_that_fills_up_grows_and_the_walk_resumes(monkeypatch):
+    # The walk builds contact states into a pool sized for a few per scenario and stops when
+    # it is full; the driver grows it and resumes. Room for one state only (and slot tables
+    # of one) forces a stop at nearly every new state: the result must not change.
+    from fullcar import switching
+    v = fullcar.Vehicle(ctf=300.0, k_stop_f=2e5, k_stop_r=2e5, bump_travel_f=0.02,
+                        bump_travel_r=0.02)
+    scen = [fullcar.Scenario(vehicle=v, pressures=p, road=fullcar.Bump(height=0.08),
+                             speed_kmh=20.0) for p in TABLE3]
+    roomy = fullcar.simulate(scen, fs=500.0, duration=3.0)
+    assert (roomy.stop_hits > 0).any() and roomy.lift_off.any()
+    from fullcar import stepping
+    with stepping._PIECE_LOCK:      # nothing from the first run's cache: all built again
+        stepping._PIECE_CACHE.clear()
+        stepping._SEEN.clear()
+    monkeypatch.setattr(switching, "_POOL_PER_SCENARIO", 1)
+    monkeypatch.setattr(switching, "_SLOTS", 1)
+    grown = []
+    grow = switching.PiecewiseRun._grow
+    monkeypatch.setattr(switching.PiecewiseRun, "_grow",
+                        lambda self: (grown.append(1), grow(self))[1])
+    tight = fullcar.simulate(scen, fs=500.0, duration=3.0)
+    assert len(grown) >= 4
+    for name in ("body_acc_FL", "susp_defl_RR", "tyre_force_FL"):
+        np.testing.assert_allclose(tight[name], roomy[name], rtol=0,
+                                   atol=1e-9 * np.abs(roomy[name]).max(), err_msg=name)
+    np.testing.assert_array_equal(tight.stop_hits, roomy.stop_hits)
