@@ -81,14 +81,22 @@ def grid_points(grid: Mapping[str, Sequence[float] | np.ndarray], *, samples: in
     return [dict(zip(names, combo)) for combo in itertools.product(*values.values())]
 
 
+METRIC_ROWS = 50
+"""Rows whose metrics are computed at once in a sweep (their padded transforms ~40 MB)."""
+
+
 def _metrics(y: np.ndarray, fs: float, low_band_hz: float) -> dict[str, np.ndarray]:
     """Energy (full, low band), peak, RMS and ISO 2631-1 a_w for each row of y (N, T), by the
     same functions the analysis of one scenario uses (:func:`fullcar.signal_energy`,
     :func:`fullcar.peak`, :func:`fullcar.rms`, and for a_w :func:`fullcar.comfort.weighted_rms`,
     the RMS of the Wk weighting as in :func:`fullcar.ride_comfort`), so a sweep's row equals
-    the analysis of the same scenario to rounding."""
-    return {"energy": signal_energy(y, fs), "energy_low": signal_energy(y, fs, (0.0, low_band_hz)),
-            "peak": peak(y), "rms": rms(y), "iso_aw": weighted_rms(y, fs)}
+    the analysis of the same scenario to rounding. Rows go through the transforms in blocks
+    of :data:`METRIC_ROWS`: a whole chunk's zero-padded spectra would be ~200 MB."""
+    parts = [{"energy": signal_energy(b, fs),
+              "energy_low": signal_energy(b, fs, (0.0, low_band_hz)),
+              "peak": peak(b), "rms": rms(b), "iso_aw": weighted_rms(b, fs)}
+             for b in np.array_split(y, -(-y.shape[0] // METRIC_ROWS))]
+    return {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
 
 
 def _run_chunk(scenarios: list[Scenario], signal: str, fs: float, duration: float,
