@@ -94,3 +94,24 @@ def test_too_many_files_at_once_are_refused():
     for i in range(9):   # MAX_FILES = 8 in flight at most
         d._process_event(_chunk(f"f{i}.csv", 1, 2, b"x" * 10))
     assert len(d._file_buffer) == 8 and "f8.csv" in u.message
+
+
+def test_the_servers_start_keeps_blas_to_one_thread_per_call():
+    # The server's threads share the cores already; a BLAS product spread over them too
+    # waited for a busy core (92 ms instead of 2.3 ms under load): app/server_lifecycle.py.
+    import threadpoolctl
+
+    from app import server_lifecycle
+    controller = threadpoolctl.ThreadpoolController()
+    blas = controller.select(user_api="blas")
+    assert blas.lib_controllers, "no BLAS found to limit"
+    before = [lib.num_threads for lib in blas.lib_controllers]
+    try:
+        for lib in blas.lib_controllers:   # as on any machine with two cores or more
+            lib.set_num_threads(2)
+        server_lifecycle.on_server_loaded(None)
+        assert [lib.num_threads for lib in threadpoolctl.ThreadpoolController()
+                .select(user_api="blas").lib_controllers] == [1] * len(before)
+    finally:
+        for lib, n in zip(blas.lib_controllers, before):
+            lib.set_num_threads(n)
