@@ -40,11 +40,15 @@ from serving import (  # noqa: E402
 
 def server_side(changes: int) -> tuple[list[float], float]:
     import scipy.signal
+    import threadpoolctl
 
     import fullcar
     from app.dashboard import Dashboard
+    from app.server_lifecycle import BLAS_THREADS
     from fullcar.model import output_matrices
 
+    # As the server runs it (app/server_lifecycle.py): BLAS on one thread per product.
+    threadpoolctl.threadpool_limits(limits=BLAS_THREADS, user_api="blas")
     d = Dashboard()
     times = []
     values = np.linspace(1.0, 3.2, changes)
