@@ -16,8 +16,8 @@ def lazy_card(title: str, build: Callable[[], list], **params) -> pn.Card:
     """A collapsed Card whose contents are made, and sent to the browser, when it is first
     opened: a collapsed Card's children are otherwise built and laid out with the page.
     ``build()`` returns the Card's objects; it is called once."""
-    card = pn.Card(pn.pane.Markdown("…", margin=(0, 10)), title=title, collapsed=True,
-                   sizing_mode="stretch_width", **params)
+    # No placeholder: the header alone until it is opened (one model fewer per card).
+    card = pn.Card(title=title, collapsed=True, sizing_mode="stretch_width", **params)
 
     built = False
 

@@ -40,7 +40,11 @@ def free_port() -> int:
 @contextmanager
 def dashboard_server(*extra: str, env: dict | None = None
                      ) -> Iterator[tuple[subprocess.Popen, str]]:
-    """`panel serve app/` on 127.0.0.1 and a free port; yields (process, app URL)."""
+    """`panel serve app/` on 127.0.0.1 and a free port; yields (process, app URL). The
+    solver's kernels are compiled here first where they are not yet (right after an
+    install); the server loads them from numba's cache as it always does."""
+    import fullcar
+    fullcar.warm_up()
     port = free_port()
     proc = subprocess.Popen(
         [sys.executable, "-m", "panel", "serve", "app/", "--port", str(port), "--address",

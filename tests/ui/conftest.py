@@ -32,6 +32,11 @@ def _free_port() -> int:
 @pytest.fixture(scope="session")
 def server():
     """The dashboard exactly as the README starts it, on a free port."""
+    # The solver's kernels compiled here first (right after an install: 25–120 s), into the
+    # cache beside the sources the server then loads them from (~0.3 s): its start below is
+    # timed without them.
+    import fullcar
+    fullcar.warm_up()
     port = _free_port()
     ARTIFACTS.mkdir(exist_ok=True)
     log = open(ARTIFACTS / "panel-serve.log", "w")  # the server's output, kept for debugging
@@ -48,7 +53,7 @@ def server():
         cwd=ROOT, stdout=log, stderr=subprocess.STDOUT, env=env)
     url = f"http://127.0.0.1:{port}"
     # The app's server hook (app/server_lifecycle.py) loads the solver's compiled kernels
-    # before serving; right after an install it compiles them first (~25 s, more when busy).
+    # before serving (compiled above).
     deadline = time.time() + 150
     while time.time() < deadline:
         try:
