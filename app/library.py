@@ -180,7 +180,10 @@ class LibraryView:
                        sizing_mode="stretch_width")
 
     def contents(self) -> list:
-        """The library card's objects: metadata, save, filter, entries, actions."""
+        """The library card's objects: metadata, save, filter, entries, actions. The entries
+        are read from the store now, when the card is first opened: other sessions may have
+        saved recordings since this view was made (a Dashboard built ahead, app/spare.py)."""
+        self.refresh()
         return [
             pn.pane.Markdown("**Test metadata** for the active recording:"),
             self.date, self.vehicle, pn.Row(*self.pressures.values()), self.speed, self.bump,

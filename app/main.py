@@ -11,13 +11,14 @@ if ROOT not in sys.path:
 
 import panel as pn  # noqa: E402
 
+from app import spare  # noqa: E402
 from app.dashboard import Dashboard  # noqa: E402
 
 # Sliders send their value while dragged; the dashboard draws the latest setting as fast as it
 # can compute it (Dashboard._changed), so a pressure can be felt.
 pn.extension("filedropper", throttled=False)
 
-dashboard = Dashboard()
+dashboard = spare.take()   # built ahead where the server had a moment (app/spare.py)
 dashboard.sync_url()
 # Free the session's uploads when its browser tab goes (bound now: module globals are gone then).
 def _free_uploads(_session_context: object, d: Dashboard = dashboard) -> None:
@@ -25,4 +26,6 @@ def _free_uploads(_session_context: object, d: Dashboard = dashboard) -> None:
 
 
 pn.state.on_session_destroyed(_free_uploads)
+# Once this page has loaded, the next session's Dashboard is built ahead (app/spare.py).
+pn.state.onload(spare.build_next)
 dashboard.servable(title="FullCar")

@@ -22,7 +22,10 @@ server-side work per slider change 29.9 ms median, 118 ms p95 instead of 17.3 an
 
 def on_server_loaded(_server_context: object) -> None:
     """Keep BLAS to :data:`BLAS_THREADS` per call, then load the solver's compiled kernels
-    (or, right after an install, compile them) before the first visitor instead of in the
-    first visitor's session."""
+    (or, right after an install, compile them) and build the first visitor's Dashboard
+    before the first visitor instead of in the first visitor's session."""
     threadpoolctl.threadpool_limits(limits=BLAS_THREADS, user_api="blas")
     print(f"fullcar: solver kernels ready in {fullcar.warm_up():.1f} s", flush=True)
+    # The first visitor's Dashboard, built now (app/spare.py).
+    from app import spare
+    spare.build_next(wait=True)
