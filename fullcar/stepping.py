@@ -32,7 +32,7 @@ PIECE_KEYS = ("phi", "p0", "p1", "q", "a", "b", "b_rate", "f", "c", "d", "d_rate
 """A contact state's matrices, in the order the compiled kernels index them: Φ, P0, P1, q of
 the one-step map; A, B, B_rate, f of the system; C, D, D_rate, e of the outputs; the spectral
 bound of A."""
-_SYSTEM_KEYS = ("a", "b", "b_rate", "f", "c", "d", "d_rate", "e")
+_SYSTEM_KEYS = PIECE_KEYS[4:12]   # A … e: the system, as the parts hold it
 _SEEN: OrderedDict[tuple, set[int]] = OrderedDict()   # scenario key → contact states cached
 
 

@@ -156,8 +156,7 @@ class PiecewiseRun:
                  np.ascontiguousarray(c_modal.imag), self.traj.inverse)
         # The systems' parts only once a state is reached that no earlier run built.
         parts = self.pieces.parts(empty=True)
-        cache = self.keep_pieces
-        self._start_pool(scen, cache)
+        self._start_pool(scen, self.keep_pieces)
         n_cached = int(self._pool_n[0])
         tail = (int(self.filled), np.ascontiguousarray(self.tail_fixed), lin[8], lin[6])
         status = np.zeros(n, dtype=np.int64)
@@ -171,7 +170,7 @@ class PiecewiseRun:
             if todo.size:
                 parts = self.pieces.parts()
                 self._grow()
-        if cache and self._pool_n[0] > n_cached:
+        if self.keep_pieces and self._pool_n[0] > n_cached:
             built = slice(n_cached, int(self._pool_n[0]))
             self.pieces.store(self._owner[built], tuple(part[built] for part in self._pool))
         valid = np.full(n, self.n_t, dtype=np.int64)
