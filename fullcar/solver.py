@@ -143,6 +143,14 @@ class LinearTrajectory:
                 z_fixed, start, np.ascontiguousarray(hist), hidx)
 
 
+def modes_of(a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A = V Λ V⁻¹ for N matrices (N, n, n): eigenvalues (N, n), V and V⁻¹ (N, n, n), complex
+    (eig returns real arrays where every eigenvalue is real; the kernels take complex)."""
+    lam, vec = np.linalg.eig(a)
+    lam, vec = lam.astype(complex, copy=False), vec.astype(complex, copy=False)
+    return lam, vec, np.linalg.inv(vec)
+
+
 def simulate_lti(a: np.ndarray, b: np.ndarray, b_rate: np.ndarray, c: np.ndarray,
                  d: np.ndarray, d_rate: np.ndarray, u: np.ndarray, fs: float,
                  trajectory: LinearTrajectory | None = None,
@@ -168,12 +176,7 @@ def simulate_lti(a: np.ndarray, b: np.ndarray, b_rate: np.ndarray, c: np.ndarray
     """
     n_s, _m, n_t = u.shape
     h = 1.0 / fs
-    if modes is None:
-        lam, vec = np.linalg.eig(a)
-        # eig returns real arrays where every eigenvalue is real; the kernels take complex.
-        lam, vec = lam.astype(complex, copy=False), vec.astype(complex, copy=False)
-        modes = (lam, vec, np.linalg.inv(vec))
-    lam, vec, vinv = modes
+    lam, vec, vinv = modes_of(a) if modes is None else modes
     # 1-norm condition number of V from the inverse we need anyway (an SVD would cost more).
     cond = np.abs(vec).sum(1).max(1) * np.abs(vinv).sum(1).max(1)
     # The modal path starts from z0 = −Λ⁻¹ V⁻¹ B u0: it needs every λ ≠ 0.

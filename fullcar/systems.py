@@ -17,6 +17,7 @@ import numpy as np
 from .contact import Guards, guards
 from .errors import InputError
 from .model import output_matrices, state_space_full
+from .solver import modes_of
 from .vehicle import Vehicle
 
 _CACHE: OrderedDict[tuple, CarSystems] = OrderedDict()
@@ -77,11 +78,7 @@ def build(vehicles: Sequence[Vehicle], kt: np.ndarray, names: Sequence[str],
                          "finite: its masses, stiffnesses or lengths are outside what the "
                          "model can represent")
     c, d, d_rate = output_matrices(vehicles, kt, list(names), system=(a, b, b_rate))
-    lam, vec = np.linalg.eig(a)
-    # eig returns real arrays where every eigenvalue is real; the solver takes complex ones.
-    lam, vec = lam.astype(complex, copy=False), vec.astype(complex, copy=False)
-    return CarSystems(a, b, b_rate, c, d, d_rate, guards(vehicles, kt), lam, vec,
-                      np.linalg.inv(vec))
+    return CarSystems(a, b, b_rate, c, d, d_rate, guards(vehicles, kt), *modes_of(a))
 
 
 def car_systems(vehicles: Sequence[Vehicle], kt: np.ndarray, names: Sequence[str],
