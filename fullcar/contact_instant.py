@@ -156,11 +156,10 @@ def hermite_root(g0, g1, s0, s1, dt):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def write_sample(y, n_out, u, fs, gd, pool, sl, s, k, x):
-    """Outputs (current piece's C x + D u + D_rate u̇ + e, u̇ by central differences as the
-    linear path's outputs) and guard rows (H x + J u) at sample k."""
+def write_outputs(y, n_out, u, fs, pool, sl, s, k, x):
+    """Outputs at sample k: the current piece's C x + D u + D_rate u̇ + e, u̇ by central
+    differences as the linear path's outputs."""
     c, d, dr, e = pool[8], pool[9], pool[10], pool[11]
-    gh, gj = gd[0], gd[1]
     n_t = u.shape[2]
     lo, hi = max(k - 1, 0), min(k + 1, n_t - 1)
     for p in range(n_out):
@@ -172,6 +171,13 @@ def write_sample(y, n_out, u, fs, gd, pool, sl, s, k, x):
             if hi > lo:
                 acc += dr[sl, p, w] * (u[s, w, hi] - u[s, w, lo]) * fs / (hi - lo)
         y[s, p, k] = acc
+
+
+@njit(cache=True, nogil=True, inline="always")
+def write_sample(y, n_out, u, fs, gd, pool, sl, s, k, x):
+    """Outputs (:func:`write_outputs`) and guard rows (H x + J u) at sample k."""
+    write_outputs(y, n_out, u, fs, pool, sl, s, k, x)
+    gh, gj = gd[0], gd[1]
     for g in range(y.shape[1] - n_out):
         acc = 0.0
         for col in range(x.size):

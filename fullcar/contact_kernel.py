@@ -34,6 +34,7 @@ from .contact_instant import (
     set_state,
     slot_of,
     violated,
+    write_outputs,
     write_sample,
 )
 from .contact_pieces import add_piece
@@ -208,14 +209,20 @@ def _window_step(ctx, run, stats, i, s, sl):
         xn[r] = acc
     left_hit, right_hit = False, False
     for g in range(gh.shape[1]):
-        base = g0[s, g]
+        # The guard row at the step's end, H x + J u, written now (a crossing's own pass
+        # rewrites it); the guard adds g0 and, for a damped tyre, the road rate on each side.
+        row = 0.0
         for c in range(n):
-            base += gh[s, g, c] * xn[c]
-        left, right = base, base
+            row += gh[s, g, c] * xn[c]
         for w in range(4):
-            base_u = gj[s, g, w] * u[s, w, kk + 1]
-            left += base_u + gr[s, g, w] * road_slope(u, fs, s, w, kk)
-            right += base_u + gr[s, g, w] * road_slope(u, fs, s, w, kk + 1)
+            row += gj[s, g, w] * u[s, w, kk + 1]
+        y[s, n_out + g, kk + 1] = row
+        left = g0[s, g] + row
+        right = left
+        if damped:
+            for w in range(4):
+                left += gr[s, g, w] * road_slope(u, fs, s, w, kk)
+                right += gr[s, g, w] * road_slope(u, fs, s, w, kk + 1)
         left_hit = left_hit or violated(gd, s, left, state[i], g)
         right_hit = right_hit or (damped and violated(gd, s, right, state[i], g))
     if left_hit:
@@ -225,7 +232,7 @@ def _window_step(ctx, run, stats, i, s, sl):
         return _cross(ctx, run, stats, i, s, sl, xn)
     x[i] = xn
     k[i] = kk + 1
-    write_sample(y, n_out, u, fs, gd, pool, sl, s, k[i], x[i])
+    write_outputs(y, n_out, u, fs, pool, sl, s, k[i], x[i])
     if right_hit:
         return _flip(ctx, run, stats, i, s)
     _after_step(ctx, run, i, s)
