@@ -126,18 +126,22 @@ def modal_scan(d, p0, p1, cv, u, z0, k_first, k_last, y):
     z = np.empty((n_s, n_keep, 1 + steps), np.complex128)
     z_fixed = np.empty((n_s, n_keep), np.complex128)
     n_t = u.shape[2]
+    drive = np.empty(n_keep, np.complex128)
     for s in range(n_s):
         for i in range(n_keep):
+            z[s, i, 0] = z0[s, i]
+        for k in range(steps):
+            kk = k_first + k
+            drive[:] = 0j
+            for j in range(m_in):
+                a0, a1 = u[s, j, kk], u[s, j, kk + 1]
+                if a0 != 0.0 or a1 != 0.0:   # a wheel off the feature adds nothing: skipped
+                    for i in range(n_keep):
+                        drive[i] += p0[s, i, j] * a0 + p1[s, i, j] * a1
+            for i in range(n_keep):
+                z[s, i, k + 1] = d[s, i] * z[s, i, k] + drive[i]
+        for i in range(n_keep):
             pole = d[s, i]
-            acc = z0[s, i]
-            z[s, i, 0] = acc
-            for k in range(steps):
-                kk = k_first + k
-                w = 0j
-                for j in range(m_in):
-                    w += p0[s, i, j] * u[s, j, kk] + p1[s, i, j] * u[s, j, kk + 1]
-                acc = pole * acc + w
-                z[s, i, k + 1] = acc
             w = 0j
             for j in range(m_in):
                 w += (p0[s, i, j] + p1[s, i, j]) * u[s, j, n_t - 1]
