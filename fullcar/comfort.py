@@ -16,6 +16,7 @@ with enough zero padding that the causal impulse response does not wrap around.
 
 from __future__ import annotations
 
+import functools
 import os
 from dataclasses import dataclass
 
@@ -48,11 +49,17 @@ def wk_response(f: np.ndarray) -> np.ndarray:
     return WK["k"] * h_h * h_l * h_t * h_s
 
 
+def wk_fft_length(n_samples: int, fs: float) -> int:
+    """Transform length of the Wk weighting: a power of two ≥ T + 20 s · fs + 1, so the
+    0.4 Hz high-pass's causal impulse response (decayed by e^−35 after 20 s) does not wrap."""
+    return 1 << int(np.ceil(np.log2(n_samples + int(20 * fs) + 1)))
+
+
 def wk_weight(x: np.ndarray, fs: float) -> np.ndarray:
     """Wk-weighted acceleration a_w(t) of ``x`` (T,) or (N, T) m/s² sampled at ``fs`` Hz.
 
     Gravity and any DC are removed by the band-limiting high-pass. Zero padding of at least
-    20 s (the 0.4 Hz high-pass's impulse response has decayed by then) keeps the filter causal.
+    20 s (:func:`wk_fft_length`) keeps the filter causal.
     """
     arr = np.asarray(x, dtype=float)
     if not np.isfinite(fs) or fs <= 0:
@@ -61,10 +68,40 @@ def wk_weight(x: np.ndarray, fs: float) -> np.ndarray:
     # Remove the mean first: a constant passes the high-pass as a slowly decaying transient
     # that would otherwise dominate a short record.
     centred = arr - arr.mean(axis=-1, keepdims=True)
-    n_fft = 1 << int(np.ceil(np.log2(n + int(20 * fs) + 1)))
+    n_fft = wk_fft_length(n, fs)
     spec = scipy.fft.rfft(centred, n_fft, axis=-1, workers=_FFT_WORKERS)
-    spec *= wk_response(np.fft.rfftfreq(n_fft, 1 / fs))
+    spec *= _wk_bins(n_fft, fs)
     return scipy.fft.irfft(spec, n_fft, axis=-1, workers=_FFT_WORKERS)[..., :n]
+
+
+def wk_weight_of_spectrum(spec: np.ndarray, mean: np.ndarray, n_samples: int, fs: float,
+                          n_fft: int, workers: int = 1) -> np.ndarray:
+    """:func:`wk_weight` of records (N, T) given their rfft ``spec`` (N, n_fft//2 + 1) at a
+    length n_fft ≥ :func:`wk_fft_length` and their means (N,) — for callers that transform
+    the record once for several measures (a sweep's band energy and a_w). The mean comes off
+    in the frequency domain: rfft(x − x̄) = rfft(x) − x̄ · rfft(1_T)."""
+    if n_fft < wk_fft_length(n_samples, fs):
+        raise InputError(f"the Wk weighting needs n_fft ≥ {wk_fft_length(n_samples, fs)}, "
+                         f"got {n_fft}")
+    centred = spec - np.asarray(mean)[:, None] * _ones_spectrum(n_samples, n_fft)
+    centred *= _wk_bins(n_fft, fs)
+    return scipy.fft.irfft(centred, n_fft, axis=-1, workers=workers)[..., :n_samples]
+
+
+@functools.lru_cache(maxsize=8)
+def _wk_bins(n_fft: int, fs: float) -> np.ndarray:
+    """Wk at the bins of an n_fft-point rfft at ``fs`` Hz."""
+    h = wk_response(np.fft.rfftfreq(n_fft, 1 / fs))
+    h.flags.writeable = False
+    return h
+
+
+@functools.lru_cache(maxsize=8)
+def _ones_spectrum(n_samples: int, n_fft: int) -> np.ndarray:
+    """rfft of T ones zero-padded to n_fft."""
+    ones = scipy.fft.rfft(np.ones(n_samples), n_fft)
+    ones.flags.writeable = False
+    return ones
 
 
 def weighted_rms(x: np.ndarray, fs: float) -> np.ndarray:

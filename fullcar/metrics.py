@@ -86,7 +86,8 @@ def signal_energy(x: np.ndarray, fs: float, band: tuple[float, float] | None = N
     ``x`` (T,) or (N, T) → scalar or (N,), in (unit)²·s. The band part comes from the
     discrete Fourier transform by Parseval, E = (1/(fs·T)) Σ_k |X_k|² over the bins inside
     the band (both signs of frequency; edge bins by the share of their width inside), the
-    record zero-padded to a bin spacing of at most :data:`BAND_RESOLUTION_HZ`.
+    record zero-padded to a bin spacing of at most :data:`BAND_RESOLUTION_HZ`; computed from
+    one transform of length ~2T (:func:`band_weights`).
     """
     fs = _check_fs(fs)
     xb, single = _as_batch(x)
@@ -94,48 +95,66 @@ def signal_energy(x: np.ndarray, fs: float, band: tuple[float, float] | None = N
         e = np.sum(xb ** 2, axis=1) / fs
     else:
         f_lo, f_hi = band
-        if not (0 <= f_lo <= f_hi):
-            raise InputError(f"band must be (f_lo, f_hi) with 0 ≤ f_lo ≤ f_hi Hz, got {band!r}")
-        # Zero padding to a fine, fixed resolution makes the band energy the continuous
-        # spectrum's integral over the band, independent of how long the record runs on after
-        # the response has decayed; Parseval holds for the padded transform too.
-        n = scipy.fft.next_fast_len(max(xb.shape[1], int(np.ceil(fs / BAND_RESOLUTION_HZ))),
-                                    real=True)
-        n_bins = min(n // 2 + 1, int(np.ceil(f_hi * n / fs)) + 2)    # the bins that count
-        spec = _dft_bins(xb, n, n_bins)
-        f = np.arange(n_bins) * (fs / n)
-        weight = one_sided_weights(n // 2 + 1, n)[:n_bins]
-        # Each bin stands for [f_k − Δf/2, f_k + Δf/2]: weigh it by the share of that interval
-        # inside the band, so the band edges cut bins rather than round to them.
-        df = fs / n
-        share = np.clip((np.minimum(f + df / 2, f_hi) - np.maximum(f - df / 2, f_lo)) / df,
-                        0.0, 1.0)
-        share[0] = 1.0 if f_lo <= 0 <= f_hi else share[0]
-        e = np.sum((weight * share) * np.abs(spec) ** 2, axis=1) / (fs * n)
+        n_fft = band_fft_length(xb.shape[1])
+        spec = scipy.fft.rfft(xb, n_fft, axis=1)
+        weights = band_weights(xb.shape[1], fs, (float(f_lo), float(f_hi)), n_fft)
+        e = band_energy_of_spectrum(spec, weights)
     return e[0] if single else e
 
 
-_DFT_MATRIX_LIMIT = 4_000_000   # entries (32 MB) of a cached DFT matrix; longer: an FFT
+def band_fft_length(n_samples: int) -> int:
+    """The shortest fast transform length ≥ 2T − 1 at which :func:`band_weights` apply: the
+    padded record's circular autocorrelation is then its linear one, no lag wrapped."""
+    return scipy.fft.next_fast_len(2 * n_samples - 1, real=True)
 
 
-@functools.lru_cache(maxsize=4)
-def _dft_matrix(n_samples: int, n_fft: int, n_bins: int) -> np.ndarray:
-    """[cos | −sin](2π k t / n_fft), t < n_samples, k < n_bins: (n_samples, 2 n_bins)."""
-    kt = np.outer(np.arange(n_samples), np.arange(n_bins)) % n_fft    # exact before scaling
-    angle = (2 * np.pi / n_fft) * kt
-    matrix = np.concatenate([np.cos(angle), -np.sin(angle)], axis=1)
-    matrix.flags.writeable = False
-    return matrix
+def band_energy_of_spectrum(spec: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """Σ_j W_j |Y_j|² for each row of ``spec`` (N, n_fft//2 + 1), the rfft of records zero-padded
+    to n_fft, with ``weights`` from :func:`band_weights`: the band energies (N,)."""
+    return (spec.real ** 2 + spec.imag ** 2) @ weights
 
 
-def _dft_bins(x: np.ndarray, n_fft: int, n_bins: int) -> np.ndarray:
-    """The first ``n_bins`` bins of the ``n_fft``-point DFT of rows x (N, T) zero-padded:
-    a product with the DFT matrix where that is small (a low band of a 10 s record: ~25×
-    faster than the whole padded FFT), else the FFT itself."""
-    if x.shape[1] * 2 * n_bins > _DFT_MATRIX_LIMIT or n_bins * 8 > n_fft:
-        return scipy.fft.rfft(x, n_fft, axis=1)[:, :n_bins]
-    both = x @ _dft_matrix(x.shape[1], n_fft, n_bins)
-    return both[:, :n_bins] + 1j * both[:, n_bins:]
+@functools.lru_cache(maxsize=16)
+def band_weights(n_samples: int, fs: float, band: tuple[float, float], n_fft: int
+                 ) -> np.ndarray:
+    """Weights W (n_fft//2 + 1,) with E_band = Σ_j W_j |Y_j|², Y = rfft(x, n_fft), for every
+    record x of ``n_samples`` samples at ``fs`` Hz, n_fft ≥ 2T − 1.
+
+    The definition (:func:`signal_energy`) is a quadratic form of x: on the fine grid of
+    n = next_fast_len(max(T, fs / BAND_RESOLUTION_HZ)) points, E = Σ_k c_k |X_k|² / (fs n) with
+    c_k the one-sided weight times the share of bin k's width inside the band. Expanding
+    |X_k|² gives E = Σ_m q(m) r(m) over the lags |m| < T, r the record's autocorrelation and
+    q(m) = Σ_k c_k cos(2π k m / n) / (fs n) (one FFT of c); with n_fft ≥ 2T − 1,
+    r = irfft(|Y|²) exactly, so W is q's own transform. One short transform of the record
+    then gives the band energy — exactly the same quantity, not a smoothed one.
+    """
+    f_lo, f_hi = band
+    if not (0 <= f_lo <= f_hi):
+        raise InputError(f"band must be (f_lo, f_hi) with 0 ≤ f_lo ≤ f_hi Hz, got {band!r}")
+    if n_fft < 2 * n_samples - 1:
+        raise InputError(f"band weights need n_fft ≥ 2T − 1 = {2 * n_samples - 1}, got {n_fft}")
+    # Zero padding to a fine, fixed resolution makes the band energy the continuous
+    # spectrum's integral over the band, independent of how long the record runs on after
+    # the response has decayed; Parseval holds for the padded transform too.
+    n = scipy.fft.next_fast_len(max(n_samples, int(np.ceil(fs / BAND_RESOLUTION_HZ))),
+                                real=True)
+    n_bins = min(n // 2 + 1, int(np.ceil(f_hi * n / fs)) + 2)    # the bins that count
+    f = np.arange(n_bins) * (fs / n)
+    # Each bin stands for [f_k − Δf/2, f_k + Δf/2]: weigh it by the share of that interval
+    # inside the band, so the band edges cut bins rather than round to them.
+    df = fs / n
+    share = np.clip((np.minimum(f + df / 2, f_hi) - np.maximum(f - df / 2, f_lo)) / df,
+                    0.0, 1.0)
+    share[0] = 1.0 if f_lo <= 0 <= f_hi else share[0]
+    c = one_sided_weights(n // 2 + 1, n)[:n_bins] * share
+    q = scipy.fft.fft(c, n).real[:n_samples] / (fs * n)     # (n ≥ T: every lag on the grid)
+    # q is even in m: lay it out circularly on the n_fft grid and take its (real) transform.
+    q_circ = np.zeros(n_fft)
+    q_circ[:n_samples] = q
+    q_circ[n_fft - n_samples + 1:] = q[:0:-1]
+    weights = scipy.fft.rfft(q_circ).real / n_fft * one_sided_weights(n_fft // 2 + 1, n_fft)
+    weights.flags.writeable = False
+    return weights
 
 
 def energy_delta_pct(energy: np.ndarray, baseline: float | np.ndarray) -> np.ndarray:

@@ -19,10 +19,19 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import scipy.fft
 
-from .comfort import weighted_rms
+from .comfort import wk_fft_length, wk_weight_of_spectrum
 from .errors import InputError
-from .metrics import DEFAULT_LOW_BAND_HZ, peak, rms, signal_energy
+from .metrics import (
+    DEFAULT_LOW_BAND_HZ,
+    band_energy_of_spectrum,
+    band_fft_length,
+    band_weights,
+    peak,
+    rms,
+    signal_energy,
+)
 from .road import Bump
 from .simulation import DEFAULT_SPEED_KMH, Scenario, simulate
 from .vehicle import CORNERS, Vehicle
@@ -81,21 +90,29 @@ def grid_points(grid: Mapping[str, Sequence[float] | np.ndarray], *, samples: in
     return [dict(zip(names, combo)) for combo in itertools.product(*values.values())]
 
 
-METRIC_ROWS = 50
-"""Rows whose metrics are computed at once in a sweep (their padded transforms ~40 MB)."""
+METRIC_ROWS = 8
+"""Rows whose metrics are computed at once in a sweep: their padded spectra (~2 MB) stay in
+cache (measured 0.41–0.52 ms per row against 0.66–0.72 for blocks of 50)."""
 
 
 def _metrics(y: np.ndarray, fs: float, low_band_hz: float) -> dict[str, np.ndarray]:
-    """Energy (full, low band), peak, RMS and ISO 2631-1 a_w for each row of y (N, T), by the
-    same functions the analysis of one scenario uses (:func:`fullcar.signal_energy`,
-    :func:`fullcar.peak`, :func:`fullcar.rms`, and for a_w :func:`fullcar.comfort.weighted_rms`,
-    the RMS of the Wk weighting as in :func:`fullcar.ride_comfort`), so a sweep's row equals
-    the analysis of the same scenario to rounding. Rows go through the transforms in blocks
-    of :data:`METRIC_ROWS`: a whole chunk's zero-padded spectra would be ~200 MB."""
-    parts = [{"energy": signal_energy(b, fs),
-              "energy_low": signal_energy(b, fs, (0.0, low_band_hz)),
-              "peak": peak(b), "rms": rms(b), "iso_aw": weighted_rms(b, fs)}
-             for b in np.array_split(y, -(-y.shape[0] // METRIC_ROWS))]
+    """Energy (full, low band), peak, RMS and ISO 2631-1 a_w for each row of y (N, T): the
+    quantities of :func:`fullcar.signal_energy`, :func:`fullcar.peak`, :func:`fullcar.rms` and
+    a_w of :func:`fullcar.ride_comfort`, so a sweep's row equals the analysis of the same
+    scenario to rounding. The band energy and the Wk weighting share one transform per row
+    (:func:`fullcar.metrics.band_weights`, :func:`fullcar.comfort.wk_weight_of_spectrum`), on
+    this thread: the sweep already runs two chunks at once. Rows go through it in blocks of
+    :data:`METRIC_ROWS`."""
+    n = y.shape[1]
+    n_fft = max(wk_fft_length(n, fs), band_fft_length(n))
+    weights = band_weights(n, fs, (0.0, float(low_band_hz)), n_fft)
+    parts = []
+    for b in np.array_split(y, -(-y.shape[0] // METRIC_ROWS)):
+        spec = scipy.fft.rfft(b, n_fft, axis=1, workers=1)
+        parts.append({"energy": signal_energy(b, fs),
+                      "energy_low": band_energy_of_spectrum(spec, weights),
+                      "peak": peak(b), "rms": rms(b),
+                      "iso_aw": rms(wk_weight_of_spectrum(spec, b.mean(axis=1), n, fs, n_fft))})
     return {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
 
 
