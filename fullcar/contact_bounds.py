@@ -74,12 +74,14 @@ def add_free_tail(y, n_out, u, fs, gd, scen, j_free, z, cm_re, cm_im, poles, saf
     j_free + 1 on, where no guard can be reached any more: to every output row to the end;
     to the guard rows only until it can no longer change a tyre's smallest load (the stored
     linear loads beyond are then each above that minimum too, so the statistics read from
-    them stay exact; nothing else reads those rows). ``tail`` = (filled, fixed (N, G),
-    start (N, M), k_last): guard rows at samples ≥ filled hold no linear values; there they
-    are written whole, fixed + Re Σ_m c_m (start_m d_m^(j − k_last − 1) + the deviation).
+    them stay exact; nothing else reads those rows). ``tail`` = (filled, fixed (N, P),
+    start (N, M), k_last, out_from): guard rows at samples ≥ filled and output rows at
+    samples ≥ out_from hold no linear values; there they are written whole, each row's
+    fixed value + Re Σ_m c_m (start_m d_m^(j − k_last − 1) + the deviation) — for the output
+    rows in the same pass as the deviation (one free response instead of two).
     ``valid`` (n,) gets the sample up to which each scenario's guard rows are final."""
     tol = gd[5]
-    filled, fixed, start, k_last = tail
+    filled, fixed, start, k_last, out_from = tail
     n_t, n_p = u.shape[2], y.shape[1]
     n_g = n_p - n_out
     m_count = poles.shape[1]
@@ -111,7 +113,12 @@ def add_free_tail(y, n_out, u, fs, gd, scen, j_free, z, cm_re, cm_im, poles, saf
                 if done:
                     rows = n_out
                     valid[i] = max(j, filled)
-                    _add_outputs_blocked(y, n_out, s, j, cm_re[i], cm_im[i], poles[s], zr, zi)
+                    if j >= out_from:   # whole: the linear tail's modes join the deviation's
+                        _add_outputs_blocked(y, n_out, s, j, cm_re[i], cm_im[i], poles[s],
+                                             zr + lr, zi + li, fixed[s], True)
+                    else:
+                        _add_outputs_blocked(y, n_out, s, j, cm_re[i], cm_im[i], poles[s],
+                                             zr, zi, fixed[s], False)
                     break
             for m in range(m_count):
                 pr, pi = poles[s, m].real, poles[s, m].imag
@@ -120,13 +127,13 @@ def add_free_tail(y, n_out, u, fs, gd, scen, j_free, z, cm_re, cm_im, poles, saf
                     lr[m], li[m] = lr[m] * pr - li[m] * pi, lr[m] * pi + li[m] * pr
             for p in range(rows):
                 acc = 0.0
-                whole = p >= n_out and j >= filled
+                whole = j >= (filled if p >= n_out else out_from)
                 for m in range(m_count):
                     acc += cm_re[i, p, m] * zr[m] - cm_im[i, p, m] * zi[m]
                     if whole:
                         acc += cm_re[i, p, m] * lr[m] - cm_im[i, p, m] * li[m]
                 if whole:
-                    y[s, p, j] = fixed[s, p - n_out] + acc
+                    y[s, p, j] = fixed[s, p] + acc
                 else:
                     y[s, p, j] += acc
             if rows > n_out:
@@ -135,10 +142,11 @@ def add_free_tail(y, n_out, u, fs, gd, scen, j_free, z, cm_re, cm_im, poles, saf
 
 
 @njit(cache=True, nogil=True)
-def _add_outputs_blocked(y, n_out, s, j0, cr, ci, poles, zr, zi):
+def _add_outputs_blocked(y, n_out, s, j0, cr, ci, poles, zr, zi, fixed, whole):
     """y[s, p, j] += Re Σ_m (cr + i ci)[p, m] z_m d_m^(j − j0 + 1) for the output rows, j ≥ j0
-    (z at sample j0 − 1): blocks of L samples, each the block's coefficients c z d^(bL) times
-    the powers d^1 … d^L computed once, a product with no chain from sample to sample."""
+    (z at sample j0 − 1), or (``whole``) y[s, p, j] = fixed[p] + the same sum: blocks of L
+    samples, each the block's coefficients c z d^(bL) times the powers d^1 … d^L computed
+    once, a product with no chain from sample to sample."""
     n_t, m_count, block = y.shape[2], poles.size, 64
     pr, pi = np.empty((m_count, block)), np.empty((m_count, block))
     for m in range(m_count):
@@ -162,8 +170,12 @@ def _add_outputs_blocked(y, n_out, s, j0, cr, ci, poles, zr, zi):
                 a, b = coef.real, coef.imag
                 for q in range(length):
                     acc[q] += a * pr[m, q] - b * pi[m, q]
-            for q in range(length):
-                y[s, p, start + q] += acc[q]
+            if whole:
+                for q in range(length):
+                    y[s, p, start + q] = fixed[p] + acc[q]
+            else:
+                for q in range(length):
+                    y[s, p, start + q] += acc[q]
         for m in range(m_count):
             z[m] *= step[m]
         start += block

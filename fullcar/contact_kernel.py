@@ -77,7 +77,7 @@ def _scan(ctx, run, i, s):
     exactly) or the run ends."""
     y, n_out, u, fs, damped, gd, lin, cm_re, cm_im = ctx[:9]
     safe, cm_abs = ctx[13], ctx[14]
-    filled, fixed, start, k_last = ctx[15]
+    filled, fixed, start, k_last, out_from = ctx[15]
     k, x, z, phase = run[0], run[1], run[2], run[3]
     poles, vec = lin[2], lin[1]
     gr = gd[2]
@@ -89,8 +89,9 @@ def _scan(ctx, run, i, s):
     nr, ni = np.empty(m_count), np.empty(m_count)
     free = np.empty(n_p)
     low, high = _all_on_limits(gd, s, n_g)
-    # Past `filled` the guard rows hold no linear values: they come from the closed form,
-    # fixed + Re Σ c_m start_m d_m^(j − k_last − 1), rotated along (lr, li).
+    # Past `filled` the guard rows, past `out_from` the output rows hold no linear values:
+    # they come from the closed form, fixed + Re Σ c_m start_m d_m^(j − k_last − 1), rotated
+    # along (lr, li).
     lr, li = np.empty(m_count), np.empty(m_count)
     for m in range(m_count):
         free_lin = start[s, m] * poles[s, m] ** max(k[i] - k_last - 1, 0)
@@ -114,16 +115,16 @@ def _scan(ctx, run, i, s):
         if j > k_last + 1:
             for m in range(m_count):
                 lr[m], li[m] = lr[m] * dr[m] - li[m] * di[m], lr[m] * di[m] + li[m] * dr[m]
-        if j >= filled:   # the linear part joins the rows' increments: written whole below
-            for g in range(n_g):
-                acc = fixed[s, g]
-                for m in range(m_count):
-                    acc += cr[n_out + g, m] * lr[m] - ci[n_out + g, m] * li[m]
-                free[n_out + g] += acc
+        # The linear part joins the rows' increments where the rows have none: written whole.
+        for p in range(0 if j >= out_from else n_out, n_p if j >= filled else n_out):
+            acc = fixed[s, p]
+            for m in range(m_count):
+                acc += cr[p, m] * lr[m] - ci[p, m] * li[m]
+            free[p] += acc
         if _guard_hit(y, n_out, u, fs, damped, gr, s, j, j >= filled, free, low, high):
             break
         for p in range(n_p):
-            if p >= n_out and j >= filled:
+            if j >= (filled if p >= n_out else out_from):
                 y[s, p, j] = free[p]
             else:
                 y[s, p, j] += free[p]

@@ -400,9 +400,11 @@ def _simulate_chunk(chunk: list[Scenario], t: np.ndarray, fs: float, names: list
     d_all = np.concatenate([d, g.j], axis=1)
     r_all = np.concatenate([d_rate, np.zeros_like(g.j)], axis=1)
     trajectory = LinearTrajectory(len(chunk), a.shape[1]) if g.enabled.any() else None
-    # With guards to follow, their rows' linear tails are filled only as far as they matter.
+    # With guards to follow, the rows' linear tails are left to the piecewise run: the
+    # guards' filled only as far as they matter, the outputs' where the walk does not write
+    # them whole (a walked scenario's in the pass that adds its deviation's free response).
     y = simulate_lti(a, b, b_rate, c_all, d_all, r_all, u, fs, trajectory,
-                     tail_rows=len(names) if trajectory is not None else None,
+                     tail_rows=0 if trajectory is not None else None,
                      modes=(systems.lam, systems.vec, systems.vinv))
     n_out = len(names)
     piecewise = PiecewiseRun(y, n_out, names, c, g, trajectory, u, fs, vehicles, kt,

@@ -169,8 +169,9 @@ def simulate_lti(a: np.ndarray, b: np.ndarray, b_rate: np.ndarray, c: np.ndarray
         (N, p, T) outputs. u̇ in the output's direct term is the central difference of u
         (one-sided at the ends); inside the solver it is the exact slope of each hold segment.
         With ``trajectory`` given, the solution's states are recorded in it for later reads;
-        with ``tail_rows`` too, rows from ``tail_rows`` on are left at zero after the road's
-        last change, for the caller to fill as far as it needs (``trajectory.tail``).
+        with ``tail_rows`` too, rows from ``tail_rows`` on are left at the direct term D u
+        (zero for the state rows) after the road's last change, for the caller to fill as far
+        as it needs (``trajectory.tail``; :func:`linear_tail`). ``tail_rows=0``: every row.
         ``modes``: A's eigenvalues, eigenvectors and their inverse (complex), where the
         caller has them (:mod:`fullcar.systems`); computed here otherwise.
     """
@@ -223,7 +224,6 @@ def _modal(a, b, b_rate, c, u, fs, lam, vec, vinv, trajectory=None, rows=None,
     if k_first < 0:
         return np.repeat((cv @ z0[:, :, None]).real, n_t, axis=2)
     n_tail = n_t - (k_last + 2)
-    tail_block = min(max(n_tail, 1), 256)
     y = np.empty((n_s, c.shape[1], n_t))
     z, z_fixed = modal_scan(d_pole, p0, p1, cv, u, z0, k_first, k_last, y)
     start = z[:, :, -1] - z_fixed
@@ -232,11 +232,20 @@ def _modal(a, b, b_rate, c, u, fs, lam, vec, vinv, trajectory=None, rows=None,
     if trajectory is not None and p_tail < c.shape[1]:
         y[:, p_tail:, k_last + 2:] = 0.0
         trajectory.tail = Tail(k_last=k_last, cv=cv, z_fixed=z_fixed, start=start, d=d_pole)
-    if n_tail > 0:
-        tail = y[:, :p_tail, k_last + 2:]
-        free_response(cv[:, :p_tail] * start[:, None, :], d_pole, tail_block, out=tail)
-        tail += (cv[:, :p_tail] @ z_fixed[:, :, None]).real
+    if n_tail > 0 and p_tail:
+        linear_tail(cv[:, :p_tail], start, z_fixed, d_pole, n_tail, y[:, :p_tail, k_last + 2:])
     return y
+
+
+def linear_tail(cv: np.ndarray, start: np.ndarray, z_fixed: np.ndarray, d: np.ndarray,
+                n_tail: int, out: np.ndarray) -> None:
+    """Write the linear outputs after the road's last change, without the direct term:
+    Re Σ_m cv_m start_m d_m^l + Re(cv z_fixed) at l = 1 … L into ``out`` (N, p, L), L ≤ the
+    ``n_tail`` samples the tail has (the same values whatever L: the blocking follows
+    ``n_tail``). cv (N, p, M); start, z_fixed, d (N, M) as in :class:`Tail`."""
+    block = min(max(n_tail, 1), 256)
+    free_response(cv * start[:, None, :], d, block, out=out)
+    out += (cv @ z_fixed[:, :, None]).real
 
 
 def free_response(g: np.ndarray, d: np.ndarray, block: int, out: np.ndarray) -> None:

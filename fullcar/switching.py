@@ -41,7 +41,7 @@ from . import contact_kernel as kernel
 from .contact import ALL_ON_ROAD, Guards
 from .contact_instant import linear_states
 from .errors import InputError
-from .solver import LinearTrajectory
+from .solver import LinearTrajectory, linear_tail
 from .stepping import PieceTables
 from .vehicle import Vehicle, vehicle_table
 
@@ -136,6 +136,7 @@ class PiecewiseRun:
     def run(self) -> None:
         """Correct ``y`` for every scenario that leaves the all-on-road state."""
         scen, k = self.initial_triggers()
+        out_fixed = self._fill_output_tails(scen, k)
         if scen.size == 0:
             return
         n, m = scen.size, self.traj.poles.shape[1]
@@ -158,7 +159,10 @@ class PiecewiseRun:
         parts = self.pieces.parts(empty=True)
         self._start_pool(scen, self.keep_pieces)
         n_cached = int(self._pool_n[0])
-        tail = (int(self.filled), np.ascontiguousarray(self.tail_fixed), lin[8], lin[6])
+        out_from = self.n_t if self.traj.tail is None else self.traj.tail.k_last + 2
+        tail = (int(self.filled),
+                np.ascontiguousarray(np.concatenate([out_fixed, self.tail_fixed], axis=1)),
+                lin[8], lin[6], out_from)
         status = np.zeros(n, dtype=np.int64)
         todo = np.arange(n)
         while todo.size:
@@ -183,6 +187,35 @@ class PiecewiseRun:
         airborne += np.where(off, (self.n_t - 1) * self.h - t_off, 0.0)
         self.airborne[scen], self.lift_offs[scen], self.stop_hits[scen] = \
             airborne, lift_offs, stop_hits
+
+    def _fill_output_tails(self, scen: np.ndarray, k: np.ndarray) -> np.ndarray:
+        """The output rows' linear tail (the solver left it, :func:`fullcar.solver.simulate_lti`
+        with ``tail_rows=0``) where nothing else writes it: to the end for a scenario the
+        walk never enters, up to the walk's first sample k + 1 for one it does (past that
+        the walk writes the rows whole, the linear tail's modes with the deviation's).
+        Returns each row's final output value, Re(C V z_fixed) + D u(T) (N, n_out): the
+        fixed part of those whole values."""
+        tail, n_out = self.traj.tail if self.traj is not None else None, self.n_out
+        if tail is None:
+            return np.zeros((self.y.shape[0], n_out))
+        k0 = tail.k_last + 2
+        # There the rows hold D u(T) alone (the road is level, u̇ = 0).
+        out_fixed = (tail.cv[:, :n_out] @ tail.z_fixed[:, :, None])[..., 0].real + \
+            self.y[:, :n_out, -1]
+        until = np.full(self.y.shape[0], self.n_t, dtype=np.int64)
+        until[scen] = k + 1
+        rows = np.flatnonzero(until > k0)
+        if rows.size == 0:
+            return out_fixed
+        length = int(until[rows].max()) - k0
+        part = np.empty((rows.size, n_out, length))
+        linear_tail(tail.cv[rows, :n_out], tail.start[rows], tail.z_fixed[rows], tail.d[rows],
+                    self.n_t - k0, part)
+        short = until[rows] < k0 + length
+        if short.any():      # walked rows: the walk writes theirs from k + 1 on
+            part[short] *= (np.arange(length) < (until[rows][short] - k0)[:, None])[:, None]
+        self.y[rows, :n_out, k0:k0 + length] += part
+        return out_fixed
 
     def _start_pool(self, scen: np.ndarray, cache: bool) -> None:
         """The pool the walk builds contact states into (:mod:`fullcar.contact_pieces`),

@@ -85,18 +85,40 @@ def test_bump_stop_adds_its_stiffness_in_a_slow_ramp():
     assert np.max(without["susp_defl_FL"]) > np.max(r["susp_defl_FL"]) + 1e-3
 
 
-def test_forced_direct_path_matches_the_closed_form_path(monkeypatch):
+def _late_stop_scenarios():
+    # A 3 cm step under the left track only and a 2 mm rebound travel: the FR stop engages
+    # ~0.1 s after the road's last change (the front wheels' step; the rear never reach it
+    # in 1 s), so the walk starts in the stretch where the outputs' linear tail is left to
+    # the piecewise run and written up to the walk's first sample.
+    v = fullcar.Vehicle(k_stop_f=1e5, k_stop_r=1e5, bump_travel_f=0.2, rebound_travel_f=0.002)
+    step = fullcar.Profile(distance=(0.0, 1e-4), height=(0.0, 0.03), width=1.0,
+                           offset=v.wf / 2)
+    sc = fullcar.Scenario(vehicle=v, road=step, speed_kmh=10.0)
+    return [sc, sc.with_(pressures=(1.5, 2.3, 2.3, 2.3)), sc.with_(contact="linear",
+                                                                   vehicle=fullcar.Vehicle())]
+
+
+@pytest.mark.parametrize("case", ["table3", "late_stop"])
+def test_forced_direct_path_matches_the_closed_form_path(monkeypatch, case):
     # The stretches on the road use the closed form; on the fallback (no modal basis) they
     # are stepped like the flights. Both are exact, so they agree to rounding.
-    sc = [fullcar.Scenario(pressures=p, vehicle=fullcar.Vehicle(ctf=300.0, ctr=300.0))
-          for p in TABLE3[:2]]
-    r1 = fullcar.simulate(sc, duration=2.5, outputs=["body_acc_FL", "wheel_acc_RR"])
+    if case == "table3":
+        sc = [fullcar.Scenario(pressures=p, vehicle=fullcar.Vehicle(ctf=300.0, ctr=300.0))
+              for p in TABLE3[:2]]
+        duration = 2.5
+    else:
+        sc, duration = _late_stop_scenarios(), 1.0
+    names = ["body_acc_FL", "wheel_acc_RR", "wheel_acc_FL", "susp_defl_FL"]
+    r1 = fullcar.simulate(sc, duration=duration, outputs=names)
+    if case == "late_stop":
+        assert r1.stop_hits[:2, 1].min() >= 1 and r1.stop_hits[2].sum() == 0
     monkeypatch.setattr(fullcar.solver, "_COND_LIMIT", 0.0)
-    r2 = fullcar.simulate(sc, duration=2.5, outputs=["body_acc_FL", "wheel_acc_RR"])
+    r2 = fullcar.simulate(sc, duration=duration, outputs=names)
     for name in r1.names:
         scale = np.abs(r1[name]).max()
         np.testing.assert_allclose(r2[name], r1[name], atol=1e-8 * scale, err_msg=name)
     np.testing.assert_allclose(r2.airborne_s, r1.airborne_s, atol=1e-9)
+    np.testing.assert_array_equal(r2.stop_hits, r1.stop_hits)
 
 
 def test_contact_setting_is_validated():
