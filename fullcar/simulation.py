@@ -15,7 +15,8 @@ import numpy as np
 from .contact import CONTACT_MODELS, ContactModel
 from .errors import InputError
 from .model import SIGNAL_UNITS, SIGNALS, state_space_full
-from .road import Bump, RoadFeature, wheel_inputs
+from .road import Bump, RoadFeature
+from .road_cache import road_inputs
 from .solver import LinearTrajectory, simulate_lti
 from .stepping import CACHED_RUNS
 from .switching import PiecewiseRun
@@ -390,7 +391,7 @@ def _simulate_chunk(chunk: list[Scenario], t: np.ndarray, fs: float, names: list
     lengths = [s.contact_length() for s in chunk]
     contact = None if all(x is None for x in lengths) else \
         np.stack([np.full(4, 1e-9) if x is None else x for x in lengths])
-    u = wheel_inputs([s.road for s in chunk], lateral, speed, t_start, wheelbase, t, contact)
+    u = road_inputs([s.road for s in chunk], lateral, speed, t_start, wheelbase, t, contact)
     g = systems.guards
     unilateral = np.array([s.contact == "unilateral" for s in chunk])
     g.enabled[:, :4] = unilateral[:, None]

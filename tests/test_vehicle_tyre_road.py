@@ -155,3 +155,27 @@ def test_a_vanishing_mass_is_refused_not_divided_by():
         fullcar.Vehicle(ms=2.5e-310)
     with pytest.raises(fullcar.FullCarInputError, match=r"Vehicle\.l1"):
         fullcar.Vehicle(l1=1e-9)
+
+
+def test_road_inputs_kept_for_a_rerun_are_those_of_the_same_call_only():
+    # The cache of small calls' road inputs (the dashboard's re-runs) against wheel_inputs
+    # computed afresh: each argument changed alone must give that argument's inputs.
+    from fullcar.road import wheel_inputs
+    from fullcar.road_cache import road_inputs
+    v = fullcar.Vehicle()
+    t = np.arange(3001) / 1000.0
+    base = dict(roads=[fullcar.Bump()], lateral=v.wheel_y[None], speed=np.array([4.0]),
+                t_start=np.array([0.5]), wheelbase=np.array([v.wheelbase]), t=t,
+                contact_length=None)
+    changes = [{}, {"roads": [fullcar.Bump(height=0.03)]},
+               {"lateral": v.wheel_y[None] + 0.2}, {"speed": np.array([5.0])},
+               {"t_start": np.array([0.6])}, {"wheelbase": np.array([2.0])},
+               {"t": np.arange(3001) / 500.0}, {"t": np.arange(2001) / 1000.0},
+               {"contact_length": np.full((1, 4), 0.15)}, {}]
+    for change in changes:
+        args = {**base, **change}
+        got = road_inputs(*args.values())
+        np.testing.assert_array_equal(got, wheel_inputs(*args.values()), err_msg=str(change))
+        assert not got.flags.writeable
+    # A re-run hands out the kept array itself.
+    assert road_inputs(*base.values()) is road_inputs(*base.values())
