@@ -6,7 +6,8 @@ Run:  python bench/bench_simulate.py            (pip install -e '.[bench]' for p
 
 Every case simulates 10 s at 1 kHz with one output, the seed's sensor ``body_acc_FL``, over the
 seed's bump, with the default unilateral tyre (most scenarios leave the road):
-  (a) interactive: the four Table 3 scenarios at 15 km/h;
+  (a) interactive: the four Table 3 scenarios at 15 km/h, repeated (a re-run takes the
+      systems, contact states and road inputs it built from caches) and never seen before;
   (b) sweep: 2,000 scenarios, random pressures 1.2–3.0 bar and speeds 8–30 km/h;
   (c) one scenario alone, repeated (as a re-run), and one never seen before (nothing cached).
 Baselines: a loop over scipy.signal.lsim (and python-control) on the same systems and road —
@@ -165,6 +166,15 @@ def main(argv=None) -> None:
     t_ivp, y_ivp = _median_time(lambda: run_solve_ivp(t, sys_a[:1], scen_a[:1]), 1)
     err_a = _check("solve_ivp (a)", y_ivp[0], y_full[0], tol=2e-3)
     rows.append((case_a, "solve_ivp loop, unilateral tyre (1 timed, ×4)", 4 * t_ivp, t_full))
+    # The same four as a first run: each repeat a car (pressures 1e-6 bar apart) and a speed
+    # never used before, so neither the systems, the contact states nor the road inputs come
+    # from the caches a re-run takes them from.
+    fresh_a = iter([[fullcar.Scenario(pressures=tuple(x + 1e-6 * (i + 1) for x in p),
+                                      speed_kmh=15.0 + 1e-6 * (i + 1)) for p in TABLE3]
+                    for i in range(reps)])
+    t_fresh_a, _ = _median_time(lambda: run_fullcar(next(fresh_a)), reps)
+    rows.append((case_a + ", nothing cached", "scipy.signal.lsim loop (linear tyre)", t_lsim,
+                 t_fresh_a))
     print(f"(a) fullcar with contact='linear': {t_lin * 1e3:.2f} ms (unilateral "
           f"{t_full * 1e3:.2f} ms); unilateral vs solve_ivp: max error {err_a:.1e} of the peak")
 
