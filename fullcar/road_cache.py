@@ -5,7 +5,10 @@ changes neither the road, the speed nor the car's geometry: the wheels' road inp
 (:func:`fullcar.road.wheel_inputs`, about 0.2 ms per call of many small array operations)
 are then the same as last time. Calls of up to :data:`CACHED_SCENARIOS` scenarios keep
 theirs, at most :data:`CACHE_BYTES` in all, least recently used out first; larger calls
-(sweeps) neither take from nor fill the cache. The arrays handed out are read-only.
+(sweeps) neither take from nor fill the cache. The arrays handed out are shared: callers
+only read them (the solver and the contact walk do). They are not flagged read-only: numba
+compiles a second version of every kernel for read-only arrays (measured: ~20 MB more
+memory per process, and a first compile in the server after each install).
 """
 
 from __future__ import annotations
@@ -45,7 +48,6 @@ def road_inputs(roads: list[RoadFeature], lateral: np.ndarray, speed: np.ndarray
             _cache.move_to_end(key)
             return u
     u = wheel_inputs(roads, lateral, speed, t_start, wheelbase, t, contact_length)
-    u.flags.writeable = False
     if u.nbytes <= CACHE_BYTES:
         with _lock:
             if key not in _cache:

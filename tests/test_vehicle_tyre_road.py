@@ -176,6 +176,16 @@ def test_road_inputs_kept_for_a_rerun_are_those_of_the_same_call_only():
         args = {**base, **change}
         got = road_inputs(*args.values())
         np.testing.assert_array_equal(got, wheel_inputs(*args.values()), err_msg=str(change))
-        assert not got.flags.writeable
-    # A re-run hands out the kept array itself.
-    assert road_inputs(*base.values()) is road_inputs(*base.values())
+    # A re-run hands out the kept array itself, which a simulation only reads.
+    kept = road_inputs(*base.values())
+    assert road_inputs(*base.values()) is kept
+    sc = fullcar.Scenario(speed_kmh=4.0 * 3.6, contact="unilateral",
+                          vehicle=v.replace(ctf=500.0, ctr=500.0))
+    args = ([sc.road], sc.vehicle.wheel_y[None], np.array([sc.speed]), np.array([sc.t_start]),
+            np.array([sc.vehicle.wheelbase]), t)
+    shared = road_inputs(*args)
+    before = shared.copy()
+    fullcar.simulate(sc, duration=3.0, outputs=["body_acc_FL", "tyre_force_FL"])
+    fullcar.simulate(sc, duration=3.0, outputs=["body_acc_FL", "tyre_force_FL"])
+    assert road_inputs(*args) is shared
+    np.testing.assert_array_equal(shared, before)
