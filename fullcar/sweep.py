@@ -156,33 +156,39 @@ def sweep(base_scenario: Scenario, grid: Mapping[str, Sequence[float] | np.ndarr
     import pandas as pd
 
     points = grid_points(grid, samples=samples, seed=seed)
-    scenarios = [_apply(base_scenario, p) for p in points]
+    n = len(points)
     if duration is None:
         # One time base for all: long enough for the slowest crossing in the grid.
-        slowest = min(scenarios, key=lambda s: s.speed)
-        duration = max(base_scenario.default_duration(), slowest.default_duration())
-    chunks = [scenarios[i:i + chunk_size] for i in range(0, len(scenarios), chunk_size)]
+        slowest = min(points, key=lambda p: float(p.get("speed_kmh", base_scenario.speed_kmh)))
+        duration = max(base_scenario.default_duration(),
+                       _apply(base_scenario, slowest).default_duration())
+    chunks = [points[i:i + chunk_size] for i in range(0, n, chunk_size)]
     base = _run_chunk([base_scenario], signal, fs, duration, low_band_hz)
     parts: list[dict[str, np.ndarray]] = []
     if client is not None:
-        futures = client.map(_run_chunk, chunks, signal=signal, fs=fs, duration=duration,
-                             low_band_hz=low_band_hz, pure=False)
+        futures = client.map(_run_chunk, [[_apply(base_scenario, p) for p in c] for c in chunks],
+                             signal=signal, fs=fs, duration=duration, low_band_hz=low_band_hz,
+                             pure=False)
         for i, fut in enumerate(futures):
             parts.append(fut.result())
             if progress:
-                progress(min((i + 1) * chunk_size, len(scenarios)), len(scenarios))
+                progress(min((i + 1) * chunk_size, n), n)
     else:
         # Two chunks at a time: one's metrics (FFTs, which release the GIL) overlap the
         # other's simulation; results are taken in order, so progress and rows stay in order.
         # Each chunk simulates on its own thread (threads within threads thrash: measured
-        # 1.65 against 1.22 ms per scenario on two cores).
+        # 1.65 against 1.22 ms per scenario on two cores) and makes its own scenarios there
+        # (validated as they are made): 10,000 take ~0.4 s, which then overlaps the other
+        # thread's compiled work instead of running before any.
+        def run(chunk: list[dict[str, float]]) -> dict[str, np.ndarray]:
+            scenarios = [_apply(base_scenario, p) for p in chunk]
+            return _run_chunk(scenarios, signal, fs, duration, low_band_hz, workers=1)
+
         with ThreadPoolExecutor(max_workers=2) as pool:
-            runs = pool.map(lambda chunk: _run_chunk(chunk, signal, fs, duration, low_band_hz,
-                                                     workers=1), chunks)
-            for i, part in enumerate(runs):
+            for i, part in enumerate(pool.map(run, chunks)):
                 parts.append(part)
                 if progress:
-                    progress(min((i + 1) * chunk_size, len(scenarios)), len(scenarios))
+                    progress(min((i + 1) * chunk_size, n), n)
     table = pd.DataFrame(points)
     for key in ("energy", "energy_low", "peak", "rms", "iso_aw", "lift_off",
                 *(f"airborne_s_{c}" for c in CORNERS)):
