@@ -6,7 +6,8 @@ Against `panel serve app/` (as `fullcar serve` runs it) on a free port, in headl
 (Debian's, via Playwright):
 (1) first view: the time from opening the page to the first simulated data in the page, for the
     first session after the server starts (cold) and for ``--sessions`` new sessions after it
-    (warm, median); the bytes the page transferred.
+    (warm, median; each in a new browser profile, nothing cached), and for as many new tabs
+    of one profile that has visited before (a returning user); the bytes transferred.
 (2) live drag: the FL pressure slider is held and moved for ``--drag-seconds`` (one 0.05 bar
     step every 50 ms, as a hand would), then released. Counted in the browser: how often
     the traces' data changed during the drag (updates per second), and the time from the
@@ -41,9 +42,13 @@ COUNT_JS = """() => {
 }"""
 
 
-def first_view(browser, url: str) -> tuple[float, int]:
-    """Seconds from opening the page to the first data; bytes transferred."""
-    ctx = browser.new_context(viewport={"width": 1366, "height": 768})
+def first_view(browser, url: str, ctx=None) -> tuple[float, int]:
+    """Seconds from opening the page to the first data; bytes transferred. Each call is a
+    new session in a new browser profile (nothing cached), or, given ``ctx``, a new tab of
+    that profile (a returning user: the browser's HTTP and code caches kept)."""
+    own = ctx is None
+    if own:
+        ctx = browser.new_context(viewport={"width": 1366, "height": 768})
     page = ctx.new_page()
     received = [0]
     page.on("response", lambda r: received.__setitem__(0, received[0] + int(
@@ -52,7 +57,10 @@ def first_view(browser, url: str) -> tuple[float, int]:
     page.goto(url)
     page.wait_for_function(READY_JS, timeout=90000, polling=20)
     elapsed = time.perf_counter() - t0
-    ctx.close()
+    if own:
+        ctx.close()
+    else:
+        page.close()
     return elapsed, received[0]
 
 
@@ -115,6 +123,10 @@ def main(argv=None) -> int:
         browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
         cold, cold_bytes = first_view(browser, url)
         warm = [first_view(browser, url) for _ in range(args.sessions)]
+        returning = browser.new_context(viewport={"width": 1366, "height": 768})
+        first_view(browser, url, returning)          # the profile's first visit, not counted
+        back = [first_view(browser, url, returning) for _ in range(args.sessions)]
+        returning.close()
         page = browser.new_context(viewport={"width": 1366, "height": 768}).new_page()
         page.goto(url)
         page.wait_for_function(READY_JS, timeout=90000)
@@ -130,6 +142,8 @@ def main(argv=None) -> int:
     print(f"| first view, cold (first session after the start) | {cold:.2f} s | ≤ 3 s |")
     print(f"| first view, warm (median of {args.sessions}) | "
           f"{statistics.median(w[0] for w in warm):.2f} s | ≤ 1.5 s |")
+    print(f"| first view, warm, a returning browser (new tab, its caches kept; median of "
+          f"{args.sessions}) | {statistics.median(w[0] for w in back):.2f} s | — |")
     print(f"| bytes transferred, first view | {cold_bytes / 1e6:.2f} MB | — |")
     print(f"| updates per second during a {args.drag_seconds:g} s drag (median of "
           f"{args.drags}) | {statistics.median(d['updates_per_s'] for d in drags):.1f} | "
