@@ -199,7 +199,8 @@ class PiecewiseRun:
         if tail is None:
             return np.zeros((self.y.shape[0], n_out))
         k0 = tail.k_last + 2
-        # There the rows hold D u(T) alone (the road is level, u̇ = 0).
+        # There the rows hold D u(T) alone (the road is level, u̇ = 0). Without a tail
+        # (k0 ≥ T) the last sample is the scan's, but then no row is written whole.
         out_fixed = (tail.cv[:, :n_out] @ tail.z_fixed[:, :, None])[..., 0].real + \
             self.y[:, :n_out, -1]
         until = np.full(self.y.shape[0], self.n_t, dtype=np.int64)
