@@ -12,6 +12,7 @@ import functools
 import io
 import math
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import panel as pn
@@ -51,6 +52,8 @@ from fullcar.seed import table3_cases
 from fullcar.study import seed_explorer
 
 LAZY_TABS = ("Spectrograms", "Frequency response", "Sweeps", "Seed explorer")
+PRESSURE_HELP = ("Gauge pressure of each tyre, bar; the seed's standard is 2.3 bar, its "
+                 "deflated tyres 1.5 bar.")
 CSS = (Path(__file__).resolve().parent.parent / "static" / "fullcar.css")
 
 
@@ -167,8 +170,11 @@ class Dashboard(pn.viewable.Viewer):
             return with_help(pn.widgets.Checkbox.from_param(p, label=p.label),
                                    p.doc or "")
 
-        pressures = pn.Card(*[with_help(w, s.param[f"pressure_{c}"].doc or "")
-                              for c, w in self.pressure_sliders.items()],
+        # One line of help for the four sliders (an (i) icon each would be three models
+        # more per slider for a new session, all saying the same).
+        pressures = pn.Card(pn.pane.Markdown(PRESSURE_HELP, margin=(0, 10),
+                                             css_classes=["pressure-help"]),
+                            *self.pressure_sliders.values(),
                             pn.pane.Markdown("Table 3 presets:", margin=(0, 10)),
                             presets, widget("drive"), title="Tyre pressures",
                             sizing_mode="stretch_width")
@@ -192,8 +198,10 @@ class Dashboard(pn.viewable.Viewer):
                         callback=lambda: io.StringIO(self.vehicle_settings.vehicle().to_json()),
                         filename="vehicle.json", label="Save vehicle JSON", color="light")]
         vehicle = lazy_card("Vehicle (Table 1)", vehicle_contents)
-        measured = pn.Card(self.uploads.widgets(), *self.events.widgets(),
-                           title="Measured recordings", sizing_mode="stretch_width")
+        # Filled by fill(): on a served page once it has loaded (below the first screen, and
+        # the drop zone's library is the costliest widget to build in the browser).
+        self.measured_card = pn.Card(title="Measured recordings", sizing_mode="stretch_width")
+        self._measured = [self.uploads.widgets(), *self.events.widgets()]
         estimate = lazy_card("Estimate pressures", self.estimate_view.widgets)
         downloads = lazy_card("Downloads", lambda: [
             pn.widgets.FileDownload(callback=self._signals_csv, filename="fullcar_signals.csv",
@@ -203,10 +211,10 @@ class Dashboard(pn.viewable.Viewer):
             pn.widgets.FileDownload(callback=self._scenario_json, filename="fullcar_scenario.json",
                                     label="Scenario (JSON)", color="light")])
         detect = lazy_card("Detectability", self.estimate_view.detect_widgets)
-        self.sidebar = pn.Column(pressures, road, tyre, analysis, vehicle, measured, estimate,
-                                 detect,
-                                 lazy_card("Recordings library", self.library.contents),
-                                 downloads, width=340, css_classes=["fullcar-sidebar"])
+        self.sidebar_cards = [pressures, road, tyre, analysis, vehicle, self.measured_card,
+                              estimate,
+                              detect, lazy_card("Recordings library", self.library.contents),
+                              downloads]
 
     def _on_recording(self, *_events) -> None:
         rec = self.uploads.recording
@@ -471,6 +479,35 @@ class Dashboard(pn.viewable.Viewer):
             column.objects = self.tab_contents(title)
 
     def __panel__(self) -> pn.viewable.Viewable:
+        shell = self.shell()
+        self.fill(shell)
+        return shell
+
+    def shell(self) -> pn.Row:
+        """The page's root, empty: :meth:`fill` puts the sidebar and the views in it."""
+        raw_css = [CSS.read_text()] if CSS.is_file() else []
+        return pn.Row(sizing_mode="stretch_width", stylesheets=raw_css)
+
+    def fill(self, shell: pn.Row, later: Callable[[Callable[[], None]], None] | None = None
+             ) -> None:
+        """The sidebar and the views, into :meth:`shell`'s Row (served, the page's Bokeh
+        models are made here, after the page itself has been sent: app/main.py). With
+        ``later`` (Panel's ``pn.state.onload``), the measured recordings' card is filled by the
+        callback it is given: a new session's first view has the plots and the controls on
+        its first screen, and the drop zone follows once the page has loaded."""
+        shell.objects = [pn.Column(*self.sidebar_cards, width=340,
+                                   css_classes=["fullcar-sidebar"]), self._views()]
+        if later is None:
+            self._fill_measured()
+        else:
+            later(self._fill_measured)
+
+    def _fill_measured(self) -> None:
+        if not self.measured_card.objects:
+            self.measured_card.objects = self._measured
+
+    def _views(self) -> pn.Column:
+        """The main column: the title, the messages and the view tabs."""
         header = pn.pane.Markdown(
             "# FullCar\nHow tyre pressure changes a car's ride: the 7-DOF full-car model of "
             "Hamed, Tesfa, Gu & Ball, over a bump, with the front-left body acceleration's "
@@ -491,7 +528,5 @@ class Dashboard(pn.viewable.Viewer):
         self.tabs = pn.Tabs(("Time & energy", ride), *zip(LAZY_TABS, self._tab_columns),
                             dynamic=True, sizing_mode="stretch_width", css_classes=["view-tabs"])
         self.tabs.param.watch(self._tab_opened, "active")
-        main = pn.Column(header, self.error_pane, self.warning_pane, self.tabs,
+        return pn.Column(header, self.error_pane, self.warning_pane, self.tabs,
                          sizing_mode="stretch_width")
-        raw_css = [CSS.read_text()] if CSS.is_file() else []
-        return pn.Row(self.sidebar, main, sizing_mode="stretch_width", stylesheets=raw_css)

@@ -12,13 +12,16 @@ from typing import ClassVar
 
 import numpy as np
 from bokeh.models import (
+    AllIndices,
     ColumnDataSource,
     FactorRange,
     HoverTool,
     LinearColorMapper,
     Range1d,
+    UnionRenderers,
 )
 from bokeh.models.annotations import ColorBar
+from bokeh.models.renderers import GlyphRenderer
 from bokeh.palettes import Viridis256
 from bokeh.plotting import figure as _figure
 from bokeh.transform import factor_cmap
@@ -42,6 +45,23 @@ MAX_POINTS = 4000
 """Samples per displayed trace; longer traces are min–max decimated to this many."""
 DB_RANGE = 60.0
 """Dynamic range (dB) of the shared spectrogram colour scale below the loudest cell."""
+
+
+def lean(fig) -> None:
+    """Fewer Bokeh models per renderer, for a new session to make, send and build (each is
+    ~1 ms of the server's time and more of the browser's): no separate glyphs for
+    unselected or muted data (nothing on these figures selects, and legends hide rather than
+    mute), and one stateless index filter and one selection policy shared by the figure's
+    renderers and sources instead of one each."""
+    renderers = [r for r in fig.renderers if isinstance(r, GlyphRenderer)]
+    if not renderers:
+        return
+    every, union = AllIndices(), UnionRenderers()
+    for r in renderers:
+        r.update(nonselection_glyph=None, muted_glyph=None)
+        r.view.filter = every
+        if isinstance(r.data_source, ColumnDataSource):
+            r.data_source.selection_policy = union
 
 
 def minmax_decimate(t: np.ndarray, y: np.ndarray, max_points: int = MAX_POINTS
@@ -82,6 +102,7 @@ class TracesPlot:
         self.figure.legend.click_policy = "hide"
         self.figure.legend.location = "top_right"
         self.figure.add_tools(HoverTool(tooltips=[("t", "@t{0.000} s"), ("a", "@y{0.00}")]))
+        lean(self.figure)
 
     def update(self, t: np.ndarray, traces: dict[str, np.ndarray], y_label: str) -> None:
         for n in self.names:
@@ -179,6 +200,7 @@ class EnergyBars:
         # Outside the plot: inside it would sit on the seed's markers.
         self.figure.add_layout(self.figure.legend[0], "right")
         self.figure.xgrid.grid_line_color = None
+        lean(self.figure)
 
     def update(self, deltas: dict[str, tuple[float, float]],
                reported: dict[str, float | None]) -> None:
@@ -234,6 +256,8 @@ class FrequencyPlot:
         self.change.line("f", "change", source=self.ratio, color=CASE_COLOURS["current"],
                          line_width=2, legend_label="|H| change, current vs A")
         self.change.add_layout(self.change.legend[0], "right")
+        for fig in (self.magnitude, self.phase, self.change):
+            lean(fig)
 
     def update(self, frf: dict) -> None:
         f = frf["f"]

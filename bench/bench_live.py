@@ -42,8 +42,16 @@ COUNT_JS = """() => {
 }"""
 
 
+COMPLETE_JS = ("() => Bokeh.documents.length > 0 && [...Bokeh.documents[0].all_models].some("
+               "m => m.constructor.__name__ === 'FileDropper')")
+"""The page complete: the measured recordings' card (filled once the page has loaded) in it."""
+COMPLETE: list[float] = []
+"""Seconds from opening the page to :data:`COMPLETE_JS`, one per :func:`first_view` call."""
+
+
 def first_view(browser, url: str, ctx=None) -> tuple[float, int]:
-    """Seconds from opening the page to the first data; bytes transferred. Each call is a
+    """Seconds from opening the page to the first data (and, in :data:`COMPLETE`, to the
+    page complete); bytes transferred. Each call is a
     new session in a new browser profile (nothing cached), or, given ``ctx``, a new tab of
     that profile (a returning user: the browser's HTTP and code caches kept)."""
     own = ctx is None
@@ -57,6 +65,8 @@ def first_view(browser, url: str, ctx=None) -> tuple[float, int]:
     page.goto(url)
     page.wait_for_function(READY_JS, timeout=90000, polling=20)
     elapsed = time.perf_counter() - t0
+    page.wait_for_function(COMPLETE_JS, timeout=90000, polling=20)
+    COMPLETE.append(time.perf_counter() - t0)
     if own:
         ctx.close()
     else:
@@ -142,6 +152,9 @@ def main(argv=None) -> int:
     print(f"| first view, cold (first session after the start) | {cold:.2f} s | ≤ 3 s |")
     print(f"| first view, warm (median of {args.sessions}) | "
           f"{statistics.median(w[0] for w in warm):.2f} s | ≤ 1.5 s |")
+    complete = COMPLETE[1:1 + args.sessions]
+    print(f"| page complete, warm (the recordings' drop zone in it; median of "
+          f"{args.sessions}) | {statistics.median(complete):.2f} s | — |")
     print(f"| first view, warm, a returning browser (new tab, its caches kept; median of "
           f"{args.sessions}) | {statistics.median(w[0] for w in back):.2f} s | — |")
     print(f"| bytes transferred, first view | {cold_bytes / 1e6:.2f} MB | — |")

@@ -402,7 +402,7 @@ def test_the_estimate_card_fits_every_crossing_and_says_the_detectable_drop(dash
 
 def test_the_road_card_shows_the_chosen_roads_settings(dash):
     from app.layout import ROAD_SETTINGS
-    features = dash.sidebar.objects[1].objects[2]          # Speed and road: its third row
+    features = dash.sidebar_cards[1].objects[2]          # Speed and road: its third row
     def names():
         return {w.objects[0].name if hasattr(w, "objects") else w.name for w in features}
     bump_labels = {dash.settings.param[n].label for n in ROAD_SETTINGS["bump"]}
@@ -433,7 +433,8 @@ def test_recording_controls_appear_once_there_is_a_recording(dash):
     # A new session's page leaves out what means nothing without a recording (which one,
     # its offset and alignment, the crossings): fewer models to build and lay out.
     def shown(widget) -> bool:
-        return any(widget is w for w in _walk(dash.sidebar))
+        return any(widget is w for w in _walk(page))
+    page = dash.__panel__()
     assert not shown(dash.uploads.offset_s) and not shown(dash.events.select)
     assert shown(dash.uploads.dropper)
     dash.uploads.load_example()

@@ -100,6 +100,8 @@ class DashboardPage:
                                "Bokeh.documents[0].get_model_by_name('trace_current') && "
                                "Bokeh.documents[0].get_model_by_name('trace_current')"
                                ".data.y.length > 0", timeout=30000)
+        # The recordings' card is filled once the page has loaded (Dashboard.fill).
+        page.locator(".recording-dropper").first.wait_for(state="attached", timeout=30000)
 
     def open_tab(self, title: str, model: str) -> None:
         """Open a view tab and wait until its plot ``model`` is in the page (tabs are
