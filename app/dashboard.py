@@ -490,10 +490,9 @@ class Dashboard(pn.viewable.Viewer):
 
     def fill(self, shell: pn.Row, later: Callable[[Callable[[], None]], None] | None = None
              ) -> None:
-        """The sidebar and the views, into :meth:`shell`'s Row (served, the page's Bokeh
-        models are made here, after the page itself has been sent: app/main.py). With
-        ``later`` (Panel's ``pn.state.onload``), the measured recordings' card is filled by the
-        callback it is given: a new session's first view has the plots and the controls on
+        """The sidebar and the views, into :meth:`shell`'s Row. With ``later`` (Panel's
+        ``pn.state.onload``, app/main.py), the measured recordings' card is filled by the
+        callback it is given: a new session's first view has the plots and the controls of
         its first screen, and the drop zone follows once the page has loaded."""
         shell.objects = [pn.Column(*self.sidebar_cards, width=340,
                                    css_classes=["fullcar-sidebar"]), self._views()]
