@@ -6,8 +6,11 @@ Against `panel serve app/` (as `fullcar serve` runs it) on a free port, in headl
 (Debian's, via Playwright):
 (1) first view: the time from opening the page to the first simulated data in the page, for the
     first session after the server starts (cold) and for ``--sessions`` new sessions after it
-    (warm, median; each in a new browser profile, nothing cached), and for as many new tabs
-    of one profile that has visited before (a returning user); the bytes transferred.
+    (warm, median; each in a new browser profile, nothing cached; opened one right after the
+    other, the goal's row, and again each after a second of the server idle), and for as many
+    new tabs of one profile that has visited before (a returning user); the time to the page
+    complete (the measured recordings' card, filled once the page has loaded); the bytes
+    transferred.
 (2) live drag: the FL pressure slider is held and moved for ``--drag-seconds`` (one 0.05 bar
     step every 50 ms, as a hand would), then released. Counted in the browser: how often
     the traces' data changed during the drag (updates per second), and the time from the
@@ -46,6 +49,8 @@ COMPLETE_JS = ("() => Bokeh.documents.length > 0 && [...Bokeh.documents[0].all_m
                "m => m.constructor.__name__ === 'FileDropper')")
 """The page complete: the measured recordings' card (filled once the page has loaded) in it."""
 COMPLETE: list[float] = []
+IDLE_S = 1.0
+"""Seconds the server is left idle before each of the spaced warm sessions."""
 """Seconds from opening the page to :data:`COMPLETE_JS`, one per :func:`first_view` call."""
 
 
@@ -133,6 +138,14 @@ def main(argv=None) -> int:
         browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
         cold, cold_bytes = first_view(browser, url)
         warm = [first_view(browser, url) for _ in range(args.sessions)]
+        spaced_start = len(COMPLETE)
+        spaced = []
+        for _ in range(args.sessions):
+            # A user arriving at a server that has finished with the last one: the next
+            # session's Dashboard (built once a page has loaded, app/spare.py) is ready.
+            time.sleep(IDLE_S)
+            spaced.append(first_view(browser, url))
+        spaced_complete = COMPLETE[spaced_start:spaced_start + args.sessions]
         returning = browser.new_context(viewport={"width": 1366, "height": 768})
         first_view(browser, url, returning)          # the profile's first visit, not counted
         back = [first_view(browser, url, returning) for _ in range(args.sessions)]
@@ -155,6 +168,10 @@ def main(argv=None) -> int:
     complete = COMPLETE[1:1 + args.sessions]
     print(f"| page complete, warm (the recordings' drop zone in it; median of "
           f"{args.sessions}) | {statistics.median(complete):.2f} s | — |")
+    print(f"| first view, warm, each after {IDLE_S:g} s of the server idle (median of "
+          f"{args.sessions}) | {statistics.median(w[0] for w in spaced):.2f} s | — |")
+    print(f"| page complete, warm, each after {IDLE_S:g} s idle (median of {args.sessions}) | "
+          f"{statistics.median(spaced_complete):.2f} s | — |")
     print(f"| first view, warm, a returning browser (new tab, its caches kept; median of "
           f"{args.sessions}) | {statistics.median(w[0] for w in back):.2f} s | — |")
     print(f"| bytes transferred, first view | {cold_bytes / 1e6:.2f} MB | — |")
