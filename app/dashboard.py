@@ -32,7 +32,19 @@ from app.exports import (
     signals_csv,
     warnings_markdown,
 )
-from app.layout import lazy_card, preset_row, road_card, slider_for, with_help
+from app.layout import (
+    INTRO,
+    download_buttons,
+    lazy_card,
+    preset_row,
+    pressures_card,
+    ride_column,
+    road_card,
+    setting_widget,
+    slider_for,
+    vehicle_contents,
+    view_tabs,
+)
 from app.library import LibraryView
 from app.plots import EnergyBars, FrequencyPlot, SpectrogramPanel, TracesPlot
 from app.seed_view import SeedView
@@ -52,8 +64,6 @@ from fullcar.seed import table3_cases
 from fullcar.study import seed_explorer
 
 LAZY_TABS = ("Spectrograms", "Frequency response", "Sweeps", "Seed explorer")
-PRESSURE_HELP = ("Gauge pressure of each tyre, bar; the seed's standard is 2.3 bar, its "
-                 "deflated tyres 1.5 bar.")
 CSS = (Path(__file__).resolve().parent.parent / "static" / "fullcar.css")
 
 
@@ -157,27 +167,10 @@ class Dashboard(pn.viewable.Viewer):
         self._relabel()
         presets = preset_row(table3_cases("RHD"), self.apply_preset)
 
-        def widget(name, **kw):
-            p = s.param[name]
-            if isinstance(p, param.Integer):
-                return with_help(pn.widgets.IntInput.from_param(
-                    p, label=p.label, sizing_mode="stretch_width"), p.doc)
-            if isinstance(p, param.Number):
-                return with_help(self._slider(name), p.doc or "")
-            if isinstance(p, param.Selector):
-                return pn.widgets.Select.from_param(p, label=p.label, description=p.doc,
-                                                    sizing_mode="stretch_width", **kw)
-            return with_help(pn.widgets.Checkbox.from_param(p, label=p.label),
-                                   p.doc or "")
+        widget = functools.partial(setting_widget, s)
 
-        # One line of help for the four sliders (an (i) icon each would be three models
-        # more per slider for a new session, all saying the same).
-        pressures = pn.Card(pn.pane.Markdown(PRESSURE_HELP, margin=(0, 10),
-                                             css_classes=["pressure-help"]),
-                            *self.pressure_sliders.values(),
-                            pn.pane.Markdown("Table 3 presets:", margin=(0, 10)),
-                            presets, widget("drive"), title="Tyre pressures",
-                            sizing_mode="stretch_width")
+        pressures = pressures_card(list(self.pressure_sliders.values()), presets,
+                                   widget("drive"))
         road = road_card(s, widget)
         # Collapsed cards are filled when first opened (app/layout.py): a new session's page
         # then builds only what it shows.
@@ -189,32 +182,21 @@ class Dashboard(pn.viewable.Viewer):
         self.vehicle_file = pn.widgets.FileInput(accept=".json", label="Load vehicle JSON")
         self.vehicle_file.param.watch(self._load_vehicle, "value")
 
-        def vehicle_contents() -> list:
-            return [pn.Param(self.vehicle_settings, show_name=False,
-                             widgets={k: {"type": pn.widgets.FloatInput}
-                                      for k in list(self.vehicle_settings.param)[1:]}),
-                    pn.pane.Markdown("Load a vehicle JSON:"), self.vehicle_file,
-                    pn.widgets.FileDownload(
-                        callback=lambda: io.StringIO(self.vehicle_settings.vehicle().to_json()),
-                        filename="vehicle.json", label="Save vehicle JSON", color="light")]
-        vehicle = lazy_card("Vehicle (Table 1)", vehicle_contents)
+        vehicle = lazy_card("Vehicle (Table 1)", lambda: vehicle_contents(
+            self.vehicle_settings, self.vehicle_file))
         # Filled by fill(): on a served page once it has loaded (below the first screen, and
         # the drop zone's library is the costliest widget to build in the browser).
         self.measured_card = pn.Card(title="Measured recordings", sizing_mode="stretch_width")
         self._measured = [self.uploads.widgets(), *self.events.widgets()]
         estimate = lazy_card("Estimate pressures", self.estimate_view.widgets)
-        downloads = lazy_card("Downloads", lambda: [
-            pn.widgets.FileDownload(callback=self._signals_csv, filename="fullcar_signals.csv",
-                                    label="Signals (CSV)", color="light"),
-            pn.widgets.FileDownload(callback=self._energy_csv, filename="fullcar_energy.csv",
-                                    label="Energy table (CSV)", color="light"),
-            pn.widgets.FileDownload(callback=self._scenario_json, filename="fullcar_scenario.json",
-                                    label="Scenario (JSON)", color="light")])
+        downloads = lazy_card("Downloads", lambda: download_buttons([
+            (self._signals_csv, "fullcar_signals.csv", "Signals (CSV)"),
+            (self._energy_csv, "fullcar_energy.csv", "Energy table (CSV)"),
+            (self._scenario_json, "fullcar_scenario.json", "Scenario (JSON)")]))
         detect = lazy_card("Detectability", self.estimate_view.detect_widgets)
         self.sidebar_cards = [pressures, road, tyre, analysis, vehicle, self.measured_card,
-                              estimate,
-                              detect, lazy_card("Recordings library", self.library.contents),
-                              downloads]
+                              estimate, detect,
+                              lazy_card("Recordings library", self.library.contents), downloads]
 
     def _on_recording(self, *_events) -> None:
         rec = self.uploads.recording
@@ -507,25 +489,12 @@ class Dashboard(pn.viewable.Viewer):
 
     def _views(self) -> pn.Column:
         """The main column: the title, the messages and the view tabs."""
-        header = pn.pane.Markdown(
-            "# FullCar\nHow tyre pressure changes a car's ride: the 7-DOF full-car model of "
-            "Hamed, Tesfa, Gu & Ball, over a bump, with the front-left body acceleration's "
-            "STFT and energy against the standard-pressure baseline.",
-            sizing_mode="stretch_width")
         status = pn.pane.Str(self.param.status, styles={"color": "#777", "font-size": "11px"},
                              height=24, sizing_mode="stretch_width",
                              css_classes=["update-status"])
-        ride = pn.Column(pn.pane.Bokeh(self.traces.figure, sizing_mode="stretch_width"),
-                         pn.Row(pn.pane.Bokeh(self.energy.figure, sizing_mode="stretch_width"),
-                                pn.Column(self.table_pane, self.metrics_pane,
-                                          self.estimate_view.pane, sizing_mode="stretch_width"),
-                                sizing_mode="stretch_width"),
-                         status, sizing_mode="stretch_width")
-        # Tabs are dynamic (a tab's plots reach the browser when it is opened) and their
-        # views are made then too, so a new session builds and sends the first tab only.
-        self._tab_columns = [pn.Column(sizing_mode="stretch_width") for _ in LAZY_TABS]
-        self.tabs = pn.Tabs(("Time & energy", ride), *zip(LAZY_TABS, self._tab_columns),
-                            dynamic=True, sizing_mode="stretch_width", css_classes=["view-tabs"])
+        ride = ride_column(self.traces.figure, self.energy.figure,
+                           [self.table_pane, self.metrics_pane, self.estimate_view.pane], status)
+        self.tabs, self._tab_columns = view_tabs(("Time & energy", ride), LAZY_TABS)
         self.tabs.param.watch(self._tab_opened, "active")
-        return pn.Column(header, self.error_pane, self.warning_pane, self.tabs,
-                         sizing_mode="stretch_width")
+        return pn.Column(pn.pane.Markdown(INTRO, sizing_mode="stretch_width"), self.error_pane,
+                         self.warning_pane, self.tabs, sizing_mode="stretch_width")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
@@ -9,7 +10,9 @@ import panel as pn
 import param
 
 if TYPE_CHECKING:
-    from app.state import Settings
+    from bokeh.plotting import figure as Figure
+
+    from app.state import Settings, VehicleSettingsBase
 
 
 def lazy_card(title: str, build: Callable[[], list], **params) -> pn.Card:
@@ -41,6 +44,53 @@ def with_help(widget: pn.viewable.Viewable, doc: str) -> pn.Row:
     """A widget with its help text behind an (i) icon (sliders have no description)."""
     return pn.Row(widget, pn.widgets.TooltipIcon(value=doc, width=20, margin=(18, 0, 0, 0)),
                   sizing_mode="stretch_width")
+
+
+def setting_widget(settings: Settings, name: str, **kw) -> pn.viewable.Viewable:
+    """The widget for one of ``settings``' parameters: an integer box, a slider or a check box
+    with the parameter's doc behind an (i) icon, or a select with the doc as its description."""
+    p = settings.param[name]
+    if isinstance(p, param.Integer):
+        return with_help(pn.widgets.IntInput.from_param(p, label=p.label,
+                                                        sizing_mode="stretch_width"), p.doc or "")
+    if isinstance(p, param.Number):
+        return with_help(slider_for(p, name), p.doc or "")
+    if isinstance(p, param.Selector):
+        return pn.widgets.Select.from_param(p, label=p.label, description=p.doc,
+                                            sizing_mode="stretch_width", **kw)
+    return with_help(pn.widgets.Checkbox.from_param(p, label=p.label), p.doc or "")
+
+
+def vehicle_contents(vehicle: VehicleSettingsBase, file_input: pn.widgets.FileInput) -> list:
+    """The Vehicle card: every Table 1 parameter in a box, the JSON loader and a download of
+    the car as JSON."""
+    return [pn.Param(vehicle, show_name=False,
+                     widgets={k: {"type": pn.widgets.FloatInput} for k in list(vehicle.param)[1:]}),
+            pn.pane.Markdown("Load a vehicle JSON:"), file_input,
+            pn.widgets.FileDownload(callback=lambda: io.StringIO(vehicle.vehicle().to_json()),
+                                    filename="vehicle.json", label="Save vehicle JSON",
+                                    color="light")]
+
+
+def download_buttons(files: list[tuple[Callable[[], io.StringIO], str, str]]) -> list:
+    """A download button per (callback, file name, label)."""
+    return [pn.widgets.FileDownload(callback=callback, filename=filename, label=label,
+                                    color="light") for callback, filename, label in files]
+
+
+PRESSURE_HELP = ("Gauge pressure of each tyre, bar; the seed's standard is 2.3 bar, its "
+                 "deflated tyres 1.5 bar.")
+"""The pressure sliders' one line of help (an (i) icon each would be three Bokeh models more
+per slider for a new session to make and build, all saying the same)."""
+
+
+def pressures_card(sliders: list, presets: pn.Row, drive: pn.viewable.Viewable) -> pn.Card:
+    """Tyre pressures: their line of help, a slider per wheel, Table 3's presets and the
+    driving side."""
+    return pn.Card(pn.pane.Markdown(PRESSURE_HELP, margin=(0, 10),
+                                    css_classes=["pressure-help"]),
+                   *sliders, pn.pane.Markdown("Table 3 presets:", margin=(0, 10)), presets,
+                   drive, title="Tyre pressures", sizing_mode="stretch_width")
 
 
 def preset_row(cases: list, apply: Callable[[str], None]) -> pn.Row:
@@ -88,3 +138,30 @@ def road_card(settings: Settings, widget: Callable[[str], pn.viewable.Viewable]
     settings.param.watch(show, "road")
     return pn.Card(widget("speed_kmh"), widget("road"), features, title="Speed and road",
                    sizing_mode="stretch_width")
+
+
+INTRO = ("# FullCar\nHow tyre pressure changes a car's ride: the 7-DOF full-car model of Hamed, "
+         "Tesfa, Gu & Ball, over a bump, with the front-left body acceleration's STFT and "
+         "energy against the standard-pressure baseline.")
+"""The page's title and its one-sentence summary (Markdown)."""
+
+
+def ride_column(traces: Figure, energy: Figure, panes: list, status: pn.pane.Str) -> pn.Column:
+    """The first tab: the time traces above, the energy bars beside the text ``panes``, the
+    update's ``status`` line below."""
+    return pn.Column(pn.pane.Bokeh(traces, sizing_mode="stretch_width"),
+                     pn.Row(pn.pane.Bokeh(energy, sizing_mode="stretch_width"),
+                            pn.Column(*panes, sizing_mode="stretch_width"),
+                            sizing_mode="stretch_width"),
+                     status, sizing_mode="stretch_width")
+
+
+def view_tabs(first: tuple[str, pn.viewable.Viewable], lazy_titles: tuple[str, ...]
+              ) -> tuple[pn.Tabs, list[pn.Column]]:
+    """The view tabs: ``first``, then an empty Column per lazy title (filled when its tab is
+    first opened). Dynamic: a tab's plots reach the browser when it is opened, so a new
+    session builds and sends the first tab only."""
+    columns = [pn.Column(sizing_mode="stretch_width") for _ in lazy_titles]
+    tabs = pn.Tabs(first, *zip(lazy_titles, columns), dynamic=True,
+                   sizing_mode="stretch_width", css_classes=["view-tabs"])
+    return tabs, columns
