@@ -36,6 +36,7 @@ from app.layout import (
     INTRO,
     download_buttons,
     lazy_card,
+    preset_description,
     preset_row,
     pressures_card,
     ride_column,
@@ -158,18 +159,14 @@ class Dashboard(pn.viewable.Viewer):
         return view in self.__dict__
 
     # -- controls -------------------------------------------------------------------------
-    def _slider(self, name: str) -> pn.widgets.FloatSlider:
-        return slider_for(self.settings.param[name], name)
-
     def _build_controls(self) -> None:
         s = self.settings
-        self.pressure_sliders = {c: self._slider(f"pressure_{c}") for c in fullcar.CORNERS}
+        self.pressure_sliders = {c: slider_for(s.param[f"pressure_{c}"], f"pressure_{c}")
+                                 for c in fullcar.CORNERS}
+        self.presets = preset_row(table3_cases(s.drive), self.apply_preset)
         self._relabel()
-        presets = preset_row(table3_cases("RHD"), self.apply_preset)
-
         widget = functools.partial(setting_widget, s)
-
-        pressures = pressures_card(list(self.pressure_sliders.values()), presets,
+        pressures = pressures_card(list(self.pressure_sliders.values()), self.presets,
                                    widget("drive"))
         road = road_card(s, widget)
         # Collapsed cards are filled when first opened (app/layout.py): a new session's page
@@ -211,6 +208,9 @@ class Dashboard(pn.viewable.Viewer):
         labels = corner_labels(self.settings.drive)
         for c, w in self.pressure_sliders.items():
             w.label = f"{labels[c]} pressure (bar)"
+        # The presets' wheels follow the driving side too (B is the passenger's wheel).
+        for button, case in zip(self.presets.objects, table3_cases(self.settings.drive)):
+            button.description = preset_description(case)
 
     def apply_preset(self, label: str) -> None:
         """Table 3 case A–D for the current driving side (A is also the reset)."""

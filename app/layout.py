@@ -93,12 +93,17 @@ def pressures_card(sliders: list, presets: pn.Row, drive: pn.viewable.Viewable) 
                    drive, title="Tyre pressures", sizing_mode="stretch_width")
 
 
+def preset_description(case) -> str:
+    """A Table 3 preset button's tooltip: the case and which wheels it deflates."""
+    return f"Table 3 case {case.label}: {case.description}"
+
+
 def preset_row(cases: list, apply: Callable[[str], None]) -> pn.Row:
     """Table 3's cases as buttons (their description as the tooltip) and Reset (case A)."""
     buttons = []
     for case in cases:
         b = pn.widgets.Button(label=case.label, color="light",
-                              description=f"Table 3 case {case.label}: {case.description}",
+                              description=preset_description(case),
                               width=46, margin=(5, 3), css_classes=[f"preset-{case.label}"])
         b.on_click(_caller(apply, case.label))
         buttons.append(b)

@@ -50,6 +50,9 @@ def test_presets_and_driving_side(dash):
     dash.apply_preset("B")
     assert dash.settings.pressures() == (2.3, 1.5, 2.3, 2.3)  # LHD: passenger is FR
     assert "driver" in dash.pressure_sliders["FL"].label
+    # The preset buttons' tooltips name the wheels they deflate on this side too.
+    tips = {b.label: b.description for b in dash.presets.objects}
+    assert "(FR)" in tips["B"] and "(FL)" in tips["C"]
     dash.apply_preset("A")
     assert dash.settings.pressures() == (2.3,) * 4
 
