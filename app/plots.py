@@ -21,6 +21,7 @@ from bokeh.models import (
     UnionRenderers,
 )
 from bokeh.models.annotations import ColorBar
+from bokeh.models.plots import Plot
 from bokeh.models.renderers import GlyphRenderer
 from bokeh.palettes import Viridis256
 from bokeh.plotting import figure as _figure
@@ -47,7 +48,7 @@ DB_RANGE = 60.0
 """Dynamic range (dB) of the shared spectrogram colour scale below the loudest cell."""
 
 
-def lean(fig) -> None:
+def lean(fig: Plot) -> None:
     """Fewer Bokeh models per renderer, for a new session to make, send and build (each is
     ~1 ms of the server's time and more of the browser's): no separate glyphs for
     unselected or muted data (nothing on these figures selects, and legends hide rather than
