@@ -13,13 +13,13 @@ import io
 import math
 import time
 from collections.abc import Callable
-from pathlib import Path
 
 import panel as pn
 import param
 from panel.io import hold
 
 import fullcar
+from app.address import Address
 from app.background import compute_or_error, run_off_loop
 from app.estimate_view import EstimateView, estimate_text
 from app.events_view import EventChooser
@@ -36,6 +36,7 @@ from app.layout import (
     INTRO,
     download_buttons,
     lazy_card,
+    page_shell,
     preset_description,
     preset_row,
     pressures_card,
@@ -65,7 +66,6 @@ from fullcar.seed import table3_cases
 from fullcar.study import seed_explorer
 
 LAZY_TABS = ("Spectrograms", "Frequency response", "Sweeps", "Seed explorer")
-CSS = (Path(__file__).resolve().parent.parent / "static" / "fullcar.css")
 
 
 class Dashboard(pn.viewable.Viewer):
@@ -98,6 +98,7 @@ class Dashboard(pn.viewable.Viewer):
         self.estimate_view.button.on_click(self._estimate_in_thread)
         self.estimate_view.detect_button.on_click(self._detect_in_thread)
         self._computing = self._stale = False   # the served, latest-wins update (_changed)
+        self._address: Address | None = None   # the scenario in the page's URL (sync_url)
         self.warning_pane = pn.pane.Alert(
             pn.bind(warnings_markdown, self.param.result), alert_type="warning",
             visible=pn.bind(has_warnings, self.param.result),
@@ -280,6 +281,8 @@ class Dashboard(pn.viewable.Viewer):
             self._computing = False
             if self._stale:
                 self._start_update(doc)
+            elif self._address is not None:   # caught up: the address follows (sync_url)
+                self._address.follow_soon(doc)
 
     def update(self) -> None:
         """Recompute and push every view's data inside one hold(), now (on this thread)."""
@@ -433,9 +436,9 @@ class Dashboard(pn.viewable.Viewer):
 
     # -- layout ---------------------------------------------------------------------------
     def sync_url(self) -> None:
-        """Carry the scenario in the URL's query string, so a copied link reproduces it."""
+        """Carry the scenario in the URL's query string (:class:`app.address.Address`)."""
         if pn.state.location is not None:
-            pn.state.location.sync(self.settings, {k: k for k in SCENARIO_PARAMS})
+            self._address = Address(self.settings, pn.state.location)
 
     def tab_contents(self, title: str) -> list:
         """The objects of a view tab (building its views on first use)."""
@@ -461,21 +464,17 @@ class Dashboard(pn.viewable.Viewer):
             column.objects = self.tab_contents(title)
 
     def __panel__(self) -> pn.viewable.Viewable:
-        shell = self.shell()
+        shell = page_shell()
         self.fill(shell)
         return shell
 
-    def shell(self) -> pn.Row:
-        """The page's root, empty: :meth:`fill` puts the sidebar and the views in it."""
-        raw_css = [CSS.read_text()] if CSS.is_file() else []
-        return pn.Row(sizing_mode="stretch_width", stylesheets=raw_css)
-
     def fill(self, shell: pn.Row, later: Callable[[Callable[[], None]], None] | None = None
              ) -> None:
-        """The sidebar and the views, into :meth:`shell`'s Row. With ``later`` (Panel's
-        ``pn.state.onload``, app/main.py), the measured recordings' card is filled by the
-        callback it is given: a new session's first view has the plots and the controls of
-        its first screen, and the drop zone follows once the page has loaded."""
+        """The sidebar and the views, into the page's root (:func:`app.layout.page_shell`).
+        With ``later`` (Panel's ``pn.state.onload``, app/main.py), the measured recordings'
+        card is filled by the callback it is given: a new session's first view has the plots
+        and the controls of its first screen, and the drop zone follows once the page has
+        loaded."""
         shell.objects = [pn.Column(*self.sidebar_cards, width=340,
                                    css_classes=["fullcar-sidebar"]), self._views()]
         if later is None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import io
 from collections.abc import Callable
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import panel as pn
@@ -13,6 +14,16 @@ if TYPE_CHECKING:
     from bokeh.plotting import figure as Figure
 
     from app.state import Settings, VehicleSettingsBase
+
+
+CSS = Path(__file__).resolve().parent.parent / "static" / "fullcar.css"
+"""FullCar's own stylesheet, given to the page's root."""
+
+
+def page_shell() -> pn.Row:
+    """The page's root, empty, with :data:`CSS`."""
+    return pn.Row(sizing_mode="stretch_width",
+                  stylesheets=[CSS.read_text()] if CSS.is_file() else [])
 
 
 def lazy_card(title: str, build: Callable[[], list], **params) -> pn.Card:

@@ -13,6 +13,7 @@ import panel as pn  # noqa: E402
 
 from app import spare  # noqa: E402
 from app.dashboard import Dashboard  # noqa: E402
+from app.layout import page_shell  # noqa: E402
 
 # Sliders send their value while dragged; the dashboard draws the latest setting as fast as it
 # can compute it (Dashboard._changed), so a pressure can be felt.
@@ -30,7 +31,7 @@ pn.state.on_session_destroyed(_free_uploads)
 # instead (tried: the page's answer came 0.6-0.8 s sooner, the first data not clearly sooner
 # on two cores), sessions after the first asked Panel's CDN for their stylesheets when the
 # server ran with bench_load's --unused-session-lifetime 1000 (cause not found).
-page = dashboard.shell()
+page = page_shell()
 dashboard.fill(page, later=pn.state.onload)
 # Once this page has loaded (after its late part), the next session's Dashboard is built
 # ahead (app/spare.py).

@@ -11,6 +11,7 @@ from __future__ import annotations
 from bokeh.document import Document
 
 from app.dashboard import Dashboard
+from app.layout import page_shell
 
 FIRST_VIEW_MODELS = 225
 """Bokeh models on a new session's first view: 219 on 2026-12-17 (278 before the figures'
@@ -33,14 +34,14 @@ def _models(shell) -> list:
 
 def test_a_new_sessions_first_view_stays_within_its_model_budget():
     dash = Dashboard()
-    shell, later = dash.shell(), []
+    shell, later = page_shell(), []
     dash.fill(shell, later=later.append)
     assert len(_models(shell)) <= FIRST_VIEW_MODELS
 
 
 def test_the_recordings_card_is_filled_by_the_callback_it_is_given_and_only_once():
     dash = Dashboard()
-    shell, later = dash.shell(), []
+    shell, later = page_shell(), []
     dash.fill(shell, later=later.append)
     assert dash.measured_card in list(_walk(shell))
     assert not any(w is dash.uploads.dropper for w in _walk(shell))

@@ -141,6 +141,29 @@ def test_a_copied_link_reproduces_the_setting(browser, server):
                            timeout=15000)
 
 
+def test_a_drag_adds_one_history_entry_not_one_per_step(dashboard: DashboardPage):
+    # The address follows the setting once the views have caught up (app/address.py):
+    # Panel's Location pushes a history entry per change, which made the Back button walk
+    # back through every value a dragged slider passed.
+    page = dashboard.page
+    before = page.evaluate("() => history.length")
+    handle = page.locator(".slider-pressure_FL .noUi-handle").first
+    box = handle.bounding_box()
+    x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    page.mouse.move(x, y)
+    page.mouse.down()
+    for i in range(1, 25):   # 24 steps at a hand's pace, each its own value on the server
+        page.mouse.move(x - 4 * i, y)
+        page.wait_for_timeout(40)
+    page.mouse.up()
+    value = _slider_value(page, "FL")
+    page.wait_for_function(
+        "(v) => Math.abs(parseFloat(new URLSearchParams(window.location.search)"
+        ".get('pressure_FL')) - v) < 0.001", arg=value, timeout=15000)
+    assert value < 2.0
+    assert page.evaluate("() => history.length") - before <= 3
+
+
 def test_estimate_and_sweeps_in_the_browser(dashboard: DashboardPage):
     page = dashboard.page
     page.get_by_text("Load the example recording").click()
