@@ -22,6 +22,10 @@ creates afterwards is covered):
   whatever module the URL names, before any login).
 - **/liveness** is a fixed ping: ``?endpoint=…``, which builds a whole dashboard per call
   without a login, is refused.
+- **Stylesheets** of models made in a document that holds no ``dist_url`` (Panel sets it when
+  it renders a session's page) come from this server, not Panel's CDN: a lab's server is
+  often offline, and under load some sessions' late parts got CDN addresses (cause inside
+  Panel not found; ``bench/bench_load.py`` counted them as console errors).
 
 Run by ``panel serve app/ --setup app/server_setup.py`` (``fullcar serve`` and the Docker image
 do that). Nothing here touches the simulations.
@@ -231,6 +235,16 @@ def _install_components() -> None:
     ComponentResourceHandler.parse_url_path = parse_url_path   # type: ignore[method-assign]
 
 
+def _install_local_stylesheets() -> None:
+    import panel.reactive
+    from panel.io.resources import LOCAL_DIST
+
+    # Panel's fallback when a document has no dist_url (reactive.py: `dist_url = CDN_DIST`);
+    # patch_stylesheet then rewrites CDN addresses to this server's copy, as it does for a
+    # rendered page (whose dist_url is LOCAL_DIST for an app at the server's root).
+    panel.reactive.CDN_DIST = LOCAL_DIST
+
+
 def _install_liveness() -> None:
     from panel.io.liveness import LivenessHandler
     from tornado.web import HTTPError
@@ -258,5 +272,6 @@ def install() -> None:
     _install_login()
     _install_components()
     _install_liveness()
+    _install_local_stylesheets()
     LOG.info("hardening installed: security headers, SameSite cookies, login throttle, "
-             "same-site next=, /components and /liveness closed")
+             "same-site next=, /components and /liveness closed, local stylesheets")

@@ -115,3 +115,25 @@ def test_the_servers_start_keeps_blas_to_one_thread_per_call():
     finally:
         for lib, n in zip(blas.lib_controllers, before):
             lib.set_num_threads(n)
+
+
+def test_models_made_without_a_rendered_page_take_this_servers_stylesheets(monkeypatch):
+    # Panel falls back to its CDN when a document holds no dist_url (its page not rendered,
+    # or, under load, a session's late part); a lab's server is often offline.
+    import panel as pn
+    import panel.reactive
+    from bokeh.document import Document
+    from bokeh.models import ImportedStyleSheet
+    from panel.io.resources import CDN_DIST, LOCAL_DIST
+
+    from app.hardening import _install_local_stylesheets
+
+    def urls() -> list[str]:
+        root = pn.Column(pn.widgets.Button(name="x"), pn.pane.Markdown("y")).get_root(Document())
+        return [s.url for s in root.select({"type": ImportedStyleSheet})]
+
+    monkeypatch.setattr(panel.reactive, "CDN_DIST", CDN_DIST)   # Panel's own (restored after)
+    assert any(u.startswith(CDN_DIST) for u in urls())
+    _install_local_stylesheets()
+    after = urls()
+    assert after and all(u.startswith(LOCAL_DIST) for u in after), after
