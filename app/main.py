@@ -29,8 +29,8 @@ def _free_uploads(_session_context: object, d: Dashboard = dashboard) -> None:
 pn.state.on_session_destroyed(_free_uploads)
 # The page's Bokeh models are made now, before Panel renders the page. Made in the next tick
 # instead (tried: the page's answer came 0.6-0.8 s sooner, the first data not clearly sooner
-# on two cores), sessions after the first asked Panel's CDN for their stylesheets when the
-# server ran with bench_load's --unused-session-lifetime 1000 (cause not found).
+# on two cores), more sessions got Panel's CDN stylesheet fallback (app/hardening.py now
+# points that fallback at this server).
 page = page_shell()
 dashboard.fill(page, later=pn.state.onload)
 # Once this page has loaded (after its late part), the next session's Dashboard is built
