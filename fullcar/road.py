@@ -308,8 +308,13 @@ def wheel_inputs(roads: list[RoadFeature], lateral: np.ndarray, speed: np.ndarra
         lo, hi = road.support
         lo_w = lo - np.broadcast_to(half, d.shape)
         hi_w = hi + np.broadcast_to(half, d.shape)
-        k_lo = np.floor(fs * (t0[:, None] + (d + lo_w) / v[:, None]) - t[0] * fs).astype(int) - 1
-        k_hi = np.ceil(fs * (t0[:, None] + (d + hi_w) / v[:, None]) - t[0] * fs).astype(int) + 1
+        # The window's first and last samples, clipped to the run while still floats: a
+        # feature reached only after the run (a crawl over a long feature) lies past any
+        # integer, and casting that to int is undefined.
+        first = fs * (t0[:, None] + (d + lo_w) / v[:, None]) - t[0] * fs
+        last = fs * (t0[:, None] + (d + hi_w) / v[:, None]) - t[0] * fs
+        k_lo = np.floor(np.clip(first, 0.0, n_t)).astype(int) - 1
+        k_hi = np.ceil(np.clip(last, -1.0, n_t)).astype(int) + 1
         k_lo = np.minimum(np.maximum(k_lo, 0), n_t - 1)
         k_hi = np.minimum(np.maximum(k_hi, 0), n_t - 1)
         width = int(np.max(k_hi - k_lo)) + 1

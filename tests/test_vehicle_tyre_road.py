@@ -189,3 +189,21 @@ def test_road_inputs_kept_for_a_rerun_are_those_of_the_same_call_only():
     fullcar.simulate(sc, duration=3.0, outputs=["body_acc_FL", "tyre_force_FL"])
     assert road_inputs(*args) is shared
     np.testing.assert_array_equal(shared, before)
+
+
+@pytest.mark.parametrize("speed", [1e-300, 1e-16])
+def test_a_feature_reached_long_after_the_run_leaves_the_road_level(speed):
+    # A crawl (any speed > 0 is a valid Scenario): the bump's window starts past any integer
+    # sample index. Its float bounds must be clipped to the run before the cast (a cast of
+    # a value beyond int64 is undefined: numpy warns "invalid value encountered in cast"
+    # and gives INT64_MIN, which the clip then moved into the run).
+    import warnings
+
+    from fullcar.road import wheel_inputs
+    v = fullcar.Vehicle()
+    t = np.arange(2001) / 1000.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        z = wheel_inputs([fullcar.Bump(height=0.05)], v.wheel_y[None], np.array([speed]),
+                         np.array([0.5]), np.array([v.wheelbase]), t)
+    assert z.shape == (1, 4, t.size) and np.all(np.abs(z) < 1e-12)
