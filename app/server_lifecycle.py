@@ -8,6 +8,8 @@ ROOT = str(Path(__file__).resolve().parent.parent)
 if ROOT not in sys.path:
     sys.path.insert(0, ROOT)
 
+import gc  # noqa: E402
+
 import threadpoolctl  # noqa: E402
 
 import fullcar  # noqa: E402
@@ -20,12 +22,31 @@ a dashboard update's 5 × 3001 by 3001 × 504 product took 92 ms instead of 2.3 
 server-side work per slider change 29.9 ms median, 118 ms p95 instead of 17.3 and 19.0."""
 
 
+def freeze_startup_objects() -> int:
+    """Move every object alive now into Python's permanent generation (``gc.freeze``), so the
+    collector's full passes no longer walk them; returns how many were frozen.
+
+    Why: a full collection walks every tracked object, and the server's modules (numba's
+    and llvmlite's above all) hold ~260,000 that live as long as the process. Measured on
+    this 2-core machine (2026-12-17): a full pass over those alone took 158 ms; with five
+    sessions' dashboards alive 229 ms, and 72 ms once the start's objects were frozen. Full
+    passes come every few new sessions and stop every session's updates while they run
+    (seen: 240–310 ms inside one new session's page). Objects made later (sessions) are
+    collected as before."""
+    gc.collect()
+    gc.freeze()
+    return gc.get_freeze_count()
+
+
 def on_server_loaded(_server_context: object) -> None:
-    """Keep BLAS to :data:`BLAS_THREADS` per call, then load the solver's compiled kernels
-    (or, right after an install, compile them) and build the first visitor's Dashboard
-    before the first visitor instead of in the first visitor's session."""
+    """Keep BLAS to :data:`BLAS_THREADS` per call, load the solver's compiled kernels (or,
+    right after an install, compile them), freeze what the start made
+    (:func:`freeze_startup_objects`) and build the first visitor's Dashboard before the
+    first visitor instead of in the first visitor's session."""
     threadpoolctl.threadpool_limits(limits=BLAS_THREADS, user_api="blas")
     print(f"fullcar: solver kernels ready in {fullcar.warm_up():.1f} s", flush=True)
-    # The first visitor's Dashboard, built now (app/spare.py).
-    from app import spare
+    from app import spare  # (imports the dashboard's modules: frozen with the rest)
+    print(f"fullcar: {freeze_startup_objects()} objects of the start frozen", flush=True)
+    # The first visitor's Dashboard, built now (app/spare.py), after the freeze: a
+    # session's objects must stay collectable once it ends.
     spare.build_next(wait=True)

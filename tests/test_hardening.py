@@ -117,6 +117,27 @@ def test_the_servers_start_keeps_blas_to_one_thread_per_call():
             lib.set_num_threads(n)
 
 
+def test_the_servers_start_freezes_its_objects_but_not_the_first_visitors_dashboard(
+        monkeypatch):
+    # A full collection walks every tracked object; the start's (~260,000, numba's above all)
+    # live as long as the server and are frozen out of those passes (app/server_lifecycle.py).
+    # The first visitor's Dashboard is built after the freeze: frozen, it would never be
+    # collected once its session ends.
+    import gc
+    import weakref
+
+    from app import server_lifecycle, spare
+    monkeypatch.setattr(spare, "_spare", None)
+    try:
+        server_lifecycle.on_server_loaded(None)
+        assert gc.get_freeze_count() > 100_000
+        first = weakref.ref(spare.take())
+        gc.collect()
+        assert first() is None, "the first visitor's Dashboard outlived its session"
+    finally:
+        gc.unfreeze()
+
+
 def test_models_made_without_a_rendered_page_take_this_servers_stylesheets(monkeypatch):
     # Panel falls back to its CDN when a document holds no dist_url (its page not rendered,
     # or, under load, a session's late part); a lab's server is often offline.
