@@ -16,6 +16,12 @@ Against `panel serve app/` (as `fullcar serve` runs it) on a free port, in headl
     the traces' data changed during the drag (updates per second), and the time from the
     release to the last change. Checked: the last drawn energy change equals the one
     :func:`app.state.compute` gives for the released value (the released value is drawn last).
+(3) the floor: the same warm first view of bench/floor_app (one figure with a trace as long as
+    the dashboard's, one slider; served the same way), the least a Panel page with live data
+    costs on this machine, and the dashboard's time as a multiple of it; for both, the CPU
+    seconds the server and Chromium (all its processes) used from opening the page to the
+    first data — on a machine where the browser and the server share the cores, their sum
+    over the cores bounds the time from below.
 Goals (issue 15): ≥ 10 updates/s during the drag; release → last draw ≤ 200 ms; first view
 ≤ 1.5 s warm (median), ≤ 3 s cold.
 """
@@ -35,7 +41,15 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from serving import CHROMIUM, CHROMIUM_ARGS, READY_JS, dashboard_server  # noqa: E402
+from serving import (  # noqa: E402
+    CHROMIUM,
+    CHROMIUM_ARGS,
+    READY_JS,
+    chromium_pids,
+    cpu_seconds,
+    cpu_since,
+    dashboard_server,
+)
 
 COUNT_JS = """() => {
   const doc = Bokeh.documents[0];
@@ -49,16 +63,21 @@ COMPLETE_JS = ("() => Bokeh.documents.length > 0 && [...Bokeh.documents[0].all_m
                "m => m.constructor.__name__ === 'FileDropper')")
 """The page complete: the measured recordings' card (filled once the page has loaded) in it."""
 COMPLETE: list[float] = []
+"""Seconds from opening the page to :data:`COMPLETE_JS`, one per :func:`first_view` call."""
+CPU: list[tuple[float, float]] = []
+"""(server, Chromium) CPU seconds from opening the page to the first data, one per call."""
 IDLE_S = 1.0
 """Seconds the server is left idle before each of the spaced warm sessions."""
-"""Seconds from opening the page to :data:`COMPLETE_JS`, one per :func:`first_view` call."""
 
 
-def first_view(browser, url: str, ctx=None) -> tuple[float, int]:
+def first_view(browser, url: str, ctx=None, server_pid: int | None = None,
+               complete: bool = True) -> tuple[float, int]:
     """Seconds from opening the page to the first data (and, in :data:`COMPLETE`, to the
-    page complete); bytes transferred. Each call is a
-    new session in a new browser profile (nothing cached), or, given ``ctx``, a new tab of
-    that profile (a returning user: the browser's HTTP and code caches kept)."""
+    page complete; in :data:`CPU`, the server's and Chromium's CPU seconds to the first
+    data); bytes transferred. Each call is a new session in a new browser profile (nothing
+    cached), or, given ``ctx``, a new tab of that profile (a returning user: the browser's
+    HTTP and code caches kept). ``complete=False``: a page without the late part (the
+    floor)."""
     own = ctx is None
     if own:
         ctx = browser.new_context(viewport={"width": 1366, "height": 768})
@@ -66,17 +85,32 @@ def first_view(browser, url: str, ctx=None) -> tuple[float, int]:
     received = [0]
     page.on("response", lambda r: received.__setitem__(0, received[0] + int(
         r.headers.get("content-length", "0") or 0)))
+    server = [server_pid] if server_pid else []
+    cpu0 = cpu_seconds(server + chromium_pids())
     t0 = time.perf_counter()
     page.goto(url)
     page.wait_for_function(READY_JS, timeout=90000, polling=20)
     elapsed = time.perf_counter() - t0
-    page.wait_for_function(COMPLETE_JS, timeout=90000, polling=20)
-    COMPLETE.append(time.perf_counter() - t0)
+    CPU.append((cpu_since(cpu0, server), cpu_since(cpu0, chromium_pids())))
+    if complete:
+        page.wait_for_function(COMPLETE_JS, timeout=90000, polling=20)
+        COMPLETE.append(time.perf_counter() - t0)
     if own:
         ctx.close()
     else:
         page.close()
     return elapsed, received[0]
+
+
+def floor_views(browser, sessions: int) -> tuple[list[float], list[tuple[float, float]]]:
+    """The warm first views (s) and their CPU (server, Chromium) of bench/floor_app, served
+    the same way: the least a Panel page with live data costs here."""
+    with dashboard_server(app="bench/floor_app") as (server, url):
+        first_view(browser, url, server_pid=server.pid, complete=False)   # cold: not counted
+        start = len(CPU)
+        views = [first_view(browser, url, server_pid=server.pid, complete=False)[0]
+                 for _ in range(sessions)]
+    return views, CPU[start:]
 
 
 def slider_value(page) -> float:
@@ -134,10 +168,11 @@ def main(argv=None) -> int:
 
     env = {**os.environ, "FULLCAR_DATA_DIR": tempfile.mkdtemp(prefix="fullcar-live-")}
     serve_args = args.serve_args.split()
-    with dashboard_server(*serve_args, env=env) as (_server, url), sync_playwright() as p:
+    with dashboard_server(*serve_args, env=env) as (server, url), sync_playwright() as p:
         browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
-        cold, cold_bytes = first_view(browser, url)
-        warm = [first_view(browser, url) for _ in range(args.sessions)]
+        cold, cold_bytes = first_view(browser, url, server_pid=server.pid)
+        warm = [first_view(browser, url, server_pid=server.pid) for _ in range(args.sessions)]
+        warm_cpu = CPU[1:1 + args.sessions]
         spaced_start = len(COMPLETE)
         spaced = []
         for _ in range(args.sessions):
@@ -156,6 +191,8 @@ def main(argv=None) -> int:
         drags = [drag(page, args.drag_seconds, 1 if i % 2 == 0 else -1)
                  for i in range(args.drags)]
         last_ok = released_value_drawn(page)
+        page.context.close()
+        floor, floor_cpu = floor_views(browser, args.sessions)
         browser.close()
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores; Python "
           f"{platform.python_version()}")
@@ -163,8 +200,16 @@ def main(argv=None) -> int:
     print("| measure | value | goal |")
     print("|---|---:|---:|")
     print(f"| first view, cold (first session after the start) | {cold:.2f} s | ≤ 3 s |")
-    print(f"| first view, warm (median of {args.sessions}) | "
-          f"{statistics.median(w[0] for w in warm):.2f} s | ≤ 1.5 s |")
+    warm_s = statistics.median(w[0] for w in warm)
+    print(f"| first view, warm (median of {args.sessions}) | {warm_s:.2f} s | ≤ 1.5 s |")
+    floor_s = statistics.median(floor)
+    print(f"| floor: bench/floor_app (one figure, one slider), warm (median of "
+          f"{args.sessions}) | {floor_s:.2f} s | — |")
+    print(f"| first view, warm: dashboard / floor | {warm_s / floor_s:.2f} | — |")
+    for name, cpu in (("dashboard", warm_cpu), ("floor", floor_cpu)):
+        print(f"| CPU to the first view, warm, {name}: server / Chromium (median) | "
+              f"{statistics.median(c[0] for c in cpu):.2f} s / "
+              f"{statistics.median(c[1] for c in cpu):.2f} s | — |")
     complete = COMPLETE[1:1 + args.sessions]
     print(f"| page complete, warm (the recordings' drop zone in it; median of "
           f"{args.sessions}) | {statistics.median(complete):.2f} s | — |")

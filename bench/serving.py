@@ -38,16 +38,17 @@ def free_port() -> int:
 
 
 @contextmanager
-def dashboard_server(*extra: str, env: dict | None = None
+def dashboard_server(*extra: str, env: dict | None = None, app: str = "app"
                      ) -> Iterator[tuple[subprocess.Popen, str]]:
     """`panel serve app/` on 127.0.0.1 and a free port; yields (process, app URL). The
     solver's kernels are compiled here first where they are not yet (right after an
-    install); the server loads them from numba's cache as it always does."""
+    install); the server loads them from numba's cache as it always does. ``app``: another
+    app directory under the repository (bench/floor_app), served the same way."""
     import fullcar
     fullcar.warm_up()
     port = free_port()
     proc = subprocess.Popen(
-        [sys.executable, "-m", "panel", "serve", "app/", "--port", str(port), "--address",
+        [sys.executable, "-m", "panel", "serve", f"{app}/", "--port", str(port), "--address",
          "127.0.0.1", "--allow-websocket-origin", f"127.0.0.1:{port}", "--liveness",
          "--setup", "app/server_setup.py", "--websocket-max-message-size",
          str(8 * 1024 * 1024), *extra],   # as `fullcar serve` runs it
@@ -59,10 +60,45 @@ def dashboard_server(*extra: str, env: dict | None = None
                 break
             except OSError:
                 time.sleep(0.5)
-        yield proc, f"http://127.0.0.1:{port}/app"
+        yield proc, f"http://127.0.0.1:{port}/{Path(app).name}"
     finally:
         proc.terminate()
         proc.wait(10)
+
+
+def cpu_seconds(pids: list[int]) -> dict[int, float]:
+    """User + system CPU seconds each process has used so far (/proc; gone ones left out)."""
+    tick = os.sysconf("SC_CLK_TCK")
+    used = {}
+    for pid in pids:
+        try:
+            with open(f"/proc/{pid}/stat") as fh:
+                fields = fh.read().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        used[pid] = (int(fields[11]) + int(fields[12])) / tick   # utime, stime
+    return used
+
+
+def cpu_since(before: dict[int, float], pids: list[int]) -> float:
+    """CPU seconds ``pids`` used since ``before`` (:func:`cpu_seconds`); a process started
+    since counts from 0."""
+    now = cpu_seconds(pids)
+    return sum(t - before.get(pid, 0.0) for pid, t in now.items())
+
+
+def chromium_pids() -> list[int]:
+    """Every Chromium process on this machine (the browser, its renderers, GPU and helpers)."""
+    pids = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/comm") as fh:
+                    if "chrom" in fh.read():
+                        pids.append(int(entry))
+            except OSError:
+                continue
+    return pids
 
 
 def drag_and_time(page, dx: float, timeout_ms: float = 15000) -> float:

@@ -1,0 +1,25 @@
+"""The floor for bench_live.py: the least a Panel page with live data costs on this machine.
+
+One Bokeh figure with one line of 3,001 points (the dashboard's trace length, in a source of
+the same name, so the benchmark's readiness check is the same) and one slider, served the way
+the dashboard is (`panel serve … --setup app/server_setup.py`). Whatever a new session of the
+dashboard costs beyond this page is the dashboard's own; this page's cost is Panel's,
+BokehJS's and the browser's on this machine.
+"""
+
+import numpy as np
+import panel as pn
+from bokeh.models import ColumnDataSource
+from bokeh.plotting import figure
+
+pn.extension(throttled=False)
+t = np.arange(3001) / 1000.0
+source = ColumnDataSource(data={"t": t, "y": np.sin(2 * np.pi * 1.5 * t)},
+                          name="trace_current")
+fig = figure(height=300, sizing_mode="stretch_width", title="Time trace",
+             tools="pan,xwheel_zoom,box_zoom,reset,save")
+fig.line("t", "y", source=source)
+slider = pn.widgets.FloatSlider(name="FL pressure (bar)", start=0.8, end=3.5, step=0.05,
+                                value=2.3, sizing_mode="stretch_width")
+pn.Row(pn.Column(slider, width=340), pn.pane.Bokeh(fig, sizing_mode="stretch_width"),
+       sizing_mode="stretch_width").servable(title="FullCar floor")
