@@ -43,7 +43,6 @@ from app.layout import (
     ride_column,
     road_card,
     setting_widget,
-    sidebar_column,
     slider_for,
     vehicle_contents,
     view_tabs,
@@ -472,20 +471,20 @@ class Dashboard(pn.viewable.Viewer):
     def fill(self, shell: pn.Row, later: Callable[[Callable[[], None]], None] | None = None
              ) -> None:
         """The sidebar and the views, into the page's root (:func:`app.layout.page_shell`).
-        With ``later`` (Panel's ``pn.state.onload``, app/main.py), the sidebar's cards below
-        its first screen (:func:`app.layout.sidebar_column`) follow from the callback
-        ``later`` is given, the measured recordings' card filled."""
-        self.sidebar = sidebar_column(self.sidebar_cards, first_screen_only=later is not None)
-        shell.objects = [self.sidebar, self._views()]
-        (later or (lambda fill: fill()))(self._fill_late)
+        With ``later`` (Panel's ``pn.state.onload``, app/main.py), the measured recordings'
+        card is filled by the callback it is given: a new session's first view has the plots
+        and the controls of its first screen, and the drop zone follows once the page has
+        loaded."""
+        shell.objects = [pn.Column(*self.sidebar_cards, width=340,
+                                   css_classes=["fullcar-sidebar"]), self._views()]
+        if later is None:
+            self._fill_measured()
+        else:
+            later(self._fill_measured)
 
-    def _fill_late(self) -> None:
-        """The sidebar's cards below its first screen, the measured recordings' filled (once:
-        a second call, or a second page of this Dashboard, adds nothing)."""
+    def _fill_measured(self) -> None:
         if not self.measured_card.objects:
             self.measured_card.objects = self._measured
-        if len(self.sidebar.objects) < len(self.sidebar_cards):
-            self.sidebar.objects = list(self.sidebar_cards)
 
     def _views(self) -> pn.Column:
         """The main column: the title, the messages and the view tabs."""

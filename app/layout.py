@@ -156,20 +156,6 @@ def road_card(settings: Settings, widget: Callable[[str], pn.viewable.Viewable]
                    sizing_mode="stretch_width")
 
 
-FIRST_SCREEN_CARDS = 2
-"""The sidebar's cards on a new session's first view (tyre pressures; speed and road). Those
-below them, collapsed and below the first screen at 1366×768, follow once the page has loaded
-(``Dashboard.fill``): measured with bench/bench_live.py's floor (2026-12-17), the whole
-sidebar cost a new session ~0.3 s of the server's CPU and ~0.3 s of the browser's, the main
-area ~0.1 s of each beyond its traces figure."""
-
-
-def sidebar_column(cards: list, first_screen_only: bool) -> pn.Column:
-    """The sidebar: every card, or only the first :data:`FIRST_SCREEN_CARDS`."""
-    return pn.Column(*(cards[:FIRST_SCREEN_CARDS] if first_screen_only else cards),
-                     width=340, css_classes=["fullcar-sidebar"])
-
-
 INTRO = ("# FullCar\nHow tyre pressure changes a car's ride: the 7-DOF full-car model of Hamed, "
          "Tesfa, Gu & Ball, over a bump, with the front-left body acceleration's STFT and "
          "energy against the standard-pressure baseline.")
