@@ -52,11 +52,15 @@ from serving import (  # noqa: E402
 )
 
 COUNT_JS = """() => {
-  const doc = Bokeh.documents[0];
   window.__draws = [];
-  doc.get_model_by_name('trace_current').properties.data.change.connect(
+  if (window.__counting) return;   // one listener per page: each drag would add another
+  window.__counting = true;
+  Bokeh.documents[0].get_model_by_name('trace_current').properties.data.change.connect(
     () => { window.__draws.push(performance.now()); });
 }"""
+"""Collects the times the current setting's trace changed, from the first drag on; before
+2026-12-17 a listener was added per drag, so a page's second drag counted each change twice,
+its third three times (the "warm-up" the earlier notes reported)."""
 
 
 COMPLETE_JS = ("() => Bokeh.documents.length > 0 && [...Bokeh.documents[0].all_models].some("
