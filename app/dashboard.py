@@ -23,15 +23,7 @@ from app.address import Address
 from app.background import compute_or_error, run_off_loop
 from app.estimate_view import EstimateView, estimate_text
 from app.events_view import EventChooser
-from app.exports import (
-    energy_csv,
-    has_warnings,
-    measured_markdown,
-    modes_text,
-    rows_markdown,
-    signals_csv,
-    warnings_markdown,
-)
+from app.exports import energy_csv, signals_csv
 from app.layout import (
     INTRO,
     download_buttons,
@@ -40,6 +32,7 @@ from app.layout import (
     preset_description,
     preset_row,
     pressures_card,
+    result_panes,
     ride_column,
     road_card,
     setting_widget,
@@ -66,6 +59,10 @@ from fullcar.seed import table3_cases
 from fullcar.study import seed_explorer
 
 LAZY_TABS = ("Spectrograms", "Frequency response", "Sweeps", "Seed explorer")
+TEXT_REST_MS = 250
+"""How long a served setting rests before the text panes follow it (ms; the plots follow every
+update): their Markdown was ~15 of the server's ~23 ms per update during a drag (py-spy), and
+the browser lays each changed pane out again before it sends the slider's next value."""
 
 
 class Dashboard(pn.viewable.Viewer):
@@ -73,7 +70,10 @@ class Dashboard(pn.viewable.Viewer):
 
     status = param.String(default="", doc="Timing of the last update, for the curious.")
     result = param.ClassSelector(class_=Result, default=None, allow_None=True,
-                                 doc="What the views show for the current setting.")
+                                 doc="What the plots show for the current setting.")
+    text_result = param.ClassSelector(
+        class_=Result, default=None, allow_None=True,
+        doc="What the text panes show: the result, once the setting has rested while served.")
     estimation = param.ClassSelector(class_=fullcar.Estimation, default=None,
                                      allow_None=True, doc="The last pressure estimate.")
     estimate_message = param.String(default="", doc="Why there is no estimate, in words.")
@@ -87,31 +87,20 @@ class Dashboard(pn.viewable.Viewer):
         self.library = LibraryView(self.uploads)
         self.traces = TracesPlot()
         self.energy = EnergyBars()
-        # The text panes are bound to the results (pure formatting functions of them); fixed
-        # heights, so a pane whose text changes never re-lays-out the whole page.
-        self.modes_pane = pn.pane.Markdown(pn.bind(modes_text, self.param.result),
-                                           sizing_mode="stretch_width", height=300,
-                                           css_classes=["modes-table"])
+        # The text panes: pure formatting functions of the rested result (app/layout.py).
+        self.modes_pane, self.warning_pane, self.table_pane, self.metrics_pane = \
+            result_panes(self.param.text_result)
         self.estimate_view = EstimateView()
         self.estimate_view.pane.object = pn.bind(estimate_text, self.param.estimation,
                                                  self.param.estimate_message)
         self.estimate_view.button.on_click(self._estimate_in_thread)
         self.estimate_view.detect_button.on_click(self._detect_in_thread)
         self._computing = self._stale = False   # the served, latest-wins update (_changed)
+        self._timing = ""   # the last update's, for the status line (_show_text)
         self._address: Address | None = None   # the scenario in the page's URL (sync_url)
-        self.warning_pane = pn.pane.Alert(
-            pn.bind(warnings_markdown, self.param.result), alert_type="warning",
-            visible=pn.bind(has_warnings, self.param.result),
-            sizing_mode="stretch_width", css_classes=["model-warnings"])
         self.error_pane = pn.pane.Alert("", alert_type="danger", visible=False,
                                         sizing_mode="stretch_width",
                                         css_classes=["model-error"])
-        self.table_pane = pn.pane.Markdown(pn.bind(rows_markdown, self.param.result),
-                                           sizing_mode="stretch_width", height=230,
-                                           css_classes=["energy-table"])
-        self.metrics_pane = pn.pane.Markdown(pn.bind(measured_markdown, self.param.result),
-                                             sizing_mode="stretch_width", height=80,
-                                             css_classes=["comparison-metrics"])
         self.settings.param.watch(self._changed, list(SCENARIO_PARAMS))
         self.vehicle_settings.param.watch(self._changed, list(self.vehicle_settings.param)[1:])
         self.events = EventChooser(self.settings)
@@ -276,13 +265,17 @@ class Dashboard(pn.viewable.Viewer):
 
     def _finish(self, outcome: Result | str, t0: float, doc) -> None:
         try:
-            self._apply(outcome, t0)
+            self._apply(outcome, t0, text_now=False)
         finally:
             self._computing = False
             if self._stale:
                 self._start_update(doc)
-            elif self._address is not None:   # caught up: the address follows (sync_url)
-                self._address.follow_soon(doc)
+            else:   # caught up: the text, and the address (sync_url), follow once it rests
+                shown = self.result
+                doc.add_timeout_callback(
+                    lambda: self._show_text() if self.result is shown else None, TEXT_REST_MS)
+                if self._address is not None:
+                    self._address.follow_soon(doc)
 
     def update(self) -> None:
         """Recompute and push every view's data inside one hold(), now (on this thread)."""
@@ -294,17 +287,25 @@ class Dashboard(pn.viewable.Viewer):
             return
         self._apply(compute_or_error(snapshot), t0)
 
-    def _apply(self, outcome: Result | str, t0: float) -> None:
+    def _apply(self, outcome: Result | str, t0: float, text_now: bool = True) -> None:
+        """The plots take ``outcome``; the text too unless ``text_now`` is false (_finish)."""
         if isinstance(outcome, str):
             self._show_error(outcome)
             return
         t1 = time.perf_counter()
         with hold():
-            self.result = outcome   # (the bound text panes follow)
+            self.result = outcome
             self._push(outcome)
         self.last_compute_ms = (t1 - t0) * 1e3
-        self.status = (f"simulated and analysed in {self.last_compute_ms:.1f} ms, "
-                       f"views in {(time.perf_counter() - t1) * 1e3:.1f} ms")
+        self._timing = (f"simulated and analysed in {self.last_compute_ms:.1f} ms, "
+                        f"plots in {(time.perf_counter() - t1) * 1e3:.1f} ms")
+        if text_now:
+            self._show_text()
+
+    def _show_text(self) -> None:
+        """The text panes and the status line take the latest result, in one message."""
+        with hold():
+            self.param.update(text_result=self.result, status=self._timing)
 
     def _push_lazy(self, result: Result) -> None:
         """The views that exist only once their tab has been opened."""

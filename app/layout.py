@@ -10,6 +10,14 @@ from typing import TYPE_CHECKING
 import panel as pn
 import param
 
+from app.exports import (
+    has_warnings,
+    measured_markdown,
+    modes_text,
+    rows_markdown,
+    warnings_markdown,
+)
+
 if TYPE_CHECKING:
     from bokeh.plotting import figure as Figure
 
@@ -160,6 +168,23 @@ INTRO = ("# FullCar\nHow tyre pressure changes a car's ride: the 7-DOF full-car 
          "Tesfa, Gu & Ball, over a bump, with the front-left body acceleration's STFT and "
          "energy against the standard-pressure baseline.")
 """The page's title and its one-sentence summary (Markdown)."""
+
+
+def result_panes(result: param.Parameter) -> tuple[pn.pane.Markdown, pn.pane.Alert,
+                                                    pn.pane.Markdown, pn.pane.Markdown]:
+    """The modes, the model's warnings, the energy table and the comparison with a recording,
+    each bound to ``result`` (a Result parameter) through a pure formatting function of it
+    (app/exports.py). Fixed heights, so a pane whose text changes never lays the page out
+    again."""
+    return (pn.pane.Markdown(pn.bind(modes_text, result), sizing_mode="stretch_width",
+                             height=300, css_classes=["modes-table"]),
+            pn.pane.Alert(pn.bind(warnings_markdown, result), alert_type="warning",
+                          visible=pn.bind(has_warnings, result), sizing_mode="stretch_width",
+                          css_classes=["model-warnings"]),
+            pn.pane.Markdown(pn.bind(rows_markdown, result), sizing_mode="stretch_width",
+                             height=230, css_classes=["energy-table"]),
+            pn.pane.Markdown(pn.bind(measured_markdown, result), sizing_mode="stretch_width",
+                             height=80, css_classes=["comparison-metrics"]))
 
 
 def ride_column(traces: Figure, energy: Figure, panes: list, status: pn.pane.Str) -> pn.Column:

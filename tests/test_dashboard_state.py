@@ -449,3 +449,42 @@ def _walk(layout):
     for obj in getattr(layout, "objects", []):
         yield obj
         yield from _walk(obj)
+
+
+def test_served_updates_draw_the_plots_at_once_and_the_text_once_the_setting_rests(dash):
+    # While a slider is dragged (served: the latest-wins path, Dashboard._finish) the plots
+    # take every update and the text panes only the one the setting rests on, TEXT_REST_MS
+    # later: re-rendering their Markdown was most of the server's work per update, and the
+    # browser lays each changed pane out again before it sends the slider's next value.
+    import time
+
+    from app.background import compute_or_error
+    from app.dashboard import TEXT_REST_MS
+
+    class Doc:   # the served document's timer, kept to be fired by hand
+        def __init__(self) -> None:
+            self.timers: list = []
+
+        def add_timeout_callback(self, callback, ms):
+            self.timers.append((callback, ms))
+
+    def outcome(pressure_bar: float):
+        snapshot = list(dash._snapshot())
+        snapshot[0].pressure_FL = pressure_bar   # (a copy: the dashboard does not see it)
+        return compute_or_error(tuple(snapshot))
+
+    table_before = dash.table_pane.object
+    doc, first, second = Doc(), outcome(1.5), outcome(1.2)
+    dash._computing = True
+    dash._finish(first, time.perf_counter(), doc)
+    assert dash.result is first and dash.text_result is not first
+    assert dash.traces.sources["current"].data["y"].max() == pytest.approx(
+        minmax_decimate(first.t, first.traces["current"])[1].max())
+    assert dash.table_pane.object == table_before
+    assert [ms for _cb, ms in doc.timers] == [TEXT_REST_MS]
+    dash._finish(second, time.perf_counter(), doc)   # moved on before the first rested
+    doc.timers[0][0]()
+    assert dash.text_result is not first and dash.table_pane.object == table_before
+    doc.timers[1][0]()
+    assert dash.text_result is second and dash.table_pane.object != table_before
+    assert dash.status.startswith("simulated and analysed in")
