@@ -16,9 +16,11 @@ Against `panel serve app/` (as `fullcar serve` runs it) on a free port, in headl
     the traces' data changed during the drag (updates per second), and the time from the
     release to the last change. Checked: the last drawn energy change equals the one
     :func:`app.state.compute` gives for the released value (the released value is drawn last).
-(3) the floor: the same warm first view of bench/floor_app (one figure with a trace as long as
-    the dashboard's, one slider; served the same way), the least a Panel page with live data
-    costs on this machine, and the dashboard's time as a multiple of it; for both, the CPU
+(3) the floor: the same warm first view and drags of bench/floor_app (one figure with a trace
+    as long as the dashboard's, one slider whose moves send it new data; served the same
+    way), the least a Panel page with live data costs on this machine and with this
+    benchmark's mouse (Playwright's moves wait for the page), and the dashboard's first view
+    as a multiple of it; for both, the CPU
     seconds the server and Chromium (all its processes) used from opening the page to the
     first data — on a machine where the browser and the server share the cores, their sum
     over the cores bounds the time from below.
@@ -106,15 +108,21 @@ def first_view(browser, url: str, ctx=None, server_pid: int | None = None,
     return elapsed, received[0]
 
 
-def floor_views(browser, sessions: int) -> tuple[list[float], list[tuple[float, float]]]:
-    """The warm first views (s) and their CPU (server, Chromium) of bench/floor_app, served
-    the same way: the least a Panel page with live data costs here."""
+def floor_runs(browser, sessions: int, drags: int, seconds: float
+               ) -> tuple[list[float], list[tuple[float, float]], list[dict]]:
+    """bench/floor_app, served the same way: its warm first views (s), their CPU (server,
+    Chromium) and its drags: the least a Panel page with live data costs here."""
     with dashboard_server(app="bench/floor_app") as (server, url):
         first_view(browser, url, server_pid=server.pid, complete=False)   # cold: not counted
         start = len(CPU)
         views = [first_view(browser, url, server_pid=server.pid, complete=False)[0]
                  for _ in range(sessions)]
-    return views, CPU[start:]
+        page = browser.new_context(viewport={"width": 1366, "height": 768}).new_page()
+        page.goto(url)
+        page.wait_for_function(READY_JS, timeout=90000)
+        moves = [drag(page, seconds, 1 if i % 2 == 0 else -1) for i in range(drags)]
+        page.context.close()
+    return views, CPU[start:], moves
 
 
 def slider_value(page) -> float:
@@ -196,7 +204,8 @@ def main(argv=None) -> int:
                  for i in range(args.drags)]
         last_ok = released_value_drawn(page)
         page.context.close()
-        floor, floor_cpu = floor_views(browser, args.sessions)
+        floor, floor_cpu, floor_drags = floor_runs(browser, args.sessions, args.drags,
+                                                   args.drag_seconds)
         browser.close()
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores; Python "
           f"{platform.python_version()}")
@@ -227,6 +236,13 @@ def main(argv=None) -> int:
     print(f"| updates per second during a {args.drag_seconds:g} s drag (median of "
           f"{args.drags}) | {statistics.median(d['updates_per_s'] for d in drags):.1f} | "
           "≥ 10 |")
+    print(f"| floor: updates per second during a {args.drag_seconds:g} s drag (median of "
+          f"{args.drags}) | {statistics.median(d['updates_per_s'] for d in floor_drags):.1f} "
+          "| — |")
+    def each(runs: list[dict]) -> str:
+        return " ".join(f"{d['updates_per_s']:.1f}" for d in runs)
+    print(f"| updates per second, each drag: dashboard / floor | {each(drags)} / "
+          f"{each(floor_drags)} | — |")
     print(f"| release → last draw (median) | "
           f"{statistics.median(d['release_to_last_ms'] for d in drags):.0f} ms | ≤ 200 ms |")
     print(f"| the released value drawn last | {'yes' if last_ok else 'NO'} | yes |")
