@@ -150,7 +150,7 @@ def test_models_made_without_a_rendered_page_take_this_servers_stylesheets(monke
     from app.hardening import _install_local_stylesheets
 
     def urls() -> list[str]:
-        root = pn.Column(pn.widgets.Button(name="x"), pn.pane.Markdown("y")).get_root(Document())
+        root = pn.Column(pn.widgets.Button(label="x"), pn.pane.Markdown("y")).get_root(Document())
         return [s.url for s in root.select({"type": ImportedStyleSheet})]
 
     monkeypatch.setattr(panel.reactive, "CDN_DIST", CDN_DIST)   # Panel's own (restored after)
