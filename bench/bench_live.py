@@ -108,6 +108,14 @@ def first_view(browser, url: str, ctx=None, server_pid: int | None = None,
     return elapsed, received[0]
 
 
+def ready_page(browser, url: str):
+    """A page of ``url`` in a new browser profile, once its first data is in (for drags)."""
+    page = browser.new_context(viewport={"width": 1366, "height": 768}).new_page()
+    page.goto(url)
+    page.wait_for_function(READY_JS, timeout=90000)
+    return page
+
+
 def floor_runs(browser, sessions: int, drags: int, seconds: float
                ) -> tuple[list[float], list[tuple[float, float]], list[dict]]:
     """bench/floor_app, served the same way: its warm first views (s), their CPU (server,
@@ -117,9 +125,7 @@ def floor_runs(browser, sessions: int, drags: int, seconds: float
         start = len(CPU)
         views = [first_view(browser, url, server_pid=server.pid, complete=False)[0]
                  for _ in range(sessions)]
-        page = browser.new_context(viewport={"width": 1366, "height": 768}).new_page()
-        page.goto(url)
-        page.wait_for_function(READY_JS, timeout=90000)
+        page = ready_page(browser, url)
         moves = [drag(page, seconds, 1 if i % 2 == 0 else -1) for i in range(drags)]
         page.context.close()
     return views, CPU[start:], moves
@@ -197,9 +203,7 @@ def main(argv=None) -> int:
         first_view(browser, url, returning)          # the profile's first visit, not counted
         back = [first_view(browser, url, returning) for _ in range(args.sessions)]
         returning.close()
-        page = browser.new_context(viewport={"width": 1366, "height": 768}).new_page()
-        page.goto(url)
-        page.wait_for_function(READY_JS, timeout=90000)
+        page = ready_page(browser, url)
         drags = [drag(page, args.drag_seconds, 1 if i % 2 == 0 else -1)
                  for i in range(args.drags)]
         last_ok = released_value_drawn(page)
