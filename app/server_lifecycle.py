@@ -38,7 +38,7 @@ def freeze_startup_objects() -> int:
     return gc.get_freeze_count()
 
 
-def on_server_loaded(_server_context: object) -> None:
+def on_server_loaded(server_context: object) -> None:
     """Keep BLAS to :data:`BLAS_THREADS` per call, load the solver's compiled kernels (or,
     right after an install, compile them), freeze what the start made
     (:func:`freeze_startup_objects`) and build the first visitor's Dashboard before the
@@ -47,6 +47,8 @@ def on_server_loaded(_server_context: object) -> None:
     print(f"fullcar: solver kernels ready in {fullcar.warm_up():.1f} s", flush=True)
     from app import spare  # (imports the dashboard's modules: frozen with the rest)
     print(f"fullcar: {freeze_startup_objects()} objects of the start frozen", flush=True)
-    # The first visitor's Dashboard, built now (app/spare.py), after the freeze: a
-    # session's objects must stay collectable once it ends.
+    # Sessions of this app start in a Document whose page was made ahead (app/spare.py).
+    spare.serve_documents_made_ahead(getattr(server_context, "application_context", None))
+    # The first visitor's Dashboard and page, built now, after the freeze: a session's objects
+    # must stay collectable once it ends.
     spare.build_next(wait=True)

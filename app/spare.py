@@ -1,29 +1,65 @@
-"""A Dashboard built ahead for the next session, off the event loop, while the server idles.
+"""The next session's Dashboard and page, built ahead, off the event loop, while the server idles.
 
-A new session's page waits for its Dashboard (widgets, figures, the first computation: about
-0.2–0.3 s of the 0.6–1 s the server spends before the page can be sent). One is built when
-the server starts (:mod:`app.server_lifecycle`) and, each time a session takes it, the next
-is built in a worker thread once that session's page has loaded in its browser (Panel's
-``onload``: the server's work for that page is done by then). A session that arrives while
-the next is still being built waits for it — never longer than building its own. One spare
-at most.
+A new session's page waits for its Dashboard (widgets, figures, the first computation) and for
+the page's Bokeh models (about 220, ~1 ms each on the server): measured on this 2-core machine
+(2026-12-18), the server answered a new session's page in 0.45 s against 0.12 s for a page of
+one figure and one slider (bench/floor_app), and a browser with nothing cached cannot start
+on the page's scripts before that answer. So both are built ahead: one :class:`Prepared` when
+the server starts (:mod:`app.server_lifecycle`) and, each time a session takes it, the next in
+a worker thread once that session's page has loaded in its browser (Panel's ``onload``: the
+server's work for that page is done by then).
+
+The page's models belong to the Bokeh Document they are made in (Panel binds its callbacks to
+it), so the Document itself is made ahead and given to the next session:
+:func:`serve_documents_made_ahead` has Bokeh's ``ApplicationContext`` take its new session's
+Document from here, for this app only (Bokeh makes it with ``Document()`` before it runs the
+app's code). :func:`session_page` in ``app/main.py`` then finds the page already in its
+document. A session that arrives while the next is still being built waits for it — never
+longer than building its own; if building one failed, the session builds its own as before.
+One spare at most.
 """
 
 from __future__ import annotations
 
+import contextvars
 import logging
 import threading
+from collections.abc import Callable
 from concurrent.futures import Future
+from dataclasses import dataclass, field
+
+import panel as pn
+from bokeh.document import Document
+from panel.io.document import init_doc
+from panel.io.state import set_curdoc
 
 from app.dashboard import Dashboard
+from app.layout import page_shell
 
 _log = logging.getLogger("fullcar.dashboard")
 _lock = threading.Lock()
-_spare: Future[Dashboard] | None = None
+_spare: Future[Prepared] | None = None
+TITLE = "FullCar"
+"""The page's title (the browser tab's)."""
 
 
-def take() -> Dashboard:
-    """The Dashboard built ahead (waiting for it if it is being built), or a new one."""
+@dataclass
+class Prepared:
+    """A Dashboard and, where pages are made ahead, its page's models in their Document."""
+
+    dashboard: Dashboard
+    document: Document | None = None
+    loaded: list[Callable[[], None]] = field(default_factory=list)
+    """What the page wants run once it has loaded in the browser (its late part)."""
+
+
+# -- the Dashboard (and its page) built ahead ---------------------------------------------------
+_make_pages = False
+"""Whether a spare comes with its page's Document (:func:`serve_documents_made_ahead`)."""
+
+
+def take_prepared() -> Prepared:
+    """The spare built ahead (waiting for it if it is being built), or a new Dashboard."""
     global _spare
     with _lock:
         future, _spare = _spare, None
@@ -32,17 +68,22 @@ def take() -> Dashboard:
             return future.result()
         except Exception:   # a bug: logged where it was built; this session builds its own
             pass
-    return Dashboard()
+    return Prepared(Dashboard())
+
+
+def take() -> Dashboard:
+    """The Dashboard built ahead (waiting for it if it is being built), or a new one."""
+    return take_prepared().dashboard
 
 
 def build_next(wait: bool = False) -> None:
-    """Start building the next session's Dashboard in a worker thread, unless one is built
-    or being built; ``wait``: build it here (the server's start)."""
+    """Start building the next session's Dashboard (and page) in a worker thread, unless one
+    is built or being built; ``wait``: build it here (the server's start)."""
     global _spare
     with _lock:
         if _spare is not None:
             return
-        future: Future[Dashboard] = Future()
+        future: Future[Prepared] = Future()
         _spare = future
     if wait:
         _fill(future)
@@ -51,9 +92,103 @@ def build_next(wait: bool = False) -> None:
                          name="fullcar-spare-dashboard").start()
 
 
-def _fill(future: Future[Dashboard]) -> None:
+def make_page(dashboard: Dashboard, doc: Document,
+              later: Callable[[Callable[[], None]], None]) -> None:
+    """The dashboard's page — its sidebar and views in :func:`app.layout.page_shell` — as
+    ``doc``'s root, its Bokeh models made; ``later(callback)`` is given what is to run once
+    the page has loaded (:meth:`Dashboard.fill`)."""
+    with set_curdoc(doc):
+        page = page_shell()
+        dashboard.fill(page, later=later)
+        page.server_doc(doc, title=TITLE)
+
+
+def _fill(future: Future[Prepared]) -> None:
     try:
-        future.set_result(Dashboard())
+        prepared = Prepared(Dashboard())
+        if _make_pages:
+            prepared.document = Document()
+            make_page(prepared.dashboard, prepared.document, prepared.loaded.append)
+        future.set_result(prepared)
     except Exception as exc:
         _log.exception("building a spare dashboard failed")
         future.set_exception(exc)
+
+
+# -- handing the Document made ahead to the next session ---------------------------------------
+_creating: contextvars.ContextVar[object | None] = contextvars.ContextVar(
+    "fullcar_creating_session_for", default=None)
+"""The Bokeh ApplicationContext whose ``create_session_if_needed`` is running (in this task)."""
+_ours: list[object] = []
+"""The ApplicationContexts of this app (one per ``panel serve``): only theirs get pages."""
+_handed: dict[Document, Prepared] = {}
+"""Documents made ahead and given to a session, until its ``app/main.py`` claims them."""
+
+
+def serve_documents_made_ahead(application_context: object) -> None:
+    """From now on, spares come with their page's Document, and the sessions of
+    ``application_context`` (this app's, from ``on_server_loaded``) start in it.
+
+    Bokeh's ``ApplicationContext.create_session_if_needed`` makes a new session's Document
+    with the module-level name ``Document()`` (bokeh/server/contexts.py) before it runs the
+    app's code; that name is pointed at :func:`_new_document`, and the method is wrapped to
+    say, for the call, which application the Document is for: other apps served by the same
+    process get a new ``Document()`` as before. If a later Bokeh no longer makes its Documents
+    that way, nothing is handed over and every session builds its page itself, as before
+    (tests/test_spare.py fails to say so)."""
+    global _make_pages
+    from bokeh.server import contexts
+
+    if application_context is None:   # not a server's (a test's stand-in): nothing to serve
+        return
+    _make_pages = True
+    if application_context not in _ours:
+        _ours.append(application_context)
+    if getattr(contexts.ApplicationContext, "_fullcar_wrapped", False):
+        return
+    original = contexts.ApplicationContext.create_session_if_needed
+
+    async def create_session_if_needed(self, *args, **kwargs):
+        token = _creating.set(self)
+        try:
+            return await original(self, *args, **kwargs)
+        finally:
+            _creating.reset(token)
+
+    contexts.ApplicationContext.create_session_if_needed = (   # type: ignore[method-assign]
+        create_session_if_needed)
+    contexts.ApplicationContext._fullcar_wrapped = True   # type: ignore[attr-defined]
+    contexts.Document = _new_document   # type: ignore[assignment,misc]
+
+
+def _new_document() -> Document:
+    """A new session's Document: the spare's, with its page, for this app; else a new one."""
+    if _creating.get() not in _ours:
+        return Document()
+    prepared = take_prepared()
+    if prepared.document is None:   # its build failed, or it was built before pages were
+        doc = Document()
+    else:
+        doc = prepared.document
+    _handed[doc] = prepared
+    return doc
+
+
+def session_page(doc: Document | None) -> Prepared:
+    """This session's Dashboard with its page in ``doc`` (the session's): the one made ahead
+    where the session was given it, else one made now (its Dashboard the spare's, if any).
+    The page's late part is given to ``pn.state.onload``."""
+    if doc is None:
+        raise RuntimeError("app/main.py runs in a session: `panel serve app/`")
+    prepared = _handed.pop(doc, None)
+    if prepared is None:
+        prepared = take_prepared()
+    if prepared.document is doc:
+        # What Panel's server_doc does only for a document in a session, done now it is one.
+        init_doc(doc)
+        for callback in prepared.loaded:
+            pn.state.onload(callback)
+    else:
+        prepared.document, prepared.loaded = doc, []
+        make_page(prepared.dashboard, doc, pn.state.onload)
+    return prepared

@@ -1,4 +1,4 @@
-"""The Dashboard built ahead for the next session (app/spare.py)."""
+"""The Dashboard and its page built ahead for the next session (app/spare.py)."""
 
 import threading
 
@@ -17,7 +17,7 @@ def no_spare():
 
 def test_the_spare_is_handed_over_once_and_then_a_new_one_is_built():
     spare.build_next(wait=True)
-    ahead = spare._spare.result()
+    ahead = spare._spare.result().dashboard
     first = spare.take()
     assert first is ahead                          # the one built ahead
     second = spare.take()
@@ -47,3 +47,78 @@ def test_a_failed_build_leaves_the_session_to_build_its_own(monkeypatch):
     spare.build_next(wait=True)
     monkeypatch.setattr(spare, "Dashboard", lambda: "its own")
     assert spare.take() == "its own"
+
+
+# -- the page's Document made ahead and handed to the next session ----------------------------
+@pytest.fixture
+def documents_made_ahead(monkeypatch):
+    """spare.serve_documents_made_ahead for one real Bokeh ApplicationContext of an app run
+    the way app/main.py runs; Bokeh's module and the spare's globals restored after."""
+    import asyncio
+
+    import panel as pn
+    from bokeh.application import Application
+    from bokeh.application.handlers import FunctionHandler
+    from bokeh.server import contexts
+    from panel.io.state import set_curdoc
+    from tornado.httputil import HTTPHeaders, HTTPServerRequest, RequestStartLine
+    from tornado.ioloop import IOLoop
+
+    monkeypatch.setattr(contexts, "Document", contexts.Document)
+    monkeypatch.setattr(contexts.ApplicationContext, "create_session_if_needed",
+                        contexts.ApplicationContext.create_session_if_needed)
+    monkeypatch.setattr(contexts.ApplicationContext, "_fullcar_wrapped", False, raising=False)
+    monkeypatch.setattr(spare, "_ours", [])
+    monkeypatch.setattr(spare, "_handed", {})
+    monkeypatch.setattr(spare, "_make_pages", False)
+    got: dict = {}
+
+    def main_py(doc):   # what app/main.py does with its session's document
+        with set_curdoc(doc):
+            got[doc] = spare.session_page(doc)
+
+    def context(url, app):
+        return contexts.ApplicationContext(Application(FunctionHandler(app)), url=url)
+
+    def new_session(ctx, session_id):
+        async def create():
+            ctx._loop = IOLoop.current()   # a session's callbacks need its server's loop
+            request = HTTPServerRequest(
+                start_line=RequestStartLine("GET", ctx.url, "HTTP/1.1"),
+                headers=HTTPHeaders({"Host": "127.0.0.1"}))   # a page's request
+            return await ctx.create_session_if_needed(session_id, request)
+        return asyncio.run(create()).document
+
+    ours, other = context("/app", main_py), context("/other", lambda doc: None)
+    spare.serve_documents_made_ahead(ours.server_context.application_context)
+    yield ours, other, new_session, got, pn
+
+
+def test_a_session_starts_in_the_document_made_ahead_with_its_page(documents_made_ahead):
+    ours, _other, new_session, got, pn = documents_made_ahead
+    spare.build_next(wait=True)
+    ahead = spare._spare.result()
+    assert ahead.document is not None and ahead.document.roots   # the page's models, made
+    doc = new_session(ours, "s1")
+    assert doc is ahead.document and got[doc] is ahead             # handed over, claimed
+    # The late part (the recordings' drop zone) waits for the page's load in the browser.
+    assert not ahead.dashboard.measured_card.objects
+    waiting = [cb for cb, _threaded in pn.state._onload.get(doc, [])]
+    assert waiting == ahead.loaded and waiting
+    for cb in waiting:
+        cb()
+    assert ahead.dashboard.measured_card.objects
+
+
+def test_another_apps_sessions_and_a_session_without_a_spare_make_their_own(
+        documents_made_ahead):
+    ours, other, new_session, got, _pn = documents_made_ahead
+    spare.build_next(wait=True)
+    ahead = spare._spare.result()
+    doc = new_session(other, "o1")     # another app served by the same process
+    assert doc is not ahead.document and not doc.roots
+    assert spare._spare is not None and spare._spare.result() is ahead   # left for ours
+    doc = new_session(ours, "s1")
+    assert doc is ahead.document
+    doc = new_session(ours, "s2")      # none built ahead: the session builds its page itself
+    assert doc.roots and got[doc].document is doc and got[doc] is not ahead
