@@ -1,8 +1,9 @@
-"""Bokeh figures built once per session and updated in place (``source.data = …``).
+"""Bokeh figures built once per session and updated in place (:func:`set_data`).
 
 Each view owns its figure and its ColumnDataSources; ``update`` only replaces data, so a slider
-change never re-creates a figure. Long traces are min–max decimated for display only; every
-number computed (energies, metrics) uses the full-rate data.
+change never re-creates a figure, and only the columns that changed go to the browser. Long
+traces are min–max decimated for display only; every number computed (energies, metrics) uses
+the full-rate data.
 """
 
 from __future__ import annotations
@@ -65,6 +66,45 @@ def lean(fig: Plot) -> None:
             r.data_source.selection_policy = union
 
 
+def set_data(source: ColumnDataSource, data: Mapping) -> bool:
+    """Give ``source`` the columns ``data``, sending the browser only those that changed;
+    returns whether anything was sent.
+
+    Why: in a served document Bokeh sends a source's whole ``data`` on every assignment,
+    equal or not (Python-side, without a document, an equal assignment is silent, which is
+    what an in-process test sees). Measured while a pressure slider was dragged
+    (2026-12-18): every update re-sent the four Table 3 cases' unchanged traces and the
+    empty ones, 240 kB of the 250 kB per update, and the browser rebuilt each line.
+    Changed columns of an unchanged set of names go as Bokeh's column update (only those
+    columns); a new set of names replaces the data."""
+    old = source.data
+    changed = [k for k in data if k not in old or not _same(old[k], data[k])]
+    if set(old) != set(data):
+        source.data = dict(data)
+    elif not changed:
+        return False
+    elif len(changed) == len(data):
+        source.data = dict(data)
+    else:
+        source.data.update({k: data[k] for k in changed})
+    return True
+
+
+def _same(a, b) -> bool:
+    """Whether two columns hold the same values (arrays by value, NaN equal to NaN)."""
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        a, b = np.asarray(a), np.asarray(b)
+        if a.shape != b.shape:
+            return False
+        try:
+            return bool(np.array_equal(a, b, equal_nan=True))
+        except TypeError:   # not numbers (factors): NaN cannot occur
+            return bool(np.array_equal(a, b))
+    if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
+    return bool(a == b)
+
+
 def minmax_decimate(t: np.ndarray, y: np.ndarray, max_points: int = MAX_POINTS
                     ) -> tuple[np.ndarray, np.ndarray]:
     """Keep each bucket's minimum and maximum, in time order, so peaks survive decimation."""
@@ -109,18 +149,18 @@ class TracesPlot:
         for n in self.names:
             if n in traces and traces[n] is not None:
                 tt, yy = minmax_decimate(traces.get(f"{n}_t", t), traces[n])
-                self.sources[n].data = {"t": tt, "y": yy}
+                set_data(self.sources[n], {"t": tt, "y": yy})
             elif n not in ("measured", "fitted"):
-                self.sources[n].data = {"t": [], "y": []}
+                set_data(self.sources[n], {"t": [], "y": []})
         self.figure.yaxis.axis_label = y_label
 
     def clear_measured(self) -> None:
-        self.sources["measured"].data = {"t": [], "y": []}
-        self.sources["fitted"].data = {"t": [], "y": []}
+        set_data(self.sources["measured"], {"t": [], "y": []})
+        set_data(self.sources["fitted"], {"t": [], "y": []})
 
     def show_fitted(self, t: np.ndarray, y: np.ndarray) -> None:
         tt, yy = minmax_decimate(t, y)
-        self.sources["fitted"].data = {"t": tt, "y": yy}
+        set_data(self.sources["fitted"], {"t": tt, "y": yy})
 
 
 class SpectrogramPanel:
@@ -222,9 +262,9 @@ class EnergyBars:
         for c in self.cases:
             full, low = deltas.get(c, (np.nan, np.nan))
             vals += [full, low]
-        self.source.data = {**self.source.data, "delta": vals}
+        set_data(self.source, {**self.source.data, "delta": vals})
         xs = [(c, "full") for c in self.cases[:-1] if reported.get(c) is not None]
-        self.reported.data = {"x": xs, "delta": [reported[c] for c, _ in xs]}
+        set_data(self.reported, {"x": xs, "delta": [reported[c] for c, _ in xs]})
 
 
 class FrequencyPlot:
@@ -278,15 +318,15 @@ class FrequencyPlot:
         blank = np.full_like(f, np.nan)
         for c in self.cases:
             mag, phase = frf["magnitude"].get(c), frf["phase_deg"].get(c)
-            self.sources[c].data = {"f": f, "mag": blank if mag is None else mag,
-                                    "phase": blank if phase is None else phase}
+            set_data(self.sources[c], {"f": f, "mag": blank if mag is None else mag,
+                                       "phase": blank if phase is None else phase})
         top = float(np.nanmax([np.nanmax(m) for m in frf["magnitude"].values()]))
         bottom = float(np.nanmin([np.nanmin(m) for m in frf["magnitude"].values()]))
         modes = frf["modes_hz"]
-        self.modes.data = {"f": modes, "top": [top] * len(modes), "bottom": [bottom] * len(modes),
-                           "mode": frf["mode_names"]}
-        self.ratio.data = {"f": f, "change": frf["change_pct"]}
-        self.bump.data = {"f": f, "share": frf["bump_share_pct"]}
+        set_data(self.modes, {"f": modes, "top": [top] * len(modes),
+                              "bottom": [bottom] * len(modes), "mode": frf["mode_names"]})
+        set_data(self.ratio, {"f": f, "change": frf["change_pct"]})
+        set_data(self.bump, {"f": f, "share": frf["bump_share_pct"]})
 
 
 def modes_markdown(rows: list[dict]) -> str:

@@ -13,7 +13,7 @@ from bokeh.models.annotations import ColorBar
 from bokeh.palettes import RdBu11
 
 import fullcar
-from app.plots import CASE_COLOURS, figure
+from app.plots import CASE_COLOURS, figure, set_data
 from app.state import MAX_RUN_S
 from fullcar.seed import table3_cases
 from fullcar.sweep import sweep
@@ -61,7 +61,7 @@ class SweepViews:
                                      "the speed curves 44.", sizing_mode="stretch_width")
 
     def mark(self, fl: float, fr: float) -> None:
-        self.marker.data = {"fl": [fl], "fr": [fr]}
+        set_data(self.marker, {"fl": [fl], "fr": [fr]})
 
     def compute(self, base: fullcar.Scenario, drive: str, signal: str) -> None:
         """Fill both figures for ``base`` (its speed, road, car, law and tyre contact)."""

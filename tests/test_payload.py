@@ -2,41 +2,102 @@
 Table 3 cases' traces and the baseline's spectrogram stay as they are (issue 15: light
 payloads), and everything follows a change that moves them.
 
-Bokeh sends (and fires ``on_change`` for) only an assignment whose value differs from the one
-held, comparing arrays by value, so the traces' tests guard that the unchanged cases come out
-bitwise equal; a spectrogram's image is a list of arrays, which Bokeh cannot compare, so
-SpectrogramPanel skips an unchanged image itself (its test fails without that)."""
+The figures are put in a Bokeh Document, as served, and the tests read the Document's change
+events: what the browser would be sent. In a document Bokeh sends a source's data on every
+assignment, equal or not (without one an equal assignment is silent, which is what these tests
+watched before 2026-12-18 while every served update re-sent all the traces), so app/plots.py's
+``set_data`` sends only the columns that changed; the traces' tests also guard that the
+unchanged cases come out bitwise equal."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
+from bokeh.document import Document
+from bokeh.document.events import ColumnDataChangedEvent, ModelChangedEvent
 
 from app.dashboard import Dashboard
 
 
 @pytest.fixture
 def dash():
-    return Dashboard()
+    d = Dashboard()
+    d.document = Document()
+    for fig in (d.traces.figure, d.energy.figure):
+        d.document.add_root(fig)
+    return d
 
 
-def _watch(sources: dict) -> list[str]:
-    changed: list[str] = []
-    for name, src in sources.items():
-        src.on_change("data", lambda _attr, _old, _new, name=name: changed.append(name))
-    return changed
+def _watch(dash, sources: dict) -> list[str]:
+    """The names (keys of ``sources``) of the sources whose data the Document would send,
+    one per message, from now on."""
+    names = {src.id: name for name, src in sources.items()}
+    for src in sources.values():
+        if src.document is None:
+            dash.document.add_root(src)
+    sent: list[str] = []
+
+    def on_change(event) -> None:
+        if isinstance(event, ColumnDataChangedEvent | ModelChangedEvent) and \
+                getattr(event, "attr", None) == "data" and event.model.id in names:
+            sent.append(names[event.model.id])
+    dash.document.on_change(on_change)
+    return sent
+
+
+def _columns(dash, source) -> list[list[str]]:
+    """The columns of ``source`` each message from now on would send (all for a new data)."""
+    cols: list[list[str]] = []
+
+    def on_change(event) -> None:
+        if getattr(event, "model", None) is source and getattr(event, "attr", None) == "data":
+            cols.append(sorted(event.cols) if isinstance(event, ColumnDataChangedEvent)
+                        and event.cols is not None else sorted(source.data))
+    dash.document.on_change(on_change)
+    return cols
 
 
 def test_a_pressure_change_resends_only_the_current_settings_trace(dash):
-    changed = _watch(dash.traces.sources)
+    changed = _watch(dash, dash.traces.sources)
     dash.settings.pressure_FL = 1.9
     assert changed == ["current"]
     want = dash.result.traces["current"]
     np.testing.assert_array_equal(dash.traces.sources["current"].data["y"], want)
 
 
+def test_a_pressure_change_sends_the_changed_columns_only(dash):
+    # The current trace's time base stays (no decimation: 3,001 samples); the energy bars'
+    # factors stay: only the trace's y and the bars' deltas go.
+    trace = _columns(dash, dash.traces.sources["current"])
+    bars = _columns(dash, dash.energy.source)
+    reported = _columns(dash, dash.energy.reported)
+    dash.settings.pressure_FL = 1.9
+    assert trace == [["y"]] and bars == [["delta"]] and reported == []
+
+
+def test_set_data_sends_what_changed_and_nothing_for_equal_data():
+    from bokeh.models import ColumnDataSource
+
+    from app.plots import set_data
+    doc = Document()
+    src = ColumnDataSource(data={"t": np.arange(3.0), "y": np.array([1.0, np.nan, 2.0]),
+                                 "x": [("A", "full"), ("A", "low"), ("B", "full")]})
+    doc.add_root(src)
+    sent = []
+    doc.on_change(lambda e: sent.append(sorted(e.cols) if isinstance(
+        e, ColumnDataChangedEvent) and e.cols is not None else "all"))
+    same = {"t": np.arange(3.0), "y": np.array([1.0, np.nan, 2.0]),
+            "x": [("A", "full"), ("A", "low"), ("B", "full")]}
+    assert set_data(src, same) is False and sent == []           # equal, NaN included
+    assert set_data(src, {**same, "y": np.array([1.0, 0.0, 2.0])}) and sent == [["y"]]
+    assert set_data(src, {"t": [], "y": []}) and sent[-1] == "all"   # other columns
+    assert dict(src.data) == {"t": [], "y": []}
+    assert set_data(src, {"t": np.arange(2.0), "y": np.ones(2)}) and sent[-1] == "all"
+    np.testing.assert_array_equal(src.data["y"], np.ones(2))
+
+
 def test_a_change_that_moves_every_case_resends_every_trace(dash):
-    changed = _watch(dash.traces.sources)
+    changed = _watch(dash, dash.traces.sources)
     dash.settings.speed_kmh = 25.0
     assert sorted(changed) == ["A", "B", "C", "D", "current"]
     changed.clear()
@@ -48,7 +109,7 @@ def test_a_change_that_moves_every_case_resends_every_trace(dash):
 
 def test_the_baseline_spectrogram_is_not_resent_while_a_pressure_moves(dash):
     panel = dash.spectrograms   # (built on first use, filled with the current result)
-    changed = _watch(panel.sources)
+    changed = _watch(dash, panel.sources)
     dash.settings.pressure_FL = 2.2   # quieter than A: the colour scale's top stays A's
     assert changed == ["current"]
     changed.clear()
@@ -61,7 +122,7 @@ def test_the_baseline_image_follows_the_colour_scale_when_the_current_is_louder(
     # setting becomes the loudest, the baseline's clipped image changes and is sent again.
     panel = dash.spectrograms
     top = panel.mapper.high
-    changed = _watch(panel.sources)
+    changed = _watch(dash, panel.sources)
     dash.settings.pressure_FL = 3.5   # stiffer: louder than A
     assert panel.mapper.high > top + 0.1
     assert sorted(changed) == ["baseline", "current"]
