@@ -5,7 +5,7 @@ from __future__ import annotations
 import io
 from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, ClassVar
 
 import panel as pn
 import param
@@ -52,11 +52,26 @@ def lazy_card(title: str, build: Callable[[], list], **params) -> pn.Card:
     return card
 
 
-def slider_for(p: param.Parameter, name: str) -> pn.widgets.FloatSlider:
-    """A slider for a Number parameter, full width, with a CSS class the tests can find."""
-    return pn.widgets.FloatSlider.from_param(p, label=p.label, step=p.step,
-                                             sizing_mode="stretch_width",
-                                             css_classes=[f"slider-{name}"])
+class LiveSlider(pn.widgets.FloatSlider):
+    """A FloatSlider whose moves reach the server's callbacks at once.
+
+    Panel holds each change from the browser for ``_debounce`` = 50 ms (panel/reactive.py,
+    ``Syncable._server_change``) to merge the ones that follow; the dashboard merges a drag's
+    moves itself (the latest setting wins, :meth:`app.dashboard.Dashboard._changed`), so the
+    hold only delayed every update. Measured 2026-12-18 on this 2-core machine (a probe
+    dragging the FL pressure by mouse events dispatched in the page, a 0.05 bar step every
+    50 ms, three drags per page): 6.5 11.0 11.0 and 6.5 10.8 10.4 updates/s with the hold,
+    10.0 19.0 18.8 and 10.0 17.8 18.7 without; bench/bench_live.py's Playwright drag
+    9.5 9.9 10.0 and 10.2 9.1 9.9 against 10.6 11.0 10.8 and 10.3 11.0 11.0."""
+
+    _debounce: ClassVar[int] = 0
+
+
+def slider_for(p: param.Parameter, name: str) -> LiveSlider:
+    """A slider for a Number parameter, full width, with a CSS class the tests can find;
+    its moves reach the setting without Panel's hold (:class:`LiveSlider`)."""
+    return LiveSlider.from_param(p, label=p.label, step=p.step, sizing_mode="stretch_width",
+                                 css_classes=[f"slider-{name}"])
 
 
 def with_help(widget: pn.viewable.Viewable, doc: str) -> pn.Row:

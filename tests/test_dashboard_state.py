@@ -488,3 +488,32 @@ def test_served_updates_draw_the_plots_at_once_and_the_text_once_the_setting_res
     doc.timers[1][0]()
     assert dash.text_result is second and dash.table_pane.object != table_before
     assert dash.status.startswith("simulated and analysed in")
+
+
+def test_a_sliders_moves_reach_the_setting_without_panels_hold(dash):
+    # Panel holds each change from the browser 50 ms (Syncable._debounce) before callbacks
+    # see it; the dashboard merges a drag's moves itself, so its sliders skip the hold
+    # (app/layout.py LiveSlider): served, each move is scheduled at once.
+    import panel as pn
+    from panel.io.state import state
+
+    class ServedDocument:   # what _server_change reads of a served Document
+        session_context = True
+
+        def __init__(self) -> None:
+            self.delays: list[int] = []
+
+        def add_timeout_callback(self, _callback, delay_ms: int) -> None:
+            self.delays.append(delay_ms)
+
+    sliders = pn.Column(*dash.sidebar_cards).select(pn.widgets.FloatSlider)
+    assert len(sliders) >= 9   # the four pressures, the speed and the bump's
+    plain = pn.widgets.FloatSlider(start=0, end=1)
+    doc = ServedDocument()
+    try:
+        for slider in [*sliders, plain]:
+            slider._server_change(doc, "ref", None, "value", 0.0, 0.5)
+            slider._events.clear()
+    finally:
+        state._change_callbacks.pop(doc, None)
+    assert doc.delays == [0] * len(sliders) + [50]   # Panel's own slider: the hold
