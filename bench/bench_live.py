@@ -12,10 +12,15 @@ Against `panel serve app/` (as `fullcar serve` runs it) on a free port, in headl
     complete (the measured recordings' card, filled once the page has loaded); the bytes
     transferred.
 (2) live drag: the FL pressure slider is held and moved for ``--drag-seconds`` (one 0.05 bar
-    step every 50 ms, as a hand would), then released. Counted in the browser: how often
-    the traces' data changed during the drag (updates per second), and the time from the
-    release to the last change. Checked: the last drawn energy change equals the one
-    :func:`app.state.compute` gives for the released value (the released value is drawn last).
+    step every 50 ms, as a hand would), then released, two ways: by Playwright's mouse,
+    whose every move waits for the page to take it (so the renderer's time per update
+    paces the moves: at most 1000 / (50 ms + that wait) moves a second), and by mouse events
+    dispatched in the page every 16 ms, the position one step further every 50 ms (a hand
+    that does not wait: the moves the page has not taken yet merge, as a real mouse's do).
+    Counted in the browser: how often the traces' data changed during the drag (updates per
+    second), and the time from the release to the last change. Checked: the last drawn
+    energy change equals the one :func:`app.state.compute` gives for the released value (the
+    released value is drawn last), after each kind.
 (3) the floor: the same warm first view and drags of bench/floor_app (one figure with a trace
     as long as the dashboard's, one slider whose moves send it new data; served the same
     way), the least a Panel page with live data costs on this machine and with this
@@ -117,18 +122,20 @@ def ready_page(browser, url: str):
 
 
 def floor_runs(browser, sessions: int, drags: int, seconds: float
-               ) -> tuple[list[float], list[tuple[float, float]], list[dict]]:
+               ) -> tuple[list[float], list[tuple[float, float]], list[dict], list[dict]]:
     """bench/floor_app, served the same way: its warm first views (s), their CPU (server,
-    Chromium) and its drags: the least a Panel page with live data costs here."""
+    Chromium) and its drags by Playwright's mouse and by the page's events: the least a Panel
+    page with live data costs here."""
     with dashboard_server(app="bench/floor_app") as (server, url):
         first_view(browser, url, server_pid=server.pid, complete=False)   # cold: not counted
         start = len(CPU)
         views = [first_view(browser, url, server_pid=server.pid, complete=False)[0]
                  for _ in range(sessions)]
         page = ready_page(browser, url)
-        moves = [drag(page, seconds, 1 if i % 2 == 0 else -1) for i in range(drags)]
+        moves = [drag(page, seconds) for _ in range(drags)]
+        hands = [hand_drag(page, seconds) for _ in range(drags)]
         page.context.close()
-    return views, CPU[start:], moves
+    return views, CPU[start:], moves, hands
 
 
 def slider_value(page) -> float:
@@ -136,8 +143,10 @@ def slider_value(page) -> float:
     return float(re.search(r":\s*(\d+(?:\.\d+)?)", title).group(1))
 
 
-def drag(page, seconds: float, direction: int) -> dict:
-    """Hold the FL slider and move it for ``seconds``; the browser's draw times."""
+def drag(page, seconds: float) -> dict:
+    """Hold the FL slider and move it for ``seconds`` by Playwright's mouse (each move waits
+    for the page to take it); the browser's draw times."""
+    direction = toward_the_far_end(page)
     handle = page.locator(".slider-pressure_FL .noUi-handle").first
     box = handle.bounding_box()
     track = page.locator(".slider-pressure_FL .noUi-target").first.bounding_box()
@@ -153,7 +162,52 @@ def drag(page, seconds: float, direction: int) -> dict:
         page.wait_for_timeout(50)   # a hand's pace, not a wait for the server
     t_up = page.evaluate("() => performance.now()")
     page.mouse.up()
-    # Settled: no draw for 1.5 s.
+    return _draws_between(page, t_down, t_up)
+
+
+HAND_JS = """(el, a) => new Promise(resolve => {
+  // noUiSlider (BokehJS's slider) listens for mouse events in Chromium; it starts a drag on
+  // the handle's touch area and follows moves anywhere in the document.
+  const r = el.getBoundingClientRect(); const x0 = r.x + r.width / 2, y = r.y + r.height / 2;
+  const ev = (type, x) => new MouseEvent(type, {bubbles: true, composed: true,
+      cancelable: true, clientX: x, clientY: y, buttons: type === 'mouseup' ? 0 : 1,
+      button: 0, view: window});
+  el.dispatchEvent(ev('mousedown', x0));
+  const t_down = performance.now(); let x = x0;
+  const id = setInterval(() => {
+    const dt = performance.now() - t_down;
+    x = x0 + a.direction * a.px_per_step * Math.floor(dt / 50);
+    el.dispatchEvent(ev('mousemove', x));
+    if (dt >= a.seconds * 1000) {
+      clearInterval(id);
+      const t_up = performance.now();
+      el.dispatchEvent(ev('mouseup', x));
+      resolve({t_down, t_up});
+    }
+  }, 16);
+})"""
+"""A drag by mouse events dispatched in the page: the handle one 0.05 bar step further every
+50 ms, an event every 16 ms (a mouse's rate) whether or not the page has taken the last."""
+
+
+def toward_the_far_end(page) -> int:
+    """+1 or -1: the direction in which the FL slider has the longer way to go."""
+    return 1 if slider_value(page) < (0.8 + 3.5) / 2 else -1
+
+
+def hand_drag(page, seconds: float) -> dict:
+    """:data:`HAND_JS` for ``seconds`` on the FL slider; the browser's draw times."""
+    area = page.locator(".slider-pressure_FL .noUi-touch-area").first
+    track = page.locator(".slider-pressure_FL .noUi-target").first.bounding_box()
+    page.evaluate(COUNT_JS)
+    times = area.evaluate(HAND_JS, {"seconds": seconds, "direction": toward_the_far_end(page),
+                                    "px_per_step": track["width"] * 0.05 / (3.5 - 0.8)})
+    return _draws_between(page, times["t_down"], times["t_up"])
+
+
+def _draws_between(page, t_down: float, t_up: float) -> dict:
+    """Once no draw has come for 1.5 s: the draws per second between ``t_down`` and
+    ``t_up`` (page ms), and the ms from ``t_up`` to the last draw."""
     page.wait_for_function("() => window.__draws.length > 0 && performance.now() - "
                            "window.__draws[window.__draws.length - 1] > 1500", timeout=30000,
                            polling=100)
@@ -204,12 +258,13 @@ def main(argv=None) -> int:
         back = [first_view(browser, url, returning) for _ in range(args.sessions)]
         returning.close()
         page = ready_page(browser, url)
-        drags = [drag(page, args.drag_seconds, 1 if i % 2 == 0 else -1)
-                 for i in range(args.drags)]
+        drags = [drag(page, args.drag_seconds) for _ in range(args.drags)]
         last_ok = released_value_drawn(page)
+        hands = [hand_drag(page, args.drag_seconds) for _ in range(args.drags)]
+        last_ok = last_ok and released_value_drawn(page)
         page.context.close()
-        floor, floor_cpu, floor_drags = floor_runs(browser, args.sessions, args.drags,
-                                                   args.drag_seconds)
+        floor, floor_cpu, floor_drags, floor_hands = floor_runs(
+            browser, args.sessions, args.drags, args.drag_seconds)
         browser.close()
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores; Python "
           f"{platform.python_version()}")
@@ -237,18 +292,19 @@ def main(argv=None) -> int:
     print(f"| first view, warm, a returning browser (new tab, its caches kept; median of "
           f"{args.sessions}) | {statistics.median(w[0] for w in back):.2f} s | — |")
     print(f"| bytes transferred, first view | {cold_bytes / 1e6:.2f} MB | — |")
-    print(f"| updates per second during a {args.drag_seconds:g} s drag (median of "
-          f"{args.drags}) | {statistics.median(d['updates_per_s'] for d in drags):.1f} | "
-          "≥ 10 |")
-    print(f"| floor: updates per second during a {args.drag_seconds:g} s drag (median of "
-          f"{args.drags}) | {statistics.median(d['updates_per_s'] for d in floor_drags):.1f} "
-          "| — |")
     def each(runs: list[dict]) -> str:
         return " ".join(f"{d['updates_per_s']:.1f}" for d in runs)
-    print(f"| updates per second, each drag: dashboard / floor | {each(drags)} / "
-          f"{each(floor_drags)} | — |")
-    print(f"| release → last draw (median) | "
-          f"{statistics.median(d['release_to_last_ms'] for d in drags):.0f} ms | ≤ 200 ms |")
+    for how, mine, floors in (("Playwright's mouse", drags, floor_drags),
+                              ("the page's mouse events", hands, floor_hands)):
+        print(f"| updates per second during a {args.drag_seconds:g} s drag, {how} (median "
+              f"of {args.drags}) | {statistics.median(d['updates_per_s'] for d in mine):.1f} "
+              "| ≥ 10 |")
+        print(f"| floor: the same | "
+              f"{statistics.median(d['updates_per_s'] for d in floors):.1f} | — |")
+        print(f"| each drag, {how}: dashboard / floor | {each(mine)} / {each(floors)} | — |")
+    print(f"| release → last draw (median of all drags) | "
+          f"{statistics.median(d['release_to_last_ms'] for d in drags + hands):.0f} ms | "
+          "≤ 200 ms |")
     print(f"| the released value drawn last | {'yes' if last_ok else 'NO'} | yes |")
     return 0
 

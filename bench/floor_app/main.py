@@ -33,6 +33,8 @@ def moved(event) -> None:
                    + 0.01 * rng.standard_normal(t.size)}
 
 
+# As the dashboard's sliders (app/layout.py LiveSlider): no 50 ms hold of each move by Panel.
+slider._debounce = 0
 slider.param.watch(moved, "value")
 pn.Row(pn.Column(slider, width=340), pn.pane.Bokeh(fig, sizing_mode="stretch_width"),
        sizing_mode="stretch_width").servable(title="FullCar floor")
