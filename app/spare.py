@@ -37,10 +37,13 @@ from app.dashboard import Dashboard
 from app.layout import page_shell
 
 _log = logging.getLogger("fullcar.dashboard")
+_server_log = logging.getLogger("fullcar.server")   # (app/hardening.py writes it out)
 _lock = threading.Lock()
 _spare: Future[Prepared] | None = None
 TITLE = "FullCar"
 """The page's title (the browser tab's)."""
+MADE_AHEAD = "a new session starts in a page made ahead"
+"""Logged (``fullcar.server``, INFO) each time a session is given a Document made ahead."""
 
 
 @dataclass
@@ -170,6 +173,7 @@ def _new_document() -> Document:
         doc = Document()
     else:
         doc = prepared.document
+        _server_log.info("%s (%d models)", MADE_AHEAD, len(doc.models))
     _handed[doc] = prepared
     return doc
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+import time
 from pathlib import Path
 
 import pytest
@@ -127,6 +128,31 @@ def test_two_sessions_do_not_share_settings(browser, server):
     assert _slider_value(b.page, "FL") == 2.3
     bars_b = b.source("energy_bars", "delta")
     assert bars_b[6] == pytest.approx(bars_b[2]) and bars_b[6] != pytest.approx(bars_b[4])
+
+
+def test_new_sessions_start_in_pages_made_ahead_and_work(browser, server):
+    # app/spare.py: the server makes the next session's page (its Bokeh models, in their
+    # Document) while it idles, and Bokeh gives that Document to the next session of this app.
+    # Served as the README says, sessions after the first are given one (the server's log
+    # says so), and each works on its own: a preset in one is drawn there only.
+    from app.spare import MADE_AHEAD
+
+    log = ARTIFACTS / "panel-serve.log"
+
+    def made_ahead() -> int:
+        return log.read_text().count(MADE_AHEAD)
+    before = made_ahead()
+    pages = [DashboardPage(browser.new_context().new_page(), server) for _ in range(2)]
+    deadline = time.monotonic() + 15   # the log line is written as the session starts
+    while made_ahead() < before + 2 and time.monotonic() < deadline:
+        pages[0].page.wait_for_timeout(100)
+    assert made_ahead() >= before + 2
+    a, b = pages
+    before_a = a.source("energy_bars", "delta")
+    a.page.locator(".preset-B button").click()
+    a.wait_source_change("energy_bars", "delta", before_a)
+    _wait_slider(a.page, "FL", 1.5)
+    assert _slider_value(b.page, "FL") == 2.3
 
 
 def test_a_copied_link_reproduces_the_setting(browser, server):
