@@ -187,6 +187,8 @@ def session_page(doc: Document | None) -> Prepared:
     prepared = _handed.pop(doc, None)
     if prepared is None:
         prepared = take_prepared()
+        if prepared.document is not None:
+            prepared = _let_go(prepared)
     if prepared.document is doc:
         # What Panel's server_doc does only for a document in a session, done now it is one.
         init_doc(doc)
@@ -196,3 +198,21 @@ def session_page(doc: Document | None) -> Prepared:
         prepared.document, prepared.loaded = doc, []
         make_page(prepared.dashboard, doc, pn.state.onload)
     return prepared
+
+
+def _let_go(prepared: Prepared) -> Prepared:
+    """A page made ahead that no session was given: Bokeh made this session's Document some
+    other way than :func:`serve_documents_made_ahead` expects. Spares are built without pages
+    from now on (each session makes its page, as before), the page made ahead is cleaned up
+    as Panel does at a session's end (its views out of Panel's registry), and a new
+    Dashboard is returned (the one made ahead is bound to its page). At most this one page
+    is let go so: no more are made."""
+    global _make_pages
+    from panel.io.document import _cleanup_doc
+
+    _make_pages = False
+    _log.warning("a session did not start in the page made ahead for it: Bokeh made its "
+                 "Document another way; pages are no longer made ahead")
+    if prepared.document is not None:   # what Panel does with a session's page at its end
+        _cleanup_doc(prepared.document)
+    return Prepared(Dashboard())

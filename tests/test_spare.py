@@ -122,3 +122,21 @@ def test_another_apps_sessions_and_a_session_without_a_spare_make_their_own(
     assert doc is ahead.document
     doc = new_session(ours, "s2")      # none built ahead: the session builds its page itself
     assert doc.roots and got[doc].document is doc and got[doc] is not ahead
+
+
+def test_a_session_not_given_its_page_makes_its_own_and_pages_stop(documents_made_ahead):
+    # Were a later Bokeh to make its Documents another way, the page made ahead would reach
+    # no session: the session makes its own (with a new Dashboard: the one made ahead is
+    # bound to its page), the page is let go, and spares come without pages from then on.
+    from bokeh.document import Document
+    from panel.io.state import set_curdoc, state
+    _ours, _other, _new_session, _got, _pn = documents_made_ahead
+    spare.build_next(wait=True)
+    ahead = spare._spare.result()
+    doc = Document()
+    with set_curdoc(doc):
+        mine = spare.session_page(doc)
+    assert mine.document is doc and doc.roots and mine.dashboard is not ahead.dashboard
+    assert not any(view_doc is ahead.document for _v, _r, view_doc, _c in state._views.values())
+    spare.build_next(wait=True)
+    assert spare._spare.result().document is None          # no more pages made ahead
