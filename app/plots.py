@@ -15,13 +15,14 @@ import numpy as np
 from bokeh.models import (
     AllIndices,
     ColumnDataSource,
+    CustomJS,
     FactorRange,
     HoverTool,
     LinearColorMapper,
     Range1d,
     UnionRenderers,
 )
-from bokeh.models.annotations import ColorBar
+from bokeh.models.annotations import ColorBar, Legend, LegendItem
 from bokeh.models.plots import Plot
 from bokeh.models.renderers import GlyphRenderer
 from bokeh.palettes import Viridis256
@@ -64,6 +65,33 @@ def lean(fig: Plot) -> None:
         r.view.filter = every
         if isinstance(r.data_source, ColumnDataSource):
             r.data_source.selection_policy = union
+
+
+def stand_in(fig: Plot, renderer: GlyphRenderer) -> GlyphRenderer:
+    """A copy of ``renderer``'s glyph over an empty source that never changes, added to
+    ``fig``, its visibility linked to ``renderer``'s: for a legend item that must not follow
+    the renderer's data (``click_policy="hide"`` on it hides the real one).
+
+    Why: BokehJS re-renders a legend's items (their HTML, a canvas per glyph) on any change
+    that reaches them through their renderers, data included, and lays the legend out again;
+    an item of the current setting's trace rebuilt the legend on every update of a drag.
+    Measured 2026-12-18 while the FL pressure was dragged: per update ~20 legend canvases and
+    labels removed and added; with the legends merely hidden (CSS), 9.4 12.5 11.8 /
+    9.4 11.4 10.8 / 9.0 10.8 12.0 updates/s against 8.1 10.3 10.6 / 8.4 10.1 10.7 /
+    8.8 10.1 10.3 shown (bench_live's Playwright drag, interleaved)."""
+    if not renderer.name:
+        raise ValueError("stand_in: the renderer needs a name (the link finds it by name)")
+    source = renderer.data_source
+    columns = source.data if isinstance(source, ColumnDataSource) else {}
+    empty = ColumnDataSource(data={k: [] for k in columns})
+    copy = GlyphRenderer(data_source=empty, glyph=renderer.glyph.clone())
+    fig.renderers.append(copy)
+    # Found by name when clicked, not held: a reference (js_link's) would lead the legend's
+    # watch back to the renderer's data.
+    copy.js_on_change("visible", CustomJS(args={"name": renderer.name}, code=(
+        "const r = cb_obj.document.get_model_by_name(name); "
+        "if (r != null) { r.visible = cb_obj.visible; }")))
+    return copy
 
 
 def set_data(source: ColumnDataSource, data: Mapping) -> bool:
@@ -133,15 +161,19 @@ class TracesPlot:
                              tools="pan,xwheel_zoom,box_zoom,reset,save", name="traces")
         self.sources = {n: ColumnDataSource(data={"t": [], "y": []}, name=f"trace_{n}")
                         for n in self.names}
+        items = []
         for n in self.names:
             width = 2.5 if n in ("current", "measured", "fitted") else 1.2
             alpha = 1.0 if n in ("current", "measured", "fitted", "A") else 0.6
             label = {"A": "A baseline", "current": "current setting", "measured": "measured",
                      "fitted": "fitted to measured"}.get(n, n)
-            self.figure.line("t", "y", source=self.sources[n], color=CASE_COLOURS[n],
-                             line_width=width, alpha=alpha, legend_label=label)
-        self.figure.legend.click_policy = "hide"
-        self.figure.legend.location = "top_right"
+            line = self.figure.line("t", "y", source=self.sources[n], color=CASE_COLOURS[n],
+                                    line_width=width, alpha=alpha, name=f"trace_{n}_line")
+            # The current setting's trace changes on every update of a drag: its item shows
+            # a stand-in, so the legend is not rebuilt then (stand_in).
+            shown = stand_in(self.figure, line) if n == "current" else line
+            items.append(LegendItem(label=label, renderers=[shown]))
+        self.figure.add_layout(Legend(items=items, click_policy="hide", location="top_right"))
         self.figure.add_tools(HoverTool(tooltips=[("t", "@t{0.000} s"), ("a", "@y{0.00}")]))
         lean(self.figure)
 
@@ -240,19 +272,20 @@ class EnergyBars:
                                              "band": [b for _, b in factors]},
                                        name="energy_bars")
         self.reported = ColumnDataSource(data={"x": [], "delta": []}, name="energy_reported")
+        # No legend: the axis names each bar's band under it, the title the seed's markers
+        # (a legend of these renderers would be rebuilt on every update, see stand_in).
         self.figure = figure(x_range=FactorRange(factors=factors), height=300,
-                             sizing_mode="stretch_width", title="Energy change against A (%)",
+                             sizing_mode="stretch_width",
+                             title="Energy change against A (%); ◆ the seed's reported value",
                              y_axis_label="Δ energy (%)", tools="save", name="energy")
         self.figure.vbar(x="x", top="delta", width=0.85, source=self.source,
                          fill_color=factor_cmap("x", palette=["#0072B2", "#56B4E9"],
                                                 factors=list(self.bands), start=1, end=2),
-                         line_color=None, legend_field="band")
+                         line_color=None)
         self.figure.y_range.range_padding = 0.15
         self.figure.scatter(x="x", y="delta", source=self.reported, marker="diamond", size=14,
-                            color="#D55E00", line_color="#000000", legend_label="seed reported")
+                            color="#D55E00", line_color="#000000")
         self.figure.add_tools(HoverTool(tooltips=[("case", "@x"), ("Δ", "@delta{+0.0} %")]))
-        # Outside the plot: inside it would sit on the seed's markers.
-        self.figure.add_layout(self.figure.legend[0], "right")
         self.figure.xgrid.grid_line_color = None
         lean(self.figure)
 

@@ -128,3 +128,28 @@ def test_the_baseline_image_follows_the_colour_scale_when_the_current_is_louder(
     assert sorted(changed) == ["baseline", "current"]
     image = np.asarray(panel.sources["baseline"].data["image"][0])
     assert image.min() >= panel.mapper.high - 61.0 - 1e-9
+
+
+def test_a_pressure_change_reaches_no_legend(dash):
+    # BokehJS rebuilds a legend on any change reaching it through its items (their
+    # renderers, their data): a pressure change must change nothing the legends reference.
+    # The current trace's item shows a stand-in whose visibility follows the real line's.
+    from bokeh.models import CustomJS, Legend
+
+    legends = [m for fig in (dash.traces.figure, dash.energy.figure)
+               for m in fig.references() if isinstance(m, Legend)]
+    assert len(legends) == 1   # the traces' (the energy bars' axis names their bands)
+    reached = {m.id for legend in legends for m in legend.references()}
+    changed: set[str] = set()
+    dash.document.on_change(lambda e: changed.add(e.model.id) if hasattr(e, "model") else None)
+    dash.settings.pressure_FL = 1.9
+    assert changed and not changed & reached
+    current = next(r for r in dash.traces.figure.renderers
+                   if getattr(r, "data_source", None) is dash.traces.sources["current"])
+    item = next(i for i in legends[0].items if i.label.value == "current setting")
+    (shown,) = item.renderers
+    assert shown is not current and not shown.data_source.data["y"]
+    links = shown.js_property_callbacks["change:visible"]   # found by name, not held
+    assert any(isinstance(cb, CustomJS) and cb.args.get("name") == current.name
+               for cb in links)
+    assert dash.document.get_model_by_name(current.name) is current

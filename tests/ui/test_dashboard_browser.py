@@ -295,3 +295,16 @@ def test_the_detectability_card_draws_its_curve(dashboard: DashboardPage):
     assert all(d > 0 for d in drops)
     assert dashboard.source("detect_curve", "drop_double") == [2 * d for d in drops]
     assert _real_errors(dashboard.errors) == []
+
+
+def test_the_legend_hides_the_current_trace(dashboard: DashboardPage):
+    # The current setting's legend item shows a stand-in (app/plots.py stand_in); a click on
+    # it hides the real trace, and a second shows it again.
+    page = dashboard.page
+    visible = ("() => Bokeh.documents[0].get_model_by_name('trace_current_line').visible")
+    assert page.evaluate(visible) is True
+    item = page.get_by_text("current setting", exact=True).first
+    item.click()
+    page.wait_for_function(f"() => !({visible[6:]})", timeout=10000)
+    item.click()
+    page.wait_for_function(visible, timeout=10000)
