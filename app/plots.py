@@ -68,7 +68,7 @@ def lean(fig: Plot) -> None:
 
 
 def stand_in(fig: Plot, renderer: GlyphRenderer) -> GlyphRenderer:
-    """A copy of ``renderer``'s glyph over an empty source that never changes, added to
+    """A copy of ``renderer``'s glyph over a blank source that never changes, added to
     ``fig``, its visibility linked to ``renderer``'s: for a legend item that must not follow
     the renderer's data (``click_policy="hide"`` on it hides the real one).
 
@@ -83,8 +83,10 @@ def stand_in(fig: Plot, renderer: GlyphRenderer) -> GlyphRenderer:
         raise ValueError("stand_in: the renderer needs a name (the link finds it by name)")
     source = renderer.data_source
     columns = source.data if isinstance(source, ColumnDataSource) else {}
-    empty = ColumnDataSource(data={k: [] for k in columns})
-    copy = GlyphRenderer(data_source=empty, glyph=renderer.glyph.clone())
+    # One row of NaN: nothing drawn in the plot or counted in its ranges, and a row for the
+    # legend to draw its swatch from (it draws none for an empty source).
+    blank = ColumnDataSource(data={k: [np.nan] for k in columns})
+    copy = GlyphRenderer(data_source=blank, glyph=renderer.glyph.clone())
     fig.renderers.append(copy)
     # Found by name when clicked, not held: a reference (js_link's) would lead the legend's
     # watch back to the renderer's data.

@@ -148,7 +148,7 @@ def test_a_pressure_change_reaches_no_legend(dash):
                    if getattr(r, "data_source", None) is dash.traces.sources["current"])
     item = next(i for i in legends[0].items if i.label.value == "current setting")
     (shown,) = item.renderers
-    assert shown is not current and not shown.data_source.data["y"]
+    assert shown is not current and np.isnan(shown.data_source.data["y"]).all()
     links = shown.js_property_callbacks["change:visible"]   # found by name, not held
     assert any(isinstance(cb, CustomJS) and cb.args.get("name") == current.name
                for cb in links)
