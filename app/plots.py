@@ -278,7 +278,8 @@ class EnergyBars:
         # (a legend of these renderers would be rebuilt on every update, see stand_in).
         self.figure = figure(x_range=FactorRange(factors=factors), height=300,
                              sizing_mode="stretch_width",
-                             title="Energy change against A (%); ◆ the seed's reported value",
+                             title="Energy change against A (%); diamonds: the seed's "
+                                   "reported value",
                              y_axis_label="Δ energy (%)", tools="save", name="energy")
         self.figure.vbar(x="x", top="delta", width=0.85, source=self.source,
                          fill_color=factor_cmap("x", palette=["#0072B2", "#56B4E9"],
