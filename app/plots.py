@@ -109,15 +109,12 @@ def set_data(source: ColumnDataSource, data: Mapping) -> bool:
     columns); a new set of names replaces the data."""
     old = source.data
     changed = [k for k in data if k not in old or not _same(old[k], data[k])]
-    if set(old) != set(data):
+    renamed = set(old) != set(data)
+    if renamed or len(changed) == len(data):
         source.data = dict(data)
-    elif not changed:
-        return False
-    elif len(changed) == len(data):
-        source.data = dict(data)
-    else:
+    elif changed:
         source.data.update({k: data[k] for k in changed})
-    return True
+    return renamed or bool(changed)
 
 
 def _same(a, b) -> bool:
@@ -209,8 +206,6 @@ class SpectrogramPanel:
         self.y_range = Range1d(start=0, end=50)
         self.figures = {}
         self.sources = {}
-        self._shown: dict[str, tuple[np.ndarray, float, np.ndarray, np.ndarray]] = {}
-        """Each image's (cell energies, top level, t, f) as last sent."""
         for key, title in self.titles.items():
             fig = figure(height=260, sizing_mode="stretch_width", title=title,
                          x_range=self.x_range, y_range=self.y_range, x_axis_label="time (s)",
@@ -237,27 +232,18 @@ class SpectrogramPanel:
         for key, src in self.sources.items():
             spec = specs.get(key)
             if spec is None or spec.energy.size == 0:
-                if self._shown.pop(key, None) is not None:
-                    src.data = {"image": [], "x": [], "y": [], "dw": [], "dh": []}
+                set_data(src, {"image": [], "x": [], "y": [], "dw": [], "dh": []})
                 continue
             if key != "measured":
                 t_max, f_max = max(t_max, spec.t[-1]), spec.f[-1]
             # An image equal to the one shown (the baseline's and the measured one's while a
-            # pressure moves, unless the loudest level does) is not sent again: Bokeh cannot
-            # tell a list of arrays from the one it holds, and would send it on every update.
-            shown = self._shown.get(key)
-            if shown is not None and shown[1] == top and shown[0].shape == \
-                    spec.energy[0].shape and np.array_equal(shown[0], spec.energy[0]) and \
-                    np.array_equal(shown[2], spec.t) and np.array_equal(shown[3], spec.f):
-                continue
-            self._shown[key] = (np.array(spec.energy[0], copy=True), top,
-                                np.array(spec.t, copy=True), np.array(spec.f, copy=True))
+            # pressure moves, unless the loudest level does) is not sent again (set_data).
             db = to_db(spec.energy[0])
             dt = spec.t[1] - spec.t[0] if spec.t.size > 1 else spec.window_s
             df = spec.f[1] - spec.f[0] if spec.f.size > 1 else 1.0
-            src.data = {"image": [np.maximum(db, top - DB_RANGE - 1)],
-                        "x": [spec.t[0] - dt / 2], "y": [spec.f[0] - df / 2],
-                        "dw": [dt * spec.t.size], "dh": [df * spec.f.size]}
+            set_data(src, {"image": [np.maximum(db, top - DB_RANGE - 1)],
+                           "x": [spec.t[0] - dt / 2], "y": [spec.f[0] - df / 2],
+                           "dw": [dt * spec.t.size], "dh": [df * spec.f.size]})
         self.x_range.update(start=0, end=t_max)
         self.y_range.update(start=0, end=f_max)
 
