@@ -1,9 +1,9 @@
 """Bokeh figures built once per session and updated in place (:func:`set_data`).
 
 Each view owns its figure and its ColumnDataSources; ``update`` only replaces data, so a slider
-change never re-creates a figure, and only the columns that changed go to the browser. Long
-traces are min–max decimated for display only; every number computed (energies, metrics) uses
-the full-rate data.
+change never re-creates a figure, and only the columns that changed go to the browser. Traces
+are drawn at the screen's resolution over the time window in view (app/decimation.py); every
+number computed (energies, metrics) uses the full-rate data.
 """
 
 from __future__ import annotations
@@ -12,6 +12,7 @@ from collections.abc import Mapping
 from typing import ClassVar
 
 import numpy as np
+from bokeh.events import RangesUpdate
 from bokeh.models import (
     AllIndices,
     ColumnDataSource,
@@ -29,6 +30,7 @@ from bokeh.palettes import Viridis256
 from bokeh.plotting import figure as _figure
 from bokeh.transform import factor_cmap
 
+from app.decimation import window_decimate
 from fullcar.metrics import to_db
 from fullcar.spectral import Spectrogram
 
@@ -44,8 +46,6 @@ def figure(**kwargs):
 CASE_COLOURS = {"A": "#000000", "B": "#0072B2", "C": "#009E73", "D": "#CC79A7",
                 "current": "#D55E00", "measured": "#E69F00", "fitted": "#56B4E9"}
 """Okabe & Ito's colour-blind-safe palette (Color Universal Design, 2008)."""
-MAX_POINTS = 4000
-"""Samples per displayed trace; longer traces are min–max decimated to this many."""
 DB_RANGE = 60.0
 """Dynamic range (dB) of the shared spectrogram colour scale below the loudest cell."""
 
@@ -132,25 +132,13 @@ def _same(a, b) -> bool:
     return bool(a == b)
 
 
-def minmax_decimate(t: np.ndarray, y: np.ndarray, max_points: int = MAX_POINTS
-                    ) -> tuple[np.ndarray, np.ndarray]:
-    """Keep each bucket's minimum and maximum, in time order, so peaks survive decimation."""
-    n = y.size
-    if n <= max_points:
-        return t, y
-    buckets = max_points // 2
-    edges = np.linspace(0, n, buckets + 1).astype(int)
-    size = int(np.max(np.diff(edges)))
-    idx = np.minimum(edges[:-1, None] + np.arange(size), edges[1:, None] - 1)
-    seg = y[idx]
-    i_min = idx[np.arange(buckets), np.argmin(seg, axis=1)]
-    i_max = idx[np.arange(buckets), np.argmax(seg, axis=1)]
-    keep = np.sort(np.concatenate([i_min, i_max]))
-    return t[keep], y[keep]
-
-
 class TracesPlot:
-    """Time traces: baseline (A), the Table 3 cases, the current setting and the measured."""
+    """Time traces: baseline (A), the Table 3 cases, the current setting and the measured.
+
+    Each trace is kept at full rate and drawn at the screen's resolution over the time window
+    in view: a zoom or pan (Bokeh's ``RangesUpdate``, sent once the gesture ends; the reset
+    tool sends one too) draws the new window again (:func:`app.decimation.window_decimate`),
+    down to every sample."""
 
     names = ("A", "B", "C", "D", "current", "measured", "fitted")
 
@@ -160,6 +148,10 @@ class TracesPlot:
                              tools="pan,xwheel_zoom,box_zoom,reset,save", name="traces")
         self.sources = {n: ColumnDataSource(data={"t": [], "y": []}, name=f"trace_{n}")
                         for n in self.names}
+        self.full: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        """Each trace shown, at full rate: (t (s), y), shape (n,) each."""
+        self.window: tuple[float, float] | None = None
+        """The time window in view (s), ``None`` before the first zoom or pan."""
         items = []
         for n in self.names:
             width = 2.5 if n in ("current", "measured", "fitted") else 1.2
@@ -174,24 +166,42 @@ class TracesPlot:
             items.append(LegendItem(label=label, renderers=[shown]))
         self.figure.add_layout(Legend(items=items, click_policy="hide", location="top_right"))
         self.figure.add_tools(HoverTool(tooltips=[("t", "@t{0.000} s"), ("a", "@y{0.00}")]))
+        self.figure.on_event(RangesUpdate, self._viewed)
         lean(self.figure)
 
     def update(self, t: np.ndarray, traces: dict[str, np.ndarray], y_label: str) -> None:
         for n in self.names:
             if n in traces and traces[n] is not None:
-                tt, yy = minmax_decimate(traces.get(f"{n}_t", t), traces[n])
-                set_data(self.sources[n], {"t": tt, "y": yy})
+                self._show(n, traces.get(f"{n}_t", t), traces[n])
             elif n not in ("measured", "fitted"):
-                set_data(self.sources[n], {"t": [], "y": []})
+                self._show(n, None, None)
         self.figure.yaxis.axis_label = y_label
 
     def clear_measured(self) -> None:
-        set_data(self.sources["measured"], {"t": [], "y": []})
-        set_data(self.sources["fitted"], {"t": [], "y": []})
+        self._show("measured", None, None)
+        self._show("fitted", None, None)
 
     def show_fitted(self, t: np.ndarray, y: np.ndarray) -> None:
-        tt, yy = minmax_decimate(t, y)
-        set_data(self.sources["fitted"], {"t": tt, "y": yy})
+        self._show("fitted", t, y)
+
+    def _show(self, name: str, t: np.ndarray | None, y: np.ndarray | None) -> None:
+        """Keep trace ``name`` at full rate and draw it over the window in view (``None``:
+        no trace)."""
+        if t is None or y is None:
+            self.full.pop(name, None)
+            set_data(self.sources[name], {"t": [], "y": []})
+            return
+        self.full[name] = (np.asarray(t), np.asarray(y))
+        tt, yy = window_decimate(*self.full[name], self.window)
+        set_data(self.sources[name], {"t": tt, "y": yy})
+
+    def _viewed(self, event: RangesUpdate) -> None:
+        """A zoom, pan or reset has ended: every trace drawn again for the new window."""
+        if event.x0 is None or event.x1 is None:
+            return
+        self.window = (float(event.x0), float(event.x1))
+        for name, (t, y) in list(self.full.items()):
+            self._show(name, t, y)
 
 
 class SpectrogramPanel:

@@ -10,7 +10,7 @@ import pytest
 import fullcar
 from app import state as fullcar_state
 from app.dashboard import Dashboard
-from app.plots import minmax_decimate
+from app.decimation import minmax_decimate
 
 
 @pytest.fixture
@@ -23,14 +23,24 @@ def _energy(scenarios, signal="body_acc_FL", duration=None):
     return fullcar.signal_energy(r[signal], r.fs), r
 
 
+def assert_trace_is(dash, name: str, reference: np.ndarray) -> None:
+    """The traces' plot keeps trace ``name`` as ``reference`` (full rate) and draws samples
+    of it (decimated for the screen), each at its own time."""
+    t_full, y_full = dash.traces.full[name]
+    np.testing.assert_allclose(y_full, reference, rtol=1e-9, atol=1e-12)
+    drawn = dash.traces.sources[name].data
+    at = np.searchsorted(t_full, np.asarray(drawn["t"]))
+    np.testing.assert_array_equal(t_full[at], drawn["t"])
+    np.testing.assert_allclose(drawn["y"], reference[at], rtol=1e-9, atol=1e-12)
+
+
 def test_pressure_change_updates_traces_and_bars_with_the_right_numbers(dash):
     dash.settings.pressure_FL = 1.7
     e, r = _energy([fullcar.Scenario(), fullcar.Scenario(pressures=(1.7, 2.3, 2.3, 2.3))],
                    duration=dash.result.t[-1])
     bars = dash.energy.source.data["delta"]
     assert bars[6] == pytest.approx(100 * (e[1] / e[0] - 1), rel=1e-9)
-    y = np.asarray(dash.traces.sources["current"].data["y"])
-    np.testing.assert_allclose(y, r["body_acc_FL"][1], rtol=1e-9, atol=1e-12)
+    assert_trace_is(dash, "current", r["body_acc_FL"][1])
 
 
 def test_table3_bars_and_seed_markers(dash):
@@ -61,8 +71,7 @@ def test_bump_and_signal_settings_reach_the_simulation(dash):
     dash.settings.param.update(bump_height=0.02, speed_kmh=30.0, signal="heave_acc")
     r = fullcar.simulate(fullcar.Scenario(speed_kmh=30.0, road=fullcar.Bump(height=0.02)),
                          outputs=["heave_acc"], duration=dash.result.t[-1])
-    y = np.asarray(dash.traces.sources["A"].data["y"])
-    np.testing.assert_allclose(y, r["heave_acc"][0], rtol=1e-9, atol=1e-12)
+    assert_trace_is(dash, "A", r["heave_acc"][0])
     assert "heave_acc" in dash.traces.figure.yaxis.axis_label
 
 
@@ -98,14 +107,6 @@ def test_downloads(dash):
     assert energy[0][-1] == "seed_reported_delta_pct" and energy[2][0] == "B"
     scenario = json.load(dash._scenario_json())
     assert scenario["settings"]["pressure_FL"] == 2.3 and scenario["vehicle"]["ms"] == 1136
-
-
-def test_minmax_decimation_keeps_peaks():
-    t = np.arange(100_000) / 1000
-    y = np.sin(t)
-    y[54_321] = 9.0
-    td, yd = minmax_decimate(t, y, 1000)
-    assert yd.size <= 1000 and yd.max() == 9.0 and np.all(np.diff(td) >= 0)
 
 
 def test_csv_cells_are_escaped():

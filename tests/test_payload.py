@@ -17,6 +17,7 @@ from bokeh.document import Document
 from bokeh.document.events import ColumnDataChangedEvent, ModelChangedEvent
 
 from app.dashboard import Dashboard
+from app.decimation import minmax_decimate
 
 
 @pytest.fixture
@@ -61,18 +62,18 @@ def test_a_pressure_change_resends_only_the_current_settings_trace(dash):
     changed = _watch(dash, dash.traces.sources)
     dash.settings.pressure_FL = 1.9
     assert changed == ["current"]
-    want = dash.result.traces["current"]
+    want = minmax_decimate(dash.result.t, dash.result.traces["current"])[1]
     np.testing.assert_array_equal(dash.traces.sources["current"].data["y"], want)
 
 
 def test_a_pressure_change_sends_the_changed_columns_only(dash):
-    # The current trace's time base stays (no decimation: 3,001 samples); the energy bars'
-    # factors stay: only the trace's y and the bars' deltas go.
+    # The energy bars' factors stay: only their deltas go, and the current trace once (its
+    # decimated samples' times may move with the values: min–max, app/decimation.py).
     trace = _columns(dash, dash.traces.sources["current"])
     bars = _columns(dash, dash.energy.source)
     reported = _columns(dash, dash.energy.reported)
     dash.settings.pressure_FL = 1.9
-    assert trace == [["y"]] and bars == [["delta"]] and reported == []
+    assert len(trace) == 1 and bars == [["delta"]] and reported == []
 
 
 def test_set_data_sends_what_changed_and_nothing_for_equal_data():
@@ -104,7 +105,8 @@ def test_a_change_that_moves_every_case_resends_every_trace(dash):
     dash.settings.drive = "LHD"   # B and C swap wheels; A and D stay
     assert sorted(changed) == ["B", "C"]
     for n in ("A", "B", "C", "D"):
-        np.testing.assert_array_equal(dash.traces.sources[n].data["y"], dash.result.traces[n])
+        np.testing.assert_array_equal(dash.traces.sources[n].data["y"],
+                                      minmax_decimate(dash.result.t, dash.result.traces[n])[1])
 
 
 def test_the_baseline_spectrogram_is_not_resent_while_a_pressure_moves(dash):

@@ -6,6 +6,7 @@ import re
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from tests.ui.conftest import ARTIFACTS, DashboardPage
@@ -308,3 +309,39 @@ def test_the_legend_hides_the_current_trace(dashboard: DashboardPage):
     page.wait_for_function(f"() => !({visible[6:]})", timeout=10000)
     item.click()
     page.wait_for_function(visible, timeout=10000)
+
+
+IN_VIEW_JS = """() => { const d = Bokeh.documents[0]; const f = d.get_model_by_name('traces');
+  const t = d.get_model_by_name('trace_current').data.t; let n = 0;
+  for (const x of t) { if (x >= f.x_range.start && x <= f.x_range.end) n++; }
+  return {start: f.x_range.start, end: f.x_range.end, drawn: t.length, in_view: n}; }"""
+
+
+def test_a_box_zoom_draws_every_sample_of_its_window(dashboard: DashboardPage):
+    # Traces are drawn at the screen's resolution (app/decimation.py): the whole 3 s at
+    # 1 kHz in at most 1,200 samples; a zoom draws its window again, sample for sample.
+    from app.decimation import DISPLAY_POINTS
+    from app.state import Settings, VehicleSettings, compute
+
+    page = dashboard.page
+    t = compute(Settings(), VehicleSettings().vehicle()).t   # the default setting's samples
+    before = page.evaluate(IN_VIEW_JS)
+    assert before["drawn"] <= DISPLAY_POINTS < t.size
+    traces = page.locator(".bk-Figure").first
+    traces.locator("[title='Box Zoom']").click()
+    box = traces.bounding_box()
+    y = box["y"] + box["height"] * 0.5
+    page.mouse.move(box["x"] + box["width"] * 0.40, y - 60)
+    page.mouse.down()
+    page.mouse.move(box["x"] + box["width"] * 0.50, y + 60, steps=6)
+    page.mouse.up()
+    page.wait_for_function(f"() => ({IN_VIEW_JS})().start > {before['start'] + 0.5}",
+                           timeout=10000)
+    window = page.evaluate(IN_VIEW_JS)
+    want = int(np.count_nonzero((t >= window["start"]) & (t <= window["end"])))
+    assert 100 < want < DISPLAY_POINTS
+    page.wait_for_function(f"() => ({IN_VIEW_JS})().in_view === {want}", timeout=10000)
+    traces.locator("[title='Reset']").click()
+    page.wait_for_function(f"() => ({IN_VIEW_JS})().start < {window['start'] - 0.5} && "
+                           f"({IN_VIEW_JS})().drawn <= {DISPLAY_POINTS}", timeout=10000)
+    traces.locator("[title='Pan']").click()   # as the page came (drags pan)
