@@ -132,6 +132,10 @@ def _same(a, b) -> bool:
     return bool(a == b)
 
 
+RECORDING_TRACES = ("measured", "fitted")
+"""The traces that exist only while a recording is loaded (and fitted)."""
+
+
 class TracesPlot:
     """Time traces: baseline (A), the Table 3 cases, the current setting and the measured.
 
@@ -152,7 +156,8 @@ class TracesPlot:
         """Each trace shown, at full rate: (t (s), y), shape (n,) each."""
         self.window: tuple[float, float] | None = None
         """The time window in view (s), ``None`` before the first zoom or pan."""
-        items = []
+        self.items: dict[str, LegendItem] = {}
+        """Each trace's legend item; a recording's and its fit's are listed only while shown."""
         for n in self.names:
             width = 2.5 if n in ("current", "measured", "fitted") else 1.2
             alpha = 1.0 if n in ("current", "measured", "fitted", "A") else 0.6
@@ -163,8 +168,10 @@ class TracesPlot:
             # The current setting's trace changes on every update of a drag: its item shows
             # a stand-in, so the legend is not rebuilt then (stand_in).
             shown = stand_in(self.figure, line) if n == "current" else line
-            items.append(LegendItem(label=label, renderers=[shown]))
-        self.figure.add_layout(Legend(items=items, click_policy="hide", location="top_right"))
+            self.items[n] = LegendItem(label=label, renderers=[shown],
+                                       visible=n not in RECORDING_TRACES)
+        self.figure.add_layout(Legend(items=list(self.items.values()), click_policy="hide",
+                                      location="top_right"))
         self.figure.add_tools(HoverTool(tooltips=[("t", "@t{0.000} s"), ("a", "@y{0.00}")]))
         self.figure.on_event(RangesUpdate, self._viewed)
         lean(self.figure)
@@ -173,7 +180,7 @@ class TracesPlot:
         for n in self.names:
             if n in traces and traces[n] is not None:
                 self._show(n, traces.get(f"{n}_t", t), traces[n])
-            elif n not in ("measured", "fitted"):
+            elif n not in RECORDING_TRACES:
                 self._show(n, None, None)
         self.figure.yaxis.axis_label = y_label
 
@@ -187,6 +194,8 @@ class TracesPlot:
     def _show(self, name: str, t: np.ndarray | None, y: np.ndarray | None) -> None:
         """Keep trace ``name`` at full rate and draw it over the window in view (``None``:
         no trace)."""
+        if name in RECORDING_TRACES:   # (the legend is laid out again only when this changes)
+            self.items[name].visible = t is not None and y is not None
         if t is None or y is None:
             self.full.pop(name, None)
             set_data(self.sources[name], {"t": [], "y": []})

@@ -91,9 +91,11 @@ def test_spectrograms_share_one_colour_scale(dash):
 
 
 def test_example_recording_and_garbage_upload(dash):
+    assert not dash.traces.items["measured"].visible   # no recording: not in the legend
     rec = dash.uploads.load_example()
     assert rec is not None and dash.result.comparison is not None
     assert len(dash.traces.sources["measured"].data["y"]) > 100
+    assert dash.traces.items["measured"].visible
     assert dash.result.comparison.metrics["correlation"] > 0.8
     assert dash.uploads.add("junk.csv", b"\x00\x01\x02") is None
     assert dash.uploads.message.startswith("junk.csv: this is not a text file")
@@ -124,6 +126,7 @@ def test_estimate_and_sweep_views(dash):
     est = dash.estimation
     assert abs(est["FL"].value - 2.3) < 0.15
     assert len(dash.traces.sources["fitted"].data["y"]) > 100
+    assert dash.traces.items["fitted"].visible
     dash.compute_sweeps()
     heat = dash.sweeps.heat.data
     assert len(heat["delta"]) == 169

@@ -124,7 +124,10 @@ def test_a_cleared_recording_does_not_come_back_with_a_zoom():
     t, y, _ = _trace(3001)
     plot.update(t, {"current": y, "measured": 0.5 * y}, "a")
     assert len(plot.sources["measured"].data["t"]) > 0
+    assert plot.items["measured"].visible and not plot.items["fitted"].visible
     plot.clear_measured()
     plot.figure._trigger_event(RangesUpdate(plot.figure, x0=1.0, x1=1.2, y0=-6, y1=6))
     assert len(plot.sources["measured"].data["t"]) == 0
     assert len(plot.sources["current"].data["t"]) > 0
+    # the legend lists a recording's traces only while they are drawn
+    assert not plot.items["measured"].visible and plot.items["current"].visible

@@ -302,6 +302,9 @@ def test_the_legend_hides_the_current_trace(dashboard: DashboardPage):
     # The current setting's legend item shows a stand-in (app/plots.py stand_in); a click on
     # it hides the real trace, and a second shows it again.
     page = dashboard.page
+    # No recording loaded (this page's session): the legend does not list one.
+    assert page.get_by_text("current setting", exact=True).first.is_visible()
+    assert not page.get_by_text("fitted to measured", exact=True).first.is_visible()
     visible = ("() => Bokeh.documents[0].get_model_by_name('trace_current_line').visible")
     assert page.evaluate(visible) is True
     item = page.get_by_text("current setting", exact=True).first
