@@ -22,7 +22,7 @@ Against `panel serve app/` (as `fullcar serve` runs it) on a free port, in headl
     energy change equals the one :func:`app.state.compute` gives for the released value (the
     released value is drawn last), after each kind.
 (3) the floor: the same warm first view and drags of bench/floor_app (one figure with a trace
-    as long as the dashboard's, one slider whose moves send it new data; served the same
+    of as many points as the dashboard draws per trace, one slider whose moves send it new data; served the same
     way), the least a Panel page with live data costs on this machine and with this
     benchmark's mouse (Playwright's moves wait for the page), and the dashboard's first view
     as a multiple of it; for both, the CPU

@@ -1,7 +1,8 @@
 """The floor for bench_live.py: the least a Panel page with live data costs on this machine.
 
-One Bokeh figure with one line of 3,001 points (the dashboard's trace length, in a source of
-the same name, so the benchmark's readiness check is the same) and one slider (the same range,
+One Bokeh figure with one line of as many points as the dashboard draws per trace
+(app/decimation.py DISPLAY_POINTS: 1,200 since 2026-12-18, 3,001 before; in a source of the
+same name, so the benchmark's readiness check is the same) and one slider (the same range,
 step and CSS class as the dashboard's FL pressure, so the benchmark drags it the same way)
 whose every move sends the trace new data, served the way the dashboard is (`panel serve …
 --setup app/server_setup.py`). Whatever the dashboard costs beyond this page, for a new
@@ -14,8 +15,10 @@ import panel as pn
 from bokeh.models import ColumnDataSource
 from bokeh.plotting import figure
 
+from app.decimation import DISPLAY_POINTS
+
 pn.extension(throttled=False)
-t = np.arange(3001) / 1000.0
+t = np.linspace(0.0, 3.0, DISPLAY_POINTS)   # the 3 s the dashboard's traces span
 source = ColumnDataSource(data={"t": t, "y": np.sin(2 * np.pi * 1.5 * t)},
                           name="trace_current")
 fig = figure(height=300, sizing_mode="stretch_width", title="Time trace",
