@@ -7,10 +7,10 @@ Against `panel serve app/` (as `fullcar serve` runs it) on a free port, in headl
 (1) first view: the time from opening the page to the first simulated data in the page, for the
     first session after the server starts (cold) and for ``--sessions`` new sessions after it
     (warm, median; each in a new browser profile, nothing cached; opened one right after the
-    other, the goal's row, and again each after a second of the server idle), and for as many
-    new tabs of one profile that has visited before (a returning user); the time to the page
-    complete (the measured recordings' card, filled once the page has loaded); the bytes
-    transferred.
+    other, the goal's row, and again each right after one of the floor's, below, the
+    dashboard's server idle meanwhile), and for as many new tabs of one profile that has
+    visited before (a returning user); the time to the page complete (the measured
+    recordings' card, filled once the page has loaded); the bytes transferred.
 (2) live drag: the FL pressure slider is held and moved for ``--drag-seconds`` (one 0.05 bar
     step every 50 ms, as a hand would), then released, two ways: by Playwright's mouse,
     whose every move waits for the page to take it (so the renderer's time per update
@@ -22,13 +22,15 @@ Against `panel serve app/` (as `fullcar serve` runs it) on a free port, in headl
     energy change equals the one :func:`app.state.compute` gives for the released value (the
     released value is drawn last), after each kind.
 (3) the floor: the same warm first view and drags of bench/floor_app (one figure with a trace
-    of as many points as the dashboard draws per trace, one slider whose moves send it new data; served the same
-    way), the least a Panel page with live data costs on this machine and with this
-    benchmark's mouse (Playwright's moves wait for the page), and the dashboard's first view
-    as a multiple of it; for both, the CPU
-    seconds the server and Chromium (all its processes) used from opening the page to the
-    first data — on a machine where the browser and the server share the cores, their sum
-    over the cores bounds the time from below.
+    of as many points as the dashboard draws per trace, one slider whose moves send it new
+    data; served the same way, its server up beside the dashboard's), the least a Panel page
+    with live data costs on this machine and with this benchmark's mouse (Playwright's moves
+    wait for the page), and the dashboard's first view as a multiple of it. The floor's first
+    views alternate with the dashboard's second row, so that ratio compares two pages timed
+    in the same phase of the machine (whose speed wanders by up to 2x within minutes). For
+    both, the CPU seconds the server and Chromium (all its processes) used from opening the
+    page to the first data — on a machine where the browser and the server share the cores,
+    their sum over the cores bounds the time from below.
 Goals (issue 15): ≥ 10 updates/s during the drag; release → last draw ≤ 200 ms; first view
 ≤ 1.5 s warm (median), ≤ 3 s cold.
 """
@@ -77,8 +79,6 @@ COMPLETE: list[float] = []
 """Seconds from opening the page to :data:`COMPLETE_JS`, one per :func:`first_view` call."""
 CPU: list[tuple[float, float]] = []
 """(server, Chromium) CPU seconds from opening the page to the first data, one per call."""
-IDLE_S = 1.0
-"""Seconds the server is left idle before each of the spaced warm sessions."""
 
 
 def first_view(browser, url: str, ctx=None, server_pid: int | None = None,
@@ -121,21 +121,13 @@ def ready_page(browser, url: str):
     return page
 
 
-def floor_runs(browser, sessions: int, drags: int, seconds: float
-               ) -> tuple[list[float], list[tuple[float, float]], list[dict], list[dict]]:
-    """bench/floor_app, served the same way: its warm first views (s), their CPU (server,
-    Chromium) and its drags by Playwright's mouse and by the page's events: the least a Panel
-    page with live data costs here."""
-    with dashboard_server(app="bench/floor_app") as (server, url):
-        first_view(browser, url, server_pid=server.pid, complete=False)   # cold: not counted
-        start = len(CPU)
-        views = [first_view(browser, url, server_pid=server.pid, complete=False)[0]
-                 for _ in range(sessions)]
-        page = ready_page(browser, url)
-        moves = [drag(page, seconds) for _ in range(drags)]
-        hands = [hand_drag(page, seconds) for _ in range(drags)]
-        page.context.close()
-    return views, CPU[start:], moves, hands
+def floor_drags(browser, url: str, drags: int, seconds: float) -> tuple[list[dict], list[dict]]:
+    """bench/floor_app's drags at ``url``, by Playwright's mouse and by the page's events."""
+    page = ready_page(browser, url)
+    moves = [drag(page, seconds) for _ in range(drags)]
+    hands = [hand_drag(page, seconds) for _ in range(drags)]
+    page.context.close()
+    return moves, hands
 
 
 def slider_value(page) -> float:
@@ -240,19 +232,25 @@ def main(argv=None) -> int:
 
     env = {**os.environ, "FULLCAR_DATA_DIR": tempfile.mkdtemp(prefix="fullcar-live-")}
     serve_args = args.serve_args.split()
-    with dashboard_server(*serve_args, env=env) as (server, url), sync_playwright() as p:
+    with dashboard_server(*serve_args, env=env) as (server, url), \
+            dashboard_server(app="bench/floor_app") as (floor_server, floor_url), \
+            sync_playwright() as p:
         browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
         cold, cold_bytes = first_view(browser, url, server_pid=server.pid)
         warm = [first_view(browser, url, server_pid=server.pid) for _ in range(args.sessions)]
         warm_cpu = CPU[1:1 + args.sessions]
-        spaced_start = len(COMPLETE)
-        spaced = []
+        first_view(browser, floor_url, complete=False)   # the floor's cold: not counted
+        spaced, spaced_complete, floor, floor_cpu = [], [], [], []
         for _ in range(args.sessions):
-            # A user arriving at a server that has finished with the last one: the next
-            # session's Dashboard (built once a page has loaded, app/spare.py) is ready.
-            time.sleep(IDLE_S)
+            # The floor and the dashboard alternately, so both are timed in the same phase of
+            # the machine. The floor's session (~1 s) leaves the dashboard's server idle: a
+            # user arriving at a server that has finished with the last one (the next
+            # session's page, made once a page has loaded, app/spare.py, is ready).
+            floor.append(first_view(browser, floor_url, server_pid=floor_server.pid,
+                                    complete=False)[0])
+            floor_cpu.append(CPU[-1])
             spaced.append(first_view(browser, url))
-        spaced_complete = COMPLETE[spaced_start:spaced_start + args.sessions]
+            spaced_complete.append(COMPLETE[-1])
         returning = browser.new_context(viewport={"width": 1366, "height": 768})
         first_view(browser, url, returning)          # the profile's first visit, not counted
         back = [first_view(browser, url, returning) for _ in range(args.sessions)]
@@ -263,9 +261,17 @@ def main(argv=None) -> int:
         hands = [hand_drag(page, args.drag_seconds) for _ in range(args.drags)]
         last_ok = last_ok and released_value_drawn(page)
         page.context.close()
-        floor, floor_cpu, floor_drags, floor_hands = floor_runs(
-            browser, args.sessions, args.drags, args.drag_seconds)
+        floor_moves, floor_hands = floor_drags(browser, floor_url, args.drags,
+                                               args.drag_seconds)
         browser.close()
+    report(args, cold, cold_bytes, warm, warm_cpu, spaced, spaced_complete, floor, floor_cpu,
+           back, drags, hands, floor_moves, floor_hands, last_ok)
+    return 0
+
+
+def report(args, cold, cold_bytes, warm, warm_cpu, spaced, spaced_complete, floor, floor_cpu,
+           back, drags, hands, floor_moves, floor_hands, last_ok) -> None:
+    """The table: what :func:`main` measured, beside the goals."""
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores; Python "
           f"{platform.python_version()}")
     print()
@@ -275,8 +281,9 @@ def main(argv=None) -> int:
     warm_s = statistics.median(w[0] for w in warm)
     print(f"| first view, warm (median of {args.sessions}) | {warm_s:.2f} s | ≤ 1.5 s |")
     floor_s = statistics.median(floor)
+    spaced_s = statistics.median(w[0] for w in spaced)
     print(f"| floor: bench/floor_app (one figure, one slider), warm (median of "
-          f"{args.sessions}) | {floor_s:.2f} s | — |")
+          f"{args.sessions}, each before one of the dashboard's below) | {floor_s:.2f} s | — |")
     print(f"| first view, warm: dashboard / floor | {warm_s / floor_s:.2f} | — |")
     for name, cpu in (("dashboard", warm_cpu), ("floor", floor_cpu)):
         print(f"| CPU to the first view, warm, {name}: server / Chromium (median) | "
@@ -285,16 +292,17 @@ def main(argv=None) -> int:
     complete = COMPLETE[1:1 + args.sessions]
     print(f"| page complete, warm (the recordings' drop zone in it; median of "
           f"{args.sessions}) | {statistics.median(complete):.2f} s | — |")
-    print(f"| first view, warm, each after {IDLE_S:g} s of the server idle (median of "
-          f"{args.sessions}) | {statistics.median(w[0] for w in spaced):.2f} s | — |")
-    print(f"| page complete, warm, each after {IDLE_S:g} s idle (median of {args.sessions}) | "
-          f"{statistics.median(spaced_complete):.2f} s | — |")
+    print(f"| first view, warm, each after one of the floor's (its server idle ~1 s; median "
+          f"of {args.sessions}) | {spaced_s:.2f} s | — |")
+    print(f"| the same: dashboard / floor, timed alternately | {spaced_s / floor_s:.2f} | — |")
+    print(f"| page complete, warm, each after one of the floor's (median of {args.sessions}) "
+          f"| {statistics.median(spaced_complete):.2f} s | — |")
     print(f"| first view, warm, a returning browser (new tab, its caches kept; median of "
           f"{args.sessions}) | {statistics.median(w[0] for w in back):.2f} s | — |")
     print(f"| bytes transferred, first view | {cold_bytes / 1e6:.2f} MB | — |")
     def each(runs: list[dict]) -> str:
         return " ".join(f"{d['updates_per_s']:.1f}" for d in runs)
-    for how, mine, floors in (("Playwright's mouse", drags, floor_drags),
+    for how, mine, floors in (("Playwright's mouse", drags, floor_moves),
                               ("the page's mouse events", hands, floor_hands)):
         print(f"| updates per second during a {args.drag_seconds:g} s drag, {how} (median "
               f"of {args.drags}) | {statistics.median(d['updates_per_s'] for d in mine):.1f} "
@@ -306,7 +314,6 @@ def main(argv=None) -> int:
           f"{statistics.median(d['release_to_last_ms'] for d in drags + hands):.0f} ms | "
           "≤ 200 ms |")
     print(f"| the released value drawn last | {'yes' if last_ok else 'NO'} | yes |")
-    return 0
 
 
 if __name__ == "__main__":
