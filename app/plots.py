@@ -159,8 +159,8 @@ class TracesPlot:
         self.items: dict[str, LegendItem] = {}
         """Each trace's legend item; a recording's and its fit's are listed only while shown."""
         for n in self.names:
-            width = 2.5 if n in ("current", "measured", "fitted") else 1.2
-            alpha = 1.0 if n in ("current", "measured", "fitted", "A") else 0.6
+            width = 2.5 if n in ("current", *RECORDING_TRACES) else 1.2
+            alpha = 1.0 if n in ("current", *RECORDING_TRACES, "A") else 0.6
             label = {"A": "A baseline", "current": "current setting", "measured": "measured",
                      "fitted": "fitted to measured"}.get(n, n)
             line = self.figure.line("t", "y", source=self.sources[n], color=CASE_COLOURS[n],

@@ -45,6 +45,7 @@ import statistics
 import sys
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -119,6 +120,27 @@ def ready_page(browser, url: str):
     page.goto(url)
     page.wait_for_function(READY_JS, timeout=90000)
     return page
+
+
+@dataclass
+class Measured:
+    """What :func:`main` measured: first views (s, with bytes where timed so) of each row,
+    their CPU (server, Chromium), and the drags' counts (:func:`_draws_between`)."""
+
+    cold: float
+    cold_bytes: int
+    warm: list[tuple[float, int]]
+    warm_cpu: list[tuple[float, float]]
+    spaced: list[tuple[float, int]]
+    spaced_complete: list[float]
+    floor: list[float]
+    floor_cpu: list[tuple[float, float]]
+    back: list[tuple[float, int]]
+    drags: list[dict]
+    hands: list[dict]
+    floor_moves: list[dict]
+    floor_hands: list[dict]
+    last_ok: bool
 
 
 def floor_drags(browser, url: str, drags: int, seconds: float) -> tuple[list[dict], list[dict]]:
@@ -264,28 +286,27 @@ def main(argv=None) -> int:
         floor_moves, floor_hands = floor_drags(browser, floor_url, args.drags,
                                                args.drag_seconds)
         browser.close()
-    report(args, cold, cold_bytes, warm, warm_cpu, spaced, spaced_complete, floor, floor_cpu,
-           back, drags, hands, floor_moves, floor_hands, last_ok)
+    report(args, Measured(cold, cold_bytes, warm, warm_cpu, spaced, spaced_complete, floor,
+                          floor_cpu, back, drags, hands, floor_moves, floor_hands, last_ok))
     return 0
 
 
-def report(args, cold, cold_bytes, warm, warm_cpu, spaced, spaced_complete, floor, floor_cpu,
-           back, drags, hands, floor_moves, floor_hands, last_ok) -> None:
+def report(args, m: Measured) -> None:
     """The table: what :func:`main` measured, beside the goals."""
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores; Python "
           f"{platform.python_version()}")
     print()
     print("| measure | value | goal |")
     print("|---|---:|---:|")
-    print(f"| first view, cold (first session after the start) | {cold:.2f} s | ≤ 3 s |")
-    warm_s = statistics.median(w[0] for w in warm)
+    print(f"| first view, cold (first session after the start) | {m.cold:.2f} s | ≤ 3 s |")
+    warm_s = statistics.median(w[0] for w in m.warm)
     print(f"| first view, warm (median of {args.sessions}) | {warm_s:.2f} s | ≤ 1.5 s |")
-    floor_s = statistics.median(floor)
-    spaced_s = statistics.median(w[0] for w in spaced)
+    floor_s = statistics.median(m.floor)
+    spaced_s = statistics.median(w[0] for w in m.spaced)
     print(f"| floor: bench/floor_app (one figure, one slider), warm (median of "
           f"{args.sessions}, each before one of the dashboard's below) | {floor_s:.2f} s | — |")
     print(f"| first view, warm: dashboard / floor | {warm_s / floor_s:.2f} | — |")
-    for name, cpu in (("dashboard", warm_cpu), ("floor", floor_cpu)):
+    for name, cpu in (("dashboard", m.warm_cpu), ("floor", m.floor_cpu)):
         print(f"| CPU to the first view, warm, {name}: server / Chromium (median) | "
               f"{statistics.median(c[0] for c in cpu):.2f} s / "
               f"{statistics.median(c[1] for c in cpu):.2f} s | — |")
@@ -296,14 +317,14 @@ def report(args, cold, cold_bytes, warm, warm_cpu, spaced, spaced_complete, floo
           f"of {args.sessions}) | {spaced_s:.2f} s | — |")
     print(f"| the same: dashboard / floor, timed alternately | {spaced_s / floor_s:.2f} | — |")
     print(f"| page complete, warm, each after one of the floor's (median of {args.sessions}) "
-          f"| {statistics.median(spaced_complete):.2f} s | — |")
+          f"| {statistics.median(m.spaced_complete):.2f} s | — |")
     print(f"| first view, warm, a returning browser (new tab, its caches kept; median of "
-          f"{args.sessions}) | {statistics.median(w[0] for w in back):.2f} s | — |")
-    print(f"| bytes transferred, first view | {cold_bytes / 1e6:.2f} MB | — |")
+          f"{args.sessions}) | {statistics.median(w[0] for w in m.back):.2f} s | — |")
+    print(f"| bytes transferred, first view | {m.cold_bytes / 1e6:.2f} MB | — |")
     def each(runs: list[dict]) -> str:
         return " ".join(f"{d['updates_per_s']:.1f}" for d in runs)
-    for how, mine, floors in (("Playwright's mouse", drags, floor_moves),
-                              ("the page's mouse events", hands, floor_hands)):
+    for how, mine, floors in (("Playwright's mouse", m.drags, m.floor_moves),
+                              ("the page's mouse events", m.hands, m.floor_hands)):
         print(f"| updates per second during a {args.drag_seconds:g} s drag, {how} (median "
               f"of {args.drags}) | {statistics.median(d['updates_per_s'] for d in mine):.1f} "
               "| ≥ 10 |")
@@ -311,9 +332,9 @@ def report(args, cold, cold_bytes, warm, warm_cpu, spaced, spaced_complete, floo
               f"{statistics.median(d['updates_per_s'] for d in floors):.1f} | — |")
         print(f"| each drag, {how}: dashboard / floor | {each(mine)} / {each(floors)} | — |")
     print(f"| release → last draw (median of all drags) | "
-          f"{statistics.median(d['release_to_last_ms'] for d in drags + hands):.0f} ms | "
+          f"{statistics.median(d['release_to_last_ms'] for d in m.drags + m.hands):.0f} ms | "
           "≤ 200 ms |")
-    print(f"| the released value drawn last | {'yes' if last_ok else 'NO'} | yes |")
+    print(f"| the released value drawn last | {'yes' if m.last_ok else 'NO'} | yes |")
 
 
 if __name__ == "__main__":
