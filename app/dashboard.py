@@ -54,9 +54,9 @@ from app.state import (
 from app.sweeps import SweepViews
 from app.text import md_text
 from app.uploads import Uploads
-from fullcar.compare import quiet_noise_rms
-from fullcar.seed import table3_cases
-from fullcar.study import seed_explorer
+from fullcar.recordings.compare import quiet_noise_rms
+from fullcar.seed.cases import table3_cases
+from fullcar.seed.explorer import seed_explorer
 
 LAZY_TABS = ("Spectrograms", "Frequency response", "Sweeps", "Seed explorer")
 TEXT_REST_MS = 250

@@ -19,7 +19,7 @@ from bokeh.plotting import figure
 
 import fullcar
 from app.text import md_lines, md_text
-from fullcar.detect import Detectability, detectability_curve
+from fullcar.estimation.detectability import Detectability, detectability_curve
 
 FIT_CHOICES = {"speed": "speed", "bump height": "bump_height", "bump length": "bump_length"}
 DETECT_SPEEDS_KMH = (5, 7.5, 10, 12.5, 15, 20, 25, 30, 40)

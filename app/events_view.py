@@ -12,7 +12,7 @@ import param
 import fullcar
 from app.text import md_text
 from fullcar.errors import FullCarInputError
-from fullcar.events import EventSearch, search_events
+from fullcar.recordings.events import EventSearch, search_events
 
 WHOLE = -1
 """The choice that compares the whole recording."""

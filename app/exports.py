@@ -12,8 +12,8 @@ import fullcar
 from app.plots import modes_markdown
 from app.state import Result
 from app.text import md_lines, md_text
-from fullcar.compare import Comparison
 from fullcar.export import csv_safe, csv_writer
+from fullcar.recordings.compare import Comparison
 
 
 def rows_markdown(result: Result | None) -> str:

@@ -16,14 +16,14 @@ import panel as pn
 from app.text import md_text
 from app.uploads import Uploads
 from fullcar.export import csv_safe, csv_writer
-from fullcar.recording import RecordingError
-from fullcar.store import METADATA_FIELDS, RecordingStore
+from fullcar.recordings.recording import RecordingError
+from fullcar.recordings.store import METADATA_FIELDS, RecordingStore
 
 _log = logging.getLogger("fullcar.library")
 
 
 class LibraryView:
-    """Widgets over a :class:`fullcar.store.RecordingStore`."""
+    """Widgets over a :class:`fullcar.recordings.store.RecordingStore`."""
 
     def __init__(self, uploads: Uploads, store: RecordingStore | None = None) -> None:
         self.uploads = uploads

@@ -31,8 +31,8 @@ from bokeh.plotting import figure as _figure
 from bokeh.transform import factor_cmap
 
 from app.decimation import window_decimate
-from fullcar.metrics import to_db
-from fullcar.spectral import Spectrogram
+from fullcar.analysis.metrics import to_db
+from fullcar.analysis.spectral import Spectrogram
 
 
 def figure(**kwargs):

@@ -7,7 +7,7 @@ from __future__ import annotations
 import panel as pn
 
 import fullcar
-from fullcar.study import NEAR_PCT, explorer_markdown, seed_explorer
+from fullcar.seed.explorer import NEAR_PCT, explorer_markdown, seed_explorer
 
 
 class SeedView:

@@ -9,20 +9,20 @@ from __future__ import annotations
 
 import functools
 import json
-from collections.abc import Hashable
 from dataclasses import dataclass
-from typing import cast
 
 import numpy as np
 import param
 
 import fullcar
-from fullcar.compare import Comparison, compare
-from fullcar.metrics import DEFAULT_LOW_BAND_HZ, energy_table
-from fullcar.road import BUMP_SHAPES
-from fullcar.seed import table3_cases
-from fullcar.spectral import DEFAULT_F_MAX, DEFAULT_OVERLAP, DEFAULT_WINDOW_S, spectrogram
-from fullcar.vehicle import CORNERS, VehicleField, vehicle_fields
+from fullcar.analysis.frequency import case_responses
+from fullcar.analysis.metrics import DEFAULT_LOW_BAND_HZ, energy_table
+from fullcar.analysis.spectral import DEFAULT_F_MAX, DEFAULT_OVERLAP, DEFAULT_WINDOW_S, spectrogram
+from fullcar.model.road import BUMP_SHAPES, wheels_met
+from fullcar.model.vehicle import CORNERS, VehicleField, vehicle_fields
+from fullcar.recordings.compare import Comparison, compare
+from fullcar.seed.cases import table3_cases
+from fullcar.solver.contact import CONTACT_MODELS
 
 PRESSURE_BOUNDS = (0.8, 3.5)
 MAX_RUN_S = 600.0
@@ -82,7 +82,7 @@ class Settings(param.Parameterized):
     bump_offset = param.Number(0.0, bounds=(-3.0, 3.0), step=0.05, label="Bump offset (m)",
                                doc="Lateral position of the bump's centre, left positive.")
     contact: param.Selector[str] = param.Selector(
-        objects=list(fullcar.contact.CONTACT_MODELS), default="unilateral",
+        objects=list(CONTACT_MODELS), default="unilateral",
         label="Tyre contact",
         doc="Unilateral (default): a tyre only pushes, so a wheel leaves "
         "the road where its load would go below zero and lands where "
@@ -138,8 +138,8 @@ def _vehicle_parameter(f: VehicleField) -> param.Number:
                         doc=f"{f.label} ({f.unit}); Table 1: {f.default:g}")
 
 
-# One parameter per Vehicle field, defaults, units and bounds from fullcar.vehicle: Table 1 is
-# typed once, in the library, and a new Vehicle field appears here by itself.
+# One parameter per Vehicle field, defaults, units and bounds from fullcar.model.vehicle:
+# Table 1 is typed once, in the library, and a new Vehicle field appears here by itself.
 VehicleSettings = type("VehicleSettings", (VehicleSettingsBase,),
                        {f.name: _vehicle_parameter(f) for f in vehicle_fields()})
 
@@ -220,7 +220,7 @@ def compute(s: Settings, vehicle: fullcar.Vehicle, recording: fullcar.Recording 
         raise ValueError(f"this setting implies a {duration:,.0f} s run per case; the "
                          f"dashboard simulates at most {MAX_RUN_S:g} s — raise the speed or "
                          "shorten the road (the library has no such limit)")
-    met = fullcar.road.wheels_met(sc["current"].road, vehicle.wheel_y)
+    met = wheels_met(sc["current"].road, vehicle.wheel_y)
     if not met.any():   # every response would be zero and every energy change 0/0
         raise ValueError("no wheel meets the road feature: "
                          f"{_lateral_words(sc['current'].road)}; the wheels run at "
@@ -248,7 +248,9 @@ def compute(s: Settings, vehicle: fullcar.Vehicle, recording: fullcar.Recording 
     result = Result(t=r.t, fs=r.fs, signal=s.signal, unit=fullcar.SIGNAL_UNITS[s.signal],
                     traces=traces, table=table, deltas=deltas, reported=reported,
                     spectrograms=specs, modes=modes, warnings=warnings, scenarios=sc,
-                    frf=frequency_view(sc, s.signal, modes))
+                    frf={**case_responses(sc, s.signal),
+                         "modes_hz": [row["frequency_hz"] for row in modes],
+                         "mode_names": [str(row["mode"]) for row in modes]})
     if recording is not None:
         result.recording_name, result.event = recording.name, event
         try:
@@ -267,53 +269,6 @@ def _lateral_words(road: fullcar.RoadFeature) -> str:
     if width is None:
         return "it covers no wheel's path"
     return f"it is {width:.2f} m wide at offset {offset:+.2f} m"
-
-
-FRF_HZ = np.logspace(np.log10(0.3), np.log10(30.0), 240)
-"""Frequencies of the dashboard's frequency-response view (Hz)."""
-
-
-@functools.lru_cache(maxsize=64)
-def _bump_share(road: fullcar.RoadFeature, speed_kmh: float, y: float) -> np.ndarray:
-    return bump_energy_share(road, speed_kmh, FRF_HZ, y)
-
-
-def bump_energy_share(road: fullcar.RoadFeature, speed_kmh: float, f: np.ndarray,
-                      y: float = 0.0) -> np.ndarray:
-    """The road feature's energy spectral density under a wheel at lateral position ``y`` at
-    ``speed_kmh``, as % of its peak over ``f`` (Hz): |Z(f)|², Z the Fourier transform of the
-    height over time, evaluated directly over the support every 2 cm (1 000 points at least,
-    25 000 at most)."""
-    lo, hi = road.support
-    x = np.linspace(lo, hi, int(np.clip((hi - lo) / 0.02, 1000, 25_000)))
-    z = road.elevation(x, y)
-    v = speed_kmh / 3.6
-    t = x / v
-    dt = t[1] - t[0]
-    spectrum = np.abs(np.exp(-2j * np.pi * f[:, None] * t[None, :]) @ z * dt) ** 2
-    peak = spectrum.max()
-    return 100 * spectrum / peak if peak > 0 else np.zeros_like(f)
-
-
-def frequency_view(sc: dict[str, fullcar.Scenario], signal: str, modes: list[dict]) -> dict:
-    """What the frequency-response view draws: |H| to the FL road input per case, the change
-    of the current setting against A, the bump's spectrum, the undamped natural frequencies."""
-    labels = list(sc)
-    fr = fullcar.frequency_response(list(sc.values()), FRF_HZ, outputs=[signal])
-    mag = np.abs(fr[signal][:, 0])
-    phase = np.degrees(np.unwrap(np.angle(fr[signal][:, 0]), axis=1))
-    base = mag[labels.index("A")]
-    current = mag[labels.index("current")]
-    cur = sc["current"]
-    y_fl = float(cur.vehicle.wheel_y[0])
-    return {"f": FRF_HZ, "magnitude": dict(zip(labels, mag)),
-            "phase_deg": dict(zip(labels, phase)),
-            "change_pct": 100 * (current / np.where(base > 0, base, np.nan) - 1),
-            # Road features are frozen dataclasses: hashable, so the share is cached.
-            "bump_share_pct": _bump_share(cast(Hashable, cur.road), float(cur.speed_kmh),
-                                          y_fl),
-            "modes_hz": [r["frequency_hz"] for r in modes],
-            "mode_names": [str(r["mode"]) for r in modes]}
 
 
 def table3_contact_facts(labels: list[str], lift_off: np.ndarray, airborne_s: np.ndarray,

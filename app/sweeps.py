@@ -15,8 +15,8 @@ from bokeh.palettes import RdBu11
 import fullcar
 from app.plots import CASE_COLOURS, figure, set_data
 from app.state import MAX_RUN_S
-from fullcar.seed import table3_cases
-from fullcar.sweep import sweep
+from fullcar.analysis.sweep import sweep
+from fullcar.seed.cases import table3_cases
 
 HEATMAP_PRESSURES = np.round(np.linspace(1.0, 3.4, 13), 2)
 SPEEDS_KMH = np.array([5, 7.5, 10, 12.5, 15, 20, 25, 30, 40, 50, 60], dtype=float)

@@ -20,8 +20,8 @@ import param
 from app.config import upload_limit_bytes
 from app.layout import lazy_card
 from app.text import md_lines, md_text
-from fullcar.importer.vertical import PROJECTION_PREFIX
-from fullcar.recording import (
+from fullcar.recordings.importer.vertical import PROJECTION_PREFIX
+from fullcar.recordings.recording import (
     SEED_SENSITIVITY_MV_PER_MS2,
     ReadOptions,
     Recording,

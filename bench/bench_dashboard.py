@@ -45,7 +45,7 @@ def server_side(changes: int) -> tuple[list[float], float]:
     import fullcar
     from app.dashboard import Dashboard
     from app.server_lifecycle import BLAS_THREADS
-    from fullcar.model import output_matrices
+    from fullcar.model.equations import output_matrices
 
     # As the server runs it (app/server_lifecycle.py): BLAS on one thread per product.
     threadpoolctl.threadpool_limits(limits=BLAS_THREADS, user_api="blas")

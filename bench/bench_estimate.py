@@ -24,9 +24,9 @@ import numpy as np
 import scipy.optimize
 
 import fullcar
-from fullcar.detect import detectability_curve
-from fullcar.estimate import _build
-from fullcar.estimate_fit import sensor_signal
+from fullcar.estimation.detectability import detectability_curve
+from fullcar.estimation.estimate import _build
+from fullcar.estimation.fit import sensor_signal
 
 
 def _recording(fs: float, arrivals=(1.0,), speeds=(12.0,), duration=5.0, seed=0):

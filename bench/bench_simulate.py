@@ -34,8 +34,8 @@ import scipy.integrate
 import scipy.signal
 
 import fullcar
-from fullcar.model import output_matrices
-from fullcar.road import wheel_inputs
+from fullcar.model.equations import output_matrices
+from fullcar.model.road import wheel_inputs
 
 FS, DURATION, OUTPUT = 1000.0, 10.0, "body_acc_FL"
 TABLE3 = [(2.3, 2.3, 2.3, 2.3), (1.5, 2.3, 2.3, 2.3), (2.3, 1.5, 2.3, 2.3), (1.5, 1.5, 2.3, 2.3)]

@@ -19,9 +19,9 @@ import numpy as np
 import scipy.signal
 
 import fullcar
-from fullcar.model import output_matrices
-from fullcar.road import wheel_inputs
-from fullcar.sweep import _metrics, sweep
+from fullcar.analysis.sweep import _metrics, sweep
+from fullcar.model.equations import output_matrices
+from fullcar.model.road import wheel_inputs
 
 
 def main(argv=None) -> int:

@@ -3,14 +3,9 @@
 The library is numpy + scipy only; the dashboard in ``app/`` is built on it.
 """
 
-from .comfort import Comfort, ride_comfort, wk_response, wk_weight
-from .compare import Comparison, compare
-from .detect import Detectability, detectability
-from .errors import FullCarInputError
-from .estimate import Estimation, PressureEstimate, estimate_pressures
-from .events import Event, find_events
-from .frequency import FrequencyResponse, frequency_response
-from .metrics import (
+from .analysis.comfort import Comfort, ride_comfort, wk_response, wk_weight
+from .analysis.frequency import FrequencyResponse, frequency_response
+from .analysis.metrics import (
     crest_factor,
     energy_delta_pct,
     energy_table,
@@ -20,14 +15,33 @@ from .metrics import (
     signal_energy,
     to_db,
 )
-from .model import SIGNAL_SPECS, SIGNAL_UNITS, SIGNALS, Modes, modes, output_matrices, state_space
-from .recording import ReadOptions, Recording, RecordingError, read_recording, read_with_options
-from .road import BUMP_SHAPES, Bump, Profile, RandomRoad, RoadFeature
+from .analysis.spectral import Spectrogram, spectrogram
+from .analysis.sweep import sweep
+from .errors import FullCarInputError
+from .estimation.detectability import Detectability, detectability
+from .estimation.estimate import Estimation, PressureEstimate, estimate_pressures
+from .model.equations import (
+    SIGNAL_SPECS,
+    SIGNAL_UNITS,
+    SIGNALS,
+    Modes,
+    modes,
+    output_matrices,
+    state_space,
+)
+from .model.road import BUMP_SHAPES, Bump, Profile, RandomRoad, RoadFeature
+from .model.tyre import ContactPatch, MagicFormula, MeasuredTable, Proportional, tyre_stiffness
+from .model.vehicle import CORNERS, GRAVITY, Vehicle
+from .recordings.compare import Comparison, compare
+from .recordings.events import Event, find_events
+from .recordings.recording import (
+    ReadOptions,
+    Recording,
+    RecordingError,
+    read_recording,
+    read_with_options,
+)
 from .simulation import Response, Scenario, simulate, warm_up
-from .spectral import Spectrogram, spectrogram
-from .sweep import sweep
-from .tyre import ContactPatch, MagicFormula, MeasuredTable, Proportional, tyre_stiffness
-from .vehicle import CORNERS, GRAVITY, Vehicle
 
 __version__ = "0.1.0"
 

@@ -12,17 +12,17 @@ from functools import cached_property
 
 import numpy as np
 
-from .contact import CONTACT_MODELS, ContactModel
 from .errors import InputError
-from .model import SIGNAL_UNITS, SIGNALS, state_space_full
-from .road import Bump, RoadFeature
-from .road_cache import road_inputs
-from .solver import LinearTrajectory, simulate_lti
-from .stepping import CACHED_RUNS
-from .switching import PiecewiseRun
-from .systems import car_systems
-from .tyre import P_MAX_BAR, ContactPatch, MagicFormula, TyreLaw, check_pressures
-from .vehicle import CORNERS, Vehicle, vehicle_table
+from .model.equations import SIGNAL_UNITS, SIGNALS, state_space_full
+from .model.road import Bump, RoadFeature
+from .model.tyre import P_MAX_BAR, ContactPatch, MagicFormula, TyreLaw, check_pressures
+from .model.vehicle import CORNERS, Vehicle, vehicle_table
+from .solver.contact import CONTACT_MODELS, ContactModel
+from .solver.linear import LinearTrajectory, simulate_lti
+from .solver.pieces import CACHED_RUNS
+from .solver.piecewise import PiecewiseRun
+from .solver.road_inputs import road_inputs
+from .solver.systems import car_systems
 
 DEFAULT_SPEED_KMH = 15.0
 """The seed gives no speed over its bump; 15 km/h is a usual speed-bump crossing speed and lies
@@ -173,7 +173,7 @@ class Response:
     Attributes:
         t: (T,) time in s from 0. fs: sampling rate (Hz).
         scenarios: the N scenarios, in order.
-        signals: name → (N, T) array (units in :data:`fullcar.model.SIGNAL_UNITS`).
+        signals: name → (N, T) array (units in :data:`fullcar.model.equations.SIGNAL_UNITS`).
         min_tyre_load: (N, 4) lowest total tyre load (static + dynamic) in N over the run:
             0 where a wheel left the road (unilateral), negative where the seed's linear tyre
             pulled it down (linear).
@@ -296,7 +296,7 @@ def simulate(scenarios: Scenario | Sequence[Scenario], fs: float = 1000.0,
             speed and road.
         fs: sampling rate (Hz) of the road input and of the outputs (first-order hold).
         duration: length (s); default the longest :meth:`Scenario.default_duration`.
-        outputs: names from :data:`fullcar.model.SIGNALS` to compute (default all).
+        outputs: names from :data:`fullcar.model.equations.SIGNALS` to compute (default all).
         chunk_size: scenarios per chunk (default: sized to keep working memory bounded,
             ~40 MB per working array per chunk).
         workers: threads working on chunks at once (default: the machine's cores, at most 4).
@@ -305,7 +305,7 @@ def simulate(scenarios: Scenario | Sequence[Scenario], fs: float = 1000.0,
         :class:`Response` with ``.t`` (T,) and ``response[name]`` (N, T).
 
     The solution is exact for the linear model with the road linear between samples
-    (see :mod:`fullcar.solver`). Lift-off is checked on all four tyre forces whatever
+    (see :mod:`fullcar.solver.linear`). Lift-off is checked on all four tyre forces whatever
     ``outputs`` asks for.
 
     Example:
@@ -373,10 +373,10 @@ def _simulate_chunk(chunk: list[Scenario], t: np.ndarray, fs: float, names: list
                     keep_pieces: bool = False) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """(n, len(names), T) outputs for a chunk of scenarios, and the contact statistics.
 
-    The linear solution comes first (exact, :mod:`fullcar.solver`); it carries the guards of
-    :mod:`fullcar.contact` (tyre loads; stop clearances where a car has stops) as extra rows,
-    and :class:`fullcar.switching.PiecewiseRun` corrects every scenario whose wheels leave the
-    road or whose stops engage. A scenario that does neither keeps the linear result.
+    The linear solution comes first (exact, :mod:`fullcar.solver.linear`); it carries the guards of
+    :mod:`fullcar.solver.contact` (tyre loads; stop clearances where a car has stops) as extra rows,
+    and :class:`fullcar.solver.piecewise.PiecewiseRun` corrects every scenario whose wheels leave
+    the road or whose stops engage. A scenario that does neither keeps the linear result.
     """
     vehicles = [s.vehicle for s in chunk]
     kt = np.stack([s.tyre_stiffness for s in chunk])

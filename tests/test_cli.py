@@ -63,8 +63,8 @@ def test_reproduce_numbers_against_an_independent_integrator():
     # Golden values by other means: solve_ivp (DOP853) on the scalar equations with the
     # max(0, ·) tyre over the continuous bump, energies over the report's own duration.
     # Measured agreement: 1.25e-4 of each energy, 4e-4 points on each delta.
-    from fullcar.reproduce import table3_report
-    from fullcar.seed import table3_cases
+    from fullcar.seed.cases import table3_cases
+    from fullcar.seed.reproduce import table3_report
     from tests.reference import reference_body_acc_fl
     rows = table3_report()
     scen = [fullcar.Scenario(pressures=c.pressures) for c in table3_cases()]
@@ -93,7 +93,7 @@ def test_contact_setting_reaches_simulate_and_sweep_configs(tmp_path):
     assert "FL airborne for" in uni.stdout and "linear tyre pulls" in lin.stdout
     bad = run("simulate", "--contact", "sticky")
     assert bad.returncode == 2 and "invalid choice" in bad.stderr
-    from fullcar.sweep import sweep_config
+    from fullcar.analysis.sweep import sweep_config
     base, _, _ = sweep_config({"base": {"contact": "linear"}, "grid": {"pressure_FL": [2.0]}})
     assert base.contact == "linear"
     with pytest.raises(ValueError, match="contact"):
@@ -101,7 +101,7 @@ def test_contact_setting_reaches_simulate_and_sweep_configs(tmp_path):
 
 
 def test_events_and_estimate_from_the_command_line(tmp_path, capsys):
-    from fullcar.cli import main
+    from fullcar.cli.commands import main
     from tests.drives import drive, phone_csv
     t, acc = drive((10.0, 15.0, 20.0), (12.0, 31.0, 47.0), fs=100.0)
     path = tmp_path / "drive.csv"

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import fullcar
-from fullcar.compare import resample_to
+from fullcar.recordings.compare import resample_to
 
 
 def _synthetic_recording(delay_s=1.237, fs_rec=200.0, noise=0.0, seed=0):

@@ -112,7 +112,7 @@ def test_forced_direct_path_matches_the_closed_form_path(monkeypatch, case):
     r1 = fullcar.simulate(sc, duration=duration, outputs=names)
     if case == "late_stop":
         assert r1.stop_hits[:2, 1].min() >= 1 and r1.stop_hits[2].sum() == 0
-    monkeypatch.setattr(fullcar.solver, "_COND_LIMIT", 0.0)
+    monkeypatch.setattr(fullcar.solver.linear, "_COND_LIMIT", 0.0)
     r2 = fullcar.simulate(sc, duration=duration, outputs=names)
     for name in r1.names:
         scale = np.abs(r1[name]).max()
@@ -133,8 +133,8 @@ def test_contact_setting_is_validated():
 def test_contact_state_systems_are_the_base_plus_one_difference_per_guard():
     # The solver builds any contact state from the all-on-road system and one difference per
     # flipped guard; here against piece_system of that state directly.
-    from fullcar.contact import piece_system
-    from fullcar.stepping import PieceTables
+    from fullcar.solver.contact import piece_system
+    from fullcar.solver.pieces import PieceTables
     v = fullcar.Vehicle(ctf=300.0, k_stop_f=1e5, k_stop_r=2e5)
     scen = [fullcar.Scenario(vehicle=v, pressures=p) for p in TABLE3]
     kt = np.stack([s.tyre_stiffness for s in scen])
@@ -188,7 +188,7 @@ def test_contact_statistics_equal_those_read_off_the_whole_tyre_forces(height, l
 
 
 def test_scenarios_with_different_cars_in_one_batch_match_each_alone():
-    # Vehicle parameters are stacked once per distinct car (fullcar.vehicle.vehicle_table):
+    # Vehicle parameters are stacked once per distinct car (fullcar.model.vehicle.vehicle_table):
     # a batch mixing cars must give each the result it gets alone.
     light = fullcar.Vehicle(ms=900.0, ctf=300.0)
     stiff = fullcar.Vehicle(kf=40_000.0, k_stop_f=2e5, bump_travel_f=0.02)
@@ -204,18 +204,17 @@ def test_scenarios_with_different_cars_in_one_batch_match_each_alone():
 
 
 def test_a_rerun_from_cached_systems_and_contact_states_equals_a_fresh_run():
-    # Small runs keep the systems and contact states they built (fullcar.systems' and
-    # fullcar.stepping's caches) and a re-run starts from them; in another order, so each
+    # Small runs keep the systems and contact states they built (fullcar.solver.systems' and
+    # fullcar.solver.pieces' caches) and a re-run starts from them; in another order, so each
     # must reach its own row's systems and slots.
-    from fullcar import stepping, systems
+    from fullcar.solver import pieces, systems
     v = fullcar.Vehicle(ctf=300.0)
     scen = [fullcar.Scenario(vehicle=v, pressures=p) for p in TABLE3]
-    with stepping._PIECE_LOCK, systems._LOCK:
-        stepping._PIECE_CACHE.clear()
-        stepping._SEEN.clear()
-        systems._CACHE.clear()
+    pieces.PIECE_CACHE.clear()
+    pieces.SEEN_STATES.clear()
+    systems.SYSTEM_CACHE.clear()
     fresh = fullcar.simulate(scen, fs=500.0, duration=3.0)
-    assert len(stepping._PIECE_CACHE) >= 2 * len(scen)   # all-on-road and a flight each
+    assert len(pieces.PIECE_CACHE) >= 2 * len(scen)   # all-on-road and a flight each
     again = fullcar.simulate(scen[::-1], fs=500.0, duration=3.0)
     assert fresh.lift_off.any()
     for name in ("body_acc_FL", "wheel_acc_FR", "tyre_force_RL"):
@@ -224,10 +223,9 @@ def test_a_rerun_from_cached_systems_and_contact_states_equals_a_fresh_run():
     np.testing.assert_array_equal(again.lift_offs[::-1], fresh.lift_offs)
     np.testing.assert_allclose(again.airborne_s[::-1], fresh.airborne_s, atol=1e-15)
     # Some seen, some not: the two middle cases from the cache, the outer ones built.
-    with stepping._PIECE_LOCK, systems._LOCK:
-        stepping._PIECE_CACHE.clear()
-        stepping._SEEN.clear()
-        systems._CACHE.clear()
+    pieces.PIECE_CACHE.clear()
+    pieces.SEEN_STATES.clear()
+    systems.SYSTEM_CACHE.clear()
     fullcar.simulate(scen[1:3], fs=500.0, duration=3.0)
     mixed = fullcar.simulate(scen, fs=500.0, duration=3.0)
     np.testing.assert_allclose(mixed["body_acc_FL"], fresh["body_acc_FL"], rtol=0, atol=1e-12)
@@ -237,17 +235,16 @@ def test_a_pool_or_slot_table_that_fills_up_grows_and_the_walk_resumes(monkeypat
     # The walk builds contact states into a pool sized for a few per scenario and stops when
     # it is full; the driver grows it and resumes. Room for one state only (and slot tables
     # of one) forces a stop at nearly every new state: the result must not change.
-    from fullcar import switching
+    from fullcar.solver import piecewise as switching
     v = fullcar.Vehicle(ctf=300.0, k_stop_f=2e5, k_stop_r=2e5, bump_travel_f=0.02,
                         bump_travel_r=0.02)
     scen = [fullcar.Scenario(vehicle=v, pressures=p, road=fullcar.Bump(height=0.08),
                              speed_kmh=20.0) for p in TABLE3]
     roomy = fullcar.simulate(scen, fs=500.0, duration=3.0)
     assert (roomy.stop_hits > 0).any() and roomy.lift_off.any()
-    from fullcar import stepping
-    with stepping._PIECE_LOCK:      # nothing from the first run's cache: all built again
-        stepping._PIECE_CACHE.clear()
-        stepping._SEEN.clear()
+    from fullcar.solver import pieces
+    pieces.PIECE_CACHE.clear()      # nothing from the first run's cache: all built again
+    pieces.SEEN_STATES.clear()
     monkeypatch.setattr(switching, "_POOL_PER_SCENARIO", 1)
     monkeypatch.setattr(switching, "_SLOTS", 1)
     grown = []

@@ -112,7 +112,7 @@ def test_downloads(dash):
 
 
 def test_csv_cells_are_escaped():
-    from fullcar.cli import csv_safe
+    from fullcar.cli.commands import csv_safe
     assert csv_safe("=HYPERLINK(1)") == "'=HYPERLINK(1)" and csv_safe("-x") == "'-x"
     assert csv_safe(-1.5) == -1.5 and csv_safe("B") == "B"
 
@@ -177,7 +177,7 @@ def test_vehicle_json_load_and_contact_patch(dash):
 
 
 def test_frequency_view_draws_the_library_response_and_the_bump_spectrum(dash):
-    from app.state import FRF_HZ, bump_energy_share
+    from fullcar.analysis.frequency import FRF_HZ, road_energy_share
     dash.settings.pressure_FL = 1.5
     src = dash.frequency.sources
     fr = fullcar.frequency_response([fullcar.Scenario(), fullcar.Scenario(
@@ -192,7 +192,7 @@ def test_frequency_view_draws_the_library_response_and_the_bump_spectrum(dash):
     # The half-sine's energy spectrum, closed form: |Z| ∝ |cos(π f T) / (1 − 4 f² T²)|.
     bump = fullcar.Bump()
     duration = bump.length / (15.0 / 3.6)
-    share = bump_energy_share(bump, 15.0, FRF_HZ)
+    share = road_energy_share(bump, 15.0, FRF_HZ)
     x = FRF_HZ * duration
     ref = np.abs(np.cos(np.pi * x) / np.where(np.abs(1 - 4 * x ** 2) < 1e-12, 1e-12,
                                                1 - 4 * x ** 2)) ** 2
@@ -221,14 +221,14 @@ def test_seed_explorer_card(dash):
     dash.compute_seed_explorer()
     text = dash.seed_view.table.object
     assert text.startswith("At 20 km/h, RHD")
-    from fullcar.study import seed_explorer
+    from fullcar.seed.explorer import seed_explorer
     rows = {r["variant"]: r for r in seed_explorer(speed_kmh=20.0)}
     line = next(x for x in text.splitlines() if x.startswith("| eq. (3) as printed"))
     assert f"{rows['eq. (3) as printed']['delta_linear']['B']:+.1f} %" in line
 
 
 def test_frequency_view_phase(dash):
-    from app.state import FRF_HZ
+    from fullcar.analysis.frequency import FRF_HZ
     h = fullcar.frequency_response(fullcar.Scenario(), FRF_HZ)["body_acc_FL"][0, 0]
     phase = np.array(dash.frequency.sources["A"].data["phase"])
     np.testing.assert_allclose(np.exp(1j * np.radians(phase)), h / np.abs(h), atol=1e-9)
@@ -323,7 +323,7 @@ def test_an_importer_bug_is_reported_as_ours_not_as_the_files(dash, monkeypatch)
     def broken(*_args, **_kwargs):
         raise TypeError("planted bug")
     # A bug inside one of the importer's stages, where the dashboard cannot see it.
-    monkeypatch.setattr(fullcar.recording, "place_samples", broken)
+    monkeypatch.setattr(fullcar.recordings.recording, "place_samples", broken)
     assert dash.uploads.add("fine.csv", b"t,a\n0,1\n0.01,2\n") is None
     msg = dash.uploads.message
     assert "internal error (TypeError)" in msg and "not a problem of the file" in msg
@@ -425,10 +425,10 @@ def test_a_slider_move_does_not_search_the_recording_again(dash, monkeypatch):
     dash.uploads.load_example()
     import sys
 
-    import fullcar.events
-    compare_module = sys.modules["fullcar.compare"]   # (fullcar.compare is the function)
+    import fullcar.recordings.events
+    compare_module = sys.modules["fullcar.recordings.compare"]   # (fullcar.compare is the function)
     calls = []
-    real = fullcar.events.search_events
+    real = fullcar.recordings.events.search_events
     monkeypatch.setattr(compare_module, "search_events",
                         lambda *a, **k: calls.append(1) or real(*a, **k))
     dash.settings.pressure_FL = 1.9

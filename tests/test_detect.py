@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import fullcar
-from fullcar.detect import THRESHOLDS, detectability, detectability_curve
+from fullcar.estimation.detectability import THRESHOLDS, detectability, detectability_curve
 from tests.reference import reference_body_acc_fl
 
 BASE = fullcar.Scenario(speed_kmh=12.0, road=fullcar.Bump(height=0.02),

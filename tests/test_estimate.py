@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import fullcar
-from fullcar.recording import Recording
+from fullcar.recordings.recording import Recording
 
 
 def _synthetic(truth, *, start, noise=0.05, fs=500.0, seed=0, signal="body_acc_FL",

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 import fullcar
-import fullcar.store
-from fullcar.events import search_events
+import fullcar.recordings.store
+from fullcar.recordings.events import search_events
 from tests.drives import crossing, drive, phone_csv
 
 SPEEDS, ARRIVALS = (10.0, 15.0, 20.0), (12.0, 31.0, 47.0)
@@ -110,7 +110,7 @@ def test_one_event_compared_like_for_like():
 
 def test_the_library_keeps_a_recordings_events(tmp_path):
     t, acc = drive(SPEEDS, ARRIVALS, fs=100.0)
-    store = fullcar.store.RecordingStore(tmp_path)
+    store = fullcar.recordings.store.RecordingStore(tmp_path)
     entry, _ = store.add("drive.csv", phone_csv(t, acc, tilt_deg=0.0))
     kept = entry.summary["events"]
     nearest = [min(kept, key=lambda e: abs(e["t"] - t0)) for t0 in ARRIVALS]

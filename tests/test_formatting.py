@@ -10,8 +10,8 @@ from app.estimate_view import detect_markdown, estimate_markdown, estimate_text
 from app.events_view import event_label, events_markdown
 from app.exports import has_warnings, measured_markdown, modes_text, warnings_markdown
 from app.state import Settings, compute
-from fullcar.detect import detectability
-from fullcar.events import EventSearch
+from fullcar.estimation.detectability import detectability
+from fullcar.recordings.events import EventSearch
 
 HOSTILE = '<img src=x onerror="alert(1)">'
 

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from fullcar import GRAVITY, ReadOptions, RecordingError, read_recording, read_with_options
-from fullcar.importer.layout import find_layout
-from fullcar.store import RecordingStore
+from fullcar.recordings.importer.layout import find_layout
+from fullcar.recordings.store import RecordingStore
 
 # -- options ---------------------------------------------------------------------------
 

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
+from fullcar.analysis.metrics import highpass, one_sided_weights, signal_energy, to_db
 from fullcar.errors import InputError
-from fullcar.metrics import highpass, one_sided_weights, signal_energy, to_db
 
 
 @pytest.mark.parametrize("n_fft, expected", [(8, [1, 2, 2, 2, 1]), (7, [1, 2, 2, 2])])
@@ -97,8 +97,8 @@ def test_band_energy_from_the_short_transform_equals_the_fine_grid_definition(
 def test_the_sweeps_shared_transform_gives_the_band_energy_and_the_wk_weighting():
     import scipy.fft
 
-    from fullcar.comfort import wk_fft_length, wk_weight, wk_weight_of_spectrum
-    from fullcar.metrics import band_energy_of_spectrum, band_fft_length, band_weights
+    from fullcar.analysis.comfort import wk_fft_length, wk_weight, wk_weight_of_spectrum
+    from fullcar.analysis.metrics import band_energy_of_spectrum, band_fft_length, band_weights
     fs, n = 1000.0, 10001
     x = np.random.default_rng(3).normal(size=(4, n)).cumsum(axis=1) + 9.81
     n_fft = max(wk_fft_length(n, fs), band_fft_length(n))

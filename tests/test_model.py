@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import fullcar
-from fullcar.model import output_matrices
+from fullcar.model.equations import output_matrices
 from tests.reference import accelerations
 
 KT = np.array([182470.0, 150000.0, 170000.0, 182470.0])
@@ -51,7 +51,7 @@ def test_tyre_damping_enters_a_and_rate_input():
     x[7 + 3] = 1.0  # unit FL wheel velocity
     ref = accelerations(v, KT, np.zeros(7), x[7:], np.zeros(4))
     np.testing.assert_allclose(a[7:, 10], ref, rtol=1e-12)
-    _, _, b_rate = fullcar.model.state_space_full(v, KT[None])
+    _, _, b_rate = fullcar.model.equations.state_space_full(v, KT[None])
     ref_rate = accelerations(v, KT, np.zeros(7), np.zeros(7), np.zeros(4), zrd=(1, 0, 0, 0))
     np.testing.assert_allclose(b_rate[0, 7:, 0], ref_rate, rtol=1e-12)
 
@@ -93,7 +93,7 @@ def test_single_wheel_hop_mode_named_by_corner(table1):
 
 def test_undamped_modes_match_generalised_eigenproblem(table1):
     v = table1.replace(cf=0.0, cr=0.0)
-    mass, _, stiff, _, _ = fullcar.model.matrices(v, v.nominal_tyre_stiffness[None])
+    mass, _, stiff, _, _ = fullcar.model.equations.matrices(v, v.nominal_tyre_stiffness[None])
     import scipy.linalg
     w2 = scipy.linalg.eigh(stiff[0], mass[0], eigvals_only=True)
     m = fullcar.modes(v, v.nominal_tyre_stiffness)
@@ -109,7 +109,7 @@ def test_kt_shape_validated(table1):
 
 
 def test_the_signal_registry_is_one_table():
-    from fullcar.model import SIGNAL_SPECS, SIGNAL_UNITS, SIGNALS
+    from fullcar.model.equations import SIGNAL_SPECS, SIGNAL_UNITS, SIGNALS
     assert len(SIGNALS) == 8 * 4 + 6 and SIGNALS[0] == "body_acc_FL"   # 8 per wheel, 6 body
     assert SIGNALS == tuple(SIGNAL_SPECS) and set(SIGNAL_UNITS) == set(SIGNALS)
     spec = SIGNAL_SPECS["tyre_force_RR"]

@@ -8,8 +8,8 @@ import scipy.integrate
 import scipy.signal
 
 import fullcar
-from fullcar.model import output_matrices, state_space_full
-from fullcar.solver import _direct, simulate_lti
+from fullcar.model.equations import output_matrices, state_space_full
+from fullcar.solver.linear import _direct, simulate_lti
 from tests.reference import accelerations, body_acc_fl
 
 TABLE3 = [(2.3, 2.3, 2.3, 2.3), (1.5, 2.3, 2.3, 2.3), (2.3, 1.5, 2.3, 2.3), (1.5, 1.5, 2.3, 2.3)]
@@ -102,7 +102,7 @@ def test_rear_wheels_delayed_by_wheelbase_over_speed(table1):
 
 
 def _energy(v, kt, x):
-    mass, _, stiff, _, _ = fullcar.model.matrices(v, kt[None])
+    mass, _, stiff, _, _ = fullcar.model.equations.matrices(v, kt[None])
     q, qd = x[:7], x[7:]
     return 0.5 * np.einsum("it,ij,jt->t", qd, mass[0], qd) + \
         0.5 * np.einsum("it,ij,jt->t", q, stiff[0], q)

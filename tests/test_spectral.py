@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import fullcar
-from fullcar.comfort import wk_response
+from fullcar.analysis.comfort import wk_response
 
 
 def test_parseval_spectrogram_sums_to_signal_energy():

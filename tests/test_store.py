@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import fullcar
-from fullcar.store import RecordingStore
+from fullcar.recordings.store import RecordingStore
 
 
 def _csv(seed: int, n: int = 200) -> bytes:
@@ -70,7 +70,7 @@ def test_bad_input_is_refused_and_nothing_stored(tmp_path):
 WRITER = textwrap.dedent("""
     import sys
     import numpy as np
-    from fullcar.store import RecordingStore
+    from fullcar.recordings.store import RecordingStore
     store = RecordingStore(sys.argv[1])
     for i in range(100000):
         t = np.arange(300) / 100.0
@@ -101,7 +101,7 @@ def test_kill_9_in_the_middle_of_uploads_leaves_every_committed_record(tmp_path)
 
 
 def test_a_damaged_library_is_set_aside_and_a_new_one_started(tmp_path):
-    from fullcar.store import RecordingStore
+    from fullcar.recordings.store import RecordingStore
     store = RecordingStore(tmp_path)
     data = b"time,acc\n" + b"".join(f"{i / 100:.2f},{9.81 + (i % 7) / 10:.2f}\n".encode()
                                      for i in range(300))
@@ -126,7 +126,7 @@ def test_a_damaged_library_is_set_aside_and_a_new_one_started(tmp_path):
 
 
 def test_a_zero_length_library_is_reported_not_silently_emptied(tmp_path):
-    from fullcar.store import RecordingStore
+    from fullcar.recordings.store import RecordingStore
     (tmp_path / "recordings.sqlite").write_bytes(b"")
     store = RecordingStore(tmp_path)
     assert store.notice and "zero-length" in store.notice

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import fullcar
-from fullcar.study import explorer_markdown, seed_explorer
+from fullcar.seed.explorer import explorer_markdown, seed_explorer
 from tests.reference import accelerations
 
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import fullcar
-from fullcar.sweep import grid_points, sweep
+from fullcar.analysis.sweep import grid_points, sweep
 
 
 def test_rows_match_scenarios_run_one_by_one():

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import fullcar
-from fullcar.tyre import P_MAX_BAR
+from fullcar.model.tyre import P_MAX_BAR
 
 
 def test_table1_defaults_and_static_loads(table1):
@@ -123,11 +123,12 @@ def test_profile_validation_and_hold():
 def test_iso8608_variance_matches_psd_integral():
     road = fullcar.RandomRoad("D", length=3000.0, seed=7)
     z = road.track(1.0)
-    gd0, n0 = fullcar.road.ISO8608_GD0["D"], 0.1
+    gd0, n0 = fullcar.model.road.ISO8608_GD0["D"], 0.1
     # ∫ G_d(n0) (n/n0)^-2 dn over [n_min, n_max] = G_d(n0) n0² (1/n_min − 1/n_max)
     variance = gd0 * n0 ** 2 * (1 / road.n_min - 1 / road.n_max)
     assert np.var(z) == pytest.approx(variance, rel=0.1)
-    assert fullcar.road.ISO8608_GD0["A"] == 16e-6 and fullcar.road.ISO8608_GD0["H"] == 262144e-6
+    gd0_table = fullcar.model.road.ISO8608_GD0
+    assert gd0_table["A"] == 16e-6 and gd0_table["H"] == 262144e-6
     with pytest.raises(ValueError, match="A–H"):
         fullcar.RandomRoad("Z")
 
@@ -140,7 +141,7 @@ def test_a_csv_dropped_on_the_vehicle_loader_is_named_for_what_it_is():
 
 
 def test_wheels_met_follows_the_bumps_lateral_extent():
-    from fullcar.road import Bump, RandomRoad, wheels_met
+    from fullcar.model.road import Bump, RandomRoad, wheels_met
     y = np.array([0.75, -0.75, 0.78, -0.78])
     assert wheels_met(Bump(), y).all()
     assert not wheels_met(Bump(width=0.1), y).any()
@@ -160,8 +161,8 @@ def test_a_vanishing_mass_is_refused_not_divided_by():
 def test_road_inputs_kept_for_a_rerun_are_those_of_the_same_call_only():
     # The cache of small calls' road inputs (the dashboard's re-runs) against wheel_inputs
     # computed afresh: each argument changed alone must give that argument's inputs.
-    from fullcar.road import wheel_inputs
-    from fullcar.road_cache import road_inputs
+    from fullcar.model.road import wheel_inputs
+    from fullcar.solver.road_inputs import road_inputs
     v = fullcar.Vehicle()
     t = np.arange(3001) / 1000.0
     base = dict(roads=[fullcar.Bump()], lateral=v.wheel_y[None], speed=np.array([4.0]),
@@ -199,7 +200,7 @@ def test_a_feature_reached_long_after_the_run_leaves_the_road_level(speed):
     # and gives INT64_MIN, which the clip then moved into the run).
     import warnings
 
-    from fullcar.road import wheel_inputs
+    from fullcar.model.road import wheel_inputs
     v = fullcar.Vehicle()
     t = np.arange(2001) / 1000.0
     with warnings.catch_warnings():

@@ -1,0 +1,262 @@
+"""Pressure sweeps at scale: grids (or random samples) of scenarios, reduced chunk by chunk.
+
+``sweep`` builds one scenario per grid point from a base scenario, simulates them in chunks
+(each a batch on the leading axis; only the requested signal is kept) and reduces every chunk
+to a row of metrics, so memory stays bounded however large the grid. With a
+``dask.distributed.Client`` the same chunks run on the cluster and the rows come back in order:
+the results equal the local run.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import sys
+from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import scipy.fft
+
+from ..errors import InputError
+from ..model.road import Bump
+from ..model.vehicle import CORNERS, Vehicle
+from ..simulation import DEFAULT_SPEED_KMH, Scenario, simulate
+from .comfort import wk_fft_length, wk_weight_of_spectrum
+from .metrics import (
+    DEFAULT_LOW_BAND_HZ,
+    band_energy_of_spectrum,
+    band_fft_length,
+    band_weights,
+    peak,
+    rms,
+    signal_energy,
+)
+
+GRID_NAMES = ("pressure_FL", "pressure_FR", "pressure_RL", "pressure_RR", "speed_kmh",
+              "bump_height", "bump_length")
+"""What a grid may vary."""
+DEFAULT_CHUNK = 250
+MAX_SCENARIOS = 2_000_000
+
+
+def _apply(base: Scenario, point: Mapping[str, float]) -> Scenario:
+    pressures = list(base.pressures)
+    changes: dict[str, Any] = {}
+    road = base.road
+    for name, value in point.items():
+        if name.startswith("pressure_"):
+            pressures[CORNERS.index(name.split("_", 1)[1])] = float(value)
+        elif name == "speed_kmh":
+            changes["speed_kmh"] = float(value)
+        elif name in ("bump_height", "bump_length"):
+            if not isinstance(road, Bump):
+                raise InputError(f"sweep: {name} needs a Bump road, the base has "
+                                 f"{type(road).__name__}")
+            field: dict[str, Any] = {name.split("_", 1)[1]: float(value)}
+            road = replace(road, **field)
+    fl, fr, rl, rr = pressures
+    return replace(base, pressures=(fl, fr, rl, rr), road=road, **changes)
+
+
+def grid_points(grid: Mapping[str, Sequence[float] | np.ndarray], *, samples: int | None = None,
+                seed: int = 0) -> list[dict[str, float]]:
+    """The full grid (a Cartesian product, last name fastest), or ``samples`` points drawn
+    uniformly within each name's [min, max] (reproducible from ``seed``)."""
+    unknown = [k for k in grid if k not in GRID_NAMES]
+    if unknown:
+        raise InputError(f"sweep: unknown grid name(s) {', '.join(unknown)}; expected some of "
+                         f"{', '.join(GRID_NAMES)}")
+    if not grid:
+        raise InputError("sweep: the grid is empty; give at least one name and its values")
+    values = {k: np.atleast_1d(np.asarray(v, dtype=float)) for k, v in grid.items()}
+    for k, v in values.items():
+        if v.size == 0 or not np.all(np.isfinite(v)):
+            raise InputError(f"sweep: {k} needs finite values, got {grid[k]!r}")
+    if samples is not None:
+        if samples < 1 or samples > MAX_SCENARIOS:
+            raise InputError(f"sweep: samples must be 1 … {MAX_SCENARIOS:,}, got {samples}")
+        rng = np.random.default_rng(seed)
+        draws = {k: rng.uniform(v.min(), v.max(), samples) for k, v in values.items()}
+        return [{k: float(draws[k][i]) for k in values} for i in range(samples)]
+    total = math.prod(v.size for v in values.values())
+    if total > MAX_SCENARIOS:
+        raise InputError(f"sweep: the grid has {total:,} points, more than "
+                         f"{MAX_SCENARIOS:,}; sample it (samples=) or coarsen it")
+    names = list(values)
+    return [dict(zip(names, combo)) for combo in itertools.product(*values.values())]
+
+
+METRIC_ROWS = 8
+"""Rows whose metrics are computed at once in a sweep: their padded spectra (~2 MB) stay in
+cache (measured 0.41–0.52 ms per row against 0.66–0.72 for blocks of 50)."""
+
+
+def _metrics(y: np.ndarray, fs: float, low_band_hz: float) -> dict[str, np.ndarray]:
+    """Energy (full, low band), peak, RMS and ISO 2631-1 a_w for each row of y (N, T): the
+    quantities of :func:`fullcar.signal_energy`, :func:`fullcar.peak`, :func:`fullcar.rms` and
+    a_w of :func:`fullcar.ride_comfort`, so a sweep's row equals the analysis of the same
+    scenario to rounding. The band energy and the Wk weighting share one transform per row
+    (:func:`fullcar.analysis.metrics.band_weights`,
+    :func:`fullcar.analysis.comfort.wk_weight_of_spectrum`), on
+    this thread: the sweep already runs two chunks at once. Rows go through it in blocks of
+    :data:`METRIC_ROWS`."""
+    n = y.shape[1]
+    n_fft = max(wk_fft_length(n, fs), band_fft_length(n))
+    weights = band_weights(n, fs, (0.0, float(low_band_hz)), n_fft)
+    parts = []
+    for b in np.array_split(y, -(-y.shape[0] // METRIC_ROWS)):
+        spec = scipy.fft.rfft(b, n_fft, axis=1, workers=1)
+        parts.append({"energy": signal_energy(b, fs),
+                      "energy_low": band_energy_of_spectrum(spec, weights),
+                      "peak": peak(b), "rms": rms(b),
+                      "iso_aw": rms(wk_weight_of_spectrum(spec, b.mean(axis=1), n, fs, n_fft))})
+    return {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
+
+
+def _run_chunk(scenarios: list[Scenario], signal: str, fs: float, duration: float,
+               low_band_hz: float, workers: int | None = None) -> dict[str, np.ndarray]:
+    r = simulate(scenarios, fs=fs, duration=duration, outputs=[signal], workers=workers)
+    out = _metrics(r[signal], r.fs, low_band_hz)
+    out["lift_off"] = r.lifted
+    for j, corner in enumerate(CORNERS):
+        out[f"airborne_s_{corner}"] = r.airborne_s[:, j]
+    return out
+
+
+def sweep(base_scenario: Scenario, grid: Mapping[str, Sequence[float] | np.ndarray], *,
+          signal: str = "body_acc_FL", fs: float = 1000.0, duration: float | None = None,
+          client: Any = None, samples: int | None = None, seed: int = 0,
+          low_band_hz: float = DEFAULT_LOW_BAND_HZ, chunk_size: int = DEFAULT_CHUNK,
+          progress: Callable[[int, int], None] | None = None):
+    """Simulate every grid point and tabulate the seed's metrics, one row per scenario.
+
+    Args:
+        base_scenario: the scenario each point modifies (and the reference of ``delta_pct``).
+        grid: name → values, names from :data:`GRID_NAMES` (pressures in bar, speed in km/h,
+            bump height and length in m).
+        signal: the output analysed (default the seed's sensor).
+        fs: sampling rate (Hz). duration: s; default the base scenario's default duration.
+        client: a ``dask.distributed.Client`` to run the chunks on a cluster, or None.
+        samples: draw this many random points instead of the full grid.
+        low_band_hz: edge of the low band (Hz).
+        chunk_size: scenarios per batch.
+        progress: called as progress(done, total) after each chunk.
+
+    Returns:
+        pandas DataFrame: the grid values, ``energy`` and ``energy_low`` ((m/s²)²·s),
+        ``delta_pct`` and ``delta_low_pct`` against the base, ``peak`` and ``rms`` (m/s²),
+        ``iso_aw`` (ISO 2631-1 weighted RMS, m/s²), ``lift_off`` (a wheel left the road, or,
+        with ``contact="linear"``, its tyre pulled) and ``airborne_s_FL`` … ``_RR`` (s off the
+        road per wheel). The base scenario's ``contact`` (unilateral by default) applies to
+        every point.
+    """
+    import pandas as pd
+
+    points = grid_points(grid, samples=samples, seed=seed)
+    n = len(points)
+    if duration is None:
+        # One time base for all: long enough for the slowest crossing in the grid.
+        slowest = min(points, key=lambda p: float(p.get("speed_kmh", base_scenario.speed_kmh)))
+        duration = max(base_scenario.default_duration(),
+                       _apply(base_scenario, slowest).default_duration())
+    chunks = [points[i:i + chunk_size] for i in range(0, n, chunk_size)]
+    base = _run_chunk([base_scenario], signal, fs, duration, low_band_hz)
+    parts: list[dict[str, np.ndarray]] = []
+    if client is not None:
+        futures = client.map(_run_chunk, [[_apply(base_scenario, p) for p in c] for c in chunks],
+                             signal=signal, fs=fs, duration=duration, low_band_hz=low_band_hz,
+                             pure=False)
+        for i, fut in enumerate(futures):
+            parts.append(fut.result())
+            if progress:
+                progress(min((i + 1) * chunk_size, n), n)
+    else:
+        # Two chunks at a time: one's metrics (FFTs, which release the GIL) overlap the
+        # other's simulation; results are taken in order, so progress and rows stay in order.
+        # Each chunk simulates on its own thread (threads within threads thrash: measured
+        # 1.65 against 1.22 ms per scenario on two cores) and makes its own scenarios there
+        # (validated as they are made): 10,000 take ~0.4 s, which then overlaps the other
+        # thread's compiled work instead of running before any.
+        def run(chunk: list[dict[str, float]]) -> dict[str, np.ndarray]:
+            scenarios = [_apply(base_scenario, p) for p in chunk]
+            return _run_chunk(scenarios, signal, fs, duration, low_band_hz, workers=1)
+
+        with ThreadPoolExecutor(max_workers=2) as pool:
+            for i, part in enumerate(pool.map(run, chunks)):
+                parts.append(part)
+                if progress:
+                    progress(min((i + 1) * chunk_size, n), n)
+    table = pd.DataFrame(points)
+    for key in ("energy", "energy_low", "peak", "rms", "iso_aw", "lift_off",
+                *(f"airborne_s_{c}" for c in CORNERS)):
+        table[key] = np.concatenate([p[key] for p in parts])
+    table.insert(len(points[0]) + 1, "delta_pct",
+                 100 * (table["energy"] / base["energy"][0] - 1))
+    table.insert(len(points[0]) + 3, "delta_low_pct",
+                 100 * (table["energy_low"] / base["energy_low"][0] - 1))
+    table.attrs.update({"signal": signal, "fs": fs, "duration_s": duration,
+                        "low_band_hz": low_band_hz, "base_energy": float(base["energy"][0]),
+                        "contact": base_scenario.contact})
+    return table
+
+
+def text_progress(stream=sys.stderr, width: int = 30) -> Callable[[int, int], None]:
+    """A progress bar for the command line: [#####.....] done/total."""
+    def show(done: int, total: int) -> None:
+        filled = int(width * done / max(total, 1))
+        stream.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {done:,}/{total:,}")
+        if done >= total:
+            stream.write("\n")
+        stream.flush()
+    return show
+
+
+def sweep_config(config: dict, source: str = "config"
+                 ) -> tuple[Scenario, dict[str, Any], dict[str, Any]]:
+    """Parse a sweep config: {"base": {...}, "grid": {...}, "samples", "signal", "fs",
+    "duration", "low_band_hz", "seed"}. Grid values are lists or {"start", "stop", "num"}."""
+    if not isinstance(config, dict):
+        raise InputError(f"{source}: expected a JSON object with 'base' and 'grid'")
+    known = {"base", "grid", "samples", "signal", "fs", "duration", "low_band_hz", "seed",
+             "chunk_size"}
+    unknown = sorted(set(config) - known)
+    if unknown:
+        raise InputError(f"{source}: unknown key(s) {', '.join(unknown)}; expected some of "
+                         f"{', '.join(sorted(known))}")
+    b = config.get("base", {})
+    base_known = {"pressures", "speed_kmh", "bump", "vehicle", "t_start", "contact"}
+    if not isinstance(b, dict) or set(b) - base_known:
+        raise InputError(f"{source}: 'base' takes {', '.join(sorted(base_known))}")
+    vehicle = b.get("vehicle")
+    if isinstance(vehicle, str):
+        vehicle = Vehicle.load(Path(source).parent / vehicle)
+    elif isinstance(vehicle, dict):
+        vehicle = Vehicle.from_dict(vehicle, source=f"{source}: base.vehicle")
+    else:
+        vehicle = Vehicle()
+    bump = b.get("bump", {})
+    if not isinstance(bump, dict):
+        raise InputError(f"{source}: base.bump must be an object of Bump fields")
+    base = Scenario(vehicle=vehicle, pressures=tuple(b.get("pressures", (2.3,) * 4)),
+                    speed_kmh=float(b.get("speed_kmh", DEFAULT_SPEED_KMH)), road=Bump(**bump),
+                    t_start=float(b.get("t_start", 0.5)),
+                    contact=b.get("contact", "unilateral"))
+    grid = {}
+    for name, values in dict(config.get("grid", {})).items():
+        if name not in GRID_NAMES:
+            raise InputError(f"{source}: grid name {name!r} is not one of "
+                             f"{', '.join(GRID_NAMES)}")
+        if isinstance(values, dict):
+            try:
+                values = np.linspace(float(values["start"]), float(values["stop"]),
+                                     int(values["num"]))
+            except (KeyError, TypeError, ValueError):
+                raise InputError(f"{source}: grid.{name} needs start, stop and num") from None
+        grid[name] = values
+    options = {k: config[k] for k in ("samples", "signal", "fs", "duration", "low_band_hz",
+                                      "seed", "chunk_size") if k in config}
+    return base, grid, options

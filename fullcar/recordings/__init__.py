@@ -1,0 +1,9 @@
+"""Measured drives: read them, keep them, find their bump crossings, hold them against the model.
+
+* :mod:`.recording` — :class:`~fullcar.Recording` and :func:`~fullcar.read_recording`;
+* ``importer/`` — the importer's numbered stages (bytes → layout → table → clock → vertical
+  → SI units);
+* :mod:`.store` — the recordings library (SQLite, originals kept byte for byte);
+* :mod:`.events` — bump crossings in a long recording;
+* :mod:`.compare` — align a recording with a simulated signal; metrics.
+"""

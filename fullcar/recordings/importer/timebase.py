@@ -1,0 +1,160 @@
+"""The importer's time base: drop duplicated and backward timestamps, refuse gaps, put every
+column on a uniform grid bounded by the rows read."""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+
+from ...errors import RecordingError
+
+GAP_MIN_S = 1.0
+GAP_MIN_STEPS = 100
+"""A pause in the time column longer than both (s; sample steps) is a gap: never interpolated
+across (the data there are unknown) and never allowed to inflate the grid."""
+GRID_ROWS_MULTIPLE, GRID_MARGIN = 4, 10_000
+"""The uniform grid holds at most 4× the rows read plus 10,000 samples: memory stays bounded by
+the bytes read, whatever the time column says."""
+
+
+def _refuse_gaps(t: np.ndarray, steps: np.ndarray, step: float) -> None:
+    """RecordingError naming the first gap (its data row and times) when the time column
+    pauses for longer than GAP_MIN_S and GAP_MIN_STEPS steps, or when the grid it implies
+    would outgrow the rows read."""
+    if steps.size == 0:
+        return
+    gap = np.flatnonzero(steps > max(GAP_MIN_S, GAP_MIN_STEPS * step))
+    span_samples = (t[-1] - t[0]) / step if step > 0 else np.inf
+    if gap.size == 0 and span_samples <= GRID_ROWS_MULTIPLE * t.size + GRID_MARGIN:
+        return
+    k = int(gap[0]) if gap.size else int(np.argmax(steps))
+    raise RecordingError(
+        f"the time column jumps from {t[k]:.6g} s to {t[k + 1]:.6g} s after data row {k + 1} "
+        f"(a gap of {steps[k]:.6g} s, {steps[k] / step:,.0f} sample steps of "
+        f"{step * 1e3:.4g} ms); a gap is not interpolated across. Split the file at the gap "
+        "(or drop the rows after it) and import each part")
+
+
+MAX_OVERSAMPLE = 8
+OVERSAMPLED_MAX = 16_000_000
+"""Irregular samples are interpolated onto a grid up to 8× finer than the output (at most
+16 M points per column: 128 MB), then low-passed and decimated, so content above the output's
+Nyquist frequency, present where the samples came faster, is filtered instead of aliased."""
+
+
+def _resample_irregular(grid: np.ndarray, fs: float, t0: np.ndarray, data: list[np.ndarray],
+                        steps: np.ndarray, warnings: list[str]) -> list[np.ndarray]:
+    """Every column of samples at times ``t0`` (s from the first) on the uniform ``grid``
+    at ``fs``: linear interpolation onto a grid k× finer, where k covers the fastest tenth of
+    the sampling intervals (≤ :data:`MAX_OVERSAMPLE`), then scipy.signal.resample_poly
+    (a Kaiser-windowed FIR anti-alias low-pass at fs/2, edges extended along a line)
+    down to ``fs``. k = 1: linear interpolation alone, said."""
+    from scipy.signal import resample_poly
+
+    n = grid.size
+    fast = 1.0 / float(np.percentile(steps, 10))
+    k = int(min(MAX_OVERSAMPLE, np.ceil(fast / fs - 1e-9), OVERSAMPLED_MAX // max(n, 1)))
+    lo, hi = (float(v) * 1e3 for v in np.percentile(steps, [1, 99]))
+    jitter = float(np.std(steps) / np.median(steps) * 100)
+    where = (f"intervals {lo:.3g}–{hi:.3g} ms (1st–99th percentile), median "
+             f"{float(np.median(steps)) * 1e3:.4g} ms, jitter {jitter:.0f} % rms")
+    if k <= 1:
+        warnings.append(f"Irregular sampling ({where}): interpolated linearly onto a uniform "
+                        f"{fs:g} Hz grid.")
+        return [np.interp(grid, t0, c) for c in data]
+    fine = np.arange(n * k) / (k * fs)
+    warnings.append(f"Irregular sampling ({where}): interpolated onto a {k * fs:g} Hz grid, "
+                    f"then low-passed at {fs / 2:g} Hz and decimated to a uniform {fs:g} Hz "
+                    "(no aliasing from the faster stretches).")
+    return [resample_poly(np.interp(fine, t0, c), 1, k, padtype="line")[:n] for c in data]
+
+
+def uniform_time(t: np.ndarray, data: list[np.ndarray], fs_hint: float | None,
+                  warnings: list[str]) -> tuple[np.ndarray, list[np.ndarray], float]:
+    """Drop duplicated and backward timestamps, then put every column on a uniform grid."""
+    steps = np.diff(t)
+    if not np.all(steps > 0):
+        running = np.maximum.accumulate(t)
+        back = np.concatenate([[False], t[1:] < running[:-1]])
+        dup = np.concatenate([[False], t[1:] == running[:-1]])
+        if back.any():
+            warnings.append(f"{int(back.sum())} sample{'s' if back.sum() > 1 else ''} stepped "
+                            "backward in time and were dropped.")
+        if dup.any():
+            warnings.append(f"{int(dup.sum())} duplicated timestamp"
+                            f"{'s' if dup.sum() > 1 else ''} were dropped (the first sample of "
+                            "each kept).")
+        keep = ~back & ~dup
+        t = t[keep]
+        data = [c[keep] for c in data]
+        steps = np.diff(t)
+    if t.size < 2:
+        raise RecordingError("fewer than two samples with increasing time")
+    step = float(np.median(steps))
+    irregular = int(np.count_nonzero(np.abs(steps - step) > 0.05 * step))
+    _refuse_gaps(t, steps, step)
+    span = float(t[-1] - t[0])
+    # Regular sampling: the rate from the whole span, which a median step would miss by the
+    # clock's rounding; irregular: the median step's rate.
+    # (a jittery clock's median step gives the rate to no more than 6 digits)
+    fs = float(fs_hint) if fs_hint else ((t.size - 1) / span if not irregular else
+                                         float(f"{1 / step:.6g}"))
+    n = int(np.floor(span * fs + 1e-9)) + 1
+    grid = np.arange(n) / fs
+    # Drift builds up slowly, so every 97th sample shows it (without three full-size temps).
+    probe = np.arange(0, min(n, t.size), 97)
+    drift = n != t.size or float(np.max(np.abs((t[probe] - t[0]) - grid[probe]))) > 0.25 / fs
+    if irregular or (fs_hint and fs_hint < 0.99 * (t.size - 1) / span):
+        if irregular:
+            warnings.append(f"{irregular} of {t.size - 1} sample intervals differ from the "
+                            f"median {step * 1e3:.4g} ms by more than 5 %.")
+        return grid, _resample_irregular(grid, fs, t - t[0], data, steps, warnings), fs
+    if fs_hint or drift:
+        t0 = t - t[0]
+        return grid, [np.interp(grid, t0, c) for c in data], fs
+    return grid, [c[:n] for c in data], fs
+
+
+_CLOCK = re.compile(r"^(\d{1,2}):(\d{2}):(\d{2})(?:[.:,](\d{1,9}))?$")
+_DATE_TIME_FORMATS = ("%d-%b-%Y %H:%M:%S.%f", "%d-%b-%Y %H:%M:%S", "%Y-%m-%d %H:%M:%S.%f %z",
+                      "%Y/%m/%d %H:%M:%S.%f", "%Y/%m/%d %H:%M:%S")
+
+
+def text_time_seconds(text: str) -> tuple[float, str] | None:
+    """A time stamp written as text, in seconds, and what kind it was; None if it is not one.
+
+    - Clock time ``hh:mm:ss`` with an optional fraction after ``.``, ``,`` or ``:``
+      (Physics Toolbox writes ``19:00:25:0160``, the last field the second's fraction):
+      seconds since midnight, kind "clock".
+    - Date and time — ISO 8601 (``2018-04-08 10:31:37.097``, ``…T…+01:00``, ``… -0500``),
+      ``16-Mar-2023 13:54:33.309`` (MATLAB) and a few others: seconds since 1970-01-01 UTC
+      (a time without a zone is taken as UTC: only differences matter here), kind "date".
+    """
+    import datetime as _dt
+
+    s = text.strip()
+    m = _CLOCK.match(s)
+    if m:
+        h, mi, sec, frac = m.groups()
+        if int(h) > 23 or int(mi) > 59 or int(sec) > 60:
+            return None
+        return int(h) * 3600 + int(mi) * 60 + int(sec) + (float("0." + frac) if frac else 0.0), \
+            "clock"
+    if len(s) < 10 or not s[:1].isdigit():
+        return None
+    stamp = None
+    try:
+        stamp = _dt.datetime.fromisoformat(s)
+    except ValueError:
+        for fmt in _DATE_TIME_FORMATS:
+            try:
+                stamp = _dt.datetime.strptime(s, fmt)
+                break
+            except ValueError:
+                continue
+    if stamp is None:
+        return None
+    if stamp.tzinfo is None:
+        stamp = stamp.replace(tzinfo=_dt.UTC)
+    return stamp.timestamp(), "date"

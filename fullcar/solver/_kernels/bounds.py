@@ -1,0 +1,267 @@
+"""Bounds that let the piecewise-linear solver skip work, compiled (numba, ``nogil``): where the
+linear solution first leaves the all-on-road state and each guard's smallest margin from each
+block of samples on; the free tail of a deviation that can no longer switch anything."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .instant import road_slope
+
+SAFE_BLOCK = 64   # samples between checks that a deviation can no longer reach a guard
+
+@njit(cache=True, nogil=True)
+def stays_safe(safe, cm_abs, i, s, block, n_out, n_g, zr, zi):
+    """Whether the deviation z (at the sample before block ``block``) can no longer take any
+    guard across: its free response on guard g is at most Σ_m |C_g v_m| |z_m| (every
+    |e^{λh}| < 1), below the linear run's smallest margin to g from the block on."""
+    for g in range(n_g):
+        bound = 0.0
+        for m in range(zr.size):
+            bound += cm_abs[i, n_out + g, m] * math.sqrt(zr[m] * zr[m] + zi[m] * zi[m])
+        if bound >= safe[s, g, block]:
+            return False
+    return True
+
+
+@njit(cache=True, nogil=True)
+def triggers(y, n_out, u, fs, gd, damped, safe, filled, tail_margin):
+    """Each scenario's first sample whose linear solution leaves the all-on-road state (−1:
+    never), and into ``safe`` (N, G, blocks) the smallest margin of each guard to its switch
+    from each block of SAFE_BLOCK samples on (+inf for disabled guards). The margin of a tyre
+    is its load plus tol (with the road-rate term of the worse side of each sample, damped
+    tyres), of a stop its clearance plus tol. Rows are read below ``filled``; beyond, each
+    guard's margin is at least ``tail_margin`` (N, G)."""
+    gr, g0, enabled, tol = gd[2], gd[3], gd[4], gd[5]
+    n, n_g = y.shape[0], y.shape[1] - n_out
+    n_b = safe.shape[2]
+    first = np.full(n, -1, dtype=np.int64)
+    for s in range(n):
+        for g in range(n_g):
+            running = np.inf
+            for b in range(n_b - 1, -1, -1):
+                low = np.inf
+                if (b + 1) * SAFE_BLOCK > filled:
+                    low = tail_margin[s, g]
+                if enabled[s, g]:
+                    for j in range(b * SAFE_BLOCK, min((b + 1) * SAFE_BLOCK, filled)):
+                        val = y[s, n_out + g, j]
+                        if g < 4:
+                            if damped:
+                                left, right = 0.0, 0.0
+                                for w in range(4):
+                                    left += gr[s, g, w] * road_slope(u, fs, s, w, j - 1)
+                                    right += gr[s, g, w] * road_slope(u, fs, s, w, j)
+                                val += min(left, right)
+                            margin = val + g0[s, g] + tol[s, g]
+                        else:
+                            margin = tol[s, g] - g0[s, g] - val
+                        if margin < low:
+                            low = margin
+                        if margin < 0 and (first[s] < 0 or j < first[s]):
+                            first[s] = j
+                running = min(running, low)
+                safe[s, g, b] = running
+    return first
+
+
+@njit(cache=True, nogil=True)
+def add_free_tail(y, n_out, u, fs, gd, scen, j_free, z, cm_re, cm_im, poles, safe, tail, valid):
+    """Add the deviation's free response Re Σ_m (C v_m) z_m d_m^l, l = 1, 2, …, from sample
+    j_free + 1 on, where no guard can be reached any more: to every output row to the end;
+    to the guard rows only until it can no longer change a tyre's smallest load (the stored
+    linear loads beyond are then each above that minimum too, so the statistics read from
+    them stay exact; nothing else reads those rows). ``tail`` = (filled, fixed (N, P),
+    start (N, M), k_last, out_from): guard rows at samples ≥ filled and output rows at
+    samples ≥ out_from hold no linear values; there they are written whole, each row's
+    fixed value + Re Σ_m c_m (start_m d_m^(j − k_last − 1) + the deviation) — for the output
+    rows in the same pass as the deviation (one free response instead of two).
+    ``valid`` (n,) gets the sample up to which each scenario's guard rows are final."""
+    tol = gd[5]
+    filled, fixed, start, k_last, out_from = tail
+    n_t, n_p = u.shape[2], y.shape[1]
+    n_g = n_p - n_out
+    m_count = poles.shape[1]
+    zr, zi = np.empty(m_count), np.empty(m_count)
+    lr, li = np.empty(m_count), np.empty(m_count)
+    for i in range(scen.size):
+        s, j0 = scen[i], j_free[i]
+        if j0 < 0 or j0 >= n_t - 1:
+            continue
+        low = np.full(4, np.inf)          # each tyre's smallest load up to the current sample
+        for g in range(min(n_g, 4)):
+            for j in range(j0 + 1):
+                low[g] = min(low[g], _load(y, n_out, u, fs, gd, s, g, j))
+        for m in range(m_count):
+            zr[m], zi[m] = z[i, m].real, z[i, m].imag
+            lin = start[s, m] * poles[s, m] ** max(j0 - k_last - 1, 0)
+            lr[m], li[m] = lin.real, lin.imag
+        rows = n_p
+        valid[i] = n_t
+        for j in range(j0 + 1, n_t):
+            if rows > n_out and j % SAFE_BLOCK == 0 and j >= k_last + 2:
+                done = True
+                for g in range(min(n_g, 4)):
+                    bound = 0.0
+                    for m in range(m_count):
+                        bound += math.hypot(cm_re[i, n_out + g, m], cm_im[i, n_out + g, m]) \
+                            * math.hypot(zr[m], zi[m])
+                    done = done and safe[s, g, j // SAFE_BLOCK] - tol[s, g] - bound >= low[g]
+                if done:
+                    rows = n_out
+                    valid[i] = max(j, filled)
+                    if j >= out_from:   # whole: the linear tail's modes join the deviation's
+                        _add_outputs_blocked(y, n_out, s, j, cm_re[i], cm_im[i], poles[s],
+                                             zr + lr, zi + li, fixed[s], True)
+                    else:
+                        _add_outputs_blocked(y, n_out, s, j, cm_re[i], cm_im[i], poles[s],
+                                             zr, zi, fixed[s], False)
+                    break
+            for m in range(m_count):
+                pr, pi = poles[s, m].real, poles[s, m].imag
+                zr[m], zi[m] = zr[m] * pr - zi[m] * pi, zr[m] * pi + zi[m] * pr
+                if j > k_last + 1:
+                    lr[m], li[m] = lr[m] * pr - li[m] * pi, lr[m] * pi + li[m] * pr
+            for p in range(rows):
+                acc = 0.0
+                whole = j >= (filled if p >= n_out else out_from)
+                for m in range(m_count):
+                    acc += cm_re[i, p, m] * zr[m] - cm_im[i, p, m] * zi[m]
+                    if whole:
+                        acc += cm_re[i, p, m] * lr[m] - cm_im[i, p, m] * li[m]
+                if whole:
+                    y[s, p, j] = fixed[s, p] + acc
+                else:
+                    y[s, p, j] += acc
+            if rows > n_out:
+                for g in range(min(n_g, 4)):
+                    low[g] = min(low[g], _load(y, n_out, u, fs, gd, s, g, j))
+
+
+@njit(cache=True, nogil=True)
+def _add_outputs_blocked(y, n_out, s, j0, cr, ci, poles, zr, zi, fixed, whole):
+    """y[s, p, j] += Re Σ_m (cr + i ci)[p, m] z_m d_m^(j − j0 + 1) for the output rows, j ≥ j0
+    (z at sample j0 − 1), or (``whole``) y[s, p, j] = fixed[p] + the same sum: blocks of L
+    samples, each the block's coefficients c z d^(bL) times the powers d^1 … d^L computed
+    once, a product with no chain from sample to sample."""
+    n_t, m_count, block = y.shape[2], poles.size, 64
+    pr, pi = np.empty((m_count, block)), np.empty((m_count, block))
+    for m in range(m_count):
+        power = 1.0 + 0j
+        for q in range(block):
+            power *= poles[m]
+            pr[m, q], pi[m, q] = power.real, power.imag
+    step = np.empty(m_count, dtype=np.complex128)
+    z = np.empty(m_count, dtype=np.complex128)
+    for m in range(m_count):
+        step[m] = complex(pr[m, block - 1], pi[m, block - 1])
+        z[m] = complex(zr[m], zi[m])
+    acc = np.empty(block)
+    start = j0
+    while start < n_t:
+        length = min(block, n_t - start)
+        for p in range(n_out):
+            acc[:length] = 0.0
+            for m in range(m_count):
+                coef = complex(cr[p, m], ci[p, m]) * z[m]
+                a, b = coef.real, coef.imag
+                for q in range(length):
+                    acc[q] += a * pr[m, q] - b * pi[m, q]
+            if whole:
+                for q in range(length):
+                    y[s, p, start + q] = fixed[p] + acc[q]
+            else:
+                for q in range(length):
+                    y[s, p, start + q] += acc[q]
+        for m in range(m_count):
+            z[m] *= step[m]
+        start += block
+
+
+@njit(cache=True, nogil=True)
+def _load(y, n_out, u, fs, gd, s, g, j):
+    """Tyre g's total load at sample j as :meth:`fullcar.solver.piecewise.PiecewiseRun.tyre_loads`
+    reads it (road rate by central differences, one-sided at the ends)."""
+    gr, g0 = gd[2], gd[3]
+    n_t = u.shape[2]
+    lo, hi = max(j - 1, 0), min(j + 1, n_t - 1)
+    val = y[s, n_out + g, j] + g0[s, g]
+    if hi > lo:
+        for w in range(4):
+            val += gr[s, g, w] * (u[s, w, hi] - u[s, w, lo]) * fs / (hi - lo)
+    return val
+
+
+@njit(cache=True, nogil=True)
+def fill_guard_tail(y, n_out, u, fs, gd, k_last, cg, start, poles, fixed, tail_margin):
+    """Fill the guard rows after the road's last change (sample k_last) only as far as they
+    can matter; returns how many tail samples were filled (the same for every scenario).
+
+    There a guard is fixed + Re Σ_m c_m start_m d_m^l at sample k_last + 1 + l, within
+    B(l) = Σ_m |c_m start_m| |d_m|^l of its final value, B falling with l. From the first l
+    (on a grid of SAFE_BLOCK) where, for every tyre, B < fixed load − max(smallest load so
+    far, 0), and for every engaged-able stop B < tol − fixed clearance, no guard of the
+    linear solution switches and no tyre load falls below the minimum or below zero, so the
+    rows stop there; ``tail_margin`` (N, G) gets each guard's margin beyond (from B there).
+    ``cg`` (N, G, M) complex: the guards' C v_m; ``fixed`` (N, G) their final values."""
+    g0, enabled, tol = gd[3], gd[4], gd[5]
+    n, n_g, m_count = y.shape[0], y.shape[1] - n_out, poles.shape[1]
+    k_tail = k_last + 2
+    n_tail = u.shape[2] - k_tail
+    room = np.full((n, n_g), np.inf)
+    size = np.empty((n, n_g, m_count))
+    length = 0
+    for s in range(n):
+        for g in range(n_g):
+            for m in range(m_count):
+                size[s, g, m] = abs(cg[s, g, m] * start[s, m])
+            if g < 4:
+                low = np.inf
+                for j in range(k_tail):
+                    low = min(low, _load(y, n_out, u, fs, gd, s, g, j))
+                room[s, g] = fixed[s, g] + g0[s, g] - max(low, 0.0)
+            elif enabled[s, g]:
+                room[s, g] = tol[s, g] - fixed[s, g] - g0[s, g]
+        first = n_tail                       # certified from l = first + 1 on
+        for l0 in range(1, n_tail + 1, SAFE_BLOCK):
+            if _tail_bound_below(size, poles, s, l0, room):
+                first = l0 - 1
+                break
+        length = max(length, first)
+    for s in range(n):                       # the rows, by rotation, up to the longest
+        z = start[s].copy()
+        for q in range(length):
+            for m in range(m_count):
+                z[m] *= poles[s, m]
+            for g in range(n_g):
+                acc = fixed[s, g]
+                for m in range(m_count):
+                    acc += (cg[s, g, m] * z[m]).real
+                y[s, n_out + g, k_tail + q] = acc
+        if length < n_tail:                  # margins past the filled stretch
+            for g in range(n_g):
+                bound = 0.0
+                for m in range(m_count):
+                    bound += size[s, g, m] * abs(poles[s, m]) ** (length + 1)
+                if not enabled[s, g]:
+                    tail_margin[s, g] = np.inf
+                elif g < 4:
+                    tail_margin[s, g] = fixed[s, g] + g0[s, g] + tol[s, g] - bound
+                else:
+                    tail_margin[s, g] = tol[s, g] - fixed[s, g] - g0[s, g] - bound
+    return length
+
+
+@njit(cache=True, nogil=True)
+def _tail_bound_below(size, poles, s, l0, room):
+    """Whether B(l0) = Σ_m size_m |d_m|^l0 is below ``room`` for every guard of s."""
+    for g in range(size.shape[1]):
+        bound = 0.0
+        for m in range(size.shape[2]):
+            bound += size[s, g, m] * abs(poles[s, m]) ** l0
+        if bound >= room[s, g]:
+            return False
+    return True

@@ -1,0 +1,272 @@
+"""One instant or one sample step of the piecewise-linear solver, compiled (numba, ``nogil``):
+guard values, the exact solution inside a step, a crossing's location, writing a sample, a
+contact-state change. Used by :mod:`fullcar.solver._kernels.walk`, which walks the stretches.
+
+Arrays come grouped in tuples: ``gd`` the guards (H (N, G, 14), J and R (N, G, 4), g0, enabled,
+tol (N, G)); ``pool`` the built contact states' matrices, one slot each (Φ, P0, P1, q, A, B,
+B_rate, f, C, D, D_rate, e, spectral bound); ``lin`` the linear solution
+(:meth:`fullcar.solver.linear.LinearTrajectory.kernel_view`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+SERIES_TERMS = 16   # Taylor terms at ρ dt ≤ 0.5 (ρ a bound on |λ|): 0.5¹⁶/16! ≈ 7e-19
+SERIES_RADIUS = 0.5
+
+@njit(cache=True, nogil=True, inline="always")
+def slot_of(slots, count, s, state):
+    for j in range(count[s]):
+        if slots[s, j, 0] == state:
+            return slots[s, j, 1]
+    return -1
+
+
+@njit(cache=True, nogil=True)
+def linear_state(lin, s, k, out):
+    """The linear solution's state at sample k: the scan buffer's modal state inside the
+    stretch where the road changes, rest before, fixed point plus free decay after."""
+    (modal, vec, poles, z0, zbuf, k_first, k_last, z_fixed, start, xhist, hidx) = lin
+    if not modal[s]:
+        for r in range(out.size):
+            out[r] = xhist[hidx[s], r, k]
+        return
+    m_count = poles.shape[1]
+    zk = np.empty(m_count, dtype=np.complex128)
+    for m in range(m_count):
+        if zbuf.shape[2] == 0 or k <= k_first:
+            zk[m] = z0[s, m]
+        elif k <= k_last + 1:
+            zk[m] = zbuf[s, m, k - k_first]
+        else:
+            zk[m] = z_fixed[s, m] + poles[s, m] ** (k - k_last - 1) * start[s, m]
+    for r in range(out.size):
+        acc = 0.0
+        for m in range(m_count):
+            acc += (vec[s, r, m] * zk[m]).real
+        out[r] = acc
+
+
+@njit(cache=True, nogil=True, inline="always")
+def road_slope(u, fs, s, w, seg):
+    """Road slope of hold segment seg (clipped to the run), wheel w."""
+    n_t = u.shape[2]
+    if n_t < 2:
+        return 0.0
+    seg = min(max(seg, 0), n_t - 2)
+    return (u[s, w, seg + 1] - u[s, w, seg]) * fs
+
+
+@njit(cache=True, nogil=True, inline="always")
+def guard_values(gd, s, x, u_now, rate, out):
+    """g = H x + J u + R u̇ + g0 at one instant: x (14), u_now (4), rate (4) → out (G)."""
+    gh, gj, gr, g0 = gd[0], gd[1], gd[2], gd[3]
+    for g in range(out.size):
+        acc = g0[s, g]
+        for c in range(x.size):
+            acc += gh[s, g, c] * x[c]
+        for w in range(4):
+            acc += gj[s, g, w] * u_now[w] + gr[s, g, w] * rate[w]
+        out[g] = acc
+
+
+@njit(cache=True, nogil=True, inline="always")
+def violated(gd, s, g_val, state, gi):
+    """Guard gi has left its state's side: set and below −tol, or clear and above tol."""
+    enabled, tol = gd[4], gd[5]
+    if not enabled[s, gi]:
+        return False
+    if (state >> gi) & 1:
+        return g_val < -tol[s, gi]
+    return g_val > tol[s, gi]
+
+
+@njit(cache=True, nogil=True)
+def derivative(pool, sl, x, u_now, rho, out):
+    """ẋ = A x + B u + B_rate ρ + f of piece sl."""
+    a, b, br, f = pool[4], pool[5], pool[6], pool[7]
+    for r in range(x.size):
+        acc = f[sl, r]
+        for c in range(x.size):
+            acc += a[sl, r, c] * x[c]
+        for w in range(4):
+            acc += b[sl, r, w] * u_now[w] + br[sl, r, w] * rho[w]
+        out[r] = acc
+
+
+@njit(cache=True, nogil=True)
+def propagate(pool, sl, x, u0, rho, dt, out):
+    """Exact solution of ẋ = A x + B (u0 + ρ t) + B_rate ρ + f at t = dt: its Taylor series
+    over sub-steps with (spectral bound) × sub-step ≤ 0.5 (the bound of
+    :func:`fullcar.solver._kernels.pieces.spectral_bound`); valid for defective A."""
+    a, b, bound = pool[4], pool[5], pool[12]
+    n = x.size
+    subs = int(math.ceil(max(bound[sl] * dt / SERIES_RADIUS, 1.0)))
+    tau = dt / subs
+    cur = x.copy()
+    uu = u0.copy()
+    term = np.empty(n)
+    nxt = np.empty(n)
+    for _ in range(subs):
+        derivative(pool, sl, cur, uu, rho, term)
+        for r in range(n):
+            term[r] *= tau
+        total = cur + term
+        for r in range(n):           # τ² x⁽²⁾/2 = (A τx⁽¹⁾ + B ρ τ) τ/2
+            acc = 0.0
+            for c in range(n):
+                acc += a[sl, r, c] * term[c]
+            for w in range(4):
+                acc += b[sl, r, w] * rho[w] * tau
+            nxt[r] = acc * (tau / 2)
+        term[:] = nxt
+        total += term
+        for kk in range(3, SERIES_TERMS + 1):
+            for r in range(n):
+                acc = 0.0
+                for c in range(n):
+                    acc += a[sl, r, c] * term[c]
+                nxt[r] = acc * (tau / kk)
+            term[:] = nxt
+            total += term
+        cur[:] = total
+        for w in range(4):
+            uu[w] += rho[w] * tau
+    out[:] = cur
+
+
+@njit(cache=True, nogil=True)
+def hermite_root(g0, g1, s0, s1, dt):
+    """A zero in (0, dt] of the cubic Hermite interpolant with ends g0, g1 (straddling zero)
+    and slopes s0, s1: from the chord's root, Newton on the cubic kept inside the bracket."""
+    c0, c1 = g0, dt * s0
+    c2 = 3 * (g1 - g0) - dt * (2 * s0 + s1)
+    c3 = 2 * (g0 - g1) + dt * (s0 + s1)
+    tau = min(max(g0 / (1.0 if g0 == g1 else g0 - g1), 0.0), 1.0)
+    for _ in range(5):
+        p = ((c3 * tau + c2) * tau + c1) * tau + c0
+        dp = (3 * c3 * tau + 2 * c2) * tau + c1
+        step = p / dp if dp != 0 else 0.0
+        tau = min(max(tau - step, 0.0), 1.0)
+    return tau * dt
+
+
+@njit(cache=True, nogil=True, inline="always")
+def write_outputs(y, n_out, u, fs, pool, sl, s, k, x):
+    """Outputs at sample k: the current piece's C x + D u + D_rate u̇ + e, u̇ by central
+    differences as the linear path's outputs."""
+    c, d, dr, e = pool[8], pool[9], pool[10], pool[11]
+    n_t = u.shape[2]
+    lo, hi = max(k - 1, 0), min(k + 1, n_t - 1)
+    for p in range(n_out):
+        acc = e[sl, p]
+        for col in range(x.size):
+            acc += c[sl, p, col] * x[col]
+        for w in range(4):
+            acc += d[sl, p, w] * u[s, w, k]
+            if hi > lo:
+                acc += dr[sl, p, w] * (u[s, w, hi] - u[s, w, lo]) * fs / (hi - lo)
+        y[s, p, k] = acc
+
+
+@njit(cache=True, nogil=True, inline="always")
+def write_sample(y, n_out, u, fs, gd, pool, sl, s, k, x):
+    """Outputs (:func:`write_outputs`) and guard rows (H x + J u) at sample k."""
+    write_outputs(y, n_out, u, fs, pool, sl, s, k, x)
+    gh, gj = gd[0], gd[1]
+    for g in range(y.shape[1] - n_out):
+        acc = 0.0
+        for col in range(x.size):
+            acc += gh[s, g, col] * x[col]
+        for w in range(4):
+            acc += gj[s, g, w] * u[s, w, k]
+        y[s, n_out + g, k] = acc
+
+
+@njit(cache=True, nogil=True)
+def set_state(i, new, t, state, stats):
+    """Change scenario i's contact state at time t (s), recording lift-offs, landings and
+    stop hits."""
+    airborne, lift_offs, stop_hits, t_off, switches = stats
+    old = state[i]
+    for w in range(4):
+        was, now = (old >> w) & 1, (new >> w) & 1
+        if was and not now:
+            lift_offs[i, w] += 1
+            t_off[i, w] = t
+        elif now and not was:
+            airborne[i, w] += t - t_off[i, w]
+        bump_hit = not ((old >> (4 + w)) & 1) and ((new >> (4 + w)) & 1)
+        rebound_hit = not ((old >> (8 + w)) & 1) and ((new >> (8 + w)) & 1)
+        if bump_hit or rebound_hit:
+            stop_hits[i, w] += 1
+    if new != old:
+        switches[i] += 1
+    state[i] = new
+
+
+@njit(cache=True, nogil=True)
+def locate(gd, pool, sl, s, state, h, x0, u0, rho, theta0, x1, g1, u1):
+    """Earliest guard crossing in (θ0, h]: Hermite cubic on the guards' end values and
+    slopes, then Newton on the exact solution until within 1e3 tol. Returns (θ*, flips),
+    x(θ*) in x1 (overwritten)."""
+    gh, gj, tol = gd[0], gd[1], gd[5]
+    n_g = g1.size
+    dt = h - theta0
+    g0 = np.empty(n_g)
+    guard_values(gd, s, x0, u0, rho, g0)
+    xd0 = np.empty(x0.size)
+    xd1 = np.empty(x0.size)
+    derivative(pool, sl, x0, u0, rho, xd0)
+    derivative(pool, sl, x1, u1, rho, xd1)
+    roots = np.full(n_g, np.inf)
+    jr = np.empty(n_g)
+    for g in range(n_g):
+        acc = 0.0
+        for w in range(4):
+            acc += gj[s, g, w] * rho[w]
+        jr[g] = acc
+        if not violated(gd, s, g1[g], state, g):
+            continue
+        sl0, sl1 = jr[g], jr[g]
+        for col in range(x0.size):
+            sl0 += gh[s, g, col] * xd0[col]
+            sl1 += gh[s, g, col] * xd1[col]
+        roots[g] = theta0 + hermite_root(g0[g], g1[g], sl0, sl1, dt)
+    jsw = int(np.argmin(roots))
+    th = roots[jsw]
+    flips = 0
+    for g in range(n_g):
+        if roots[g] <= th + 1e-9 * h:   # guards crossing together switch together
+            flips |= 1 << g
+    x_star = x1
+    propagate(pool, sl, x0, u0, rho, th - theta0, x_star)
+    u_star = np.empty(4)
+    g_star = np.empty(n_g)
+    xd = np.empty(x0.size)
+    for _ in range(2):
+        for w in range(4):
+            u_star[w] = u0[w] + rho[w] * (th - theta0)
+        guard_values(gd, s, x_star, u_star, rho, g_star)
+        derivative(pool, sl, x_star, u_star, rho, xd)
+        slope = jr[jsw]
+        for col in range(x0.size):
+            slope += gh[s, jsw, col] * xd[col]
+        # Accept the crossing once the guard is within 1e-6 F0 (1e-9 m) of zero: about 1e-9 s
+        # at the guards' slopes here, far inside any output's resolution.
+        if abs(g_star[jsw]) <= 1e3 * tol[s, jsw] or slope == 0:
+            break
+        th = min(max(th - g_star[jsw] / slope, theta0), h)
+        propagate(pool, sl, x0, u0, rho, th - theta0, x_star)
+    return th, flips
+
+
+@njit(cache=True, nogil=True)
+def linear_states(lin, scen, k, out):
+    """:func:`linear_state` for each pair (scen[i], k[i]) into out (n, 14)."""
+    for i in range(scen.size):
+        linear_state(lin, scen[i], k[i], out[i])

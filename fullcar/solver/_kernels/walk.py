@@ -1,0 +1,368 @@
+"""The compiled core of the piecewise-linear solver (:mod:`fullcar.solver.piecewise`): one scenario
+at a time, sample by sample, in the three kinds of stretch the module doc of
+:mod:`fullcar.solver.piecewise` describes. Compiled with numba (``nogil``: chunks run on threads).
+
+A contact state's matrices are built where a scenario first reaches it
+(:func:`fullcar.solver._kernels.pieces.add_piece`), into the next free slot of a pool the
+caller sized.
+Each scenario's run is resumable: where the pool or its slot table is full it stops (status
+``NEED``, the state in ``need``), the caller grows them and calls again. Run state per
+scenario (index i of the triggered scenarios): sample ``k``, state vector ``x`` (14),
+deviation's modal coordinates ``z`` (M), ``phase`` (SCAN, WINDOW, CROSS, FLIP, DONE),
+contact ``state``, the switch time inside the step ``theta`` and the switches taken in it
+``attempt``.
+
+The chunk's data come as one tuple ``ctx``: y, n_out, u, fs, damped, the guards ``gd``, the
+linear solution ``lin``, the projected modal coefficients C v_m (real and imaginary parts),
+V⁻¹, the built states' matrices ``pool``, each scenario's slot table and its fill count, the
+guards' block margins ``safe`` and |C v_m| (:mod:`fullcar.solver._kernels.bounds`), the linear
+tail, then the systems' ``parts`` (:mod:`fullcar.solver._kernels.pieces`), each slot's ``owner``
+(row, state) and the pool's fill count ``pool_n`` (1,).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .bounds import SAFE_BLOCK, stays_safe
+from .instant import (
+    guard_values,
+    linear_state,
+    locate,
+    propagate,
+    road_slope,
+    set_state,
+    slot_of,
+    violated,
+    write_outputs,
+    write_sample,
+)
+from .pieces import add_piece
+
+SCAN, WINDOW, CROSS, FLIP, DONE = 0, 1, 2, 3, 4
+OK, NEED, TOO_MANY_SWITCHES, CHATTER = 0, 1, 2, 3
+MAX_SWITCHES_PER_STEP = 16
+MAX_SWITCHES_PER_RUN = 10_000   # a guard against chattering, not a physical limit
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _piece(ctx, s, state):
+    """The slot of contact ``state`` for chunk row s, built now if it is not yet (−1: the
+    pool or the row's slot table is full)."""
+    slots, count = ctx[11], ctx[12]
+    sl = slot_of(slots, count, s, state)
+    if sl < 0:
+        sl = add_piece(ctx[16], ctx[10], ctx[17], ctx[18], slots, count, s, state, 1.0 / ctx[3])
+    return sl
+
+
+@njit(cache=True, nogil=True)
+def _enter_scan(run, lin, vinv, i, s):
+    """On the road again: the deviation from the linear solution in modal coordinates."""
+    k, x, z = run[0], run[1], run[2]
+    xl = np.empty(x.shape[1])
+    linear_state(lin, s, k[i], xl)
+    for m in range(z.shape[1]):
+        acc = 0j
+        for r in range(x.shape[1]):
+            acc += vinv[s, m, r] * (x[i, r] - xl[r])
+        z[i, m] = acc
+    run[3][i] = SCAN
+
+
+@njit(cache=True, nogil=True)
+def _scan(ctx, run, i, s):
+    """All on the road: the linear rows plus the free response of the deviation, sample by
+    sample, until a guard leaves the all-on-road side (then the step into it is taken
+    exactly) or the run ends."""
+    y, n_out, u, fs, damped, gd, lin, cm_re, cm_im = ctx[:9]
+    safe, cm_abs = ctx[13], ctx[14]
+    filled, fixed, start, k_last, out_from = ctx[15]
+    k, x, z, phase = run[0], run[1], run[2], run[3]
+    poles, vec = lin[2], lin[1]
+    gr = gd[2]
+    n_t, n_p, m_count = u.shape[2], y.shape[1], z.shape[1]
+    n_g = n_p - n_out
+    zr, zi = z[i].real.copy(), z[i].imag.copy()
+    dr, di = poles[s].real.copy(), poles[s].imag.copy()
+    cr, ci = cm_re[i].copy(), cm_im[i].copy()
+    nr, ni = np.empty(m_count), np.empty(m_count)
+    free = np.empty(n_p)
+    low, high = _all_on_limits(gd, s, n_g)
+    # Past `filled` the guard rows, past `out_from` the output rows hold no linear values:
+    # they come from the closed form, fixed + Re Σ c_m start_m d_m^(j − k_last − 1), rotated
+    # along (lr, li).
+    lr, li = np.empty(m_count), np.empty(m_count)
+    for m in range(m_count):
+        free_lin = start[s, m] * poles[s, m] ** max(k[i] - k_last - 1, 0)
+        lr[m], li[m] = free_lin.real, free_lin.imag
+    j = k[i] + 1
+    while j < n_t:
+        if j % SAFE_BLOCK == 0 and stays_safe(safe, cm_abs, i, s, j // SAFE_BLOCK, n_out,
+                                               n_g, zr, zi):
+            # No guard can be reached again: the rest of the deviation's free response is
+            # added afterwards in one pass (fullcar.solver._kernels.bounds.add_free_tail).
+            run[8][i] = j - 1
+            break
+        for m in range(m_count):
+            nr[m] = zr[m] * dr[m] - zi[m] * di[m]
+            ni[m] = zr[m] * di[m] + zi[m] * dr[m]
+        for p in range(n_p):
+            acc = 0.0
+            for m in range(m_count):
+                acc += cr[p, m] * nr[m] - ci[p, m] * ni[m]
+            free[p] = acc
+        if j > k_last + 1:
+            for m in range(m_count):
+                lr[m], li[m] = lr[m] * dr[m] - li[m] * di[m], lr[m] * di[m] + li[m] * dr[m]
+        # The linear part joins the rows' increments where the rows have none: written whole.
+        for p in range(0 if j >= out_from else n_out, n_p if j >= filled else n_out):
+            acc = fixed[s, p]
+            for m in range(m_count):
+                acc += cr[p, m] * lr[m] - ci[p, m] * li[m]
+            free[p] += acc
+        if _guard_hit(y, n_out, u, fs, damped, gr, s, j, j >= filled, free, low, high):
+            break
+        for p in range(n_p):
+            if j >= (filled if p >= n_out else out_from):
+                y[s, p, j] = free[p]
+            else:
+                y[s, p, j] += free[p]
+        zr[:] = nr
+        zi[:] = ni
+        j += 1
+    k[i] = j - 1
+    for m in range(m_count):
+        z[i, m] = complex(zr[m], zi[m])
+    if j >= n_t or run[8][i] >= 0:
+        phase[i] = DONE
+        return
+    linear_state(lin, s, k[i], x[i])      # the state there: linear plus the deviation
+    for r in range(x.shape[1]):
+        acc = 0.0
+        for m in range(m_count):
+            acc += (vec[s, r, m] * z[i, m]).real
+        x[i, r] += acc
+    phase[i] = WINDOW
+
+
+@njit(cache=True, nogil=True)
+def _all_on_limits(gd, s, n_g):
+    """Where each guard row (H x + J u, no g0) leaves the all-on-road side: a tyre below
+    −tol − g0, a stop above tol − g0 (±inf for disabled guards)."""
+    g0, enabled, tol = gd[3], gd[4], gd[5]
+    low = np.full(n_g, -np.inf)
+    high = np.full(n_g, np.inf)
+    for g in range(n_g):
+        if enabled[s, g]:
+            if g < 4:
+                low[g] = -tol[s, g] - g0[s, g]
+            else:
+                high[g] = tol[s, g] - g0[s, g]
+    return low, high
+
+
+@njit(cache=True, nogil=True)
+def _guard_hit(y, n_out, u, fs, damped, gr, s, j, whole, free, low, high):
+    """Whether sample j leaves the all-on-road state: each guard row's value is the stored
+    linear one plus its increment in ``free`` (or, ``whole``, the increment alone), with a
+    damped tyre's road-rate term on the worse side of the sample."""
+    for g in range(low.size):
+        val = free[n_out + g] + (0.0 if whole else y[s, n_out + g, j])
+        if damped and g < 4:
+            left, right = val, val
+            for w in range(4):
+                left += gr[s, g, w] * road_slope(u, fs, s, w, j - 1)
+                right += gr[s, g, w] * road_slope(u, fs, s, w, j)
+            val = min(left, right)
+        if val < low[g] or val > high[g]:
+            return True
+    return False
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _after_step(ctx, run, i, s):
+    """Back to the closed form where every tyre is down and no stop engaged."""
+    if run[4][i] == 0b1111 and ctx[6][0][s]:
+        _enter_scan(run, ctx[6], ctx[9], i, s)
+    else:
+        run[3][i] = WINDOW
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _window_step(ctx, run, stats, i, s, sl):
+    """One exact step in the current contact state by its one-step map; a guard that
+    changes sign inside it hands over to :func:`_cross` (given the step's end state)."""
+    y, n_out, u, fs, damped, gd = ctx[:6]
+    pool = ctx[10]
+    phi, p0, p1, q = pool[0], pool[1], pool[2], pool[3]
+    gh, gj, gr, g0 = gd[0], gd[1], gd[2], gd[3]
+    k, x, state = run[0], run[1], run[4]
+    kk = k[i]
+    n = x.shape[1]
+    xn = run[9][i]        # scratch row: no allocation per step
+    for r in range(n):
+        acc = q[sl, r]
+        for c in range(n):
+            acc += phi[sl, r, c] * x[i, c]
+        for w in range(4):
+            acc += p0[sl, r, w] * u[s, w, kk] + p1[sl, r, w] * u[s, w, kk + 1]
+        xn[r] = acc
+    left_hit, right_hit = False, False
+    for g in range(gh.shape[1]):
+        # The guard row at the step's end, H x + J u, written now (a crossing's own pass
+        # rewrites it); the guard adds g0 and, for a damped tyre, the road rate on each side.
+        row = 0.0
+        for c in range(n):
+            row += gh[s, g, c] * xn[c]
+        for w in range(4):
+            row += gj[s, g, w] * u[s, w, kk + 1]
+        y[s, n_out + g, kk + 1] = row
+        left = g0[s, g] + row
+        right = left
+        if damped:
+            for w in range(4):
+                left += gr[s, g, w] * road_slope(u, fs, s, w, kk)
+                right += gr[s, g, w] * road_slope(u, fs, s, w, kk + 1)
+        left_hit = left_hit or violated(gd, s, left, state[i], g)
+        right_hit = right_hit or (damped and violated(gd, s, right, state[i], g))
+    if left_hit:
+        run[3][i] = CROSS
+        run[5][i] = 0.0
+        run[6][i] = 0
+        return _cross(ctx, run, stats, i, s, sl, xn)
+    x[i] = xn
+    k[i] = kk + 1
+    write_outputs(y, n_out, u, fs, pool, sl, s, k[i], x[i])
+    if right_hit:
+        return _flip(ctx, run, stats, i, s)
+    _after_step(ctx, run, i, s)
+    return OK
+
+
+@njit(cache=True, nogil=True)
+def _cross(ctx, run, stats, i, s, sl, xe_first):
+    """Carry scenario i through the step from sample k to k + 1 in which a guard changes
+    sign: each crossing located in continuous time, the state switched there. Resumable:
+    the state reached, θ and the switches taken so far live in ``run``."""
+    y, n_out, u, fs, damped, gd = ctx[:6]
+    pool = ctx[10]
+    k, x, state, theta, attempt, need = run[0], run[1], run[4], run[5], run[6], run[7]
+    h = 1.0 / fs
+    kk = k[i]
+    n, n_g = x.shape[1], gd[0].shape[1]
+    u0, u1, rho = np.empty(4), np.empty(4), np.empty(4)
+    for w in range(4):
+        u0[w], u1[w] = u[s, w, kk], u[s, w, kk + 1]
+        rho[w] = road_slope(u, fs, s, w, kk)
+    xe = np.empty(n)
+    ge = np.empty(n_g)
+    u_c = np.empty(4)
+    done = False
+    while attempt[i] < MAX_SWITCHES_PER_STEP:
+        for w in range(4):
+            u_c[w] = u0[w] + rho[w] * theta[i]
+        if attempt[i] == 0 and xe_first.size == n:
+            xe[:] = xe_first
+        else:
+            propagate(pool, sl, x[i], u_c, rho, h - theta[i], xe)
+        guard_values(gd, s, xe, u1, rho, ge)
+        hit = False
+        for g in range(n_g):
+            hit = hit or violated(gd, s, ge[g], state[i], g)
+        if not hit:
+            done = True
+            break
+        th, flips = locate(gd, pool, sl, s, state[i], h, x[i], u_c, rho, theta[i], xe, ge,
+                            u1)
+        set_state(i, state[i] ^ flips, kk * h + th, state, stats)
+        x[i] = xe                     # x(θ*), from locate
+        theta[i] = th
+        attempt[i] += 1
+        sl = _piece(ctx, s, state[i])
+        if sl < 0:
+            need[i] = state[i]
+            return NEED
+    if not done:
+        return TOO_MANY_SWITCHES
+    x[i] = xe
+    k[i] = kk + 1
+    write_sample(y, n_out, u, fs, gd, pool, sl, s, k[i], x[i])
+    if damped and k[i] < u.shape[2] - 1:
+        return _flip(ctx, run, stats, i, s)
+    _after_step(ctx, run, i, s)
+    return OK
+
+
+@njit(cache=True, nogil=True)
+def _flip(ctx, run, stats, i, s):
+    """A damped tyre's load jumps at a sample (the hold's slope changes there): switch the
+    guards now on the wrong side at the sample itself, and write it in the new state."""
+    y, n_out, u, fs, _, gd = ctx[:6]
+    pool = ctx[10]
+    k, x, state, need = run[0], run[1], run[4], run[7]
+    kk = k[i]
+    n_g = gd[0].shape[1]
+    u_now, rate = np.empty(4), np.empty(4)
+    for w in range(4):
+        u_now[w] = u[s, w, kk]
+        rate[w] = road_slope(u, fs, s, w, kk)
+    g = np.empty(n_g)
+    guard_values(gd, s, x[i], u_now, rate, g)
+    flips = 0
+    for gi in range(n_g):
+        if violated(gd, s, g[gi], state[i], gi):
+            flips |= 1 << gi
+    if flips == 0:
+        _after_step(ctx, run, i, s)
+        return OK
+    set_state(i, state[i] ^ flips, kk / fs, state, stats)
+    run[3][i] = FLIP
+    sl = _piece(ctx, s, state[i])
+    if sl < 0:
+        need[i] = state[i]
+        return NEED
+    write_sample(y, n_out, u, fs, gd, pool, sl, s, kk, x[i])
+    _after_step(ctx, run, i, s)
+    return OK
+
+
+@njit(cache=True, nogil=True)
+def _run_one(ctx, run, stats, i, s):
+    """Advance scenario i (chunk row s) until its run ends or the pool is full."""
+    k, phase, state, need = run[0], run[3], run[4], run[7]
+    n_t = ctx[2].shape[2]
+    while True:
+        if stats[4][i] > MAX_SWITCHES_PER_RUN:
+            return CHATTER
+        ph = phase[i]
+        if ph == DONE or (k[i] >= n_t - 1 and ph != FLIP):
+            phase[i] = DONE
+            return OK
+        if ph == SCAN:
+            _scan(ctx, run, i, s)
+            continue
+        sl = _piece(ctx, s, state[i])
+        if sl < 0:
+            need[i] = state[i]
+            return NEED
+        if ph == WINDOW:
+            status = _window_step(ctx, run, stats, i, s, sl)
+        elif ph == CROSS:
+            status = _cross(ctx, run, stats, i, s, sl, np.empty(0))
+        else:   # FLIP: the sample's new state is built now; write it and go on
+            write_sample(ctx[0], ctx[1], ctx[2], ctx[3], ctx[5], ctx[10], sl, s, k[i], run[1][i])
+            _after_step(ctx, run, i, s)
+            status = OK
+        if status != OK:
+            return status
+
+
+@njit(cache=True, nogil=True)
+def advance(todo, scen, ctx, run, stats, status):
+    """Run the scenarios ``todo`` (indices of the triggered scenarios; chunk rows ``scen``)
+    until each ends (status OK) or finds the pool full (NEED, the state in ``run[7]``)."""
+    for t in range(todo.size):
+        i = todo[t]
+        status[i] = _run_one(ctx, run, stats, i, scen[i])

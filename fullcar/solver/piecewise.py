@@ -1,0 +1,264 @@
+"""The piecewise-linear solver: a tyre that leaves the road, suspension stops, exact switches.
+
+Between switches each contact state (:mod:`fullcar.solver.contact`) is a linear system driven by the
+road, held first-order between samples as in :mod:`fullcar.solver.linear`. The run is built from the
+linear solution in three kinds of stretch:
+
+1. *All tyres down, no stop engaged* (the seed's system): the true state is the linear
+   solution plus the free response of the deviation δ = x − x_lin left by the last excursion,
+   x(t_k + ih) = x_lin[k + i] + Re Σ_m v_m e^{λ_m i h} (V⁻¹ δ)_m — exact, in closed form. A
+   scenario that never leaves this state is the linear solution itself.
+2. *Any other contact state*: the exact one-step map of that state's system,
+   x[k+1] = Φ x[k] + P0 u[k] + P1 u[k+1] + q (:func:`fullcar.solver._kernels.pieces.step_maps`: the
+   exponential's Taylor series with scaling and squaring, so a defective system, e.g. a body
+   pivoting about the rear axle with both front wheels in the air, is no special case).
+3. *A switch*: where a guard changes sign inside a sample step, its crossing time is found on
+   the cubic Hermite interpolant of the guard (values and slopes at both ends, exact), refined
+   by Newton steps on the exact solution until the guard is within 1e-6 of its scale; the
+   state is carried to that instant and on to the step's end by the exact solution of
+   ẋ = A x + B (u + ρθ) + B_rate ρ + f (the road inside a step is linear, slope ρ). Guards
+   that cross at the same instant (a symmetric car's front tyres) switch together; a damped
+   tyre's load can also jump at a sample, where the hold's slope changes, and switches there.
+
+Switches are located in continuous time, not at sample boundaries, so the result converges to
+the piecewise-linear model's solution, not to a sampled approximation of it.
+
+The stretches are walked scenario by scenario, sample by sample, in compiled code
+(:mod:`fullcar.solver._kernels.walk`), which also builds each contact state's matrices where a
+scenario first reaches it (:mod:`fullcar.solver._kernels.pieces`); this module prepares its arrays,
+sizes the pool the pieces go to, keeps a small run's pieces for the next
+(:class:`fullcar.solver.pieces.PieceTables`) and turns the kernel's status codes into messages.
+"""
+
+from __future__ import annotations
+
+from typing import cast
+
+import numpy as np
+
+from ..errors import InputError
+from ..model.vehicle import Vehicle, vehicle_table
+from ._kernels import bounds as bounds
+from ._kernels import walk as kernel
+from ._kernels.instant import linear_states
+from .contact import ALL_ON_ROAD, Guards
+from .linear import LinearTrajectory, linear_tail
+from .pieces import PieceTables
+
+_SLOTS = 16    # contact states per scenario before its slot table grows
+_POOL_PER_SCENARIO = 6   # contact states per scenario the pool has room for before it grows
+
+
+class PiecewiseRun:
+    """One chunk's piecewise-linear run, built on the linear solution (see the module doc).
+
+    ``y`` (N, P, T) holds the linear run's outputs: the first ``n_out`` rows are the requested
+    signals (rows ``c_base`` of the all-on-road system), the last ``guards.count`` rows the
+    guards' H x + J u (no g0, no road-rate term). ``y`` is corrected in place by :meth:`run`.
+    """
+
+    def __init__(self, y: np.ndarray, n_out: int, names: list[str], c_base: np.ndarray,
+                 guards: Guards, trajectory: LinearTrajectory | None, u: np.ndarray, fs: float,
+                 vehicles: list[Vehicle], kt: np.ndarray, keep_pieces: bool = False) -> None:
+        self.y, self.n_out, self.u, self.fs, self.h = y, n_out, u, fs, 1.0 / fs
+        self.n_t = u.shape[2]
+        # None only where no guard is enabled: then run() finds nothing to correct and the
+        # trajectory is never read.
+        self.g, self.traj = guards, cast(LinearTrajectory, trajectory)
+        self.n_g = guards.h.shape[1]
+        self.c_all = np.concatenate([c_base, guards.h], axis=1)        # (N, P, 14)
+        self.pieces = PieceTables(vehicles, kt, names, fs, guards.h.shape[1])
+        self.keep_pieces = keep_pieces   # take and keep contact states in the cross-run cache
+        self.damped = bool(np.any(guards.r))
+        static = vehicle_table(vehicles)["static_wheel_loads"]
+        self.tol = np.concatenate([1e-9 * static, np.full((len(vehicles), 8), 1e-12)],
+                                  axis=1)[:, :self.n_g]
+        self._gd = tuple(np.ascontiguousarray(a) for a in
+                         (guards.h, guards.j, guards.r, guards.g0, guards.enabled, self.tol))
+        n = len(vehicles)
+        # Guard rows hold their final values at samples < valid_until (beyond: certified not
+        # to matter, see _fill_guard_tail); the linear tail is in them below `filled`.
+        self.filled = self.n_t
+        self.valid_until = np.full(n, self.n_t, dtype=np.int64)
+        self.tail_margin = np.full((n, self.n_g), np.inf)
+        self.tail_fixed = np.zeros((n, self.n_g))
+        self.airborne = np.zeros((n, 4))
+        self.lift_offs = np.zeros((n, 4), dtype=np.int64)
+        self.stop_hits = np.zeros((n, 4), dtype=np.int64)
+
+    def tyre_loads(self) -> np.ndarray:
+        """Total tyre loads s = F0 + k_t (z_r − z_u) + c_t (ż_r − ż_u), (N, 4, L) in N, at
+        the samples (road rate by central differences, as the outputs), +inf past each
+        scenario's ``valid_until``: there no load is below the smallest before it, nor below
+        zero unless one before it was (certified by :meth:`_fill_guard_tail` and
+        :func:`fullcar.solver._kernels.bounds.add_free_tail`), so minima and counts of negative
+        loads read from it are those of the whole run."""
+        length = int(self.valid_until.max())
+        load = self.y[:, self.n_out:self.n_out + 4, :length] + self.g.g0[:, :4, None]
+        if self.damped and self.n_t > 1:
+            ct = np.einsum("nii->ni", self.g.r[:, :4])
+            rate = np.gradient(self.u[:, :, :min(length + 1, self.n_t)], self.h, axis=2)
+            load += ct[:, :, None] * rate[:, :, :length]
+        load[np.arange(length)[None, None, :] >= self.valid_until[:, None, None]
+             + np.zeros((1, 4, 1), dtype=np.int64)] = np.inf
+        return load
+
+    def _fill_guard_tail(self) -> None:
+        """Fill the guard rows after the road's last change only as far as they can matter
+        (:func:`fullcar.solver._kernels.bounds.fill_guard_tail` states the bound): ``filled``, and
+        ``tail_margin`` bounding each guard's margin beyond."""
+        tail = self.traj.tail if self.traj is not None else None
+        if tail is None or self.n_t - (tail.k_last + 2) <= 0:
+            return
+        cg = np.ascontiguousarray(tail.cv[:, self.n_out:])
+        fixed = (cg @ tail.z_fixed[:, :, None])[..., 0].real + \
+            np.einsum("ngw,nw->ng", self.g.j, self.u[:, :, -1])
+        length = bounds.fill_guard_tail(self.y, self.n_out, self.u, float(self.fs), self._gd,
+                                        tail.k_last, cg, tail.start, tail.d, fixed,
+                                        self.tail_margin)
+        self.filled = tail.k_last + 2 + length
+        self.valid_until[:] = self.filled
+        self.tail_fixed = fixed
+
+    def initial_triggers(self) -> tuple[np.ndarray, np.ndarray]:
+        """Scenarios whose linear solution leaves the all-on-road state, and the sample
+        before the first step where it does; sets ``safe``, each guard's smallest margin
+        from each block of samples on (:func:`fullcar.solver._kernels.bounds.triggers`)."""
+        self._fill_guard_tail()
+        n_b = -(-self.n_t // bounds.SAFE_BLOCK)
+        self.safe = np.empty((self.y.shape[0], self.n_g, n_b))
+        first = bounds.triggers(self.y, self.n_out, self.u, float(self.fs), self._gd,
+                                self.damped, self.safe, self.filled, self.tail_margin)
+        hit = first >= 0
+        return np.flatnonzero(hit), np.maximum(first[hit] - 1, 0)
+
+    # -- the run ---------------------------------------------------------------------
+    def run(self) -> None:
+        """Correct ``y`` for every scenario that leaves the all-on-road state."""
+        scen, k = self.initial_triggers()
+        out_fixed = self._fill_output_tails(scen, k)
+        if scen.size == 0:
+            return
+        n, m = scen.size, self.traj.poles.shape[1]
+        lin = self.traj.kernel_view()
+        x0 = np.empty((n, self.traj.n_state))
+        linear_states(lin, scen, k.astype(np.int64), x0)
+        run = (k.astype(np.int64), x0, np.zeros((n, m), complex),
+               np.full(n, kernel.WINDOW, dtype=np.int64),
+               np.full(n, ALL_ON_ROAD, dtype=np.int64), np.zeros(n),
+               np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64),
+               np.full(n, -1, dtype=np.int64), np.zeros((n, self.traj.n_state)))
+        stats = (np.zeros((n, 4)), np.zeros((n, 4), dtype=np.int64),
+                 np.zeros((n, 4), dtype=np.int64), np.zeros((n, 4)),
+                 np.zeros(n, dtype=np.int64))
+        c_modal = self.c_all[scen] @ self.traj.vectors[scen]           # (n, P, M)
+        fixed = (self.y, self.n_out, self.u, float(self.fs), self.damped, self._gd,
+                 lin, np.ascontiguousarray(c_modal.real),
+                 np.ascontiguousarray(c_modal.imag), self.traj.inverse)
+        # The systems' parts only once a state is reached that no earlier run built.
+        parts = self.pieces.parts(empty=True)
+        self._start_pool(scen, self.keep_pieces)
+        n_cached = int(self._pool_n[0])
+        out_from = self.n_t if self.traj.tail is None else self.traj.tail.k_last + 2
+        tail = (int(self.filled),
+                np.ascontiguousarray(np.concatenate([out_fixed, self.tail_fixed], axis=1)),
+                lin[8], lin[6], out_from)
+        status = np.zeros(n, dtype=np.int64)
+        todo = np.arange(n)
+        while todo.size:
+            ctx = (*fixed, self._pool, self._slots, self._count, self.safe,
+                   np.abs(c_modal), tail, parts, self._owner, self._pool_n)
+            kernel.advance(todo, scen, ctx, run, stats, status)
+            self._check(status, run, stats)
+            todo = np.flatnonzero(status == kernel.NEED)
+            if todo.size:
+                parts = self.pieces.parts()
+                self._grow()
+        if self.keep_pieces and self._pool_n[0] > n_cached:
+            built = slice(n_cached, int(self._pool_n[0]))
+            self.pieces.store(self._owner[built], tuple(part[built] for part in self._pool))
+        valid = np.full(n, self.n_t, dtype=np.int64)
+        bounds.add_free_tail(self.y, self.n_out, self.u, float(self.fs), self._gd, scen, run[8],
+                             run[2], fixed[7], fixed[8], self.traj.poles, self.safe, tail,
+                             valid)
+        self.valid_until[scen] = valid
+        airborne, lift_offs, stop_hits, t_off, _ = stats
+        off = ((run[4][:, None] >> np.arange(4)) & 1) == 0       # still in the air at the end
+        airborne += np.where(off, (self.n_t - 1) * self.h - t_off, 0.0)
+        self.airborne[scen], self.lift_offs[scen], self.stop_hits[scen] = \
+            airborne, lift_offs, stop_hits
+
+    def _fill_output_tails(self, scen: np.ndarray, k: np.ndarray) -> np.ndarray:
+        """The output rows' linear tail (the solver left it,
+        :func:`fullcar.solver.linear.simulate_lti` with ``tail_rows=0``) where nothing else writes
+        it: to the end for a scenario the walk never enters, up to the walk's first sample k + 1 for
+        one it does (past that the walk writes the rows whole, the linear tail's modes with the
+        deviation's). Returns each row's final output value, Re(C V z_fixed) + D u(T) (N, n_out):
+        the fixed part of those whole values."""
+        tail, n_out = self.traj.tail if self.traj is not None else None, self.n_out
+        if tail is None:
+            return np.zeros((self.y.shape[0], n_out))
+        k0 = tail.k_last + 2
+        # There the rows hold D u(T) alone (the road is level, u̇ = 0). Without a tail
+        # (k0 ≥ T) the last sample is the scan's, but then no row is written whole.
+        out_fixed = (tail.cv[:, :n_out] @ tail.z_fixed[:, :, None])[..., 0].real + \
+            self.y[:, :n_out, -1]
+        until = np.full(self.y.shape[0], self.n_t, dtype=np.int64)
+        until[scen] = k + 1
+        rows = np.flatnonzero(until > k0)
+        if rows.size == 0:
+            return out_fixed
+        length = int(until[rows].max()) - k0
+        part = np.empty((rows.size, n_out, length))
+        linear_tail(tail.cv[rows, :n_out], tail.start[rows], tail.z_fixed[rows], tail.d[rows],
+                    self.n_t - k0, part)
+        short = until[rows] < k0 + length
+        if short.any():      # walked rows: the walk writes theirs from k + 1 on
+            part[short] *= (np.arange(length) < (until[rows][short] - k0)[:, None])[:, None]
+        self.y[rows, :n_out, k0:k0 + length] += part
+        return out_fixed
+
+    def _start_pool(self, scen: np.ndarray, cache: bool) -> None:
+        """The pool the walk builds contact states into (:mod:`fullcar.solver._kernels.pieces`),
+        sized for a few states per scenario, holding first the pieces earlier runs built for
+        these scenarios (``cache``: runs small enough to keep theirs)."""
+        rows, states, flat = self.pieces.cached(scen) if cache else (
+            np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), None)
+        cap = rows.size + _POOL_PER_SCENARIO * scen.size
+        self._pool = tuple(np.empty((cap, *shape)) for _, shape in self.pieces.layout())
+        self._owner = np.full((cap, 2), -1, dtype=np.int64)
+        self._pool_n = np.array([rows.size], dtype=np.int64)
+        self._slots = np.zeros((self.y.shape[0], _SLOTS, 2), dtype=np.int64)
+        self._count = np.zeros(self.y.shape[0], dtype=np.int64)
+        if flat is None:
+            return
+        for part, value in zip(self._pool, self.pieces.unpack(flat)):
+            part[:rows.size] = value
+        self._owner[:rows.size] = np.stack([rows, states], axis=1)
+        for slot, (row, state) in enumerate(zip(rows.tolist(), states.tolist())):
+            if self._count[row] == self._slots.shape[1]:
+                self._slots = np.concatenate([self._slots, np.zeros_like(self._slots)], axis=1)
+            self._slots[row, self._count[row]] = (state, slot)
+            self._count[row] += 1
+
+    def _grow(self) -> None:
+        """Double the pool where it is full, and the slot tables where a row's is."""
+        if self._pool_n[0] >= self._pool[0].shape[0]:
+            self._pool = tuple(np.concatenate([part, np.empty_like(part)]) for part in self._pool)
+            self._owner = np.concatenate([self._owner, np.full_like(self._owner, -1)])
+        if self._count.max() >= self._slots.shape[1]:
+            self._slots = np.concatenate([self._slots, np.zeros_like(self._slots)], axis=1)
+
+    def _check(self, status: np.ndarray, run: tuple, stats: tuple) -> None:
+        if np.any(status == kernel.CHATTER):
+            raise InputError(
+                f"simulate: more than {kernel.MAX_SWITCHES_PER_RUN:,} contact changes in one "
+                "run: the wheels or stops chatter; raise fs or soften the stops")
+        bad = np.flatnonzero(status == kernel.TOO_MANY_SWITCHES)
+        if bad.size:
+            raise InputError(
+                f"simulate: the contact state changed more than "
+                f"{kernel.MAX_SWITCHES_PER_STEP} times within one sample step (1/{self.fs:g} s) "
+                f"near t = {run[0][bad[0]] * self.h:.3f} s: the wheels or stops chatter "
+                "faster than the rate resolves; raise fs, soften the stops (k_stop_f, k_stop_r) "
+                "or lower the bump")
