@@ -138,7 +138,7 @@ def serve_documents_made_ahead(application_context: object) -> None:
     say, for the call, which application the Document is for: other apps served by the same
     process get a new ``Document()`` as before. If a later Bokeh no longer makes its Documents
     that way, nothing is handed over and every session builds its page itself, as before
-    (tests/test_spare.py fails to say so)."""
+    (tests/app/test_spare.py fails to say so)."""
     global _make_pages
     from bokeh.server import contexts
 

@@ -238,8 +238,9 @@ def compute(s: Settings, vehicle: fullcar.Vehicle, recording: fullcar.Recording 
     deltas = {row["case"]: (row["delta_pct"], row["delta_low_pct"]) for row in table}
     reported = {c.label: c.reported_delta_pct for c in table3_cases(s.drive)}
     f_max = min(s.f_max, r.fs / 2)
-    specs = {"baseline": spectrogram(y[0], r.fs, s.window_s, s.overlap, f_max),
-             "current": spectrogram(y[-1], r.fs, s.window_s, s.overlap, f_max),
+    stft = {"window_s": s.window_s, "overlap": s.overlap}
+    specs = {"baseline": spectrogram(y[0], r.fs, **stft, f_max=f_max),
+             "current": spectrogram(y[-1], r.fs, **stft, f_max=f_max),
              "measured": None}
     modes = fullcar.modes(vehicle, sc["current"].tyre_stiffness).table()
     warnings = list(r.warnings())
@@ -257,8 +258,8 @@ def compute(s: Settings, vehicle: fullcar.Vehicle, recording: fullcar.Recording 
             c = compare(recording, y[-1], r.fs, offset_s=offset_s, align=align,
                         window_s=s.window_s, event=event, noise_rms=noise_rms)
             result.comparison = c
-            result.spectrograms["measured"] = spectrogram(c.measured, c.fs, s.window_s,
-                                                          s.overlap, min(f_max, c.fs / 2))
+            result.spectrograms["measured"] = spectrogram(c.measured, c.fs, **stft,
+                                                          f_max=min(f_max, c.fs / 2))
         except ValueError as exc:
             result.measured_error = f"{recording.name}: {exc}"
     return result

@@ -286,7 +286,7 @@ def _check_run(items: list[Scenario], fs: float, duration: float | None,
     return n_t, names
 
 
-def simulate(scenarios: Scenario | Sequence[Scenario], fs: float = 1000.0,
+def simulate(scenarios: Scenario | Sequence[Scenario], *, fs: float = 1000.0,
              duration: float | None = None, outputs: Sequence[str] | None = None,
              chunk_size: int | None = None, workers: int | None = None) -> Response:
     """Simulate N scenarios at once on a common time grid.

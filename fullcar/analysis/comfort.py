@@ -127,7 +127,7 @@ class Comfort:
     crest_factor: np.ndarray
 
 
-def ride_comfort(x: np.ndarray, fs: float, tau_s: float = MTVV_TAU_S) -> Comfort:
+def ride_comfort(x: np.ndarray, fs: float, *, tau_s: float = MTVV_TAU_S) -> Comfort:
     """Weighted RMS, VDV and MTVV of vertical acceleration ``x`` (T,) or (N, T) in m/s²."""
     aw = wk_weight(x, fs)
     a_w = rms(aw)

@@ -71,7 +71,7 @@ class FrequencyResponse:
 
 
 def frequency_response(scenarios, f: Sequence[float] | np.ndarray,
-                       outputs: Sequence[str] = ("body_acc_FL",)) -> FrequencyResponse:
+                       *, outputs: Sequence[str] = ("body_acc_FL",)) -> FrequencyResponse:
     """Frequency responses of the linear model for N scenarios (their vehicles and pressures).
 
     Args:

@@ -60,14 +60,14 @@ def one_sided_weights(n_bins: int, n_fft: int) -> np.ndarray:
     return weight
 
 
-def to_db(energy: np.ndarray | float, ref: float = 1.0) -> np.ndarray:
+def to_db(energy: np.ndarray | float, *, ref: float = 1.0) -> np.ndarray:
     """Energy level 10 log10(E / ref) in dB; zero energy maps to the smallest positive float's
     level (about −3077 dB) instead of −inf."""
     e = np.maximum(np.asarray(energy, dtype=float), np.finfo(float).tiny)
     return 10.0 * np.log10(e / ref)
 
 
-def highpass(x: np.ndarray, fs: float, f_c: float = SEED_SENSOR_HIGHPASS_HZ) -> np.ndarray:
+def highpass(x: np.ndarray, fs: float, *, f_c: float = SEED_SENSOR_HIGHPASS_HZ) -> np.ndarray:
     """Mean removed, then a zero-phase (forward and backward) 2nd-order Butterworth high-pass
     at ``f_c`` Hz, like the seed's sensor; ``f_c`` ≤ 0 or fewer than 16 samples: only the mean
     removed. Along the last axis."""
@@ -79,7 +79,7 @@ def highpass(x: np.ndarray, fs: float, f_c: float = SEED_SENSOR_HIGHPASS_HZ) -> 
     return scipy.signal.sosfiltfilt(sos, x, axis=-1)
 
 
-def signal_energy(x: np.ndarray, fs: float, band: tuple[float, float] | None = None
+def signal_energy(x: np.ndarray, fs: float, *, band: tuple[float, float] | None = None
                   ) -> np.ndarray:
     """Signal energy E = Σ x² / fs, or its part inside ``band = (f_lo, f_hi)`` Hz.
 
@@ -186,7 +186,7 @@ def crest_factor(x: np.ndarray) -> np.ndarray:
     return np.divide(peak(x), r, out=np.full_like(r, np.nan), where=r > 0)
 
 
-def energy_table(x: np.ndarray, fs: float, labels: Sequence[str], baseline: int = 0,
+def energy_table(x: np.ndarray, fs: float, labels: Sequence[str], *, baseline: int = 0,
                  low_band_hz: float = DEFAULT_LOW_BAND_HZ) -> list[dict[str, Any]]:
     """The seed's Figure 7 as rows: total and low-band energy, their deltas against the
     baseline row, RMS, peak and crest factor.

@@ -58,13 +58,13 @@ class Spectrogram:
     window_s: float
     overlap: float
 
-    def db(self, ref: float = 1.0, floor_db: float = -120.0) -> np.ndarray:
+    def db(self, *, ref: float = 1.0, floor_db: float = -120.0) -> np.ndarray:
         """Energy in dB re ``ref`` ((unit)²·s), floored at ``floor_db`` below the peak."""
-        level = to_db(self.energy, ref)
+        level = to_db(self.energy, ref=ref)
         return np.maximum(level, level.max(axis=(-2, -1), keepdims=True) + floor_db)
 
 
-def spectrogram(x: np.ndarray, fs: float, window_s: float = DEFAULT_WINDOW_S,
+def spectrogram(x: np.ndarray, fs: float, *, window_s: float = DEFAULT_WINDOW_S,
                 overlap: float = DEFAULT_OVERLAP, f_max: float | None = DEFAULT_F_MAX
                 ) -> Spectrogram:
     """Short-time Fourier transform energy spectrogram (``scipy.signal.ShortTimeFFT``).

@@ -122,7 +122,7 @@ def _estimate(args: argparse.Namespace) -> int:
     for w in est.warnings:
         print(terminal_safe(f"  ! {w}"))
     if est.noise_rms:
-        d = detectability(est.scenario, args.wheels[0], noise_rms=est.noise_rms,
+        d = detectability(est.scenario, wheel=args.wheels[0], noise_rms=est.noise_rms,
                           fs=min(rec.fs, 1000.0), events=est.events_used)
         regs = ", ".join(f"{k} {v:.2f} bar ({'revealed' if d.reveals(k) else 'not'})"
                          for k, v in d.thresholds_bar.items())

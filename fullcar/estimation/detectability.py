@@ -58,7 +58,7 @@ class Detectability:
         return self.min_drop_bar <= self.thresholds_bar[regulation]
 
 
-def detectability(base_scenario: Scenario, wheel: str = "FL", *, noise_rms: float,
+def detectability(base_scenario: Scenario, *, wheel: str = "FL", noise_rms: float,
                   fs: float, events: int = 1, signal: str = "body_acc_FL",
                   f_highpass: float = SEED_SENSOR_HIGHPASS_HZ) -> Detectability:
     """The smallest pressure drop of ``wheel`` that ``events`` crossings at the base

@@ -113,7 +113,7 @@ class Estimation:
 
 
 def estimate_pressures(recording: Recording, base_scenario: Scenario,
-                       wheels: Sequence[str] = ("FL",), *, fit: Sequence[str] = ("speed",),
+                       *, wheels: Sequence[str] = ("FL",), fit: Sequence[str] = ("speed",),
                        events: Sequence[Event] | Literal["all"] | None = None,
                        signal: str = "body_acc_FL",
                        f_highpass: float = SEED_SENSOR_HIGHPASS_HZ,
@@ -169,7 +169,7 @@ def _build(recording: Recording, base: Scenario, wheels: Sequence[str], fit: tup
     """The fit problem: the recording high-passed and resampled, its crossings aligned."""
     chosen = _check(wheels, fit, base)
     fs = min(recording.fs, MAX_FIT_RATE_HZ)
-    meas = resample_to(highpass(recording.acc, recording.fs, f_highpass), recording.fs, fs)
+    meas = resample_to(highpass(recording.acc, recording.fs, f_c=f_highpass), recording.fs, fs)
     try:
         found = search_events(recording)
     except InputError:   # a rate too low to search: no events, no quiet stretches

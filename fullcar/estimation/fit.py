@@ -183,7 +183,7 @@ def sensor_signal(scenarios: list[Scenario], fs: float, duration: float, signal:
         y = simulate(scenarios, fs=fs * k, duration=duration + 1 / fs, outputs=[signal])[signal]
         sos = scipy.signal.butter(8, 0.45 * fs, "lowpass", fs=fs * k, output="sos")
         y = scipy.signal.sosfiltfilt(sos, y, axis=-1)[:, ::k][:, :n]
-    return highpass(y, fs, f_highpass)
+    return highpass(y, fs, f_c=f_highpass)
 
 
 

@@ -197,7 +197,7 @@ def state_space(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray
 
 
 def output_matrices(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray,
-                    names: Sequence[str], system: tuple[np.ndarray, ...] | None = None
+                    names: Sequence[str], *, system: tuple[np.ndarray, ...] | None = None
                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Rows of y = C x + D u + D_rate u̇ for the named outputs (see :data:`SIGNALS`).
 

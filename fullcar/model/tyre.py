@@ -119,7 +119,7 @@ TyreLaw = MagicFormula | MeasuredTable
 
 
 def tyre_stiffness(pressure_bar: np.ndarray | float, kt_nom: np.ndarray | float,
-                   p_nom_bar: float = 2.3, law: TyreLaw | None = None) -> np.ndarray:
+                   *, p_nom_bar: float = 2.3, law: TyreLaw | None = None) -> np.ndarray:
     """Tyre vertical stiffness (N/m) at the given gauge pressures (bar).
 
     ``pressure_bar`` and ``kt_nom`` broadcast (e.g. (N, 4) against (4,)). ``law`` defaults to

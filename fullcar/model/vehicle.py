@@ -52,7 +52,7 @@ _LOWER = {
     "rebound_travel_r": 0.001, "roll_arm": 0.01,
 }
 """Physical lower bounds of the positive parameters: below them a value is a typing error
-(2.5e-310 kg passes "> 0" and makes 1/m overflow to inf, found by tests/test_hostile.py)."""
+(2.5e-310 kg passes "> 0" and makes 1/m overflow to inf, found by tests/app/test_hostile.py)."""
 
 _UNITS = {
     "ms": "kg", "mf": "kg", "mr": "kg", "Ir": "kg·m²", "Ip": "kg·m²", "l1": "m", "l2": "m",

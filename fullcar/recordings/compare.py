@@ -105,7 +105,8 @@ def _metrics(m: np.ndarray, s: np.ndarray, fs: float, low_band_hz: float,
         "rms_error": err, "correlation": corr,
         "peak_ratio": _ratio(np.max(np.abs(m)), np.max(np.abs(s))),
         "energy_ratio": _ratio(e_m, e_s),
-        "energy_ratio_low": _ratio(signal_energy(m, fs, band), signal_energy(s, fs, band)),
+        "energy_ratio_low": _ratio(signal_energy(m, fs, band=band),
+                                   signal_energy(s, fs, band=band)),
         "spectrogram_difference_db": float(np.mean(np.abs(diff[loud]))) if loud.any()
         else float("nan"),
         "overlap_s": duration, "noise_rms": noise_rms,
@@ -147,7 +148,7 @@ def compare(recording: Recording, simulated: np.ndarray, fs_sim: float, *,
     if simulated.ndim != 1 or simulated.size < 4:
         raise InputError("simulated must be one signal of at least 4 samples")
     fs = min(recording.fs, fs_sim)
-    whole = highpass(recording.acc, recording.fs, f_highpass)
+    whole = highpass(recording.acc, recording.fs, f_c=f_highpass)
     if noise_rms is None:
         noise_rms = quiet_noise_rms(recording, whole)
     if event is not None:
@@ -158,7 +159,7 @@ def compare(recording: Recording, simulated: np.ndarray, fs_sim: float, *,
                              f"({recording.duration:.2f} s)")
         whole = whole[lo:hi]
     meas = resample_to(whole, recording.fs, fs)
-    sim = resample_to(highpass(simulated, fs_sim, f_highpass), fs_sim, fs)
+    sim = resample_to(highpass(simulated, fs_sim, f_c=f_highpass), fs_sim, fs)
     start = event.window[0] if event is not None else 0.0   # the window on the recording
     lag = (find_lag(meas, sim, fs) if align else -start) + offset_s   # in the window
     shift = int(round(lag * fs))

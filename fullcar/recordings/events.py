@@ -109,7 +109,7 @@ class _Hit:
     """When the envelope next falls back below the threshold (s): the response's end."""
 
 
-def find_events(recording: Recording, vehicle: Vehicle | None = None, *,
+def find_events(recording: Recording, *, vehicle: Vehicle | None = None,
                 band_hz: tuple[float, float] = (2.0, 20.0), window_s: float = 0.1,
                 threshold: float = 6.0, speed_kmh_range: tuple[float, float] = (3.0, 80.0)
                 ) -> list[Event]:
@@ -138,7 +138,7 @@ def search_events(recording: Recording, vehicle: Vehicle | None = None, *,
     fs = float(recording.fs)
     band = _check_settings(fs, band_hz, window_s, threshold, speed_kmh_range)
     wheelbase = (vehicle or Vehicle()).wheelbase
-    dynamic = highpass(recording.acc, fs, SEED_SENSOR_HIGHPASS_HZ)
+    dynamic = highpass(recording.acc, fs, f_c=SEED_SENSOR_HIGHPASS_HZ)
     sos = scipy.signal.butter(BAND_ORDER, band, "bandpass", fs=fs, output="sos")
     # The band-pass alone on the mean-free signal (no 0.5 Hz high-pass before it: its
     # slow, symmetric pre-echo would reach seconds ahead of a crossing).

@@ -63,11 +63,11 @@ class Recording:
         """Length in s."""
         return float(self.t[-1]) if self.t.size else 0.0
 
-    def acc_dynamic(self, f_highpass: float = SEED_SENSOR_HIGHPASS_HZ) -> np.ndarray:
+    def acc_dynamic(self, *, f_highpass: float = SEED_SENSOR_HIGHPASS_HZ) -> np.ndarray:
         """``acc`` with gravity and DC removed: mean removed, then a 2nd-order Butterworth
         high-pass at ``f_highpass`` Hz run forward and backward (zero phase), like the seed's
         sensor, whose response starts at 0.5 Hz."""
-        return highpass(self.acc, self.fs, f_highpass)
+        return highpass(self.acc, self.fs, f_c=f_highpass)
 
 
 # -- reading: the pipeline of fullcar.importer's stages ---------------------------------

@@ -101,7 +101,7 @@ def seed_explorer(speed_kmh: float = DEFAULT_SPEED_KMH, fs: float = 1000.0,
         for m, contact in enumerate(("unilateral", "linear")):
             first = 4 * (m * len(variants) + k)
             energies = [float(signal_energy(r[_signal_of(variant, case)][first + j], r.fs,
-                                            variant.band)) for j, case in enumerate(cases)]
+                                            band=variant.band)) for j, case in enumerate(cases)]
             deltas[contact] = {c.label: 100 * (e / energies[0] - 1)
                                for c, e in zip(cases[1:], energies[1:])}
         near = {c: any(abs(d[c] - reported[c]) <= NEAR_PCT for d in deltas.values())

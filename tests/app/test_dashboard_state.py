@@ -295,7 +295,7 @@ def test_heavy_work_that_fails_says_so(dash, monkeypatch):
 
 
 def test_a_bump_under_no_wheel_is_refused_in_plain_words(dash):
-    # Found by tests/test_dashboard_fuzz.py: a 0.1 m bump centred between the wheels meets
+    # Found by tests/app/test_dashboard_fuzz.py: a 0.1 m bump centred between the wheels meets
     # none, every response is zero and every energy change 0/0 (NaN bars, no word said).
     before = dash.result
     dash.settings.param.update(bump_width=0.1, bump_offset=0.0)

@@ -44,7 +44,7 @@ def test_estimate_and_detectability_texts():
     assert f"FL {est['FL'].value:.2f} bar" in text and "speed " in text
     assert estimate_text(est, "Not estimated: why") == "Not estimated: why"
     assert estimate_text(None, "") == ""
-    d = detectability(sc, "FL", noise_rms=0.05, fs=100.0)
+    d = detectability(sc, wheel="FL", noise_rms=0.05, fs=100.0)
     words = detect_markdown(d)
     assert f"{d.min_drop_bar:.3f} bar" in words and "FMVSS 138 warns at 0.42" in words
     assert ("(revealed)" in words) == d.reveals("FMVSS 138")

@@ -1,7 +1,8 @@
 """Random and hostile parameters: a finite result or a ValueError, never NaN, a hang or a crash.
 
 The budget here is small so CI stays quick; FULLCAR_FUZZ_EXAMPLES raises it for a longer run
-(e.g. FULLCAR_FUZZ_EXAMPLES=5000 pytest tests/test_hostile.py tests/test_recording.py).
+(e.g. FULLCAR_FUZZ_EXAMPLES=5000 pytest tests/app/test_hostile.py
+tests/recordings/test_recording.py).
 """
 
 import os

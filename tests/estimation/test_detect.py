@@ -16,7 +16,7 @@ BASE = fullcar.Scenario(speed_kmh=12.0, road=fullcar.Bump(height=0.02),
 
 def test_the_fisher_figure_matches_a_monte_carlo_of_the_estimator():
     fs, noise = 500.0, 0.05
-    d = detectability(BASE, "FL", noise_rms=noise, fs=fs)
+    d = detectability(BASE, wheel="FL", noise_rms=noise, fs=fs)
     t = np.arange(0, 5.0, 1 / fs)
     y = reference_body_acc_fl(BASE, t)
     values = []
@@ -31,14 +31,14 @@ def test_the_fisher_figure_matches_a_monte_carlo_of_the_estimator():
 
 
 def test_noise_events_and_rate_scale_as_the_formula_says():
-    one = detectability(BASE, "FL", noise_rms=0.05, fs=200.0)
-    assert detectability(BASE, "FL", noise_rms=0.10, fs=200.0).min_drop_bar == \
+    one = detectability(BASE, wheel="FL", noise_rms=0.05, fs=200.0)
+    assert detectability(BASE, wheel="FL", noise_rms=0.10, fs=200.0).min_drop_bar == \
         pytest.approx(2 * one.min_drop_bar, rel=1e-9)
-    assert detectability(BASE, "FL", noise_rms=0.05, fs=200.0, events=4).min_drop_bar == \
+    assert detectability(BASE, wheel="FL", noise_rms=0.05, fs=200.0, events=4).min_drop_bar == \
         pytest.approx(one.min_drop_bar / 2, rel=1e-9)
     # White noise of a given RMS per sample: 4× the samples, half the standard error (to
     # the sampling's own effect on the sensitivities: measured 5 %).
-    fast = detectability(BASE, "FL", noise_rms=0.05, fs=800.0)
+    fast = detectability(BASE, wheel="FL", noise_rms=0.05, fs=800.0)
     assert fast.min_drop_bar == pytest.approx(one.min_drop_bar / 2, rel=0.12)
 
 
@@ -52,11 +52,11 @@ def test_faster_crossings_reveal_smaller_drops_up_to_the_wheel_hop_band():
 
 
 def test_thresholds_and_words():
-    d = detectability(BASE, "FL", noise_rms=0.05, fs=100.0)
+    d = detectability(BASE, wheel="FL", noise_rms=0.05, fs=100.0)
     assert d.thresholds_bar == {k: pytest.approx(f * 1.7) for k, f in THRESHOLDS.items()}
     assert d.thresholds_bar["FMVSS 138"] == pytest.approx(0.425)
     assert d.reveals("UN R141") == (d.min_drop_bar <= 0.34)
-    noisy = detectability(BASE, "FL", noise_rms=5.0, fs=50.0)
+    noisy = detectability(BASE, wheel="FL", noise_rms=5.0, fs=50.0)
     assert not noisy.reveals("FMVSS 138")
 
 

@@ -63,10 +63,10 @@ def test_magic_formula_and_proportional_factors():
 def test_measured_table_interpolates_and_refuses_outside():
     law = fullcar.MeasuredTable(pressures_bar=(1.0, 2.0, 3.0), stiffnesses=(1e5, 1.6e5, 2e5))
     # Anchored at p_nom: kt_nom · table(p) / table(p_nom); table(2.3) = 1.72e5.
-    got = fullcar.tyre_stiffness(1.5, 172000.0, 2.3, law)
+    got = fullcar.tyre_stiffness(1.5, 172000.0, p_nom_bar=2.3, law=law)
     assert got == pytest.approx(1.3e5, rel=1e-12)
     with pytest.raises(ValueError, match=r"outside the measured range 1–3 bar"):
-        fullcar.tyre_stiffness(3.5, 172000.0, 2.3, law)
+        fullcar.tyre_stiffness(3.5, 172000.0, p_nom_bar=2.3, law=law)
     with pytest.raises(ValueError, match="strictly increasing"):
         fullcar.MeasuredTable((2.0, 1.0), (1e5, 2e5))
 

@@ -44,7 +44,7 @@ def test_band_energy_of_a_sinusoid_sits_in_its_band():
     assert total == pytest.approx(10 * (0.5 + 0.125), rel=1e-9)   # ∫ A²/2 dt
     # The 10 s record is a rectangular window: its spectral leakage moves 0.4 % of the 8 Hz
     # line's energy across the 5 Hz edge (measured); the tolerance is three times that.
-    low, high = signal_energy(x, fs, (0.0, 5.0)), signal_energy(x, fs, (5.0, fs / 2))
+    low, high = signal_energy(x, fs, band=(0.0, 5.0)), signal_energy(x, fs, band=(5.0, fs / 2))
     assert low == pytest.approx(10 * 0.5, rel=3e-3)
     assert high == pytest.approx(10 * 0.125, rel=1.2e-2)
     assert low + high == pytest.approx(total, rel=1e-9)   # the bands tile the spectrum
@@ -90,7 +90,7 @@ def test_band_energy_from_the_short_transform_equals_the_fine_grid_definition(
     rng = np.random.default_rng(n_samples)
     x = rng.normal(size=(3, n_samples)).cumsum(axis=1) + 40.0
     expected = _band_energy_by_definition(x, fs, band)
-    np.testing.assert_allclose(signal_energy(x, fs, band), expected, rtol=1e-11,
+    np.testing.assert_allclose(signal_energy(x, fs, band=band), expected, rtol=1e-11,
                                atol=1e-13 * np.sum(x ** 2) / fs)
 
 

@@ -30,7 +30,7 @@ def test_rows_match_scenarios_run_one_by_one():
         assert row.peak == pytest.approx(np.abs(y).max(), rel=1e-12)
         assert row.rms == pytest.approx(np.sqrt(np.mean(y ** 2)), rel=1e-12)
         assert row.energy_low == pytest.approx(
-            fullcar.signal_energy(y, r.fs, (0.0, 5.0)), rel=1e-9)
+            fullcar.signal_energy(y, r.fs, band=(0.0, 5.0)), rel=1e-9)
         rows = fullcar.energy_table(y[None], r.fs, ["x"], low_band_hz=5.0)
         assert row.energy_low == pytest.approx(rows[0]["energy_low"], rel=1e-9)
         assert row.iso_aw == pytest.approx(fullcar.ride_comfort(y, r.fs).a_w, rel=1e-9)

@@ -1,5 +1,5 @@
 """The server's hardening as units: the login throttle, the next= rule, uploads refused as
-they stream in (the served behaviour is in tests/test_access.py and tests/ui)."""
+they stream in (the served behaviour is in tests/app/test_access.py and tests/ui)."""
 
 from types import SimpleNamespace
 
