@@ -1,0 +1,148 @@
+"""The solver's compiled kernels (fullcar/solver/_kernels/) called directly, on small systems
+whose answers are known in closed form: the exact step of a defective system, a switch
+located inside a sample step, guards that cross together, and the guard rows' deferred tail.
+The end-to-end checks against independent integrators are in tests/solver/test_contact.py."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.linalg import expm
+
+from fullcar.solver._kernels.bounds import SAFE_BLOCK, fill_guard_tail
+from fullcar.solver._kernels.instant import hermite_root, locate, propagate
+from fullcar.solver._kernels.pieces import spectral_bound
+
+N_STATE = 14   # the model's state size: the kernels are compiled for it
+G = 9.81
+
+
+def _pool(a: np.ndarray, b: np.ndarray | None = None, f: np.ndarray | None = None) -> tuple:
+    """A pool of one contact state (slot 0) holding the system ẋ = A x + B u + f, in the
+    kernels' layout (Φ, P0, P1, q, A, B, B_rate, f, C, D, D_rate, e, bound)."""
+    n = a.shape[0]
+    b = np.zeros((n, 4)) if b is None else b
+    f = np.zeros(n) if f is None else f
+    one = lambda arr: np.ascontiguousarray(arr[None], dtype=float)   # noqa: E731
+    return (one(np.eye(n)), one(np.zeros((n, 4))), one(np.zeros((n, 4))), one(np.zeros(n)),
+            one(a), one(b), one(np.zeros((n, 4))), one(f), one(np.zeros((1, n))),
+            one(np.zeros((1, 4))), one(np.zeros((1, 4))), one(np.zeros(1)),
+            np.array([spectral_bound(a)]))
+
+
+def _falling_wheel() -> tuple[np.ndarray, np.ndarray]:
+    """A wheel in free flight, x = [height z, velocity v, 0 …]: ż = v, v̇ = −g (A nilpotent,
+    so defective: no eigenvector basis)."""
+    a = np.zeros((N_STATE, N_STATE))
+    a[0, 1] = 1.0
+    f = np.zeros(N_STATE)
+    f[1] = -G
+    return a, f
+
+
+def _guards(h_rows: list[np.ndarray], tol: float = 1e-12) -> tuple:
+    """Guards g_j = H_j x (no road terms, no offset), one scenario, in the kernels' layout."""
+    n_g = len(h_rows)
+    h = np.ascontiguousarray(np.stack(h_rows)[None])
+    zeros = np.zeros((1, n_g, 4))
+    return (h, zeros, zeros.copy(), np.zeros((1, n_g)), np.ones((1, n_g), dtype=bool),
+            np.full((1, n_g), tol))
+
+
+def test_propagate_is_the_exact_step_of_a_defective_system_with_a_ramp_input():
+    # ẋ = A x + B (u0 + ρ t) + f against the matrix exponential of the augmented system
+    # [x, u, 1]' (independent of the kernel's Taylor series and sub-steps).
+    rng = np.random.default_rng(1)
+    a, f = _falling_wheel()
+    a[2:6, 2:6] = rng.normal(scale=30.0, size=(4, 4))   # a stiff, non-normal block beside it
+    b = rng.normal(size=(N_STATE, 4))
+    x0, u0, rho = rng.normal(size=N_STATE), rng.normal(size=4), rng.normal(size=4)
+    dt = 0.004
+    out = np.empty(N_STATE)
+    propagate(_pool(a, b, f), 0, x0, u0, rho, dt, out)
+    n = N_STATE
+    aug = np.zeros((n + 5, n + 5))
+    aug[:n, :n], aug[:n, n:n + 4], aug[:n, n + 4] = a, b, f
+    aug[n:n + 4, n + 4] = rho          # u̇ = ρ
+    exact = expm(aug * dt) @ np.concatenate([x0, u0, [1.0]])
+    np.testing.assert_allclose(out, exact[:n], rtol=1e-11, atol=1e-12)
+
+
+def test_hermite_root_finds_the_zero_of_a_cubic_inside_the_bracket():
+    # g(t) = (t − 0.3)(t + 1)(t − 2) on [0, 1]: values and slopes at the ends define it exactly.
+    def g(t):
+        return (t - 0.3) * (t + 1) * (t - 2)
+
+    def dg(t):
+        return (t + 1) * (t - 2) + (t - 0.3) * (t - 2) + (t - 0.3) * (t + 1)
+    assert hermite_root(g(0.0), g(1.0), dg(0.0), dg(1.0), 1.0) == pytest.approx(0.3, abs=1e-12)
+    # A straight line: the chord's root, at once.
+    assert hermite_root(2.0, -6.0, -16.0, -16.0, 0.5) == pytest.approx(0.125, abs=1e-14)
+
+
+def _step_across_the_road(z0: float, h: float, guards: tuple) -> tuple[float, int, np.ndarray]:
+    a, f = _falling_wheel()
+    pool = _pool(a, f=f)
+    x0 = np.zeros(N_STATE)
+    x0[0] = z0
+    x1 = np.empty(N_STATE)
+    zero = np.zeros(4)
+    propagate(pool, 0, x0, zero, zero, h, x1)
+    n_g = guards[0].shape[1]
+    g1 = guards[0][0] @ x1
+    state = (1 << n_g) - 1   # every guard set: each wheel on the road
+    theta, flips = locate(guards, pool, 0, 0, state, h, x0, zero, zero, 0.0, x1, g1, zero)
+    return theta, flips, x1
+
+
+def test_a_switch_inside_a_sample_step_is_located_in_continuous_time():
+    # Dropped from 1 m, the wheel reaches the road at √(2/g) = 0.4515 s, inside a 0.5 s step.
+    height = np.zeros(N_STATE)
+    height[0] = 1.0
+    theta, flips, x_star = _step_across_the_road(1.0, 0.5, _guards([height]))
+    assert theta == pytest.approx(math.sqrt(2 / G), abs=1e-9)
+    assert flips == 0b1
+    assert x_star[0] == pytest.approx(0.0, abs=1e-9)              # x(θ*) is on the guard
+    assert x_star[1] == pytest.approx(-G * math.sqrt(2 / G), rel=1e-9)
+
+
+def test_guards_that_cross_together_switch_together_and_a_later_one_waits():
+    # Guards 0 and 1 cross at the same instant (z and 2z); guard 2 (z + 0.05 m) 11 ms later.
+    z = np.zeros(N_STATE)
+    z[0] = 1.0
+    later = _guards([z, 2 * z, z])
+    later = (later[0], later[1], later[2], np.array([[0.0, 0.0, 0.05]]), later[4], later[5])
+    theta, flips, _ = _step_across_the_road(1.0, 0.5, later)
+    assert theta == pytest.approx(math.sqrt(2 / G), abs=1e-9)
+    assert flips == 0b011
+
+
+def test_the_guard_rows_deferred_tail_stops_where_no_guard_can_switch():
+    # One tyre whose load deviation decays as a single real mode after the road's last
+    # change: guard row = fixed + c·start·d^l at sample k_last + 1 + l. The rows are filled
+    # only up to the first block start l0 (on the SAFE_BLOCK grid) where the bound
+    # B(l0) = |c·start|·d^l0 is below the room the load has above its smallest value so far.
+    n_t, k_last, d, size = 1000, 9, 0.9, 500.0
+    g0, low_dev = 1000.0, -200.0          # static load (N); the load's deviation so far
+    y = np.zeros((1, 1, n_t))
+    y[0, 0, :k_last + 2] = low_dev
+    u = np.zeros((1, 4, n_t))
+    gd = _guards([np.zeros(N_STATE)], tol=1e-6)
+    gd = (gd[0], gd[1], gd[2], np.array([[g0]]), gd[4], gd[5])
+    cg = np.full((1, 1, 1), -size, dtype=complex)
+    start = np.ones((1, 1), dtype=complex)
+    poles = np.full((1, 1), d, dtype=complex)
+    fixed = np.zeros((1, 1))
+    margin = np.zeros((1, 1))
+    length = fill_guard_tail(y, 0, u, 1000.0, gd, k_last, cg, start, poles, fixed, margin)
+    room = fixed[0, 0] + g0 - (g0 + low_dev)                        # 200 N
+    l0 = next(l for l in range(1, n_t, SAFE_BLOCK) if size * d ** l < room)
+    assert length == l0 - 1 == SAFE_BLOCK
+    k_tail = k_last + 2
+    q = np.arange(length)
+    np.testing.assert_allclose(y[0, 0, k_tail:k_tail + length], -size * d ** (q + 1),
+                               rtol=1e-12)
+    assert not y[0, 0, k_tail + length:].any()                      # the rest left unfilled
+    assert margin[0, 0] == pytest.approx(g0 + 1e-6 - size * d ** (length + 1), rel=1e-12)
