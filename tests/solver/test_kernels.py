@@ -138,7 +138,7 @@ def test_the_guard_rows_deferred_tail_stops_where_no_guard_can_switch():
     margin = np.zeros((1, 1))
     length = fill_guard_tail(y, 0, u, 1000.0, gd, k_last, cg, start, poles, fixed, margin)
     room = fixed[0, 0] + g0 - (g0 + low_dev)                        # 200 N
-    l0 = next(l for l in range(1, n_t, SAFE_BLOCK) if size * d ** l < room)
+    l0 = next(lag for lag in range(1, n_t, SAFE_BLOCK) if size * d ** lag < room)
     assert length == l0 - 1 == SAFE_BLOCK
     k_tail = k_last + 2
     q = np.arange(length)
