@@ -1,6 +1,39 @@
 """FullCar: a 7-DOF full-car ride model for studying how tyre pressure changes a car's ride.
 
-The library is numpy + scipy only; the dashboard in ``app/`` is built on it.
+The library does all the physics and signal work with no UI imports (numpy, scipy, numba for
+the solver's compiled loops, pandas for reading recordings); the dashboard in ``app/`` and the
+``fullcar`` command are built on it. Every name below is importable from ``fullcar``; the
+subpackages hold the modules (``fullcar.model``, ``fullcar.solver``, ``fullcar.analysis``,
+``fullcar.recordings``, ``fullcar.estimation``, ``fullcar.seed``, ``fullcar.cli``).
+
+Describe a car and a drive (:mod:`fullcar.model`, :mod:`fullcar.simulation`)
+    Vehicle, CORNERS, GRAVITY — the seed's Table 1 car, editable and validated
+    Scenario — a car, its tyre pressures, a speed and a road
+    tyre_stiffness, Proportional, MagicFormula, MeasuredTable, ContactPatch — pressure → stiffness
+    Bump, BUMP_SHAPES, Profile, RandomRoad, RoadFeature — roads
+
+Simulate (:mod:`fullcar.simulation`, engine in :mod:`fullcar.solver`)
+    simulate, Response, warm_up — batched over scenarios; unilateral tyres and stops exact
+    SIGNALS, SIGNAL_SPECS, SIGNAL_UNITS — the named output signals
+
+The linear model (:mod:`fullcar.model.equations`, :mod:`fullcar.analysis.frequency`)
+    state_space, output_matrices, modes, Modes, frequency_response, FrequencyResponse
+
+Analyse a signal (:mod:`fullcar.analysis`)
+    signal_energy, energy_delta_pct, energy_table, to_db, rms, peak, crest_factor, highpass
+    spectrogram, Spectrogram — the seed's STFT
+    ride_comfort, Comfort, wk_weight, wk_response — ISO 2631-1
+    sweep — grids of scenarios, locally or on Dask
+
+Measured drives (:mod:`fullcar.recordings`)
+    read_recording, read_with_options, ReadOptions, Recording, RecordingError
+    find_events, Event — bump crossings; compare, Comparison — a recording against the model
+
+Estimate from a drive (:mod:`fullcar.estimation`)
+    estimate_pressures, Estimation, PressureEstimate, detectability, Detectability
+
+Errors
+    FullCarInputError — every refusal of a user's input (RecordingError is one)
 """
 
 from .analysis.comfort import Comfort, ride_comfort, wk_response, wk_weight

@@ -121,3 +121,10 @@ def _instance(cls_name: str) -> object:
 def test_keyword_collectors_refuse_unknown_names(call):
     with pytest.raises((TypeError, fullcar.FullCarInputError)):
         call()
+
+
+def test_the_package_docstring_indexes_every_public_name():
+    doc = fullcar.__doc__ or ""
+    missing = [n for n in fullcar.__all__
+               if n != "__version__" and not re.search(rf"(?<!\w){re.escape(n)}(?!\w)", doc)]
+    assert not missing, f"fullcar's docstring index does not list: {missing}"
