@@ -132,7 +132,18 @@ class Scenario:
                                                  self.tyre_stiffness)
 
     def with_(self, **changes) -> Scenario:
-        """A copy with some fields changed."""
+        """A copy with some fields changed (validated again), by :func:`dataclasses.replace`.
+
+        Args:
+            changes: field name → new value, for any of the fields above (``vehicle``,
+                ``pressures`` in bar, ``speed_kmh`` in km/h, ``road``, ``t_start`` in s, …);
+                the others keep this scenario's values. An unknown name is refused with a
+                TypeError; an invalid value with :class:`~fullcar.FullCarInputError`.
+
+        Example:
+            >>> Scenario().with_(speed_kmh=30.0).speed_kmh
+            30.0
+        """
         return replace(self, **changes)
 
     def default_duration(self) -> float:

@@ -128,7 +128,19 @@ class Comfort:
 
 
 def ride_comfort(x: np.ndarray, fs: float, *, tau_s: float = MTVV_TAU_S) -> Comfort:
-    """Weighted RMS, VDV and MTVV of vertical acceleration ``x`` (T,) or (N, T) in m/s²."""
+    """Weighted RMS, VDV and MTVV of vertical acceleration ``x`` (T,) or (N, T) in m/s².
+
+    Args:
+        x: vertical acceleration, shape (T,) or (N, T), m/s² (gravity may be included: the
+            weighting removes DC).
+        fs: sampling rate (Hz), > 0.
+        tau_s: integration time (s) of the MTVV's running RMS, a moving window of
+            round(tau_s · fs) samples (at least one); default :data:`MTVV_TAU_S` (1 s). A
+            record shorter than that gives its whole mean square over ``tau_s``.
+
+    Returns:
+        :class:`Comfort`, each measure a scalar for (T,) or shape (N,) for (N, T).
+    """
     aw = wk_weight(x, fs)
     a_w = rms(aw)
     vdv = (np.sum(aw ** 4, axis=-1) / fs) ** 0.25

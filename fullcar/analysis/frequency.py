@@ -61,7 +61,15 @@ class FrequencyResponse:
 
     def shared_road(self, name: str, speed_kmh: float | np.ndarray) -> np.ndarray:
         """Response (N, F) to a road profile that both tracks share, driven at ``speed_kmh``:
-        the front inputs at once, the rear ones (l1 + l2)/v later."""
+        the front inputs at once, the rear ones (l1 + l2)/v later.
+
+        Args:
+            name: an output computed (a key of ``responses``); KeyError otherwise.
+            speed_kmh: driving speed (km/h), > 0: a scalar or one per scenario, shape (N,).
+
+        Returns:
+            Complex (N, F), in the output's unit per m of road height.
+        """
         v = np.broadcast_to(np.asarray(speed_kmh, dtype=float) / 3.6, self.wheelbase.shape)
         if np.any(~np.isfinite(v)) or np.any(v <= 0):
             raise InputError(f"shared_road: speed_kmh must be > 0, got {speed_kmh!r}")

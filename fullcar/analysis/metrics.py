@@ -70,7 +70,16 @@ def to_db(energy: np.ndarray | float, *, ref: float = 1.0) -> np.ndarray:
 def highpass(x: np.ndarray, fs: float, *, f_c: float = SEED_SENSOR_HIGHPASS_HZ) -> np.ndarray:
     """Mean removed, then a zero-phase (forward and backward) 2nd-order Butterworth high-pass
     at ``f_c`` Hz, like the seed's sensor; ``f_c`` ≤ 0 or fewer than 16 samples: only the mean
-    removed. Along the last axis."""
+    removed. Along the last axis.
+
+    Args:
+        x: signal(s), shape (..., T), any unit (e.g. m/s²).
+        fs: sampling rate (Hz), above 2 ``f_c``.
+        f_c: cut-off frequency (Hz); default :data:`SEED_SENSOR_HIGHPASS_HZ` (0.5 Hz).
+
+    Returns:
+        The filtered signal(s), shape (..., T), in the unit of ``x``.
+    """
     x = np.asarray(x, dtype=float)
     x = x - np.mean(x, axis=-1, keepdims=True)
     if f_c <= 0 or x.shape[-1] < 16:
@@ -160,7 +169,16 @@ def band_weights(n_samples: int, fs: float, band: tuple[float, float], n_fft: in
 def energy_delta_pct(energy: np.ndarray, baseline: float | np.ndarray) -> np.ndarray:
     """Energy change against a baseline: 100 · (E / E_baseline − 1) %. Where both are zero
     (a signal the setting never excites, e.g. the road under a wheel the bump misses) the
-    change is 0 %; against a zero baseline alone it is undefined (NaN), never ±inf."""
+    change is 0 %; against a zero baseline alone it is undefined (NaN), never ±inf.
+
+    Args:
+        energy: energies E, any shape, in any unit (e.g. (m/s²)²·s).
+        baseline: baseline energies E_baseline in the same unit, broadcasting to the shape of
+            ``energy``.
+
+    Returns:
+        The change (%), shape of ``energy`` (a float for scalar inputs).
+    """
     e = np.asarray(energy, dtype=float)
     b = np.broadcast_to(np.asarray(baseline, dtype=float), e.shape)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -170,18 +188,39 @@ def energy_delta_pct(energy: np.ndarray, baseline: float | np.ndarray) -> np.nda
 
 
 def rms(x: np.ndarray) -> np.ndarray:
-    """Root mean square over the last axis."""
+    """Root mean square over the last axis.
+
+    Args:
+        x: signal(s), shape (..., T), any unit (e.g. m/s²).
+
+    Returns:
+        √(mean x²), shape (...), in the unit of ``x``.
+    """
     return np.sqrt(np.mean(np.asarray(x, dtype=float) ** 2, axis=-1))
 
 
 def peak(x: np.ndarray) -> np.ndarray:
-    """Largest absolute value over the last axis."""
+    """Largest absolute value over the last axis.
+
+    Args:
+        x: signal(s), shape (..., T), any unit (e.g. m/s²).
+
+    Returns:
+        max |x|, shape (...), in the unit of ``x``.
+    """
     return np.max(np.abs(np.asarray(x, dtype=float)), axis=-1)
 
 
 def crest_factor(x: np.ndarray) -> np.ndarray:
     """Peak / RMS over the last axis (dimensionless); ISO 2631-1 §6.2.1 asks for the
-    additional VDV/MTVV methods when it exceeds 9."""
+    additional VDV/MTVV methods when it exceeds 9.
+
+    Args:
+        x: signal(s), shape (..., T), any unit (e.g. m/s²).
+
+    Returns:
+        :func:`peak` / :func:`rms`, shape (...); NaN where the RMS is 0.
+    """
     r = rms(x)
     return np.divide(peak(x), r, out=np.full_like(r, np.nan), where=r > 0)
 
@@ -191,8 +230,19 @@ def energy_table(x: np.ndarray, fs: float, labels: Sequence[str], *, baseline: i
     """The seed's Figure 7 as rows: total and low-band energy, their deltas against the
     baseline row, RMS, peak and crest factor.
 
-    ``x`` (N, T) signals (e.g. ``body_acc_FL`` of Table 3's cases); ``labels`` N names;
-    ``baseline`` the index of the reference case (A, all standard pressures).
+    Args:
+        x: signals, shape (N, T) (or (T,) for one), e.g. ``body_acc_FL`` (m/s²) of Table 3's
+            cases.
+        fs: sampling rate (Hz) of ``x``.
+        labels: N names, one per signal.
+        baseline: index of the reference case (A, all standard pressures); default 0.
+        low_band_hz: upper edge (Hz) of the low band 0–``low_band_hz``; default
+            :data:`DEFAULT_LOW_BAND_HZ` (5 Hz).
+
+    Returns:
+        N rows (dicts): ``case``, ``energy`` and ``energy_low`` ((unit)²·s), ``delta_pct`` and
+        ``delta_low_pct`` (% against the baseline row), ``rms`` and ``peak`` (unit of ``x``)
+        and ``crest_factor`` (dimensionless).
     """
     xb, _ = _as_batch(x)
     if len(labels) != xb.shape[0]:

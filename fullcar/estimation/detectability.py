@@ -34,24 +34,26 @@ THRESHOLDS = {"FMVSS 138": 0.25, "UN R141": 0.20}
 
 @dataclass(frozen=True)
 class Detectability:
-    """What a drive at ``base`` can reveal about ``wheel``.
-
-    Attributes:
-        min_drop_bar: the smallest drop (bar) detected with 95 % confidence and 95 % power.
-        std_bar: the standard error of the pressure estimate (bar) over ``events`` crossings.
-        base_bar: the wheel's base pressure (bar).
-        thresholds_bar: regulation → the drop (bar) at which it warns.
-    """
+    """What a drive at ``base`` can reveal about ``wheel`` (each field documented below)."""
 
     wheel: str
+    """The wheel examined: ``"FL"``, ``"FR"``, ``"RL"`` or ``"RR"``."""
     min_drop_bar: float
+    """Smallest drop (bar) detected with 95 % confidence and 95 % power: 3.29 ``std_bar``."""
     std_bar: float
+    """Standard error (bar) of the pressure estimate over ``events`` crossings."""
     base_bar: float
+    """The wheel's base gauge pressure (bar)."""
     speed_kmh: float
+    """Driving speed (km/h) of the crossings."""
     noise_rms: float
+    """RMS of the white sensor noise (m/s²)."""
     fs: float
+    """Sensor sampling rate (Hz)."""
     events: int
+    """Number of crossings whose informations add."""
     thresholds_bar: dict[str, float]
+    """Regulation → the drop (bar) below ``base_bar`` at which it warns."""
 
     def reveals(self, regulation: str) -> bool:
         """True when the drive reveals a drop as small as ``regulation``'s threshold."""
@@ -63,7 +65,23 @@ def detectability(base_scenario: Scenario, *, wheel: str = "FL", noise_rms: floa
                   f_highpass: float = SEED_SENSOR_HIGHPASS_HZ) -> Detectability:
     """The smallest pressure drop of ``wheel`` that ``events`` crossings at the base
     scenario's speed and road reveal, for white sensor noise of ``noise_rms`` (m/s²) at
-    ``fs`` (Hz). See the module for the formula."""
+    ``fs`` (Hz). See the module for the formula.
+
+    Args:
+        base_scenario: the :class:`~fullcar.Scenario` at the base (placard) setting: its
+            vehicle, pressures, speed (km/h) and road.
+        wheel: the wheel whose drop is sought, ``"FL"``, ``"FR"``, ``"RL"`` or ``"RR"``.
+        noise_rms: RMS of the white sensor noise (m/s²), > 0.
+        fs: sensor sampling rate (Hz), 10–20 000 Hz.
+        events: number of crossings, a whole number 1–1000; default 1.
+        signal: the sensed output, a name from :data:`fullcar.model.equations.SIGNALS`;
+            default ``"body_acc_FL"`` (m/s²).
+        f_highpass: cut-off (Hz) of the sensor's high-pass applied to the simulated signal
+            (:func:`fullcar.analysis.metrics.highpass`); default 0.5 Hz.
+
+    Returns:
+        :class:`Detectability` at the scenario's speed.
+    """
     return detectability_curve(base_scenario, wheel, [base_scenario.speed_kmh],
                                noise_rms=noise_rms, fs=fs, events=events, signal=signal,
                                f_highpass=f_highpass)[0]

@@ -60,9 +60,14 @@ class PressureEstimate:
     """One wheel's fitted pressure: ``value`` (bar) and a 95 % ``interval`` (bar)."""
 
     wheel: str
+    """The wheel: ``"FL"``, ``"FR"``, ``"RL"`` or ``"RR"``."""
     value: float
+    """Fitted gauge pressure (bar)."""
     interval: tuple[float, float]
+    """(low, high) in bar: ``value`` ± 1.96 ``std``, the low end cut at 0 bar."""
     std: float
+    """Standard error of ``value`` (bar), widened by the misfit where the model explains the
+    recording only to a multiple of its noise; inf when the signal does not depend on it."""
 
 
 @dataclass(frozen=True)

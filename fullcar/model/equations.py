@@ -201,9 +201,20 @@ def output_matrices(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray,
                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Rows of y = C x + D u + D_rate u̇ for the named outputs (see :data:`SIGNALS`).
 
-    Returns C (N, n_out, 14), D (N, n_out, 4), D_rate (N, n_out, 4). Accelerations are rows
-    of A and B: they have a direct feed-through of the road. ``system``: (A, B, B_rate) of
-    :func:`state_space_full` for the same cars and tyres, if the caller has it already.
+    Accelerations are rows of A and B: they have a direct feed-through of the road.
+
+    Args:
+        vehicle: one :class:`Vehicle`, or one per row of ``kt``.
+        kt: tyre vertical stiffnesses [FL, FR, RL, RR] in N/m, shape (4,) or (N, 4).
+        names: n_out output names from :data:`SIGNALS` (units in :data:`SIGNAL_UNITS`); an
+            unknown name is an error naming it.
+        system: (A, B, B_rate) of :func:`state_space_full` for the same cars and tyres, if
+            the caller has it already.
+
+    Returns:
+        C (N, n_out, 14), D (N, n_out, 4), D_rate (N, n_out, 4), with N = 1 for ``kt`` of
+        shape (4,): each output in its unit per unit state (m, rad, m/s, rad/s), per m of
+        road height and per m/s of road rate.
     """
     c_out, d_out, r_out, _ = output_rows(vehicle, kt, names, system=system)
     return c_out, d_out, r_out
@@ -407,11 +418,18 @@ def _undamped_modes(mass: np.ndarray, stiff: np.ndarray
 def modes(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray) -> Modes:
     """Natural frequencies, damping ratios and names of the 7 modes, for any tyre stiffnesses.
 
-    ``kt`` (4,) or (N, 4) N/m. The undamped natural frequencies and mode shapes come from
-    det(K − ω² M) = 0; each mode is named by the coordinate carrying most of its kinetic
-    energy (M_jj φ_j²), the three body modes matched to heave, pitch and roll by an
-    assignment, so each name appears once. The damped eigenvalues λ of A (named the same way
-    from their own shapes, then matched by name) give Im λ/2π, ζ = −Re λ/|λ| and |λ|/2π.
+    The undamped natural frequencies and mode shapes come from det(K − ω² M) = 0; each mode
+    is named by the coordinate carrying most of its kinetic energy (M_jj φ_j²), the three body
+    modes matched to heave, pitch and roll by an assignment, so each name appears once. The
+    damped eigenvalues λ of A (named the same way from their own shapes, then matched by name)
+    give Im λ/2π, ζ = −Re λ/|λ| and |λ|/2π.
+
+    Args:
+        vehicle: one :class:`Vehicle`, or one per row of ``kt``.
+        kt: tyre vertical stiffnesses [FL, FR, RL, RR] in N/m, shape (4,) or (N, 4).
+
+    Returns:
+        :class:`Modes` of N scenarios (N = 1 for ``kt`` of shape (4,)), 7 modes each.
     """
     kt2, _ = _check_kt(kt)
     a_mat, _, _ = state_space_full(vehicle, kt2)

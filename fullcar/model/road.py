@@ -68,11 +68,17 @@ class Bump:
     """
 
     shape: str = "half-sine"
+    """One of :data:`BUMP_SHAPES`; default ``"half-sine"``."""
     height: float = 0.05
+    """Peak height H (m) above the level road, > 0 and ≤ 0.5 m; default 0.05 m."""
     length: float = 0.45
+    """Length L (m) along the road, > 0 and ≤ 100 m; default 0.45 m."""
     width: float = 5.8
+    """Lateral extent (m) across the road, > 0, centred on ``offset``; default 5.8 m."""
     offset: float = 0.0
+    """Lateral position (m, left positive) of the bump's centre, within ±50 m; default 0 m."""
     ramp: float | None = None
+    """Trapezoid ramp length (m), > 0 and ≤ length/2; None for a quarter of the length."""
 
     def __post_init__(self) -> None:
         if self.shape not in BUMP_SHAPES:
@@ -101,10 +107,27 @@ class Bump:
         return self.ramp if self.ramp is not None else self.length / 4
 
     def lateral_class(self, y: float) -> bool:
-        """Lateral positions of one class see the same heights: here, under it or not."""
+        """Lateral positions of one class see the same heights: here, under it or not.
+
+        Args:
+            y: lateral position (m, left positive, ISO 8855).
+
+        Returns:
+            True where ``y`` lies within ``width``/2 of ``offset`` (the feature is under it).
+        """
         return _lateral_cover(self.width, self.offset, y)
 
     def elevation(self, x: np.ndarray, y: float) -> np.ndarray:
+        """Road height (m) over the bump.
+
+        Args:
+            x: distances (m) along the road from the bump's start, any shape.
+            y: lateral position (m, left positive, ISO 8855).
+
+        Returns:
+            Heights (m), shape of ``x``: the :attr:`shape` profile on 0 ≤ x ≤ ``length``, 0
+            before and after it and everywhere when ``y`` is not under the bump.
+        """
         x = np.asarray(x, dtype=float)
         if not _lateral_cover(self.width, self.offset, y):
             return np.zeros_like(x)
@@ -160,10 +183,27 @@ class Profile:
         return (self.distance[0], self.distance[-1])
 
     def lateral_class(self, y: float) -> bool:
-        """Lateral positions of one class see the same heights: here, under it or not."""
+        """Lateral positions of one class see the same heights: here, under it or not.
+
+        Args:
+            y: lateral position (m, left positive, ISO 8855).
+
+        Returns:
+            True where ``y`` lies within ``width``/2 of ``offset`` (the feature is under it).
+        """
         return _lateral_cover(self.width, self.offset, y)
 
     def elevation(self, x: np.ndarray, y: float) -> np.ndarray:
+        """Road height (m) along the profile.
+
+        Args:
+            x: distances (m) along the road, on the same axis as ``distance``, any shape.
+            y: lateral position (m, left positive, ISO 8855).
+
+        Returns:
+            Heights (m), shape of ``x``: linearly interpolated, held at the first and last
+            height outside the profile; 0 everywhere when ``y`` is not under it.
+        """
         x = np.asarray(x, dtype=float)
         if not _lateral_cover(self.width, self.offset, y):
             return np.zeros_like(x)
@@ -188,6 +228,7 @@ class RandomRoad:
     """
 
     iso_class: str = "C"
+    """ISO 8608 road class, one letter ``"A"``–``"H"`` (:data:`ISO8608_GD0`); default ``"C"``."""
     length: float = 100.0
     seed: int = 0
     tracks: str = "independent"
@@ -239,10 +280,28 @@ class RandomRoad:
         return self._tracks[0] if y >= 0 else self._tracks[1]
 
     def lateral_class(self, y: float) -> bool:
-        """Lateral positions of one class see the same heights: here, the left track."""
+        """Lateral positions of one class see the same heights: here, the left track.
+
+        Args:
+            y: lateral position (m, left positive, ISO 8855).
+
+        Returns:
+            True for the left track (``y`` ≥ 0), False for the right.
+        """
         return y >= 0
 
     def elevation(self, x: np.ndarray, y: float) -> np.ndarray:
+        """Road height (m) along the track under ``y``.
+
+        Args:
+            x: distances (m) along the road from the road's start, any shape.
+            y: lateral position (m, left positive, ISO 8855): the left track for y ≥ 0, the
+                right one otherwise.
+
+        Returns:
+            Heights (m), shape of ``x``: the track linearly interpolated between its samples
+            ``dx`` apart, 0 before 0 m and after ``length``.
+        """
         z = self.track(y)
         xs = np.arange(z.size) * self.dx
         return np.interp(np.asarray(x, dtype=float), xs, z, left=0.0, right=0.0)

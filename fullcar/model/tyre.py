@@ -46,7 +46,16 @@ class MagicFormula:
             raise InputError(f"MagicFormula.p_fz1 must be between 0 and 5, got {self.p_fz1!r}")
 
     def factor(self, pressure_bar: np.ndarray, p_nom_bar: float) -> np.ndarray:
-        """k_t(p) / k_t,nom for pressures in bar (any shape)."""
+        """k_t(p) / k_t,nom: ``1 + p_fz1 · (p − p_nom) / p_nom``, dimensionless.
+
+        Args:
+            pressure_bar: gauge pressures p (bar), any shape; not range-checked here.
+            p_nom_bar: nominal gauge pressure p_nom (bar) at which the factor is 1.
+
+        Returns:
+            The factor, shape of ``pressure_bar``. Raises :class:`~fullcar.FullCarInputError`
+            where it would be ≤ 0 (a stiffness that is not positive).
+        """
         f = 1.0 + self.p_fz1 * (pressure_bar - p_nom_bar) / p_nom_bar
         if np.any(f <= 0):
             raise InputError(f"MagicFormula with p_Fz1 = {self.p_fz1:g}: a pressure of "
@@ -55,7 +64,16 @@ class MagicFormula:
 
     def stiffness(self, pressure_bar: np.ndarray, kt_nom: np.ndarray, p_nom_bar: float
                   ) -> np.ndarray:
-        """Tyre vertical stiffness (N/m); broadcasts ``pressure_bar`` against ``kt_nom``."""
+        """Tyre vertical stiffness (N/m); broadcasts ``pressure_bar`` against ``kt_nom``.
+
+        Args:
+            pressure_bar: gauge pressures (bar), any shape; each > 0 and ≤ :data:`P_MAX_BAR`.
+            kt_nom: nominal stiffnesses (N/m), the stiffness at ``p_nom_bar``, e.g. shape (4,).
+            p_nom_bar: nominal gauge pressure (bar).
+
+        Returns:
+            ``kt_nom · factor(pressure_bar, p_nom_bar)`` (N/m), the broadcast shape.
+        """
         p = check_pressures(pressure_bar)
         return np.asarray(kt_nom, dtype=float) * self.factor(p, p_nom_bar)
 
@@ -77,7 +95,9 @@ class MeasuredTable:
     """
 
     pressures_bar: tuple[float, ...]
+    """Measured gauge pressures (bar), shape (P,) with P ≥ 2, strictly increasing."""
     stiffnesses: tuple[float, ...]
+    """Measured vertical stiffnesses (N/m), shape (P,), each > 0: one per pressure."""
 
     def __post_init__(self) -> None:
         p = np.asarray(self.pressures_bar, dtype=float)
@@ -105,12 +125,31 @@ class MeasuredTable:
         return np.interp(p, self.pressures_bar, self.stiffnesses)
 
     def factor(self, pressure_bar: np.ndarray, p_nom_bar: float) -> np.ndarray:
-        """k_t(p) / k_t(p_nom) from the table."""
+        """k_t(p) / k_t(p_nom) from the table, dimensionless.
+
+        Args:
+            pressure_bar: gauge pressures p (bar), any shape, inside the measured range.
+            p_nom_bar: nominal gauge pressure p_nom (bar), inside the measured range.
+
+        Returns:
+            The ratio, shape of ``pressure_bar``. A pressure outside ``pressures_bar``'s range
+            raises :class:`~fullcar.FullCarInputError`.
+        """
         return self._interp(pressure_bar) / self._interp(np.asarray(p_nom_bar))
 
     def stiffness(self, pressure_bar: np.ndarray, kt_nom: np.ndarray, p_nom_bar: float
                   ) -> np.ndarray:
-        """Tyre stiffness (N/m): the table's ratio to its nominal value times ``kt_nom``."""
+        """Tyre stiffness (N/m): the table's ratio to its nominal value times ``kt_nom``.
+
+        Args:
+            pressure_bar: gauge pressures (bar), any shape; each > 0, ≤ :data:`P_MAX_BAR` and
+                inside the measured range.
+            kt_nom: nominal stiffnesses (N/m), the stiffness at ``p_nom_bar``, e.g. shape (4,).
+            p_nom_bar: nominal gauge pressure (bar), inside the measured range.
+
+        Returns:
+            ``kt_nom · factor(pressure_bar, p_nom_bar)`` (N/m), the broadcast shape.
+        """
         p = check_pressures(pressure_bar)
         return np.asarray(kt_nom, dtype=float) * self.factor(p, p_nom_bar)
 
@@ -124,6 +163,17 @@ def tyre_stiffness(pressure_bar: np.ndarray | float, kt_nom: np.ndarray | float,
 
     ``pressure_bar`` and ``kt_nom`` broadcast (e.g. (N, 4) against (4,)). ``law`` defaults to
     :class:`MagicFormula`. At 1.5 bar, Table 1's 182470 N/m becomes 137 437 N/m (×0.753).
+
+    Args:
+        pressure_bar: gauge pressures (bar), e.g. shape (N, 4); each > 0 and ≤ :data:`P_MAX_BAR`.
+        kt_nom: nominal tyre stiffnesses (N/m) at ``p_nom_bar``, e.g. shape (4,).
+        p_nom_bar: nominal gauge pressure (bar) at which the stiffness is ``kt_nom``; default
+            2.3 bar.
+        law: the pressure–stiffness law (:class:`MagicFormula`, :class:`Proportional` or
+            :class:`MeasuredTable`); default :class:`MagicFormula`.
+
+    Returns:
+        Stiffnesses (N/m), the broadcast shape of ``pressure_bar`` and ``kt_nom``.
     """
     return (law or MagicFormula()).stiffness(np.asarray(pressure_bar, dtype=float),
                                              np.asarray(kt_nom, dtype=float), p_nom_bar)
@@ -153,7 +203,15 @@ class ContactPatch:
                 raise InputError(f"ContactPatch.{name} must be > 0, got {v!r}")
 
     def contact_length(self, load: np.ndarray, kt: np.ndarray) -> np.ndarray:
-        """Contact length 2a (m) for vertical load (N) and tyre stiffness (N/m), broadcasting."""
+        """Contact length 2a (m) for vertical load (N) and tyre stiffness (N/m), broadcasting.
+
+        Args:
+            load: vertical wheel load F_z (N), any shape.
+            kt: tyre vertical stiffness k_t (N/m), broadcasting against ``load``.
+
+        Returns:
+            2a (m), the broadcast shape, with deflection ρ = load / kt (m).
+        """
         rho = np.asarray(load, dtype=float) / np.asarray(kt, dtype=float)
         r0 = self.unloaded_radius
         return 2.0 * r0 * (self.q_ra2 * rho / r0 + self.q_ra1 * np.sqrt(rho / r0))

@@ -222,7 +222,14 @@ class Vehicle:
 
     # -- persistence --------------------------------------------------------------------
     def replace(self, **changes: float) -> Vehicle:
-        """A copy with some fields changed (validated again)."""
+        """A copy with some fields changed (validated again), by :func:`dataclasses.replace`.
+
+        Args:
+            changes: field name → new value in the field's SI unit (e.g. ``ms=1200.0`` kg,
+                ``kf=40000.0`` N/m, ``p_nom_bar`` in bar); the other fields keep this vehicle's
+                values. An unknown name is refused with a TypeError; a value out of range with
+                :class:`~fullcar.FullCarInputError`.
+        """
         return dataclasses.replace(self, **changes)
 
     def to_dict(self) -> dict[str, float]:

@@ -130,7 +130,21 @@ def read_recording(source: str | os.PathLike[str] | bytes | IO[bytes] | IO[str],
 def read_with_options(source: str | os.PathLike[str] | bytes | IO[bytes] | IO[str],
                       options: ReadOptions, *, name: str | None = None) -> Recording:
     """:func:`read_recording` with the options as one validated :class:`ReadOptions` (what
-    the recordings store and the dashboard's upload form keep)."""
+    the recordings store and the dashboard's upload form keep).
+
+    Args:
+        source: a path, the file's bytes, or a binary/text file object (CSV or TXT).
+        options: how to read it (time column, units, rate, delimiter, …; see
+            :func:`read_recording`'s keywords).
+        name: a label for the recording and its messages (default the file's name).
+
+    Returns:
+        The :class:`Recording` on a uniform time base, in SI units (m/s², s, Hz).
+
+    Raises:
+        RecordingError: the input cannot be read; the message names the file and, where it
+            can, the line and column and what was expected.
+    """
     label = source_label(source, name)
     try:
         return _run_stages(source, options, name)
