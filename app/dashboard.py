@@ -1,6 +1,6 @@
 """The dashboard: controls in a sidebar, views in the main area, one update path.
 
-One change, as data: widget → ``Settings`` param → :func:`app.state.compute` (one batched
+One change, as data: widget → ``Settings`` param → :func:`app.session.compute.compute` (one batched
 ``simulate()`` of every case on screen, then the analysis) → each view's sources updated in
 place, inside one ``hold()``.
 """
@@ -19,12 +19,14 @@ import param
 from panel.io import hold
 
 import fullcar
-from app.address import Address
-from app.background import compute_or_error, run_off_loop
-from app.estimate_view import EstimateView, estimate_text
-from app.events_view import EventChooser
-from app.exports import energy_csv, signals_csv
-from app.layout import (
+from app.session.address import Address
+from app.session.compute import Result, compute_or_error
+from app.session.jobs import run_off_loop
+from app.session.settings import SCENARIO_PARAMS, Settings, VehicleSettings, corner_labels
+from app.views.estimate import EstimateView, estimate_text
+from app.views.events import EventChooser
+from app.views.exports import energy_csv, scenario_json, signals_csv
+from app.views.layout import (
     INTRO,
     download_buttons,
     lazy_card,
@@ -40,20 +42,12 @@ from app.layout import (
     vehicle_contents,
     view_tabs,
 )
-from app.library import LibraryView
-from app.plots import EnergyBars, FrequencyPlot, SpectrogramPanel, TracesPlot
-from app.seed_view import SeedView
-from app.state import (
-    SCENARIO_PARAMS,
-    Result,
-    Settings,
-    VehicleSettings,
-    corner_labels,
-    scenario_json,
-)
-from app.sweeps import SweepViews
-from app.text import md_text
-from app.uploads import Uploads
+from app.views.library import LibraryView
+from app.views.plots import EnergyBars, FrequencyPlot, SpectrogramPanel, TracesPlot
+from app.views.seed import SeedView
+from app.views.sweeps import SweepViews
+from app.views.text import md_text
+from app.views.uploads import Uploads
 from fullcar.recordings.compare import quiet_noise_rms
 from fullcar.seed.cases import table3_cases
 from fullcar.seed.explorer import seed_explorer
@@ -87,7 +81,7 @@ class Dashboard(pn.viewable.Viewer):
         self.library = LibraryView(self.uploads)
         self.traces = TracesPlot()
         self.energy = EnergyBars()
-        # The text panes: pure formatting functions of the rested result (app/layout.py).
+        # The text panes: pure formatting functions of the rested result (app/views/layout.py).
         self.modes_pane, self.warning_pane, self.table_pane, self.metrics_pane = \
             result_panes(self.param.text_result)
         self.estimate_view = EstimateView()
@@ -159,7 +153,7 @@ class Dashboard(pn.viewable.Viewer):
         pressures = pressures_card(list(self.pressure_sliders.values()), self.presets,
                                    widget("drive"))
         road = road_card(s, widget)
-        # Collapsed cards are filled when first opened (app/layout.py): a new session's page
+        # Collapsed cards are filled when first opened (app/views/layout.py): a new session's page
         # then builds only what it shows.
         tyre = lazy_card("Tyre model", lambda: [widget("contact"), widget("tyre_law"),
                                                 widget("p_fz1"), widget("contact_patch")])
@@ -437,7 +431,7 @@ class Dashboard(pn.viewable.Viewer):
 
     # -- layout ---------------------------------------------------------------------------
     def sync_url(self) -> None:
-        """Carry the scenario in the URL's query string (:class:`app.address.Address`)."""
+        """Carry the scenario in the URL's query string (:class:`app.session.address.Address`)."""
         if pn.state.location is not None:
             self._address = Address(self.settings, pn.state.location)
 
@@ -471,7 +465,7 @@ class Dashboard(pn.viewable.Viewer):
 
     def fill(self, shell: pn.Row, later: Callable[[Callable[[], None]], None] | None = None
              ) -> None:
-        """The sidebar and the views, into the page's root (:func:`app.layout.page_shell`).
+        """The sidebar and the views, into the page's root (:func:`app.views.layout.page_shell`).
         With ``later`` (Panel's ``pn.state.onload``, app/main.py), the measured recordings'
         card is filled by the callback it is given: a new session's first view has the plots
         and the controls of its first screen, and the drop zone follows once the page has

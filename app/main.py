@@ -11,14 +11,14 @@ if ROOT not in sys.path:
 
 import panel as pn  # noqa: E402
 
-from app import spare  # noqa: E402
+from app.server import spare  # noqa: E402
 from app.dashboard import Dashboard  # noqa: E402
 
 # Sliders send their value while dragged; the dashboard draws the latest setting as fast as it
 # can compute it (Dashboard._changed), so a pressure can be felt.
 pn.extension("filedropper", throttled=False)
 
-# The Dashboard and its page, built ahead where the server had a moment (app/spare.py): this
+# The Dashboard and its page, built ahead where the server had a moment (app/server/spare.py): this
 # session's document has the page's models already, or they are made now.
 dashboard = spare.session_page(pn.state.curdoc).dashboard
 dashboard.sync_url()
@@ -29,5 +29,5 @@ def _free_uploads(_session_context: object, d: Dashboard = dashboard) -> None:
 
 pn.state.on_session_destroyed(_free_uploads)
 # Once this page has loaded (after its late part), the next session's Dashboard and page are
-# built ahead (app/spare.py).
+# built ahead (app/server/spare.py).
 pn.state.onload(spare.build_next)

@@ -45,9 +45,9 @@ def on_server_loaded(server_context: object) -> None:
     first visitor instead of in the first visitor's session."""
     threadpoolctl.threadpool_limits(limits=BLAS_THREADS, user_api="blas")
     print(f"fullcar: solver kernels ready in {fullcar.warm_up():.1f} s", flush=True)
-    from app import spare  # (imports the dashboard's modules: frozen with the rest)
+    from app.server import spare  # (imports the dashboard's modules: frozen with the rest)
     print(f"fullcar: {freeze_startup_objects()} objects of the start frozen", flush=True)
-    # Sessions of this app start in a Document whose page was made ahead (app/spare.py).
+    # Sessions of this app start in a Document whose page was made ahead (app/server/spare.py).
     spare.serve_documents_made_ahead(getattr(server_context, "application_context", None))
     # The first visitor's Dashboard and page, built now, after the freeze: a session's objects
     # must stay collectable once it ends.

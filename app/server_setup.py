@@ -1,5 +1,5 @@
 """Setup script for ``panel serve app/ --setup app/server_setup.py``: runs once in the server
-process before it starts and installs :mod:`app.hardening` (``fullcar serve`` passes it)."""
+process before it starts and installs :mod:`app.server.hardening` (``fullcar serve`` passes it)."""
 
 import sys
 from pathlib import Path
@@ -10,7 +10,7 @@ if ROOT not in sys.path:
 
 import bokeh.resources  # noqa: E402
 
-from app.hardening import install  # noqa: E402
+from app.server.hardening import install  # noqa: E402
 
 install()
 # The page loads only the BokehJS parts the dashboard uses: no figure draws with WebGL, so

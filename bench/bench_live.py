@@ -19,8 +19,8 @@ Against `panel serve app/` (as `fullcar serve` runs it) on a free port, in headl
     that does not wait: the moves the page has not taken yet merge, as a real mouse's do).
     Counted in the browser: how often the traces' data changed during the drag (updates per
     second), and the time from the release to the last change. Checked: the last drawn
-    energy change equals the one :func:`app.state.compute` gives for the released value (the
-    released value is drawn last), after each kind.
+    energy change equals the one :func:`app.session.compute.compute` gives for the released
+    value (the released value is drawn last), after each kind.
 (3) the floor: the same warm first view and drags of bench/floor_app (one figure with a trace
     of as many points as the dashboard draws per trace, one slider whose moves send it new
     data; served the same way, its server up beside the dashboard's), the least a Panel page
@@ -233,7 +233,8 @@ def _draws_between(page, t_down: float, t_up: float) -> dict:
 
 def released_value_drawn(page) -> bool:
     """The bars' current-setting delta equals the library's for the slider's value."""
-    from app.state import Settings, VehicleSettings, compute
+    from app.session.compute import compute
+    from app.session.settings import Settings, VehicleSettings
 
     value = slider_value(page)
     drawn = page.evaluate("() => Array.from(Bokeh.documents[0].get_model_by_name("
@@ -267,7 +268,7 @@ def main(argv=None) -> int:
             # The floor and the dashboard alternately, so both are timed in the same phase of
             # the machine. The floor's session (~1 s) leaves the dashboard's server idle: a
             # user arriving at a server that has finished with the last one (the next
-            # session's page, made once a page has loaded, app/spare.py, is ready).
+            # session's page, made once a page has loaded, app/server/spare.py, is ready).
             floor.append(first_view(browser, floor_url, server_pid=floor_server.pid,
                                     complete=False)[0])
             floor_cpu.append(CPU[-1])

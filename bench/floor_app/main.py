@@ -1,7 +1,7 @@
 """The floor for bench_live.py: the least a Panel page with live data costs on this machine.
 
 One Bokeh figure with one line of as many points as the dashboard draws per trace
-(app/decimation.py DISPLAY_POINTS: 1,200 since 2026-12-18, 3,001 before; in a source of the
+(app/views/decimation.py DISPLAY_POINTS: 1,200 since 2026-12-18, 3,001 before; in a source of the
 same name, so the benchmark's readiness check is the same) and one slider (the same range,
 step and CSS class as the dashboard's FL pressure, so the benchmark drags it the same way)
 whose every move sends the trace new data, served the way the dashboard is (`panel serve …
@@ -15,7 +15,7 @@ import panel as pn
 from bokeh.models import ColumnDataSource
 from bokeh.plotting import figure
 
-from app.decimation import DISPLAY_POINTS
+from app.views.decimation import DISPLAY_POINTS
 
 pn.extension(throttled=False)
 t = np.linspace(0.0, 3.0, DISPLAY_POINTS)   # the 3 s the dashboard's traces span
@@ -36,7 +36,7 @@ def moved(event) -> None:
                    + 0.01 * rng.standard_normal(t.size)}
 
 
-# As the dashboard's sliders (app/layout.py LiveSlider): no 50 ms hold of each move by Panel.
+# As the dashboard's sliders (app/views/layout.py LiveSlider): no 50 ms hold of each move by Panel.
 slider._debounce = 0
 slider.param.watch(moved, "value")
 pn.Row(pn.Column(slider, width=340), pn.pane.Bokeh(fig, sizing_mode="stretch_width"),

@@ -25,11 +25,13 @@ APP_DIR = Path(__file__).resolve().parents[2] / "app"
 
 
 def _check_upload_limit(app: Path) -> None:
-    """The dashboard's own check of ``$FULLCAR_UPLOAD_LIMIT_MB`` (``app/config.py``: the limit
-    is the app's), run before the server starts so a bad value stops it with its message."""
+    """The dashboard's own check of ``$FULLCAR_UPLOAD_LIMIT_MB`` (``app/session/config.py``:
+    the limit is the app's), run before the server starts so a bad value stops it with its
+    message."""
     import importlib.util
 
-    spec = importlib.util.spec_from_file_location("fullcar_app_config", app / "config.py")
+    config = app / "session" / "config.py"
+    spec = importlib.util.spec_from_file_location("fullcar_app_config", config)
     if spec is None or spec.loader is None:
         return
     module = importlib.util.module_from_spec(spec)
@@ -49,7 +51,7 @@ def _serve(args: argparse.Namespace) -> int:
            # bigger one closes that connection instead of filling the server's memory.
            "--websocket-max-message-size", str(WEBSOCKET_MAX_MESSAGE_BYTES)]
     setup = app / "server_setup.py"
-    if setup.is_file():   # security headers, login throttle, closed routes (app/hardening.py)
+    if setup.is_file():   # headers, login throttle, closed routes (app/server/hardening.py)
         cmd += ["--setup", str(setup)]
     else:
         print(f"fullcar serve: {setup} is missing; serving without FullCar's hardening",
@@ -97,7 +99,8 @@ def _serve(args: argparse.Namespace) -> int:
 
 
 MIN_COOKIE_SECRET_BYTES = 32
-WEBSOCKET_MAX_MESSAGE_BYTES = 8 * 1024 * 1024   # uploads arrive in 1 MiB chunks (app/uploads.py)
+# uploads arrive in 1 MiB chunks (app/views/uploads.py)
+WEBSOCKET_MAX_MESSAGE_BYTES = 8 * 1024 * 1024
 
 
 def _secret(path: str | None, env_name: str, what: str) -> str:

@@ -118,7 +118,7 @@ def test_compose_requires_a_login_and_binds_localhost():
     assert '"${FULLCAR_BIND:-127.0.0.1}:' in text
 
 
-# -- hardening (app/hardening.py, installed by `fullcar serve --setup app/server_setup.py`) --
+# -- hardening (app/server/hardening.py, installed by `fullcar serve --setup app/server_setup.py`)
 def _raw(url: str, path: str, method: str = "GET", form: dict | None = None,
          cookie: str = "") -> tuple[int, http.client.HTTPMessage, str]:
     """One request, redirects not followed: (status, headers, body)."""

@@ -12,7 +12,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from app.dashboard import Dashboard
-from app.state import Settings, VehicleSettings
+from app.session.settings import Settings, VehicleSettings
 
 EXAMPLES = max(8, int(os.environ.get("FULLCAR_FUZZ_EXAMPLES", "60")) // 2)
 DASH = Dashboard()   # one dashboard, many updates: state left by one example must not break

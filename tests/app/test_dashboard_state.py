@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 import fullcar
-from app import state as fullcar_state
 from app.dashboard import Dashboard
-from app.decimation import minmax_decimate
+from app.session import settings as fullcar_state
+from app.views.decimation import minmax_decimate
 
 
 @pytest.fixture
@@ -239,12 +239,12 @@ def test_a_bad_upload_limit_turns_uploads_off_with_a_message(monkeypatch):
     d = Dashboard()                          # the page still builds and simulates
     assert d.result is not None
     assert d.uploads.add("x.csv", b"t,a\n0,1\n1,2\n") is None
-    from app.text import md_text
+    from app.views.text import md_text
     assert md_text("FULLCAR_UPLOAD_LIMIT_MB must be a number of MiB") in d.uploads.message
 
 
 def test_an_update_that_fails_says_so_and_keeps_the_last_views(dash, monkeypatch):
-    import app.background as background  # where the update's compute() is called
+    import app.session.compute as background  # where the update's compute() is called
     before = dash.result
 
     def out_of_memory(*args, **kwargs):
@@ -283,7 +283,7 @@ def test_heavy_work_runs_off_the_event_loop_and_fills_the_views(dash):
 def test_heavy_work_that_fails_says_so(dash, monkeypatch):
     import asyncio
 
-    from app.sweeps import SweepViews
+    from app.views.sweeps import SweepViews
 
     def refuse(*args):
         raise ValueError("too big")
@@ -310,7 +310,7 @@ def test_the_vehicle_form_is_derived_from_the_vehicle():
     # Table 1 is typed once (fullcar.vehicle); a field added there appears in the form.
     from dataclasses import fields
 
-    from app.state import VehicleSettings
+    from app.session.settings import VehicleSettings
     names = {f.name for f in fields(fullcar.Vehicle)}
     assert set(VehicleSettings.param) - {"name"} == names
     assert VehicleSettings().vehicle() == fullcar.Vehicle()
@@ -331,7 +331,7 @@ def test_an_importer_bug_is_reported_as_ours_not_as_the_files(dash, monkeypatch)
 
 
 def test_the_import_options_project_a_tilted_mount_on_gravity(dash):
-    from test_recording import _tilted_three_axes  # tests/ is on sys.path under pytest
+    from tests.recordings.test_recording import _tilted_three_axes
     data, _ = _tilted_three_axes(25.0, n=1500)
     u = dash.uploads
     assert u.add("tilted.csv", data) is not None           # auto: projected by default
@@ -408,7 +408,7 @@ def test_the_estimate_card_fits_every_crossing_and_says_the_detectable_drop(dash
 
 
 def test_the_road_card_shows_the_chosen_roads_settings(dash):
-    from app.layout import ROAD_SETTINGS
+    from app.views.layout import ROAD_SETTINGS
     features = dash.sidebar_cards[1].objects[2]          # Speed and road: its third row
     def names():
         return {w.objects[0].name if hasattr(w, "objects") else w.name for w in features}
@@ -462,8 +462,8 @@ def test_served_updates_draw_the_plots_at_once_and_the_text_once_the_setting_res
     # browser lays each changed pane out again before it sends the slider's next value.
     import time
 
-    from app.background import compute_or_error
     from app.dashboard import TEXT_REST_MS
+    from app.session.compute import compute_or_error
 
     class Doc:   # the served document's timer, kept to be fired by hand
         def __init__(self) -> None:
@@ -497,7 +497,7 @@ def test_served_updates_draw_the_plots_at_once_and_the_text_once_the_setting_res
 def test_a_sliders_moves_reach_the_setting_without_panels_hold(dash):
     # Panel holds each change from the browser 50 ms (Syncable._debounce) before callbacks
     # see it; the dashboard merges a drag's moves itself, so its sliders skip the hold
-    # (app/layout.py LiveSlider): served, each move is scheduled at once.
+    # (app/views/layout.py LiveSlider): served, each move is scheduled at once.
     import panel as pn
     from panel.io.state import state
 

@@ -1,5 +1,5 @@
-"""Traces drawn at the screen's resolution (app/decimation.py) and drawn again, down to every
-sample, for the time window a zoom or pan leaves in view (app/plots.py TracesPlot).
+"""Traces drawn at the screen's resolution (app/views/decimation.py) and drawn again, down to every
+sample, for the time window a zoom or pan leaves in view (app/views/plots.py TracesPlot).
 
 The references are the traces' own samples: every drawn point must be one of them, the peaks
 planted in them must be drawn, and a zoomed window must be drawn sample for sample."""
@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from bokeh.events import RangesUpdate
 
-from app.decimation import DISPLAY_POINTS, minmax_decimate, window_decimate
-from app.plots import TracesPlot
+from app.views.decimation import DISPLAY_POINTS, minmax_decimate, window_decimate
+from app.views.plots import TracesPlot
 
 FS = 1000.0
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 from bokeh.document import Document
 
 from app.dashboard import Dashboard
-from app.layout import page_shell
+from app.views.layout import page_shell
 
 FIRST_VIEW_MODELS = 225
 """Bokeh models on a new session's first view: 219 on 2026-12-17 (278 before the figures'

@@ -1,15 +1,16 @@
-"""The dashboard's text as pure functions of results (app/exports.py, app/estimate_view.py,
-app/events_view.py): what each says, and that user text in it stays text."""
+"""The dashboard's text as pure functions of results (app/views/exports.py, app/views/estimate.py,
+app/views/events.py): what each says, and that user text in it stays text."""
 
 import dataclasses
 
 import numpy as np
 
 import fullcar
-from app.estimate_view import detect_markdown, estimate_markdown, estimate_text
-from app.events_view import event_label, events_markdown
-from app.exports import has_warnings, measured_markdown, modes_text, warnings_markdown
-from app.state import Settings, compute
+from app.session.compute import compute
+from app.session.settings import Settings
+from app.views.estimate import detect_markdown, estimate_markdown, estimate_text
+from app.views.events import event_label, events_markdown
+from app.views.exports import has_warnings, measured_markdown, modes_text, warnings_markdown
 from fullcar.estimation.detectability import detectability
 from fullcar.recordings.events import EventSearch
 

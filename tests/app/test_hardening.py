@@ -6,8 +6,8 @@ from types import SimpleNamespace
 import pytest
 from tornado.web import HTTPError
 
-from app.hardening import LoginThrottle, _password_matches, safe_next_url
-from app.uploads import UPLOAD_CHUNK_BYTES, Uploads
+from app.server.hardening import LoginThrottle, _password_matches, safe_next_url
+from app.views.uploads import UPLOAD_CHUNK_BYTES, Uploads
 
 
 def test_the_throttle_doubles_caps_forgets_and_stays_bounded():
@@ -126,7 +126,8 @@ def test_the_servers_start_freezes_its_objects_but_not_the_first_visitors_dashbo
     import gc
     import weakref
 
-    from app import server_lifecycle, spare
+    from app import server_lifecycle
+    from app.server import spare
     monkeypatch.setattr(spare, "_spare", None)
     try:
         server_lifecycle.on_server_loaded(None)
@@ -147,7 +148,7 @@ def test_models_made_without_a_rendered_page_take_this_servers_stylesheets(monke
     from bokeh.models import ImportedStyleSheet
     from panel.io.resources import CDN_DIST, LOCAL_DIST
 
-    from app.hardening import _install_local_stylesheets
+    from app.server.hardening import _install_local_stylesheets
 
     def urls() -> list[str]:
         root = pn.Column(pn.widgets.Button(label="x"), pn.pane.Markdown("y")).get_root(Document())

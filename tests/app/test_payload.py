@@ -5,7 +5,7 @@ payloads), and everything follows a change that moves them.
 The figures are put in a Bokeh Document, as served, and the tests read the Document's change
 events: what the browser would be sent. In a document Bokeh sends a source's data on every
 assignment, equal or not (without one an equal assignment is silent, which is what these tests
-watched before 2026-12-18 while every served update re-sent all the traces), so app/plots.py's
+watched before 2026-12-18 while every served update re-sent all the traces), so app/views/plots.py's
 ``set_data`` sends only the columns that changed; the traces' tests also guard that the
 unchanged cases come out bitwise equal."""
 
@@ -17,7 +17,7 @@ from bokeh.document import Document
 from bokeh.document.events import ColumnDataChangedEvent, ModelChangedEvent
 
 from app.dashboard import Dashboard
-from app.decimation import minmax_decimate
+from app.views.decimation import minmax_decimate
 
 
 @pytest.fixture
@@ -68,7 +68,7 @@ def test_a_pressure_change_resends_only_the_current_settings_trace(dash):
 
 def test_a_pressure_change_sends_the_changed_columns_only(dash):
     # The energy bars' factors stay: only their deltas go, and the current trace once (its
-    # decimated samples' times may move with the values: min–max, app/decimation.py).
+    # decimated samples' times may move with the values: min–max, app/views/decimation.py).
     trace = _columns(dash, dash.traces.sources["current"])
     bars = _columns(dash, dash.energy.source)
     reported = _columns(dash, dash.energy.reported)
@@ -79,7 +79,7 @@ def test_a_pressure_change_sends_the_changed_columns_only(dash):
 def test_set_data_sends_what_changed_and_nothing_for_equal_data():
     from bokeh.models import ColumnDataSource
 
-    from app.plots import set_data
+    from app.views.plots import set_data
     doc = Document()
     src = ColumnDataSource(data={"t": np.arange(3.0), "y": np.array([1.0, np.nan, 2.0]),
                                  "x": [("A", "full"), ("A", "low"), ("B", "full")]})

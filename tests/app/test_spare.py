@@ -1,11 +1,11 @@
-"""The Dashboard and its page built ahead for the next session (app/spare.py)."""
+"""The Dashboard and its page built ahead for the next session (app/server/spare.py)."""
 
 import threading
 
 import pytest
 
-from app import spare
 from app.dashboard import Dashboard
+from app.server import spare
 
 
 @pytest.fixture(autouse=True)

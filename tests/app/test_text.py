@@ -7,7 +7,7 @@ from html.parser import HTMLParser
 import panel as pn
 import pytest
 
-from app.text import md_lines, md_text
+from app.views.text import md_lines, md_text
 
 PAYLOADS = [
     '<img src=x onerror="alert(1)">.csv',

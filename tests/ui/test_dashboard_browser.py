@@ -132,11 +132,11 @@ def test_two_sessions_do_not_share_settings(browser, server):
 
 
 def test_new_sessions_start_in_pages_made_ahead_and_work(browser, server):
-    # app/spare.py: the server makes the next session's page (its Bokeh models, in their
+    # app/server/spare.py: the server makes the next session's page (its Bokeh models, in their
     # Document) while it idles, and Bokeh gives that Document to the next session of this app.
     # Served as the README says, sessions after the first are given one (the server's log
     # says so), and each works on its own: a preset in one is drawn there only.
-    from app.spare import MADE_AHEAD
+    from app.server.spare import MADE_AHEAD
 
     log = ARTIFACTS / "panel-serve.log"
 
@@ -169,7 +169,7 @@ def test_a_copied_link_reproduces_the_setting(browser, server):
 
 
 def test_a_drag_adds_one_history_entry_not_one_per_step(dashboard: DashboardPage):
-    # The address follows the setting once the views have caught up (app/address.py):
+    # The address follows the setting once the views have caught up (app/session/address.py):
     # Panel's Location pushes a history entry per change, which made the Back button walk
     # back through every value a dragged slider passed.
     page = dashboard.page
@@ -299,7 +299,7 @@ def test_the_detectability_card_draws_its_curve(dashboard: DashboardPage):
 
 
 def test_the_legend_hides_the_current_trace(dashboard: DashboardPage):
-    # The current setting's legend item shows a stand-in (app/plots.py stand_in); a click on
+    # The current setting's legend item shows a stand-in (app/views/plots.py stand_in); a click on
     # it hides the real trace, and a second shows it again.
     page = dashboard.page
     # No recording loaded (this page's session): the legend does not list one.
@@ -321,10 +321,11 @@ IN_VIEW_JS = """() => { const d = Bokeh.documents[0]; const f = d.get_model_by_n
 
 
 def test_a_box_zoom_draws_every_sample_of_its_window(dashboard: DashboardPage):
-    # Traces are drawn at the screen's resolution (app/decimation.py): the whole 3 s at
+    # Traces are drawn at the screen's resolution (app/views/decimation.py): the whole 3 s at
     # 1 kHz in at most 1,200 samples; a zoom draws its window again, sample for sample.
-    from app.decimation import DISPLAY_POINTS
-    from app.state import Settings, VehicleSettings, compute
+    from app.session.compute import compute
+    from app.session.settings import Settings, VehicleSettings
+    from app.views.decimation import DISPLAY_POINTS
 
     page = dashboard.page
     t = compute(Settings(), VehicleSettings().vehicle()).t   # the default setting's samples

@@ -34,10 +34,10 @@ from panel.io.document import init_doc
 from panel.io.state import set_curdoc
 
 from app.dashboard import Dashboard
-from app.layout import page_shell
+from app.views.layout import page_shell
 
 _log = logging.getLogger("fullcar.dashboard")
-_server_log = logging.getLogger("fullcar.server")   # (app/hardening.py writes it out)
+_server_log = logging.getLogger("fullcar.server")   # (app/server/hardening.py writes it out)
 _lock = threading.Lock()
 _spare: Future[Prepared] | None = None
 TITLE = "FullCar"
@@ -97,7 +97,7 @@ def build_next(wait: bool = False) -> None:
 
 def make_page(dashboard: Dashboard, doc: Document,
               later: Callable[[Callable[[], None]], None]) -> None:
-    """The dashboard's page — its sidebar and views in :func:`app.layout.page_shell` — as
+    """The dashboard's page — its sidebar and views in :func:`app.views.layout.page_shell` — as
     ``doc``'s root, its Bokeh models made; ``later(callback)`` is given what is to run once
     the page has loaded (:meth:`Dashboard.fill`)."""
     with set_curdoc(doc):

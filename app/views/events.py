@@ -10,7 +10,7 @@ import panel as pn
 import param
 
 import fullcar
-from app.text import md_text
+from app.views.text import md_text
 from fullcar.errors import FullCarInputError
 from fullcar.recordings.events import EventSearch, search_events
 

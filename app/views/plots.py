@@ -2,7 +2,7 @@
 
 Each view owns its figure and its ColumnDataSources; ``update`` only replaces data, so a slider
 change never re-creates a figure, and only the columns that changed go to the browser. Traces
-are drawn at the screen's resolution over the time window in view (app/decimation.py); every
+are drawn at the screen's resolution over the time window in view (app/views/decimation.py); every
 number computed (energies, metrics) uses the full-rate data.
 """
 
@@ -30,7 +30,7 @@ from bokeh.palettes import Viridis256
 from bokeh.plotting import figure as _figure
 from bokeh.transform import factor_cmap
 
-from app.decimation import window_decimate
+from app.views.decimation import window_decimate
 from fullcar.analysis.metrics import to_db
 from fullcar.analysis.spectral import Spectrogram
 
@@ -141,7 +141,7 @@ class TracesPlot:
 
     Each trace is kept at full rate and drawn at the screen's resolution over the time window
     in view: a zoom or pan (Bokeh's ``RangesUpdate``, sent once the gesture ends; the reset
-    tool sends one too) draws the new window again (:func:`app.decimation.window_decimate`),
+    tool sends one too) draws the new window again (:func:`app.views.decimation.window_decimate`),
     down to every sample."""
 
     names = ("A", "B", "C", "D", "current", "measured", "fitted")

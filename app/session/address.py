@@ -6,7 +6,7 @@ from __future__ import annotations
 from bokeh.document import Document
 from panel.io.location import Location
 
-from app.state import SCENARIO_PARAMS, Settings
+from app.session.settings import SCENARIO_PARAMS, Settings
 
 REST_MS = 600
 """How long a setting rests before the address takes it (ms): longer than the pauses of a

@@ -17,9 +17,9 @@ from typing import Any
 import panel as pn
 import param
 
-from app.config import upload_limit_bytes
-from app.layout import lazy_card
-from app.text import md_lines, md_text
+from app.session.config import upload_limit_bytes
+from app.views.layout import lazy_card
+from app.views.text import md_lines, md_text
 from fullcar.recordings.importer.vertical import PROJECTION_PREFIX
 from fullcar.recordings.recording import (
     SEED_SENSITIVITY_MV_PER_MS2,
@@ -31,7 +31,7 @@ from fullcar.recordings.recording import (
 
 _log = logging.getLogger("fullcar.uploads")
 
-EXAMPLE = Path(__file__).resolve().parent.parent / "static" / "example_drive.csv"
+EXAMPLE = Path(__file__).resolve().parents[2] / "static" / "example_drive.csv"
 MAX_FILES = 8
 _DELIMS = {"auto": None, "comma": ",", "semicolon": ";", "tab": "\t", "whitespace": " "}
 _UNITS = ["auto", "m/s²", "g", "mg", "mV", "V"]
@@ -326,7 +326,7 @@ class Uploads(param.Parameterized):
             self.time_column, self.acc_column, self.unit, self.fs, self.sensitivity,
             self.delimiter, self.decimal, self.vertical, self.reimport])
         # Which recording, its offset and alignment mean something only once there is one:
-        # they are made then, as the crossings' controls (app/events_view.py): a new
+        # they are made then, as the crossings' controls (app/views/events.py): a new
         # session's page has fewer models to build and lay out (bench/bench_live.py).
         chosen = pn.Column(sizing_mode="stretch_width", margin=0)
 

@@ -5,13 +5,15 @@ table and the comparison as Markdown, the signals and the energy table as CSV (c
 from __future__ import annotations
 
 import io
+import json
 
 import numpy as np
 
 import fullcar
-from app.plots import modes_markdown
-from app.state import Result
-from app.text import md_lines, md_text
+from app.session.compute import Result
+from app.session.settings import Settings
+from app.views.plots import modes_markdown
+from app.views.text import md_lines, md_text
 from fullcar.export import csv_safe, csv_writer
 from fullcar.recordings.compare import Comparison
 
@@ -101,3 +103,9 @@ def modes_text(result: Result | None) -> str:
 def has_warnings(result: Result | None) -> bool:
     """Whether the model's facts pane is shown."""
     return bool(result is not None and result.warnings)
+
+
+def scenario_json(s: Settings, vehicle: fullcar.Vehicle) -> str:
+    """The current setting and car as JSON (what a shared link reproduces, plus the car)."""
+    return json.dumps({"settings": s.to_dict(), "vehicle": vehicle.to_dict(),
+                       "fullcar": fullcar.__version__}, indent=2)

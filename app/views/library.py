@@ -13,8 +13,8 @@ import sqlite3
 
 import panel as pn
 
-from app.text import md_text
-from app.uploads import Uploads
+from app.views.text import md_text
+from app.views.uploads import Uploads
 from fullcar.export import csv_safe, csv_writer
 from fullcar.recordings.recording import RecordingError
 from fullcar.recordings.store import METADATA_FIELDS, RecordingStore
@@ -182,7 +182,7 @@ class LibraryView:
     def contents(self) -> list:
         """The library card's objects: metadata, save, filter, entries, actions. The entries
         are read from the store now, when the card is first opened: other sessions may have
-        saved recordings since this view was made (a Dashboard built ahead, app/spare.py)."""
+        saved recordings since this view was made (a Dashboard built ahead, app/server/spare.py)."""
         self.refresh()
         return [
             pn.pane.Markdown("**Test metadata** for the active recording:"),

@@ -18,7 +18,7 @@ from bokeh.models.annotations import Span
 from bokeh.plotting import figure
 
 import fullcar
-from app.text import md_lines, md_text
+from app.views.text import md_lines, md_text
 from fullcar.estimation.detectability import Detectability, detectability_curve
 
 FIT_CHOICES = {"speed": "speed", "bump height": "bump_height", "bump length": "bump_length"}

@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING, ClassVar
 import panel as pn
 import param
 
-from app.exports import (
+from app.views.exports import (
     has_warnings,
     measured_markdown,
     modes_text,
@@ -21,10 +21,10 @@ from app.exports import (
 if TYPE_CHECKING:
     from bokeh.plotting import figure as Figure
 
-    from app.state import Settings, VehicleSettingsBase
+    from app.session.settings import Settings, VehicleSettingsBase
 
 
-CSS = Path(__file__).resolve().parent.parent / "static" / "fullcar.css"
+CSS = Path(__file__).resolve().parents[2] / "static" / "fullcar.css"
 """FullCar's own stylesheet, given to the page's root."""
 
 
@@ -189,7 +189,7 @@ def result_panes(result: param.Parameter) -> tuple[pn.pane.Markdown, pn.pane.Ale
                                                     pn.pane.Markdown, pn.pane.Markdown]:
     """The modes, the model's warnings, the energy table and the comparison with a recording,
     each bound to ``result`` (a Result parameter) through a pure formatting function of it
-    (app/exports.py). Fixed heights, so a pane whose text changes never lays the page out
+    (app/views/exports.py). Fixed heights, so a pane whose text changes never lays the page out
     again."""
     return (pn.pane.Markdown(pn.bind(modes_text, result), sizing_mode="stretch_width",
                              height=300, css_classes=["modes-table"]),

@@ -13,8 +13,8 @@ from bokeh.models.annotations import ColorBar
 from bokeh.palettes import RdBu11
 
 import fullcar
-from app.plots import CASE_COLOURS, figure, set_data
-from app.state import MAX_RUN_S
+from app.session.compute import MAX_RUN_S
+from app.views.plots import CASE_COLOURS, figure, set_data
 from fullcar.analysis.sweep import sweep
 from fullcar.seed.cases import table3_cases
 
