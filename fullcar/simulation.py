@@ -17,7 +17,7 @@ from .model.equations import SIGNAL_UNITS, SIGNALS, state_space_full
 from .model.road import Bump, RoadFeature
 from .model.tyre import P_MAX_BAR, ContactPatch, MagicFormula, TyreLaw, check_pressures
 from .model.vehicle import CORNERS, Vehicle, vehicle_table
-from .solver.contact import CONTACT_MODELS, ContactModel
+from .solver.contact import CONTACT_MODELS, DAMPERS, STOPS, ContactModel
 from .solver.linear import LinearTrajectory, simulate_lti
 from .solver.pieces import CACHED_RUNS
 from .solver.piecewise import PiecewiseRun
@@ -406,7 +406,8 @@ def _simulate_chunk(chunk: list[Scenario], t: np.ndarray, fs: float, names: list
     g = systems.guards
     unilateral = np.array([s.contact == "unilateral" for s in chunk])
     g.enabled[:, :4] = unilateral[:, None]
-    n_g = 12 if g.enabled[:, 4:].any() else 4     # stop guards only where a car has stops
+    # Stop guards only where a car has stops, damper guards only where one has two slopes.
+    n_g = 16 if g.enabled[:, DAMPERS].any() else 12 if g.enabled[:, STOPS].any() else 4
     g = g.rows(n_g)
     c_all = np.concatenate([c, g.h], axis=1)
     d_all = np.concatenate([d, g.j], axis=1)

@@ -20,6 +20,13 @@ def static_loads(v):
     return (front, front, rear, rear)
 
 
+def damper_force(c_bump, c_rebound, v):
+    """A two-slope damper (MODEL.md, "Dampers: compression and rebound"): c_bump·v while the
+    suspension compresses (v = ż_u − ż_s ≥ 0), c_rebound·v while it extends; c_rebound None is
+    the seed's symmetric damper."""
+    return (c_bump if v >= 0 or c_rebound is None else c_rebound) * v
+
+
 def accelerations(v, kt, q, qd, zr, zrd=(0.0, 0.0, 0.0, 0.0), unilateral=False, arm=0.5):
     """q̈ (7,) from the scalar equations of motion for a Vehicle ``v``.
 
@@ -34,10 +41,10 @@ def accelerations(v, kt, q, qd, zr, zrd=(0.0, 0.0, 0.0, 0.0), unilateral=False, 
     zs3, zs4 = zs - l2 * th + br * ph, zs - l2 * th - br * ph
     zs1d, zs2d = zsd + l1 * thd + bf * phd, zsd + l1 * thd - bf * phd
     zs3d, zs4d = zsd - l2 * thd + br * phd, zsd - l2 * thd - br * phd
-    f1 = v.kf * (zu1 - zs1) + v.cf * (zu1d - zs1d)
-    f2 = v.kf * (zu2 - zs2) + v.cf * (zu2d - zs2d)
-    f3 = v.kr * (zu3 - zs3) + v.cr * (zu3d - zs3d)
-    f4 = v.kr * (zu4 - zs4) + v.cr * (zu4d - zs4d)
+    f1 = v.kf * (zu1 - zs1) + damper_force(v.cf, v.cf_rebound, zu1d - zs1d)
+    f2 = v.kf * (zu2 - zs2) + damper_force(v.cf, v.cf_rebound, zu2d - zs2d)
+    f3 = v.kr * (zu3 - zs3) + damper_force(v.cr, v.cr_rebound, zu3d - zs3d)
+    f4 = v.kr * (zu4 - zs4) + damper_force(v.cr, v.cr_rebound, zu4d - zs4d)
     ft1 = kt[0] * (zr[0] - zu1) + v.ctf * (zrd[0] - zu1d)
     ft2 = kt[1] * (zr[1] - zu2) + v.ctf * (zrd[1] - zu2d)
     ft3 = kt[2] * (zr[2] - zu3) + v.ctr * (zrd[2] - zu3d)

@@ -96,7 +96,8 @@ def _check_kt(kt: np.ndarray, name: str = "kt") -> tuple[np.ndarray, bool]:
 
 
 def matrices(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray,
-             contact: np.ndarray | None = None, stop_stiffness: np.ndarray | None = None
+             contact: np.ndarray | None = None, stop_stiffness: np.ndarray | None = None,
+             rebound: np.ndarray | None = None
              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Second-order matrices for N scenarios: M, C, K (N, 7, 7) and K_r, C_r (N, 7, 4).
 
@@ -104,7 +105,10 @@ def matrices(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray,
     ``contact`` (N, 4) of 0/1 removes the tyre of a wheel that is off the road (its k_t and
     c_t terms, MODEL.md "Tyre contact"); ``stop_stiffness`` (N, 4) N/m adds an engaged
     suspension stop's stiffness in parallel with the corner's spring (the constant forces of
-    both live in :mod:`fullcar.solver.contact`). Defaults: every tyre on the road, no stop engaged.
+    both live in :mod:`fullcar.solver.contact`); ``rebound`` (N, 4) of 0/1 selects each
+    corner's damper slope, 1 the rebound coefficient (``Vehicle.damper_rebound``, the damper
+    extending), 0 the compression one. Defaults: every tyre on the road, no stop engaged, every
+    damper on its compression slope (the seed's damper when it is symmetric).
     """
     kt2, _ = _check_kt(kt)
     ct_scale = np.ones_like(kt2) if contact is None else np.asarray(contact, dtype=float)
@@ -125,6 +129,9 @@ def matrices(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray,
     if stop_stiffness is not None:
         k = k + stop_stiffness
     c = np.stack([cf, cf, cr, cr], 1)
+    if rebound is not None:
+        rb = np.asarray(rebound, dtype=float)
+        c = c * (1 - rb) + tab["damper_rebound"] * rb
     ct = np.stack([ctf, ctf, ctr, ctr], 1) * ct_scale
 
     tmat = np.zeros((n, 4, N_DOF))
@@ -151,14 +158,15 @@ def matrices(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray,
 
 def state_space_full(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray,
                      contact: np.ndarray | None = None,
-                     stop_stiffness: np.ndarray | None = None
+                     stop_stiffness: np.ndarray | None = None,
+                     rebound: np.ndarray | None = None
                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(A, B, B_rate) for N scenarios: (N, 14, 14), (N, 14, 4), (N, 14, 4).
 
     ``B_rate`` multiplies the road's vertical velocity ż_r and is zero for undamped tyres.
-    ``contact`` and ``stop_stiffness`` as in :func:`matrices`.
+    ``contact``, ``stop_stiffness`` and ``rebound`` as in :func:`matrices`.
     """
-    mass, damp, stiff, k_road, c_road = matrices(vehicle, kt, contact, stop_stiffness)
+    mass, damp, stiff, k_road, c_road = matrices(vehicle, kt, contact, stop_stiffness, rebound)
     n = mass.shape[0]
     minv = 1.0 / np.diagonal(mass, axis1=1, axis2=2)  # M is diagonal
     a_mat = np.zeros((n, N_STATE, N_STATE))
@@ -222,15 +230,16 @@ def output_matrices(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray,
 
 def output_rows(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray, names: Sequence[str],
                 contact: np.ndarray | None = None, stop_stiffness: np.ndarray | None = None,
-                force: np.ndarray | None = None, system: tuple[np.ndarray, ...] | None = None
+                force: np.ndarray | None = None, system: tuple[np.ndarray, ...] | None = None,
+                rebound: np.ndarray | None = None
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Rows of y = C x + D u + D_rate u̇ + e for one contact state of the piecewise model.
 
-    ``contact``, ``stop_stiffness`` as in :func:`matrices`; ``force`` (N, 7) is the constant
-    generalised force of that state (N, N·m): −F0 on a wheel off the road, a stop's preload.
-    Returns C (N, n_out, 14), D, D_rate (N, n_out, 4) and e (N, n_out). A wheel off the road
-    has the dynamic tyre force −F0 (its total load is zero). ``system``: that state's
-    (A, B, B_rate) from :func:`state_space_full`, if the caller has it already.
+    ``contact``, ``stop_stiffness``, ``rebound`` as in :func:`matrices`; ``force`` (N, 7) is
+    the constant generalised force of that state (N, N·m): −F0 on a wheel off the road, a
+    stop's preload. Returns C (N, n_out, 14), D, D_rate (N, n_out, 4) and e (N, n_out). A
+    wheel off the road has the dynamic tyre force −F0 (its total load is zero). ``system``:
+    that state's (A, B, B_rate) from :func:`state_space_full`, if the caller has it already.
     """
     unknown = [s for s in names if s not in SIGNALS]
     if unknown:
@@ -240,7 +249,7 @@ def output_rows(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray, names: Seq
     n = kt2.shape[0]
     vs = _as_vehicles(vehicle, n)
     a_mat, b_mat, b_rate = system if system is not None else \
-        state_space_full(vs, kt2, contact, stop_stiffness)
+        state_space_full(vs, kt2, contact, stop_stiffness, rebound)
     on = np.ones((n, 4)) if contact is None else np.asarray(contact, dtype=float)
     kt_on = kt2 * on
     tab = vehicle_table(vs)

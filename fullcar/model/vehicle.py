@@ -33,11 +33,14 @@ CORNERS = ("FL", "FR", "RL", "RR")
 _POSITIVE = ("ms", "mf", "mr", "Ir", "Ip", "l1", "l2", "kf", "kr", "ktf", "ktr", "wf", "wr",
              "p_nom_bar", "bump_travel_f", "bump_travel_r", "rebound_travel_f",
              "rebound_travel_r", "roll_arm")
-_NON_NEGATIVE = ("cf", "cr", "ctf", "ctr", "k_stop_f", "k_stop_r")
+_NON_NEGATIVE = ("cf", "cr", "ctf", "ctr", "k_stop_f", "k_stop_r", "cf_rebound", "cr_rebound")
+_OPTIONAL = ("cf_rebound", "cr_rebound")
+"""Fields whose None means "as the seed": a symmetric damper (the rebound slope = ``cf``/``cr``)."""
 
 _UPPER = {
     "ms": 20_000.0, "mf": 1_000.0, "mr": 1_000.0, "Ir": 1e5, "Ip": 1e5, "l1": 10.0, "l2": 10.0,
-    "kf": 1e7, "kr": 1e7, "ktf": 1e8, "ktr": 1e8, "cf": 1e6, "cr": 1e6, "wf": 5.0, "wr": 5.0,
+    "kf": 1e7, "kr": 1e7, "ktf": 1e8, "ktr": 1e8, "cf": 1e6, "cr": 1e6, "cf_rebound": 1e6,
+    "cr_rebound": 1e6, "wf": 5.0, "wr": 5.0,
     "ctf": 1e5, "ctr": 1e5, "p_nom_bar": 6.0, "k_stop_f": 1e9, "k_stop_r": 1e9,
     "bump_travel_f": 1.0, "bump_travel_r": 1.0, "rebound_travel_f": 1.0,
     "rebound_travel_r": 1.0, "roll_arm": 1.0,
@@ -57,6 +60,7 @@ _LOWER = {
 _UNITS = {
     "ms": "kg", "mf": "kg", "mr": "kg", "Ir": "kg·m²", "Ip": "kg·m²", "l1": "m", "l2": "m",
     "kf": "N/m", "kr": "N/m", "ktf": "N/m", "ktr": "N/m", "cf": "N·s/m", "cr": "N·s/m",
+    "cf_rebound": "N·s/m", "cr_rebound": "N·s/m",
     "wf": "m", "wr": "m", "ctf": "N·s/m", "ctr": "N·s/m", "p_nom_bar": "bar",
     "bump_travel_f": "m", "bump_travel_r": "m", "rebound_travel_f": "m", "rebound_travel_r": "m",
     "k_stop_f": "N/m", "k_stop_r": "N/m", "roll_arm": "track widths",
@@ -67,7 +71,10 @@ _LABELS = {
     "mr": "rear unsprung mass (one wheel)", "Ir": "roll inertia", "Ip": "pitch inertia",
     "l1": "CG to front axle", "l2": "CG to rear axle", "kf": "front spring",
     "kr": "rear spring", "ktf": "front tyre at p_nom", "ktr": "rear tyre at p_nom",
-    "cf": "front damper", "cr": "rear damper", "wf": "front track", "wr": "rear track",
+    "cf": "front damper (compression)", "cr": "rear damper (compression)",
+    "cf_rebound": "front damper in rebound (empty = as compression)",
+    "cr_rebound": "rear damper in rebound (empty = as compression)",
+    "wf": "front track", "wr": "rear track",
     "ctf": "front tyre damping", "ctr": "rear tyre damping",
     "p_nom_bar": "standard pressure", "k_stop_f": "front stops (0 = none)",
     "k_stop_r": "rear stops (0 = none)", "bump_travel_f": "front bump travel",
@@ -87,7 +94,16 @@ class Vehicle:
         l1, l2: distance of the front / rear axle from the sprung mass's centre of gravity (m).
         kf, kr: front / rear suspension spring stiffness per corner (N/m).
         ktf, ktr: front / rear tyre vertical stiffness at the nominal pressure (N/m).
-        cf, cr: front / rear damper coefficient per corner (N·s/m).
+        cf, cr: front / rear damper coefficient per corner (N·s/m): the seed's symmetric
+            damper, F = c v with v = ż_u − ż_s the damper velocity (positive in compression);
+            with ``cf_rebound``/``cr_rebound`` set, the compression (bump) slope.
+        cf_rebound, cr_rebound: front / rear damper coefficient in rebound (extension, v < 0),
+            N·s/m, or None (the default, as in the seed): the same as ``cf``/``cr``. A
+            two-slope damper (MODEL.md, "Dampers: compression and rebound") is F = c v for
+            v ≥ 0 and c_rebound v for v < 0; real dampers have rebound 2–3× compression. The
+            solver switches slope exactly where v changes sign (its guard, as a tyre's), so
+            the model stays piecewise linear; modes and frequency responses, which need one
+            linear system, use the compression slopes.
         wf, wr: front / rear track width (m); the roll lever arm is half of it.
         ctf, ctr: front / rear tyre vertical damping (N·s/m); Table 1 has none, so 0.
         p_nom_bar: nominal (standard) tyre pressure (bar) at which ktf, ktr hold.
@@ -121,6 +137,8 @@ class Vehicle:
     ktr: float = 182470.0
     cf: float = 3924.0
     cr: float = 2943.0
+    cf_rebound: float | None = None
+    cr_rebound: float | None = None
     wf: float = 1.505
     wr: float = 1.557
     ctf: float = 0.0
@@ -137,6 +155,8 @@ class Vehicle:
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
+            if value is None and f.name in _OPTIONAL:
+                continue
             if isinstance(value, bool) or not isinstance(value, (int, float, np.floating,
                                                                   np.integer)):
                 raise InputError(f"Vehicle.{f.name} must be a number in {_UNITS[f.name]}, "
@@ -193,6 +213,19 @@ class Vehicle:
         return np.array([self.ctf, self.ctf, self.ctr, self.ctr])
 
     @property
+    def damper_compression(self) -> np.ndarray:
+        """Damper coefficients in compression (v ≥ 0) [cf, cf, cr, cr] (N·s/m), shape (4,)."""
+        return np.array([self.cf, self.cf, self.cr, self.cr])
+
+    @property
+    def damper_rebound(self) -> np.ndarray:
+        """Damper coefficients in rebound (v < 0) per corner (N·s/m), shape (4,): ``cf_rebound``
+        and ``cr_rebound``, or the compression coefficient where None (symmetric)."""
+        front = self.cf if self.cf_rebound is None else self.cf_rebound
+        rear = self.cr if self.cr_rebound is None else self.cr_rebound
+        return np.array([front, front, rear, rear])
+
+    @property
     def stop_stiffness(self) -> np.ndarray:
         """[k_stop_f, k_stop_f, k_stop_r, k_stop_r] (N/m), shape (4,); 0 where no stop."""
         return np.array([self.k_stop_f, self.k_stop_f, self.k_stop_r, self.k_stop_r])
@@ -232,8 +265,9 @@ class Vehicle:
         """
         return dataclasses.replace(self, **changes)
 
-    def to_dict(self) -> dict[str, float]:
-        """The fields as a plain dict (SI units, JSON-ready)."""
+    def to_dict(self) -> dict[str, float | None]:
+        """The fields as a plain dict (SI units, JSON-ready; None for an optional field left as
+        the seed's)."""
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
     @classmethod
@@ -287,7 +321,8 @@ class VehicleField:
     allowed), the same rules ``Vehicle()`` checks."""
 
     name: str
-    default: float
+    default: float | None
+    """Table 1's value; None for an optional field whose None means "as the seed"."""
     unit: str
     label: str
     lower: float
@@ -297,20 +332,27 @@ class VehicleField:
 def vehicle_fields() -> tuple[VehicleField, ...]:
     """Every Vehicle parameter, in declaration order (the single source for forms)."""
     table1 = Vehicle()
-    return tuple(VehicleField(f.name, float(getattr(table1, f.name)), _UNITS[f.name],
+    def default(name: str) -> float | None:
+        value = getattr(table1, name)
+        return None if value is None else float(value)
+    return tuple(VehicleField(f.name, default(f.name), _UNITS[f.name],
                               _LABELS[f.name], _LOWER.get(f.name, 0.0), _UPPER[f.name])
                  for f in fields(Vehicle))
 
 
 _DERIVED = ("static_wheel_loads", "corner_x", "corner_y", "tyre_damping", "unsprung_masses",
-            "stop_stiffness", "bump_travel", "rebound_travel", "wheel_y", "wheelbase")
+            "stop_stiffness", "bump_travel", "rebound_travel", "wheel_y", "wheelbase",
+            "damper_compression", "damper_rebound")
 
 
 @functools.lru_cache(maxsize=1024)
 def _vehicle_row(vehicle: Vehicle) -> tuple[np.ndarray, tuple[tuple[str, int, int], ...]]:
     """One vehicle's parameters and derived quantities as one vector, and each name's
     (name, start, size) in it (the same layout for every vehicle)."""
-    row = {f.name: np.asarray(float(getattr(vehicle, f.name))) for f in fields(Vehicle)}
+    # An optional field left None is NaN here; its effect is read from the derived rows
+    # (damper_rebound holds the compression slope where the rebound one is None).
+    row = {f.name: np.asarray(np.nan if getattr(vehicle, f.name) is None
+                              else float(getattr(vehicle, f.name))) for f in fields(Vehicle)}
     row["static_wheel_loads"] = vehicle.static_wheel_loads()
     for name in _DERIVED[1:]:
         row[name] = np.asarray(getattr(vehicle, name), dtype=float)

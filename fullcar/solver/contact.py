@@ -1,4 +1,5 @@
-"""Unilateral tyre contact and suspension stops: the pieces of the piecewise-linear model.
+"""Unilateral tyre contact, suspension stops and two-slope dampers: the pieces of the
+piecewise-linear model.
 
 A tyre pushes and never pulls (MODEL.md, "Tyre contact"). With F0 the static load of wheel i,
 
@@ -9,16 +10,20 @@ s_i > 0 the wheel is on the road and the seed's linear terms hold; where s_i ≤
 flies: its equation loses the tyre terms and gains the constant force −F0_i. A suspension stop
 (Vehicle ``k_stop_f``, ``k_stop_r``) engages beyond its travel: a spring k_stop in parallel
 with the corner's spring, with the constant preload −k_stop·travel (bump) or +k_stop·travel
-(rebound) on the deflection δ_i = z_u,i − z_s,i.
+(rebound) on the deflection δ_i = z_u,i − z_s,i. A two-slope damper (Vehicle ``cf_rebound``,
+``cr_rebound``; MODEL.md, "Dampers: compression and rebound") takes its rebound coefficient
+while the suspension extends, v_i = δ̇_i < 0, its compression one otherwise.
 
-Each of these twelve conditions is a *guard*: a linear function of state, road and road rate,
+Each of these sixteen conditions is a *guard*: a linear function of state, road and road rate,
 
     g_j = H_j x + J_j u + R_j u̇ + g0_j,
 
 whose sign selects one linear system. Bit j of a contact *state* (an int) is set while guard j
 is positive: bits 0–3 the tyres FL…RR on the road, bits 4–7 the bump stops engaged, bits 8–11
-the rebound stops engaged. :data:`ALL_ON_ROAD` (every tyre down, no stop) is the seed's linear
-model. Guards of stops whose stiffness is zero are disabled (never switch).
+the rebound stops engaged, bits 12–15 the dampers on their rebound slope (guard −v_i, m/s).
+:data:`ALL_ON_ROAD` (every tyre down, no stop, every damper on its compression slope) is the
+seed's linear model. Guards of stops whose stiffness is zero, and of dampers whose two slopes
+are equal, are disabled (never switch).
 """
 
 from __future__ import annotations
@@ -37,7 +42,9 @@ CONTACT_MODELS: tuple[ContactModel, ...] = ("unilateral", "linear")
 """``"unilateral"``: a tyre that only pushes (the default); ``"linear"``: the seed's tyre,
 which may pull a wheel down (kept exactly as the seed's model)."""
 
-N_GUARDS = 12
+N_GUARDS = 16
+TYRES, STOPS, DAMPERS = slice(0, 4), slice(4, 12), slice(12, 16)
+"""The guards of each kind, by index."""
 ALL_ON_ROAD = 0b1111
 """The contact state with every tyre on the road and no stop engaged."""
 
@@ -48,6 +55,7 @@ def _params(vehicles: Sequence[Vehicle]) -> dict[str, np.ndarray]:
         "static": tab["static_wheel_loads"], "k_stop": tab["stop_stiffness"],
         "bump": tab["bump_travel"], "rebound": tab["rebound_travel"],
         "arm_x": tab["corner_x"], "arm_y": tab["corner_y"], "ct": tab["tyre_damping"],
+        "two_slope": tab["damper_rebound"] != tab["damper_compression"],
         "minv": 1.0 / np.concatenate([np.stack([tab["ms"], tab["Ip"], tab["Ir"]], 1),
                                       tab["unsprung_masses"]], axis=1),
     }
@@ -55,10 +63,11 @@ def _params(vehicles: Sequence[Vehicle]) -> dict[str, np.ndarray]:
 
 @dataclass(frozen=True)
 class Guards:
-    """The twelve guards of N scenarios: g = H x + J u + R u̇ + g0.
+    """The sixteen guards of N scenarios: g = H x + J u + R u̇ + g0.
 
-    h (N, 12, 14), j and r (N, 12, 4), g0 (N, 12); ``enabled`` (N, 12) False for the stops of
-    an axle without stops. Units: N for the tyre guards, m for the stop guards.
+    h (N, 16, 14), j and r (N, 16, 4), g0 (N, 16); ``enabled`` (N, 16) False for the stops of
+    an axle without stops and the dampers of an axle whose two slopes are equal. Units: N for
+    the tyre guards, m for the stop guards, m/s for the damper guards.
     """
 
     h: np.ndarray
@@ -68,7 +77,8 @@ class Guards:
     enabled: np.ndarray
 
     def rows(self, count: int) -> Guards:
-        """The first ``count`` guards (4: the tyres only, for cars without stops)."""
+        """The first ``count`` guards (4: the tyres only, for cars without stops or two-slope
+        dampers; 12: tyres and stops)."""
         return Guards(self.h[:, :count], self.j[:, :count], self.r[:, :count],
                       self.g0[:, :count], self.enabled[:, :count])
 
@@ -99,13 +109,16 @@ def guards(vehicles: Sequence[Vehicle], kt: np.ndarray) -> Guards:
     h[:, 8:12] = -delta
     g0[:, 4:8] = -p["bump"]
     g0[:, 8:12] = -p["rebound"]
+    # Damper i extends (rebound slope) while −δ̇_i > 0: the deflection's row on the velocities.
+    h[:, DAMPERS, N_DOF:] = -delta[:, :, :N_DOF]
     enabled = np.ones((n, N_GUARDS), dtype=bool)
-    enabled[:, 4:] = np.tile(p["k_stop"] > 0, 2)
+    enabled[:, STOPS] = np.tile(p["k_stop"] > 0, 2)
+    enabled[:, DAMPERS] = p["two_slope"]
     return Guards(h, j, r, g0, enabled)
 
 
 def state_bits(state: np.ndarray) -> np.ndarray:
-    """(N,) contact states → (N, 12) booleans, guard j set."""
+    """(N,) contact states → (N, 16) booleans, guard j set."""
     return (np.asarray(state)[:, None] >> np.arange(N_GUARDS)) & 1 == 1
 
 
@@ -131,7 +144,8 @@ def piece_system(vehicles: Sequence[Vehicle], kt: np.ndarray, state: np.ndarray,
                  names: Sequence[str]) -> PieceSystem:
     """The linear system of contact ``state`` (N,) ints for N scenarios, outputs ``names``."""
     bits = state_bits(state).astype(float)
-    on, bump, rebound = bits[:, :4], bits[:, 4:8], bits[:, 8:]
+    on, bump, rebound = bits[:, TYRES], bits[:, 4:8], bits[:, 8:12]
+    extending = bits[:, DAMPERS]
     p = _params(vehicles)
     stop_k = p["k_stop"] * np.clip(bump + rebound, 0, 1)
     # Constant generalised forces (N, N·m): −F0 on a flying wheel; a stop's preload
@@ -142,9 +156,10 @@ def piece_system(vehicles: Sequence[Vehicle], kt: np.ndarray, state: np.ndarray,
     force[:, 1] = (preload * p["arm_x"]).sum(1)
     force[:, 2] = (preload * p["arm_y"]).sum(1)
     force[:, 3:] = -preload - (1 - on) * p["static"]
-    a, b, b_rate = state_space_full(vehicles, kt, on, stop_k)
+    a, b, b_rate = state_space_full(vehicles, kt, on, stop_k, extending)
     minv = p["minv"]
     f = np.zeros((len(vehicles), N_STATE))
     f[:, N_DOF:] = force * minv
-    c, d, d_rate, e = output_rows(vehicles, kt, names, on, stop_k, force, system=(a, b, b_rate))
+    c, d, d_rate, e = output_rows(vehicles, kt, names, on, stop_k, force, system=(a, b, b_rate),
+                                  rebound=extending)
     return PieceSystem(a, b, b_rate, f, c, d, d_rate, e)

@@ -71,7 +71,8 @@ class PiecewiseRun:
         self.keep_pieces = keep_pieces   # take and keep contact states in the cross-run cache
         self.damped = bool(np.any(guards.r))
         static = vehicle_table(vehicles)["static_wheel_loads"]
-        self.tol = np.concatenate([1e-9 * static, np.full((len(vehicles), 8), 1e-12)],
+        # Tyres to 1e-9 of their static load (N), stops to 1e-12 m, dampers to 1e-12 m/s.
+        self.tol = np.concatenate([1e-9 * static, np.full((len(vehicles), 12), 1e-12)],
                                   axis=1)[:, :self.n_g]
         self._gd = tuple(np.ascontiguousarray(a) for a in
                          (guards.h, guards.j, guards.r, guards.g0, guards.enabled, self.tol))

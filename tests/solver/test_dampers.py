@@ -1,0 +1,75 @@
+"""Two-slope dampers (MODEL.md, "Dampers: compression and rebound") against the independent
+integrator on the scalar equations (tests/reference.py), and the symmetric case as the seed's."""
+
+import numpy as np
+import pytest
+
+import fullcar
+from tests.reference import reference_body_acc_fl
+
+TWO_AND_A_HALF = fullcar.Vehicle(cf_rebound=2.5 * 3924.0, cr_rebound=2.5 * 2943.0)
+
+
+@pytest.mark.parametrize("speed_kmh", [10.0, 25.0])
+@pytest.mark.parametrize("contact", ["unilateral", "linear"])
+@pytest.mark.parametrize("pressures", [(2.3, 2.3, 2.3, 2.3), (1.5, 1.5, 2.3, 2.3)])
+def test_rebound_at_two_and_a_half_times_compression_against_solve_ivp(speed_kmh, contact,
+                                                                       pressures):
+    sc = fullcar.Scenario(vehicle=TWO_AND_A_HALF, pressures=pressures, speed_kmh=speed_kmh,
+                          contact=contact)
+    duration = 0.5 + (TWO_AND_A_HALF.wheelbase + 0.45) / (speed_kmh / 3.6) + 1.5
+    errors = []
+    for fs in (1000.0, 4000.0):
+        r = fullcar.simulate(sc, fs=fs, duration=duration, outputs=["body_acc_FL"])
+        ref = reference_body_acc_fl(sc, r.t, unilateral=contact == "unilateral")
+        errors.append(np.abs(r["body_acc_FL"][0] - ref).max() / np.abs(ref).max())
+    # Measured at 1 kHz: 0.3e-4 … 1.0e-3 of the peak (25 km/h, linear tyre), the issue's goal
+    # 5e-3. The error is the first-order hold of the sampled road, not the switching: it falls
+    # as h² (×1/16 at 4 kHz, measured 15.4–16.1); a slope switched at a sample boundary
+    # instead of at v = 0 would leave an O(h) error (×1/4).
+    assert errors[0] <= 2.5e-3, f"max error {errors[0]:.3g} of the peak at 1 kHz"
+    assert errors[1] <= errors[0] / 10, f"1 kHz {errors[0]:.3g}, 4 kHz {errors[1]:.3g}"
+
+
+def test_the_slopes_change_the_response_and_a_swapped_slope_is_seen():
+    # With rebound at 2.5× compression the seed's bump response changes by ~60 % of its
+    # peak; the slopes swapped (compression 2.5× rebound) is another car again.
+    base = fullcar.simulate(fullcar.Scenario(), duration=3.0)["body_acc_FL"][0]
+    two = fullcar.simulate(fullcar.Scenario(vehicle=TWO_AND_A_HALF),
+                           duration=3.0)["body_acc_FL"][0]
+    swapped = fullcar.Vehicle(cf=2.5 * 3924.0, cr=2.5 * 2943.0, cf_rebound=3924.0,
+                              cr_rebound=2943.0)
+    other = fullcar.simulate(fullcar.Scenario(vehicle=swapped), duration=3.0)["body_acc_FL"][0]
+    peak = np.abs(base).max()
+    assert np.abs(two - base).max() > 0.3 * peak
+    assert np.abs(other - two).max() > 0.3 * peak
+
+
+def test_a_symmetric_damper_given_twice_is_the_seeds_damper():
+    # cf_rebound = cf is the seed's symmetric damper: the same run as None, bit for bit.
+    v = fullcar.Vehicle(cf_rebound=3924.0, cr_rebound=2943.0)
+    names = ["body_acc_FL", "wheel_acc_RR", "tyre_force_FR", "susp_defl_RL"]
+    a = fullcar.simulate(fullcar.Scenario(vehicle=v), duration=3.0, outputs=names)
+    b = fullcar.simulate(fullcar.Scenario(), duration=3.0, outputs=names)
+    for name in names:
+        np.testing.assert_array_equal(a[name], b[name], err_msg=name)
+
+
+def test_a_batch_mixing_symmetric_and_two_slope_cars_gives_each_its_own_run():
+    cars = [fullcar.Vehicle(), TWO_AND_A_HALF, fullcar.Vehicle(cr_rebound=8000.0)]
+    batch = fullcar.simulate([fullcar.Scenario(vehicle=v) for v in cars], duration=2.5)
+    for j, v in enumerate(cars):
+        alone = fullcar.simulate(fullcar.Scenario(vehicle=v), duration=2.5)
+        np.testing.assert_allclose(batch["body_acc_FL"][j], alone["body_acc_FL"][0],
+                                   rtol=0, atol=1e-9)
+
+
+def test_rebound_coefficients_are_validated_and_kept_in_json():
+    with pytest.raises(fullcar.FullCarInputError, match="cf_rebound"):
+        fullcar.Vehicle(cf_rebound=-1.0)
+    with pytest.raises(fullcar.FullCarInputError, match="cr_rebound"):
+        fullcar.Vehicle(cr_rebound=float("nan"))
+    assert fullcar.Vehicle.from_json(TWO_AND_A_HALF.to_json()) == TWO_AND_A_HALF
+    assert fullcar.Vehicle.from_json(fullcar.Vehicle().to_json()).cf_rebound is None
+    np.testing.assert_array_equal(TWO_AND_A_HALF.damper_rebound,
+                                  [9810.0, 9810.0, 7357.5, 7357.5])
