@@ -9,7 +9,10 @@ seed's bump, with the default unilateral tyre (most scenarios leave the road):
   (a) interactive: the four Table 3 scenarios at 15 km/h, repeated (a re-run takes the
       systems, contact states and road inputs it built from caches) and never seen before;
   (b) sweep: 2,000 scenarios, random pressures 1.2–3.0 bar and speeds 8–30 km/h;
-  (c) one scenario alone, repeated (as a re-run), and one never seen before (nothing cached).
+  (c) one scenario alone, repeated (as a re-run), and one never seen before (nothing cached);
+  (d) two-slope dampers (rebound 2.5× compression, MODEL.md "Dampers: compression and
+      rebound"): (a) and (b) again with that car, beside the symmetric times, against a
+      solve_ivp loop with the two-slope damper written by hand (lsim cannot switch slopes).
 Baselines: a loop over scipy.signal.lsim (and python-control) on the same systems and road —
 the seed's linear model, which is what those tools can do, checked against fullcar with
 contact="linear" — and a loop over scipy.integrate.solve_ivp with the max(0, ·) tyre, the tool
@@ -86,25 +89,45 @@ def run_fullcar(scenarios, contact="unilateral"):
     return fullcar.simulate(scenarios, fs=FS, duration=DURATION, outputs=[OUTPUT])[OUTPUT]
 
 
+def _corner_rows(v) -> np.ndarray:
+    """T (4, 7): T q = z_s + a_i θ + b_i φ − z_u,i, minus each corner's deflection."""
+    rows = np.zeros((4, 7))
+    rows[:, 0], rows[:, 1], rows[:, 2] = 1.0, v.corner_x, v.corner_y
+    rows[np.arange(4), 3 + np.arange(4)] = -1.0
+    return rows
+
+
 def run_solve_ivp(t, systems, scenarios):
     """The unilateral tyre by hand: the linear model plus, on each wheel, the correction
-    max(0, F0 + f_lin) − F0 − f_lin of the tyre force; the road linear between samples."""
+    max(0, F0 + f_lin) − F0 − f_lin of the tyre force; with two-slope dampers, the rebound
+    slope's extra force (c_rebound − c) v on each corner while it extends (v = −T q̇ < 0);
+    the road linear between samples."""
     ys = []
     for (a, b, _c, _d, u), s in zip(systems, scenarios):
         f0 = s.vehicle.static_wheel_loads()
         kt = s.tyre_stiffness
         mu = s.vehicle.unsprung_masses
+        corner = _corner_rows(s.vehicle)
+        extra_c = s.vehicle.damper_rebound - s.vehicle.damper_compression
+        minv = 1.0 / np.array([s.vehicle.ms, s.vehicle.Ip, s.vehicle.Ir, *mu])
 
-        def rhs(tk, x, a=a, b=b, u=u, f0=f0, kt=kt, mu=mu):
+        def rhs(tk, x, a=a, b=b, u=u, f0=f0, kt=kt, mu=mu, corner=corner, extra_c=extra_c,
+                minv=minv):
             z_r = np.array([np.interp(tk, t, u[:, i]) for i in range(4)])
             f_lin = kt * (z_r - x[3:7])
             dx = a @ x + b @ z_r
             dx[10:14] += (np.maximum(0.0, f0 + f_lin) - f0 - f_lin) / mu
+            if extra_c.any():
+                extension = corner @ x[7:]        # −v: positive while the corner extends
+                dx[7:] -= minv * (corner.T @ (extra_c * np.maximum(extension, 0.0)))
             return dx
 
         sol = scipy.integrate.solve_ivp(rhs, (t[0], t[-1]), np.zeros(14), method="DOP853",
                                         rtol=1e-8, atol=1e-10, max_step=5e-3, t_eval=t)
         acc = a[7:10] @ sol.y                      # body rows: no tyre or road terms
+        if extra_c.any():                          # … but the rebound slope's extra force
+            extension = np.maximum(corner @ sol.y[7:], 0.0)
+            acc -= minv[:3, None] * (corner.T[:3] @ (extra_c[:, None] * extension))
         ys.append(acc[0] + s.vehicle.l1 * acc[1] + s.vehicle.wf / 2 * acc[2])
     return np.stack(ys)
 
@@ -129,6 +152,32 @@ def _random_scenarios(n, seed=0):
     rng = np.random.default_rng(seed)
     return [fullcar.Scenario(pressures=tuple(rng.uniform(1.2, 3.0, 4)),
                              speed_kmh=float(rng.uniform(8.0, 30.0))) for _ in range(n)]
+
+
+TWO_SLOPE = fullcar.Vehicle(cf_rebound=2.5 * 3924.0, cr_rebound=2.5 * 2943.0)
+
+
+def _two_slope_rows(scen_a, scen_b, t_sym_a, per_sym_b, reps, args) -> list[tuple]:
+    """(d): the Table 3 cases and the random scenarios with rebound 2.5× compression."""
+    two_a = [s.with_(vehicle=TWO_SLOPE) for s in scen_a]
+    run_fullcar(two_a)
+    t_two_a, y_two_a = _median_time(lambda: run_fullcar(two_a), reps)
+    t, sys_a = _systems(two_a[:1])
+    t_ivp, y_ivp = _median_time(lambda: run_solve_ivp(t, sys_a, two_a[:1]), 1)
+    err = _check("solve_ivp (d), two-slope dampers", y_ivp[0], y_two_a[0], tol=2e-3)
+    two_b = [s.with_(vehicle=TWO_SLOPE) for s in scen_b]
+    t0 = time.perf_counter()
+    run_fullcar(two_b)
+    per_two_b = (time.perf_counter() - t0) / len(two_b)
+    print(f"(d) two-slope dampers: Table 3 {t_two_a * 1e3:.2f} ms (symmetric "
+          f"{t_sym_a * 1e3:.2f} ms, {t_two_a / t_sym_a:.1f}×); {len(two_b):,} random scenarios "
+          f"{per_two_b * 1e3:.3f} ms each (symmetric {per_sym_b * 1e3:.3f} ms, "
+          f"{per_two_b / per_sym_b:.1f}×); vs solve_ivp: max error {err:.1e} of the peak")
+    return [("(d) 4 Table 3 scenarios, two-slope dampers",
+             "solve_ivp loop, unilateral tyre, two-slope dampers (1 timed, ×4)", 4 * t_ivp,
+             t_two_a),
+            (f"(d) {len(two_b):,} random scenarios, two-slope dampers",
+             "solve_ivp loop, unilateral tyre, two-slope dampers (1 timed)", t_ivp, per_two_b)]
 
 
 def main(argv=None) -> None:
@@ -216,6 +265,8 @@ def main(argv=None) -> None:
     rows.append(("(c) 1 new scenario (no cache)", "scipy.signal.lsim (linear tyre)",
                  t_one_lsim, t_new))
 
+    rows += _two_slope_rows(scen_a, scen_b, t_full, per_full, reps, args)
+
     print()
     print("| case | baseline | baseline | fullcar.simulate (unilateral) | speed-up |")
     print("|---|---|---:|---:|---:|")
@@ -225,7 +276,8 @@ def main(argv=None) -> None:
     print(f"(b) {n_b:,} scenarios × {DURATION:g} s at {FS:g} Hz ({100 * lifted:.0f} % leave the "
           f"road): {t_sweep:.2f} s wall, peak memory growth {peak_mb:.0f} MB (output alone "
           f"{y_b.nbytes / 1e6:.0f} MB)")
-    print("goals: (a) ≥ 30× lsim; (b) ≥ 40× lsim per scenario; (c) ≤ 2 ms")
+    print("goals: (a) ≥ 30× lsim; (b) ≥ 40× lsim per scenario; (c) ≤ 2 ms; (d) the same goals "
+          "as (a) and (b) against lsim's times")
 
 
 if __name__ == "__main__":
