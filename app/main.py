@@ -11,11 +11,11 @@ if ROOT not in sys.path:
 
 import panel as pn  # noqa: E402
 
-from app.server import spare  # noqa: E402
 from app.dashboard import Dashboard  # noqa: E402
+from app.server import spare  # noqa: E402
 
 # Sliders send their value while dragged; the dashboard draws the latest setting as fast as it
-# can compute it (Dashboard._changed), so a pressure can be felt.
+# can compute it (app/session/updater.py), so a pressure can be felt.
 pn.extension("filedropper", throttled=False)
 
 # The Dashboard and its page, built ahead where the server had a moment (app/server/spare.py): this

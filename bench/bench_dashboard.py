@@ -54,16 +54,16 @@ def server_side(changes: int) -> tuple[list[float], float]:
     values = np.linspace(1.0, 3.2, changes)
     for v in values:
         t0 = time.perf_counter()
-        d.settings.pressure_FL = float(round(v, 2))
+        d.session.settings.pressure_FL = float(round(v, 2))
         times.append((time.perf_counter() - t0) * 1e3)
     # The same five cases through lsim, one at a time, for scale.
     t0 = time.perf_counter()
-    for sc in d.result.scenarios.values():
+    for sc in d.session.result.scenarios.values():
         kt = sc.tyre_stiffness
         a, b = fullcar.state_space(sc.vehicle, kt)
         c, dd, _ = output_matrices(sc.vehicle, kt[None], ["body_acc_FL"])
-        u = np.stack([d.result.t * 0] * 4, 1)
-        scipy.signal.lsim((a, b, c[0], dd[0]), u, d.result.t)
+        u = np.stack([d.session.result.t * 0] * 4, 1)
+        scipy.signal.lsim((a, b, c[0], dd[0]), u, d.session.result.t)
     lsim_ms = (time.perf_counter() - t0) * 1e3
     return times, lsim_ms
 

@@ -1,42 +1,70 @@
-"""Work off the session's event loop: a dashboard update and the heavy views (sweeps, the
-seed explorer, estimates) run in worker threads; what they give is shown back on the loop.
+"""The one way a session runs heavy work — a dashboard update, the sweeps, an estimate, the
+detectability curve, the seed explorer — so that other sessions keep answering.
+
+Served (a Bokeh server session is current), the work runs in a worker thread off the event
+loop and what it gives is taken back on the session's event loop at its next tick, under its
+document lock (a model changed from anywhere else would race the session). Without a server
+(tests, notebooks) there is no loop to keep free: the work and what follows it run at once, on
+the calling thread. :func:`served_document` decides which; :func:`off_loop` moves the work;
+:func:`run_job` is what every view's button calls.
 """
 
 from __future__ import annotations
 
 import asyncio
 from collections.abc import Callable
-from typing import Any
+from typing import TypeVar
 
 import panel as pn
+from bokeh.document import Document
+
+T = TypeVar("T")
 
 
-async def run_off_loop(work: Callable[[], Any], show: Callable[[Any], None],
-                       say: Callable[[str], None], busy: Callable[[bool], None]) -> None:
-    """Run ``work()`` in a worker thread, then ``show(result)`` — or ``say(message)`` for a
-    refused input — back on the session's event loop under its document lock (a model
-    changed from anywhere else would race the session). ``busy(flag)`` marks the view as
-    computing. Without a server (tests, notebooks) the callbacks run at once."""
+def served_document() -> Document | None:
+    """The current session's Document when served, else None (no server: tests, notebooks)."""
     doc = pn.state.curdoc
+    if doc is None or doc.session_context is None:
+        return None
+    return doc
 
-    def on_loop(fn: Callable[[], None]) -> None:
-        if doc is not None and doc.session_context:
-            doc.add_next_tick_callback(fn)
-        else:
-            fn()
-    busy(True)
-    try:
-        result = await asyncio.to_thread(work)
-    except ValueError as exc:
-        message = str(exc)   # exc is gone once the except block ends
 
-        def refused() -> None:
-            say(message)
-            busy(False)
-        on_loop(refused)
+def off_loop(work: Callable[[], T], then: Callable[[Callable[[], T]], None],
+             doc: Document | None) -> None:
+    """``then(outcome)`` with ``outcome()`` giving ``work()``'s result (or raising its
+    exception): with ``doc`` (served), ``work`` in a worker thread and ``then`` on ``doc``'s
+    event loop at its next tick; without, both now on this thread."""
+    if doc is None:
+        then(work)
         return
+    served: Document = doc
+    job = asyncio.get_running_loop().run_in_executor(None, work)
+    job.add_done_callback(lambda done: served.add_next_tick_callback(
+        lambda: then(done.result)))
 
-    def done() -> None:
-        show(result)
-        busy(False)
-    on_loop(done)
+
+def _idle(_busy: bool) -> None:
+    pass
+
+
+def run_job(work: Callable[[], T], show: Callable[[T], None], refuse: Callable[[str], None],
+            busy: Callable[[bool], None] = _idle) -> None:
+    """Run ``work()`` (:func:`off_loop`: threaded when served, at once without a server),
+    then ``show(result)`` — or ``refuse(message)`` where it refused its input with a
+    ValueError. ``busy(True)`` marks the view as computing until then (a button disabled,
+    a progress bar). Build ``work`` from copies of the settings it needs, read now: the
+    session may change them while it runs. Any other exception is raised again where
+    ``show`` would have run, after ``busy(False)``."""
+    busy(True)
+
+    def finish(outcome: Callable[[], T]) -> None:
+        try:
+            try:
+                result = outcome()
+            except ValueError as exc:
+                refuse(str(exc))
+                return
+            show(result)
+        finally:
+            busy(False)
+    off_loop(work, finish, served_document())

@@ -1,23 +1,29 @@
 """The Estimate card: fit the tyres (and the drive) to the active recording, and say how
 small a pressure drop a drive at the current setting can reveal.
 
-The work (:meth:`EstimateView.estimate_job`, :meth:`EstimateView.detect_job`) is built on
-the session's thread and run in a worker; what it gives is formatted by pure functions
-(:func:`estimate_markdown`, :func:`detect_markdown`) that tests call.
+The work (:meth:`EstimateView.estimate_job`, :meth:`EstimateView.detect_job`) is built from
+the widgets and the session on the session's thread and run by the session's job runner
+(:func:`app.session.jobs.run_job`: in a worker when served); what it gives is formatted by pure
+functions (:func:`estimate_markdown`, :func:`detect_markdown`) that tests call.
 """
 
 from __future__ import annotations
 
 import functools
 from collections.abc import Callable, Sequence
-from typing import Literal
+from typing import Any, Literal
 
 import panel as pn
+import param
 from bokeh.models import ColumnDataSource
 from bokeh.models.annotations import Span
 from bokeh.plotting import figure
+from param.parameters import NoNone
 
 import fullcar
+from app.session.jobs import run_job
+from app.session.session import Session
+from app.views.layout import disabling
 from app.views.text import md_lines, md_text
 from fullcar.estimation.detectability import Detectability, detectability_curve
 
@@ -67,10 +73,14 @@ def detect_markdown(d: Detectability) -> str:
             f"power (σ {d.std_bar:.3f} bar). {regs}.")
 
 
-class EstimateView:
-    """Widgets and panes of the Estimate card (the dashboard runs the work)."""
+class EstimateView(pn.viewable.Viewer):
+    """The Estimate card and the Detectability card: their widgets, their work and panes."""
 
-    def __init__(self) -> None:
+    session = param.ClassSelector(class_=Session, allow_None=NoNone,
+                                  doc="The session whose recording is fitted.")
+
+    def __init__(self, **params: Any) -> None:
+        super().__init__(**params)
         self.wheels = pn.widgets.MultiChoice(label="Wheels to estimate",
                                              options=list(fullcar.CORNERS), value=["FL"])
         self.fit = pn.widgets.MultiChoice(label="Also fit", options=FIT_CHOICES,
@@ -81,7 +91,9 @@ class EstimateView:
                      "every crossing found, fitted together": "all"})
         self.button = pn.widgets.Button(label="Estimate pressures", color="primary",
                                         css_classes=["estimate-button"])
-        self.pane = pn.pane.Markdown("", sizing_mode="stretch_width", height=110,
+        self.pane = pn.pane.Markdown(pn.bind(estimate_text, self.session.param.estimation,
+                                             self.session.param.estimate_message),
+                                     sizing_mode="stretch_width", height=110,
                                      css_classes=["estimate-result"])
         self.noise = pn.widgets.FloatInput(label="Sensor noise (m/s² RMS)", value=0.05,
                                            start=1e-4, end=100.0, step=0.01)
@@ -97,6 +109,12 @@ class EstimateView:
                                         "drop_double": []}, name="detect_curve")
         self.spans = {k: Span(dimension="width", line_dash="dashed", line_color=c, location=0)
                       for k, c in (("FMVSS 138", "#D55E00"), ("UN R141", "#009E73"))}
+        self.button.on_click(lambda _event: self.estimate())
+        self.detect_button.on_click(lambda _event: self.detect())
+        # The detectability's sensor follows the active recording (its rate, its noise).
+        self.session.param.watch(
+            lambda *_events: self.prefill(self.session.recording, self.session.noise_rms),
+            ["recording", "noise_rms"])
 
     @functools.cached_property
     def plot(self) -> figure:
@@ -154,6 +172,35 @@ class EstimateView:
                                        events=events, signal=signal)
         return work
 
+    def estimate(self) -> None:
+        """Fit the chosen wheels' pressures to the active recording (at the current setting,
+        on the chosen crossing); the session takes the estimate, the traces its fitted
+        trace."""
+        s = self.session
+        rec = s.recording
+        if rec is None or s.result is None:
+            s.estimate_message = "Upload a recording (or load the example) first."
+            return
+        work = self.estimate_job(rec, s.result.scenarios["current"], s.settings.signal,
+                                 s.event)
+
+        def show(est: fullcar.Estimation) -> None:
+            self.prefill(rec, est.noise_rms)
+            s.param.update(estimation=est, estimate_message="")
+        run_job(work, show, lambda why: s.fail(f"Not estimated: {why}"),
+                disabling(self.button))
+
+    def detect(self) -> None:
+        """The detectability curve at the current setting."""
+        s = self.session
+        if s.result is None:
+            return
+        speed = s.settings.speed_kmh
+        run_job(self.detect_job(s.result.scenarios["current"], s.settings.signal),
+                lambda curve: self.show_detect(curve, speed),
+                lambda why: s.fail(f"Detectability not computed: {why}"),
+                disabling(self.detect_button))
+
     def show_detect(self, curve: list[Detectability], speed_kmh: float) -> None:
         here = min(curve, key=lambda d: abs(d.speed_kmh - speed_kmh))
         self.detect_pane.object = detect_markdown(here)
@@ -167,6 +214,9 @@ class EstimateView:
     def widgets(self) -> list:
         """The estimate's controls (its result shows under the energy table)."""
         return [self.wheels, self.fit, self.crossings, self.button]
+
+    def __panel__(self) -> pn.Column:
+        return pn.Column(*self.widgets(), self.pane)
 
     def detect_widgets(self) -> list:
         """The detectability card's contents."""

@@ -1,6 +1,7 @@
 """What the dashboard gives to read or download, as pure functions of a result: the energy
 table and the comparison as Markdown, the signals and the energy table as CSV (cells escaped by
-:mod:`fullcar.export`). ``None`` (nothing simulated yet) gives a one-line explanation."""
+:mod:`fullcar.export`). ``None`` (nothing simulated yet) gives a one-line explanation. The
+Downloads card (:class:`DownloadsView`) offers the CSVs and the scenario of the session."""
 
 from __future__ import annotations
 
@@ -8,10 +9,15 @@ import io
 import json
 
 import numpy as np
+import panel as pn
+import param
+from param.parameters import NoNone
 
 import fullcar
 from app.session.compute import Result
+from app.session.session import Session
 from app.session.settings import Settings
+from app.views.layout import download_buttons
 from app.views.plots import modes_markdown
 from app.views.text import md_lines, md_text
 from fullcar.export import csv_safe, csv_writer
@@ -109,3 +115,32 @@ def scenario_json(s: Settings, vehicle: fullcar.Vehicle) -> str:
     """The current setting and car as JSON (what a shared link reproduces, plus the car)."""
     return json.dumps({"settings": s.to_dict(), "vehicle": vehicle.to_dict(),
                        "fullcar": fullcar.__version__}, indent=2)
+
+
+class DownloadsView(pn.viewable.Viewer):
+    """The Downloads card: the session's signals and energy table (CSV), its scenario (JSON)."""
+
+    session = param.ClassSelector(class_=Session, allow_None=NoNone,
+                                  doc="The session whose result is given.")
+
+    def signals(self) -> io.StringIO:
+        """The shown signal of every case, one row per sample (CSV)."""
+        return io.StringIO(signals_csv(self.session.result))
+
+    def energy(self) -> io.StringIO:
+        """The energy table with the seed's reported deltas (CSV)."""
+        return io.StringIO(energy_csv(self.session.result))
+
+    def scenario(self) -> io.StringIO:
+        """The current setting and car (JSON)."""
+        return io.StringIO(scenario_json(self.session.settings,
+                                         self.session.vehicle_settings.vehicle()))
+
+    def contents(self) -> list:
+        """The card's download buttons."""
+        return download_buttons([(self.signals, "fullcar_signals.csv", "Signals (CSV)"),
+                                 (self.energy, "fullcar_energy.csv", "Energy table (CSV)"),
+                                 (self.scenario, "fullcar_scenario.json", "Scenario (JSON)")])
+
+    def __panel__(self) -> pn.Column:
+        return pn.Column(*self.contents())

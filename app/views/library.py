@@ -10,6 +10,7 @@ from __future__ import annotations
 import io
 import logging
 import sqlite3
+from typing import Any
 
 import panel as pn
 
@@ -22,10 +23,14 @@ from fullcar.recordings.store import METADATA_FIELDS, RecordingStore
 _log = logging.getLogger("fullcar.library")
 
 
-class LibraryView:
-    """Widgets over a :class:`fullcar.recordings.store.RecordingStore`."""
+class LibraryView(pn.viewable.Viewer):
+    """Widgets over a :class:`fullcar.recordings.store.RecordingStore`: the "Recordings
+    library" card. It holds the session's uploads (what it saves from and opens into), not
+    the session: nothing else of it is read or set here."""
 
-    def __init__(self, uploads: Uploads, store: RecordingStore | None = None) -> None:
+    def __init__(self, uploads: Uploads, store: RecordingStore | None = None,
+                 **params: Any) -> None:
+        super().__init__(**params)
         self.uploads = uploads
         self.unavailable: str | None = None
         try:
@@ -175,7 +180,7 @@ class LibraryView:
         buf.seek(0)
         return buf
 
-    def panel(self) -> pn.Card:
+    def __panel__(self) -> pn.Card:
         return pn.Card(*self.contents(), title="Recordings library", collapsed=True,
                        sizing_mode="stretch_width")
 

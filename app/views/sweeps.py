@@ -1,19 +1,26 @@
 """Sweep views: the energy change over FL × FR pressure, and against speed for Table 3.
 
-Computed on request (a sweep is hundreds of scenarios, too many for every slider move), with
-progress shown; the current setting's marker follows the sliders without recomputing.
+Computed on request (a sweep is hundreds of scenarios, too many for every slider move) by the
+session's job runner (:func:`app.session.jobs.run_job`: in a worker when served), with progress
+shown; the current setting's marker follows each update without recomputing.
 """
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import panel as pn
+import param
 from bokeh.models import ColumnDataSource, LinearColorMapper
 from bokeh.models.annotations import ColorBar
 from bokeh.palettes import RdBu11
+from param.parameters import NoNone
 
 import fullcar
 from app.session.compute import MAX_RUN_S
+from app.session.jobs import run_job
+from app.session.session import Session
 from app.views.plots import CASE_COLOURS, figure, set_data
 from fullcar.analysis.sweep import sweep
 from fullcar.seed.cases import table3_cases
@@ -22,10 +29,14 @@ HEATMAP_PRESSURES = np.round(np.linspace(1.0, 3.4, 13), 2)
 SPEEDS_KMH = np.array([5, 7.5, 10, 12.5, 15, 20, 25, 30, 40, 50, 60], dtype=float)
 
 
-class SweepViews:
+class SweepsView(pn.viewable.Viewer):
     """The two sweep figures, their sources, a compute button and a progress bar."""
 
-    def __init__(self) -> None:
+    session = param.ClassSelector(class_=Session, allow_None=NoNone,
+                                  doc="The session whose setting is swept.")
+
+    def __init__(self, **params: Any) -> None:
+        super().__init__(**params)
         self.mapper = LinearColorMapper(palette=list(reversed(RdBu11)), low=-50, high=50)
         self.heat = ColumnDataSource(data={"fl": [], "fr": [], "delta": []}, name="sweep_heat")
         self.marker = ColumnDataSource(data={"fl": [2.3], "fr": [2.3]}, name="sweep_marker")
@@ -59,14 +70,28 @@ class SweepViews:
                                                sizing_mode="stretch_width")
         self.note = pn.pane.Markdown("Not computed yet: the heat map needs 169 simulations and "
                                      "the speed curves 44.", sizing_mode="stretch_width")
+        self.button.on_click(lambda _event: self.run())
+        settings = self.session.settings
+        self.mark(settings.pressure_FL, settings.pressure_FR)
+        self.session.param.watch(
+            lambda _event: self.mark(settings.pressure_FL, settings.pressure_FR), "result")
 
     def mark(self, fl: float, fr: float) -> None:
         set_data(self.marker, {"fl": [fl], "fr": [fr]})
 
-    def compute(self, base: fullcar.Scenario, drive: str, signal: str) -> None:
-        """Fill both figures for ``base`` (its speed, road, car, law and tyre contact)."""
-        self.progress.param.update(value=0, visible=True)
-        self.show(self.calculate(base, drive, signal))
+    def run(self) -> None:
+        """Fill both figures at the current setting (its speed, road, car, law and tyre
+        contact), unless nothing is simulated yet."""
+        s = self.session
+        if s.result is None:
+            return
+        base, drive, signal = s.result.scenarios["current"], s.settings.drive, s.settings.signal
+        run_job(lambda: SweepsView.calculate(base, drive, signal), self.draw,
+                lambda why: s.fail(f"Sweep not computed: {why}"), self._busy)
+
+    def _busy(self, flag: bool) -> None:
+        self.button.disabled = flag
+        self.progress.param.update(value=-1, active=flag, visible=flag)
 
     @staticmethod
     def calculate(base: fullcar.Scenario, drive: str, signal: str) -> dict:
@@ -99,7 +124,7 @@ class SweepViews:
                          + ("The sign of the change flips between " + "; ".join(flips) + "."
                             if flips else "No sign change over 5–60 km/h."))}
 
-    def show(self, result: dict) -> None:
+    def draw(self, result: dict) -> None:
         """Push :meth:`calculate`'s numbers into the figures (on the session's event loop)."""
         heat = result["heat"]
         lim = float(np.nanmax(np.abs(heat["delta"]))) or 1.0
@@ -110,7 +135,11 @@ class SweepViews:
         self.progress.param.update(value=100, visible=False)
         self.note.object = result["note"]
 
-    def panel(self) -> pn.Column:
+    def contents(self) -> list:
+        """The tab's objects."""
+        return [self.__panel__()]
+
+    def __panel__(self) -> pn.Column:
         return pn.Column(pn.Row(self.button, self.progress),
                          pn.Row(pn.pane.Bokeh(self.heat_fig, sizing_mode="stretch_width"),
                                 pn.pane.Bokeh(self.speed_fig, sizing_mode="stretch_width"),

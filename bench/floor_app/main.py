@@ -36,7 +36,7 @@ def moved(event) -> None:
                    + 0.01 * rng.standard_normal(t.size)}
 
 
-# As the dashboard's sliders (app/views/layout.py LiveSlider): no 50 ms hold of each move by Panel.
+# As the dashboard's sliders (app/views/controls.py LiveSlider): no 50 ms hold of each move.
 slider._debounce = 0
 slider.param.watch(moved, "value")
 pn.Row(pn.Column(slider, width=340), pn.pane.Bokeh(fig, sizing_mode="stretch_width"),

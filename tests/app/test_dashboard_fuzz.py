@@ -57,22 +57,23 @@ def vehicle_values(draw) -> dict:
        vehicle_values())
 def test_any_setting_gives_finite_views_or_a_plain_refusal(setting, vehicle):
     defaults = {k: v for k, v in VehicleSettings().param.values().items() if k != "name"}
-    DASH.vehicle_settings.param.update(**defaults | vehicle)
+    DASH.session.vehicle_settings.param.update(**defaults | vehicle)
     # Each example starts from the defaults (a refused setting left behind would make the
     # next examples refusals too); the watcher runs the update, and nothing escapes it.
     base = {k: v for k, v in Settings().param.values().items() if k != "name"}
-    DASH.settings.param.update(**base | setting)
-    DASH.update()
+    DASH.session.settings.param.update(**base | setting)
+    DASH.updater.update()
     if DASH.error_pane.visible:
         text = DASH.error_pane.object
         assert text.startswith("Not simulated: ") and "internal error" not in text, text
         SIMULATED["refused"] += 1
     else:
-        r = DASH.result
+        r = DASH.session.result
         for name, y in r.traces.items():
             assert np.all(np.isfinite(y)), name
         for case, pair in r.deltas.items():   # the energy-delta bars, and the table's numbers
-            assert np.all(np.isfinite(pair)), (case, pair, str(DASH.settings.param.values()))
+            assert np.all(np.isfinite(pair)), (case, pair,
+                                               str(DASH.session.settings.param.values()))
         SIMULATED["views"] += 1
 
 

@@ -43,7 +43,7 @@ def test_the_recordings_card_is_filled_by_the_callback_it_is_given_and_only_once
     dash = Dashboard()
     shell, later = page_shell(), []
     dash.fill(shell, later=later.append)
-    assert dash.measured_card in list(_walk(shell))
+    assert dash.measured.card in list(_walk(shell))
     assert not any(w is dash.uploads.dropper for w in _walk(shell))
     assert len(later) == 1
     later[0]()
@@ -56,4 +56,4 @@ def test_without_a_later_callback_everything_is_there_at_once():
     dash = Dashboard()
     page = dash.__panel__()
     assert sum(w is dash.uploads.dropper for w in _walk(page)) == 1
-    assert any(w is dash.pressure_sliders["FL"] for w in _walk(page))
+    assert any(w is dash.controls.pressure_sliders["FL"] for w in _walk(page))

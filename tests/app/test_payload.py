@@ -24,7 +24,7 @@ from app.views.decimation import minmax_decimate
 def dash():
     d = Dashboard()
     d.document = Document()
-    for fig in (d.traces.figure, d.energy.figure):
+    for fig in (d.ride.traces.figure, d.ride.energy.figure):
         d.document.add_root(fig)
     return d
 
@@ -59,20 +59,20 @@ def _columns(dash, source) -> list[list[str]]:
 
 
 def test_a_pressure_change_resends_only_the_current_settings_trace(dash):
-    changed = _watch(dash, dash.traces.sources)
-    dash.settings.pressure_FL = 1.9
+    changed = _watch(dash, dash.ride.traces.sources)
+    dash.session.settings.pressure_FL = 1.9
     assert changed == ["current"]
-    want = minmax_decimate(dash.result.t, dash.result.traces["current"])[1]
-    np.testing.assert_array_equal(dash.traces.sources["current"].data["y"], want)
+    want = minmax_decimate(dash.session.result.t, dash.session.result.traces["current"])[1]
+    np.testing.assert_array_equal(dash.ride.traces.sources["current"].data["y"], want)
 
 
 def test_a_pressure_change_sends_the_changed_columns_only(dash):
     # The energy bars' factors stay: only their deltas go, and the current trace once (its
     # decimated samples' times may move with the values: min–max, app/views/decimation.py).
-    trace = _columns(dash, dash.traces.sources["current"])
-    bars = _columns(dash, dash.energy.source)
-    reported = _columns(dash, dash.energy.reported)
-    dash.settings.pressure_FL = 1.9
+    trace = _columns(dash, dash.ride.traces.sources["current"])
+    bars = _columns(dash, dash.ride.energy.source)
+    reported = _columns(dash, dash.ride.energy.reported)
+    dash.session.settings.pressure_FL = 1.9
     assert len(trace) == 1 and bars == [["delta"]] and reported == []
 
 
@@ -98,34 +98,35 @@ def test_set_data_sends_what_changed_and_nothing_for_equal_data():
 
 
 def test_a_change_that_moves_every_case_resends_every_trace(dash):
-    changed = _watch(dash, dash.traces.sources)
-    dash.settings.speed_kmh = 25.0
+    changed = _watch(dash, dash.ride.traces.sources)
+    dash.session.settings.speed_kmh = 25.0
     assert sorted(changed) == ["A", "B", "C", "D", "current"]
     changed.clear()
-    dash.settings.drive = "LHD"   # B and C swap wheels; A and D stay
+    dash.session.settings.drive = "LHD"   # B and C swap wheels; A and D stay
     assert sorted(changed) == ["B", "C"]
     for n in ("A", "B", "C", "D"):
-        np.testing.assert_array_equal(dash.traces.sources[n].data["y"],
-                                      minmax_decimate(dash.result.t, dash.result.traces[n])[1])
+        result = dash.session.result
+        np.testing.assert_array_equal(dash.ride.traces.sources[n].data["y"],
+                                      minmax_decimate(result.t, result.traces[n])[1])
 
 
 def test_the_baseline_spectrogram_is_not_resent_while_a_pressure_moves(dash):
-    panel = dash.spectrograms   # (built on first use, filled with the current result)
+    panel = dash.spectrograms.plot   # (built on first use, filled with the current result)
     changed = _watch(dash, panel.sources)
-    dash.settings.pressure_FL = 2.2   # quieter than A: the colour scale's top stays A's
+    dash.session.settings.pressure_FL = 2.2   # quieter than A: the colour scale's top stays A's
     assert changed == ["current"]
     changed.clear()
-    dash.settings.speed_kmh = 25.0
+    dash.session.settings.speed_kmh = 25.0
     assert sorted(changed) == ["baseline", "current"]
 
 
 def test_the_baseline_image_follows_the_colour_scale_when_the_current_is_louder(dash):
     # The images are clipped 61 dB under the loudest cell on screen: when the current
     # setting becomes the loudest, the baseline's clipped image changes and is sent again.
-    panel = dash.spectrograms
+    panel = dash.spectrograms.plot
     top = panel.mapper.high
     changed = _watch(dash, panel.sources)
-    dash.settings.pressure_FL = 3.5   # stiffer: louder than A
+    dash.session.settings.pressure_FL = 3.5   # stiffer: louder than A
     assert panel.mapper.high > top + 0.1
     assert sorted(changed) == ["baseline", "current"]
     image = np.asarray(panel.sources["baseline"].data["image"][0])
@@ -138,16 +139,16 @@ def test_a_pressure_change_reaches_no_legend(dash):
     # The current trace's item shows a stand-in whose visibility follows the real line's.
     from bokeh.models import CustomJS, Legend
 
-    legends = [m for fig in (dash.traces.figure, dash.energy.figure)
+    legends = [m for fig in (dash.ride.traces.figure, dash.ride.energy.figure)
                for m in fig.references() if isinstance(m, Legend)]
     assert len(legends) == 1   # the traces' (the energy bars' axis names their bands)
     reached = {m.id for legend in legends for m in legend.references()}
     changed: set[str] = set()
     dash.document.on_change(lambda e: changed.add(e.model.id) if hasattr(e, "model") else None)
-    dash.settings.pressure_FL = 1.9
+    dash.session.settings.pressure_FL = 1.9
     assert changed and not changed & reached
-    current = next(r for r in dash.traces.figure.renderers
-                   if getattr(r, "data_source", None) is dash.traces.sources["current"])
+    current = next(r for r in dash.ride.traces.figure.renderers
+                   if getattr(r, "data_source", None) is dash.ride.traces.sources["current"])
     item = next(i for i in legends[0].items if i.label.value == "current setting")
     (shown,) = item.renderers
     assert shown is not current and np.isnan(shown.data_source.data["y"]).all()

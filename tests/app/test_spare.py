@@ -102,12 +102,12 @@ def test_a_session_starts_in_the_document_made_ahead_with_its_page(documents_mad
     doc = new_session(ours, "s1")
     assert doc is ahead.document and got[doc] is ahead             # handed over, claimed
     # The late part (the recordings' drop zone) waits for the page's load in the browser.
-    assert not ahead.dashboard.measured_card.objects
+    assert not ahead.dashboard.measured.card.objects
     waiting = [cb for cb, _threaded in pn.state._onload.get(doc, [])]
     assert waiting == ahead.loaded and waiting
     for cb in waiting:
         cb()
-    assert ahead.dashboard.measured_card.objects
+    assert ahead.dashboard.measured.card.objects
 
 
 def test_another_apps_sessions_and_a_session_without_a_spare_make_their_own(
