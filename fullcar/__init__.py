@@ -31,6 +31,7 @@ Measured drives (:mod:`fullcar.recordings`)
 
 Estimate from a drive (:mod:`fullcar.estimation`)
     estimate_pressures, Estimation, PressureEstimate, detectability, Detectability
+    calibrate, Calibration, CalibratedParameter — the car fitted to drives at known pressures
 
 Errors
     FullCarInputError — every refusal of a user's input (RecordingError is one)
@@ -51,6 +52,7 @@ from .analysis.metrics import (
 from .analysis.spectral import Spectrogram, spectrogram
 from .analysis.sweep import sweep
 from .errors import FullCarInputError
+from .estimation.calibration import CalibratedParameter, Calibration, calibrate
 from .estimation.detectability import Detectability, detectability
 from .estimation.estimate import Estimation, PressureEstimate, estimate_pressures
 from .model.equations import (
@@ -86,6 +88,8 @@ __all__ = [
     "SIGNAL_SPECS",
     "SIGNAL_UNITS",
     "Bump",
+    "CalibratedParameter",
+    "Calibration",
     "Comfort",
     "Comparison",
     "ContactPatch",
@@ -110,6 +114,7 @@ __all__ = [
     "Spectrogram",
     "Vehicle",
     "__version__",
+    "calibrate",
     "compare",
     "crest_factor",
     "detectability",

@@ -10,6 +10,7 @@ import re
 import textwrap
 from collections.abc import Callable, Iterator
 
+import numpy as np
 import pytest
 
 import fullcar
@@ -69,7 +70,8 @@ def test_every_public_parameter_is_documented(name):
 
 
 # Each function's data (what it computes on) stays positional; what follows is an option.
-POSITIONAL = {"compare": 3, "energy_table": 3, "estimate_pressures": 2, "frequency_response": 2,
+POSITIONAL = {"calibrate": 3, "compare": 3, "energy_table": 3, "estimate_pressures": 2,
+              "frequency_response": 2,
               "highpass": 2, "modes": 2, "output_matrices": 3, "read_with_options": 2,
               "ride_comfort": 2, "signal_energy": 2, "spectrogram": 2, "state_space": 2,
               "sweep": 2, "tyre_stiffness": 2, "wk_weight": 2, "energy_delta_pct": 2}
@@ -110,7 +112,9 @@ def _instance(cls_name: str) -> object:
               "Detectability": lambda: fullcar.detectability(
                   fullcar.Scenario(), noise_rms=0.1, fs=200.0),
               "ReadOptions": lambda: fullcar.ReadOptions(),
-              "Profile": lambda: cls([0.0, 1.0], [0.0, 0.01])}
+              "Profile": lambda: cls([0.0, 1.0], [0.0, 0.01]),
+              "Calibration": lambda: cls(fullcar.Vehicle(), {}, np.zeros((0, 0)), [], [],
+                                         None)}
     return makers.get(cls_name, cls)()
 
 

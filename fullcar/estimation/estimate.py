@@ -25,7 +25,7 @@ import numpy as np
 
 from ..analysis.metrics import SEED_SENSOR_HIGHPASS_HZ, highpass
 from ..errors import InputError
-from ..model.vehicle import CORNERS
+from ..model.vehicle import CORNERS, Vehicle
 from ..recordings.compare import resample_to
 from ..recordings.events import Event, EventSearch, search_events
 from ..recordings.recording import Recording
@@ -41,6 +41,7 @@ from .fit import (
     bump_attr,
     sensor_signal,
 )
+from .misfit import MisfitTest, misfit_test
 from .uncertainty import spectral_covariance
 
 __all__ = ["PRESSURE_BOUNDS_BAR", "Estimation", "PressureEstimate", "SpeedEstimate",
@@ -89,11 +90,12 @@ class Estimation:
     parameters ("bump_height", "bump_length", in m). residual_rms: m/s² at the fit.
     noise_rms: the recording's noise floor (m/s², high-passed) on its quiet stretches, None
     when none is quiet. misfit: residual RMS over the crossings / noise_rms (None without a
-    noise floor). events_used: how many crossings were fitted. lag_s: where the (first)
-    simulation's t = 0 falls in the recording. fs: the fit's rate. t, measured, fitted: the
-    first crossing's aligned, high-passed signals. scenario: the base scenario with the
-    fitted values (the first crossing's speed). warnings: plain sentences. recording_name:
-    the recording's.
+    noise floor); misfit_test: whether that ratio is more than noise leaves, and car: the
+    car assumed (both documented below). events_used: how many crossings were fitted.
+    lag_s: where the (first) simulation's t = 0 falls in the recording. fs: the fit's rate.
+    t, measured, fitted: the first crossing's aligned, high-passed signals. scenario: the
+    base scenario with the fitted values (the first crossing's speed). warnings: plain
+    sentences. recording_name: the recording's.
     """
 
     estimates: dict[str, PressureEstimate]
@@ -112,6 +114,11 @@ class Estimation:
     misfit: float | None = None
     events_used: int = 1
     recording_name: str = ""
+    misfit_test: MisfitTest | None = None
+    """The misfit test of known size (:func:`fullcar.estimation.misfit.misfit_test`) of the
+    residual over the crossings against the quiet stretches' noise; None without them."""
+    car: str = ""
+    """Which car the estimate assumed, in words (:func:`fullcar.estimation.car_words`)."""
 
     def __getitem__(self, wheel: str) -> PressureEstimate:
         return self.estimates[wheel]
@@ -145,12 +152,22 @@ def estimate_pressures(recording: Recording, base_scenario: Scenario,
         f_highpass: high-pass (Hz) applied to both (gravity and drift out).
         bounds: pressure bounds (bar).
     """
-    problem, noise = _build(recording, base_scenario, wheels, tuple(fit), events, signal,
+    problem, quiet = _build(recording, base_scenario, wheels, tuple(fit), events, signal,
                             f_highpass, bounds)
     result = problem.solve()
-    est = _report(problem, result, noise)
+    est = _report(problem, result, quiet)
     est.recording_name = recording.name
+    est.car = car_words(base_scenario.vehicle)
     return est
+
+
+def car_words(vehicle: Vehicle) -> str:
+    """Which car an estimate assumed, in words: Table 1's, a calibrated one (its name and the
+    drives it was calibrated on, :func:`fullcar.calibrate`), or one set by hand."""
+    from .calibration import calibrated_as
+    if vehicle == Vehicle():
+        return "Table 1's car, not calibrated"
+    return calibrated_as(vehicle) or "a car set by hand (not Table 1, not calibrated here)"
 
 
 def _check(wheels: Sequence[str], fit: tuple[str, ...], base: Scenario) -> list[str]:
@@ -170,8 +187,9 @@ def _check(wheels: Sequence[str], fit: tuple[str, ...], base: Scenario) -> list[
 
 def _build(recording: Recording, base: Scenario, wheels: Sequence[str], fit: tuple[str, ...],
            events: Sequence[Event] | Literal["all"] | None, signal: str, f_highpass: float,
-           bounds: tuple[float, float]) -> tuple[FitProblem, float | None]:
-    """The fit problem: the recording high-passed and resampled, its crossings aligned."""
+           bounds: tuple[float, float]) -> tuple[FitProblem, np.ndarray | None]:
+    """The fit problem: the recording high-passed and resampled, its crossings aligned; and
+    the high-passed samples where the road is quiet (None where too few are)."""
     chosen = _check(wheels, fit, base)
     fs = min(recording.fs, MAX_FIT_RATE_HZ)
     meas = resample_to(highpass(recording.acc, recording.fs, f_c=f_highpass), recording.fs, fs)
@@ -179,7 +197,7 @@ def _build(recording: Recording, base: Scenario, wheels: Sequence[str], fit: tup
         found = search_events(recording)
     except InputError:   # a rate too low to search: no events, no quiet stretches
         found = None
-    noise = _noise_floor(meas, found, recording.fs, fs)
+    quiet = _quiet_samples(meas, found, recording.fs, fs)
     if events == "all":
         crossings = list(found.events) if found is not None else []
         if not crossings:
@@ -211,7 +229,7 @@ def _build(recording: Recording, base: Scenario, wheels: Sequence[str], fit: tup
                                    recording.name))
         at += len(c)
     return FitProblem(base, chosen, fit, signal, fs, duration, segments, f_highpass,
-                      bounds), noise
+                      bounds), quiet
 
 
 def _nearest(found: EventSearch | None) -> Event | None:
@@ -229,21 +247,22 @@ def _start_speed(event: Event | None, base: Scenario) -> float:
     return float(base.speed_kmh)
 
 
-def _noise_floor(meas: np.ndarray, found: EventSearch | None, fs_rec: float, fs: float
-                 ) -> float | None:
-    """RMS (m/s²) of the high-passed recording where no crossing is (at least 0.5 s of it),
-    else None."""
+def _quiet_samples(meas: np.ndarray, found: EventSearch | None, fs_rec: float, fs: float
+                   ) -> np.ndarray | None:
+    """The high-passed recording (m/s², at the fit's rate ``fs``) where no crossing is, at
+    least 0.5 s of it, else None: its RMS is the noise floor."""
     if found is None:
         return None
     quiet = found.quiet
     idx = np.minimum((np.arange(meas.size) * fs_rec / fs).astype(int), quiet.size - 1)
     sel = quiet[idx]
-    return float(np.sqrt(np.mean(meas[sel] ** 2))) if sel.sum() >= 0.5 * fs else None
+    return meas[sel] if sel.sum() >= 0.5 * fs else None
 
 
-def _report(problem: FitProblem, fit, noise: float | None) -> Estimation:
+def _report(problem: FitProblem, fit, quiet: np.ndarray | None) -> Estimation:
     """The estimates, intervals and plain-words warnings of a solved problem."""
     x, res = fit.x, fit.fun
+    noise = float(np.sqrt(np.mean(quiet ** 2))) if quiet is not None else None
     warnings: list[str] = []
     try:
         cov = spectral_covariance(fit.jac, res)
@@ -255,6 +274,10 @@ def _report(problem: FitProblem, fit, noise: float | None) -> Estimation:
     rms = float(np.sqrt(np.mean(res ** 2)))
     crossing = _after_arrival(problem, x, res)
     misfit = float(np.sqrt(np.mean(crossing ** 2))) / noise if noise and crossing.size else None
+    test = misfit_test(crossing, quiet, problem.fs, x.size) if quiet is not None and noise \
+        and crossing.size >= x.size + 10 else None
+    if test is not None and test.rejects:
+        warnings.append(test.words("The model"))
     if misfit is not None and misfit > MISFIT_LIMIT:
         # The intervals assume the model is right; where it explains the recording only
         # to a multiple of its noise, they are widened by that multiple.
@@ -286,7 +309,8 @@ def _report(problem: FitProblem, fit, noise: float | None) -> Estimation:
                       t=np.arange(first.k0, first.k1) / problem.fs, measured=first.target,
                       fitted=fitted, scenario=problem.scenarios(x)[0], warnings=warnings,
                       speed=speeds[0] if speeds else None, speeds=speeds, drive=drive,
-                      noise_rms=noise, misfit=misfit, events_used=len(problem.segments))
+                      noise_rms=noise, misfit=misfit, events_used=len(problem.segments),
+                      misfit_test=test)
 
 
 def _after_arrival(problem: FitProblem, x: np.ndarray, res: np.ndarray) -> np.ndarray:

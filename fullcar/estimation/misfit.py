@@ -25,8 +25,10 @@ import scipy.stats
 
 from ..errors import InputError
 
-MISFIT_LEVEL = 0.05
-"""The test's size: the chance it rejects a model that explains the data."""
+MISFIT_LEVEL = 0.01
+"""The test's size: the chance it rejects a model that explains the data (1 %: a tool that
+warns on one right fit in twenty is soon ignored; the soft-spring car of issue 29 is rejected
+with p < 1e-6)."""
 MAX_LAG_S = 0.5
 """The noise's autocorrelation is summed over lags up to 0.5 s (the high-pass at 0.5 Hz
 leaves correlations of about that reach), and at most a tenth of the quiet samples."""

@@ -31,7 +31,11 @@ def test_recovers_fl_at_5_percent_noise(truth, start, seed):
     # The start time was not given: the fit found it (base t_start is 0.5 s).
     assert est.lag_s == pytest.approx(start - 0.5, abs=3e-4)
     assert est.fitted.shape == est.measured.shape
-    assert not est.warnings
+    # The model is right here: the misfit test's p-value is uniform on (0, 1), so its 1 %
+    # warning may fire by chance (seed 1's quiet stretch is a 2.4σ low draw of its noise:
+    # p = 0.003); a gross misfit (p < 1e-4) may not, nor any other warning.
+    assert est.misfit_test is not None and est.misfit_test.p_value > 1e-4
+    assert not [w for w in est.warnings if "does not explain this recording" not in w]
 
 
 def test_two_wheels_and_a_warning_when_the_data_cannot_separate_them():

@@ -31,15 +31,17 @@ def test_effective_dof_of_ar1_noise_is_the_analytic_value():
 def test_false_alarms_on_noise_the_model_explains_stay_at_the_level():
     # 400 right-model fits: the residual is the noise itself (n = 600, quiet m = 1,500).
     rng = np.random.default_rng(1)
-    rejects, naive = 0, 0
+    rejects, strict, naive = 0, 0, 0
     for _ in range(400):
         x = _coloured(rng, 2100)
-        test = misfit_test(x[:600], x[600:], FS, n_params=0)
+        test = misfit_test(x[:600], x[600:], FS, n_params=0, level=0.05)
         rejects += test.rejects
+        strict += misfit_test(x[:600], x[600:], FS, n_params=0).rejects   # the 1 % default
         # The white-noise F test (every sample independent) on the same data:
         f = np.mean(x[:600] ** 2) / np.mean(x[600:] ** 2)
         naive += f > scipy.stats.f(600, 1500).ppf(0.95)
     assert 0.02 <= rejects / 400 <= 0.08, rejects / 400
+    assert strict / 400 <= 0.03, strict / 400
     assert naive / 400 > 0.2   # what ignoring the colour would claim: why ν matters
 
 
