@@ -19,6 +19,7 @@ from ..model.road import BUMP_SHAPES, Bump
 from ..model.vehicle import Vehicle
 from ..simulation import DEFAULT_SPEED_KMH, Scenario, simulate
 from ..solver.contact import CONTACT_MODELS
+from .calibrate import add_calibrate_command
 from .drive import add_drive_commands
 
 APP_DIR = Path(__file__).resolve().parents[2] / "app"
@@ -313,6 +314,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     _add_library_parser(sub)
     add_drive_commands(sub)
+    add_calibrate_command(sub)
 
     sub.add_parser("reproduce", help="Table 3 cases A–D beside the seed's reported values "
                    "(fullcar reproduce --help)")

@@ -50,7 +50,8 @@ def add_drive_commands(sub: Any) -> None:
     s.add_argument("--bump-shape", choices=BUMP_SHAPES, default="half-sine")
     s.add_argument("--bump-height", type=float, default=0.05, help="m")
     s.add_argument("--bump-length", type=float, default=0.45, help="m")
-    s.add_argument("--vehicle", help="vehicle JSON (default Table 1)")
+    s.add_argument("--vehicle", help="vehicle JSON (default Table 1), e.g. one written by "
+                   "fullcar calibrate")
     s.set_defaults(func=_estimate)
 
 
@@ -101,14 +102,16 @@ def _events(args: argparse.Namespace) -> int:
 def _estimate(args: argparse.Namespace) -> int:
     from ..estimation.detectability import detectability
     from ..estimation.estimate import estimate_pressures
+    from .calibrate import load_car
 
     rec = _read(args)
-    vehicle = Vehicle.load(args.vehicle) if args.vehicle else Vehicle()
+    vehicle, car = load_car(args.vehicle) if args.vehicle else (Vehicle(), None)
     base = Scenario(vehicle=vehicle, pressures=tuple(args.pressures), speed_kmh=args.speed_kmh,
                     road=Bump(shape=args.bump_shape, height=args.bump_height,
                               length=args.bump_length))
     est = estimate_pressures(rec, base, wheels=args.wheels, fit=tuple(args.fit),
-                             events="all" if args.all_crossings else None)
+                             events="all" if args.all_crossings else None, car=car)
+    print(terminal_safe(f"car: {est.car}"))
     print(f"fitted on {est.events_used} crossing(s); residual RMS {est.residual_rms:.3g} m/s²"
           + (f", {est.misfit:.2f}× the noise floor of {est.noise_rms:.3g} m/s²"
              if est.misfit is not None and est.noise_rms is not None else ""))

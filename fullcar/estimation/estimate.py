@@ -129,7 +129,8 @@ def estimate_pressures(recording: Recording, base_scenario: Scenario,
                        events: Sequence[Event] | Literal["all"] | None = None,
                        signal: str = "body_acc_FL",
                        f_highpass: float = SEED_SENSOR_HIGHPASS_HZ,
-                       bounds: tuple[float, float] = PRESSURE_BOUNDS_BAR) -> Estimation:
+                       bounds: tuple[float, float] = PRESSURE_BOUNDS_BAR,
+                       car: str | None = None) -> Estimation:
     """Fit the pressures of ``wheels`` (and the drive) so the simulated ``signal`` matches
     the recording.
 
@@ -151,13 +152,16 @@ def estimate_pressures(recording: Recording, base_scenario: Scenario,
         signal: the simulated output that the recording measured.
         f_highpass: high-pass (Hz) applied to both (gravity and drift out).
         bounds: pressure bounds (bar).
+        car: words naming the car assumed, for :attr:`Estimation.car` (default: "Table 1's
+            car, not calibrated", the name :func:`fullcar.calibrate` gave it, or "a car set
+            by hand").
     """
     problem, quiet = _build(recording, base_scenario, wheels, tuple(fit), events, signal,
                             f_highpass, bounds)
     result = problem.solve()
     est = _report(problem, result, quiet)
     est.recording_name = recording.name
-    est.car = car_words(base_scenario.vehicle)
+    est.car = car or car_words(base_scenario.vehicle)
     return est
 
 

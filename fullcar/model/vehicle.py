@@ -272,10 +272,13 @@ class Vehicle:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], *, source: str = "vehicle") -> Vehicle:
-        """Build from a dict; unknown keys are an error naming them; missing keys keep Table 1."""
+        """Build from a dict; unknown keys are an error naming them; missing keys keep Table 1.
+        A ``calibration`` key (what ``fullcar calibrate`` notes of the car's origin) is
+        metadata, not a parameter: it is skipped."""
         if not isinstance(data, dict):
             raise InputError(f"{source}: not a vehicle file (a JSON object of vehicle "
                              f"parameters expected, got {type(data).__name__})")
+        data = {k: v for k, v in data.items() if k != "calibration"}
         known = {f.name for f in fields(cls)}
         unknown = sorted(set(data) - known)
         if unknown:

@@ -113,3 +113,38 @@ def test_what_a_lab_measures_is_refused_with_the_reason():
         fullcar.calibrate(rec, BASE, ["kf", "bogus"])
     with pytest.raises(fullcar.FullCarInputError, match="no recording"):
         fullcar.calibrate([], BASE)
+
+
+def test_the_command_line_calibrates_saves_and_estimates_with_the_car(tmp_path, capsys):
+    from fullcar.cli import main
+
+    pressures = [(2.3, 2.3, 2.3, 2.3), (1.7, 2.3, 2.3, 2.3), (2.3, 2.3, 2.3, 2.3)]
+    paths = []
+    for seed, (v, p) in enumerate(zip(SPEEDS, pressures)):
+        rec = _drive(LABS_CAR, v, seed, pressures=p)
+        path = tmp_path / f"drive {seed}.csv"
+        path.write_text("time (s),acc_z (m/s^2)\n" + "".join(
+            f"{a:.4f},{b:.6f}\n" for a, b in zip(rec.t, rec.acc)), encoding="utf-8")
+        paths.append(str(path))
+    car = tmp_path / "mycar.json"
+    args = ["calibrate", *paths, "--mass", "1136", "--speed-kmh", "14", "--bump-height", "0.03",
+            "-o", str(car)]
+    for p in pressures:
+        args += ["--pressures", *map(str, p)]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert "kf:" in out and "95 %" in out and "explains this recording" in out
+    saved = fullcar.Vehicle.load(car)
+    assert saved.kf == pytest.approx(LABS_CAR.kf, rel=0.03)
+    later = tmp_path / "later.csv"
+    rec = _drive(LABS_CAR, 12.0, seed=11, pressures=(1.8, 2.3, 2.3, 2.3))
+    later.write_text("time (s),acc_z (m/s^2)\n" + "".join(
+        f"{a:.4f},{b:.6f}\n" for a, b in zip(rec.t, rec.acc)), encoding="utf-8")
+    assert main(["estimate", str(later), "--vehicle", str(car), "--speed-kmh", "13",
+                 "--bump-height", "0.03"]) == 0
+    out = capsys.readouterr().out
+    assert "car: the car calibrated on drive 0.csv, drive 1.csv, drive 2.csv" in out
+    fl = float(out.split("FL: ")[1].split(" bar")[0])
+    assert abs(fl - 1.8) <= 0.08
+    assert main(["calibrate", paths[0], "--fit", "ms"]) != 0   # refused, with the reason
+    assert "overall scale is not observable" in capsys.readouterr().err

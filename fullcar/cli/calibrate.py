@@ -1,0 +1,110 @@
+"""``fullcar calibrate``: the car fitted to drives at known pressures, saved as vehicle JSON.
+
+    fullcar calibrate a.csv b.csv --pressures 2.3 2.3 2.3 2.3 --mass 1250 -o mycar.json
+            [--pressures FL FR RL RR per recording] [--fit auto | kf kr cf …]
+            [--speed-kmh 15 --bump-height 0.03 …] [--vehicle base.json] [--all-crossings]
+    fullcar estimate later.csv --vehicle mycar.json
+
+The JSON is a vehicle file (:meth:`fullcar.Vehicle.load` reads it) with one more key,
+``calibration``: what it was calibrated on, each fitted parameter with its 95 % interval, and
+what the drives left undetermined; ``fullcar estimate --vehicle`` names the car from it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+from ..errors import InputError
+from ..export import terminal_safe
+from ..model.road import BUMP_SHAPES, Bump
+from ..model.vehicle import Vehicle
+from ..recordings.recording import ReadOptions, read_with_options
+from ..simulation import DEFAULT_SPEED_KMH, Scenario
+
+
+def add_calibrate_command(sub: Any) -> None:
+    """The ``calibrate`` subcommand on the CLI's subparsers."""
+    c = sub.add_parser("calibrate", help="fit the car to drives made at known pressures",
+                       description="Fit the car's springs, dampers, tyres, inertias and "
+                       "unsprung masses to recordings made at gauged pressures "
+                       "(fullcar.calibrate); print each parameter with its 95 %% interval "
+                       "and what the drives cannot determine; save the car as vehicle JSON.")
+    c.add_argument("recordings", nargs="+", help="CSV/TXT recordings")
+    c.add_argument("--pressures", type=float, nargs=4, action="append",
+                   metavar=("FL", "FR", "RL", "RR"),
+                   help="bar, the gauged pressures: once for every recording, or once per "
+                   "recording in their order (default 2.3 each)")
+    c.add_argument("--mass", type=float, help="the sprung mass from a weighbridge, kg "
+                   "(default the base car's: the overall scale is not observable)")
+    c.add_argument("--fit", nargs="+", default=["auto"],
+                   help="'auto' or parameter names (kf kr cf cr cf_rebound cr_rebound ktf ktr "
+                   "Ip Ir mf mr)")
+    c.add_argument("--all-crossings", action="store_true",
+                   help="every crossing found in each recording (default: the one found by "
+                   "cross-correlation)")
+    c.add_argument("--speed-kmh", type=float, default=DEFAULT_SPEED_KMH,
+                   help="a first guess; each crossing's speed is fitted")
+    c.add_argument("--bump-shape", choices=BUMP_SHAPES, default="half-sine")
+    c.add_argument("--bump-height", type=float, default=0.05, help="m")
+    c.add_argument("--bump-length", type=float, default=0.45, help="m")
+    c.add_argument("--vehicle", help="the base car's vehicle JSON (default Table 1)")
+    c.add_argument("--column", default=None, help="the vertical acceleration column")
+    c.add_argument("--unit", default=None, help="m/s², g, mg, mV or V")
+    c.add_argument("--fs", type=float, default=None, help="Hz, for files without a clock")
+    c.add_argument("-o", "--output", help="vehicle JSON for the calibrated car")
+    c.set_defaults(func=_calibrate)
+
+
+def load_car(path: str) -> tuple[Vehicle, str | None]:
+    """A vehicle JSON and, where ``fullcar calibrate`` wrote it, the words naming the car."""
+    vehicle = Vehicle.load(path)
+    try:
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return vehicle, None
+    note = data.get("calibration") if isinstance(data, dict) else None
+    return vehicle, (str(note["name"]) if isinstance(note, dict) and "name" in note else None)
+
+
+def _calibrate(args: argparse.Namespace) -> int:
+    from ..estimation.calibration import calibrate
+
+    options = ReadOptions.from_mapping({"column": args.column, "unit": args.unit,
+                                        "fs": args.fs})
+    recs = [read_with_options(p, options) for p in args.recordings]
+    pressures = args.pressures or [[2.3] * 4]
+    if len(pressures) not in (1, len(recs)):
+        raise InputError(f"--pressures: given {len(pressures)} times for {len(recs)} "
+                         "recordings; give it once, or once per recording")
+    car = load_car(args.vehicle)[0] if args.vehicle else Vehicle()
+    if args.mass is not None:
+        car = car.replace(ms=args.mass)
+    base = Scenario(vehicle=car, pressures=tuple(pressures[0]), speed_kmh=args.speed_kmh,
+                    road=Bump(shape=args.bump_shape, height=args.bump_height,
+                              length=args.bump_length))
+    scenarios = [base.with_(pressures=tuple(p)) for p in
+                 (pressures if len(pressures) > 1 else pressures * len(recs))]
+    fit = "auto" if args.fit == ["auto"] else args.fit
+    cal = calibrate(recs, base, fit, scenarios=scenarios,
+                    events="all" if args.all_crossings else None)
+    print(terminal_safe(f"{cal.name}"))
+    for row in cal.table():
+        print(f"  {row['name']:>10}: {row['value']:.6g} (95 %: {row['low']:.6g}–"
+              f"{row['high']:.6g}; base {row['base']:.6g}, {row['change_pct']:+.1f} %)")
+    for k, v in enumerate(cal.speeds, start=1):
+        print(f"  speed #{k}: {v.value:.2f} km/h")
+    if cal.misfit is not None:
+        print(terminal_safe("  " + cal.misfit.words("The calibrated model")))
+    for w in [*cal.undetermined, *cal.warnings]:
+        print(terminal_safe(f"  ! {w}"))
+    if args.output:
+        data: dict[str, Any] = cal.vehicle.to_dict()
+        data["calibration"] = {"name": cal.name, "recordings": cal.recordings,
+                               "crossings": cal.crossings, "parameters": cal.table(),
+                               "undetermined": cal.undetermined}
+        Path(args.output).write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+        print(f"→ {terminal_safe(args.output)}")
+    return 0
