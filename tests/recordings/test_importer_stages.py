@@ -74,7 +74,11 @@ def _accel_analyzer(n=2000, seed=0):
 
 def test_a_column_of_intervals_is_summed_into_the_time_base():
     data, t, z = _accel_analyzer()
-    rec = read_recording(data, name="tram.csv")
+    # By default the headerless x, y, z carrying gravity together are projected (issue 28);
+    # the one axis is compared here.
+    auto = read_recording(data, name="tram.csv")
+    assert auto.acc_column == "vertical (projection of column 1, column 2, column 3 on gravity)"
+    rec = read_recording(data, name="tram.csv", vertical="axis")
     assert rec.metadata["time_column"] == "column 4"
     assert "summed from the intervals" in rec.metadata["time_unit"]
     assert rec.fs == pytest.approx(200.0, rel=1e-6)               # the 5 ms median
@@ -212,3 +216,33 @@ def test_matlab_mobile_export():
     assert rec.acc_column.startswith("vertical (projection of X, Y, Z")
     assert rec.metadata["acc_unit"] == "m/s²"
     assert rec.duration == pytest.approx(14.99, abs=1e-6)
+
+
+# -- issue 28: each new rule in its stage, alone -------------------------------------------
+
+def test_units_an_axis_in_brackets_is_not_a_unit_and_a_suffix_can_be_foreign():
+    from fullcar.recordings.importer.units import split_header
+    assert split_header("G(x)") == ("G(x)", None)                        # Torque's axes
+    assert split_header("Acceleration Sensor(Z axis)(g)")[1] == "g"
+    assert split_header("travel_mm") == ("travel_mm", "?mm")
+    assert split_header("time_ms")[1] == "ms"
+
+
+@pytest.mark.parametrize("name, unit, values, expected, why", [
+    ("Altitude", None, 9.8 + np.sin(np.arange(400) / 9), False, "an altitude"),
+    ("SuspTravelFL", None, np.sin(np.arange(400)), False, "a suspension travel"),
+    ("GPS Speed (Meters/second)", None, np.sin(np.arange(400)), False, "a speed"),
+    ("locationLatitude", None, 9.8 + np.sin(np.arange(400)), False, "a latitude"),
+    ("horizontalAccuracy", None, np.sin(np.arange(400)), False, "an accuracy"),
+    ("x", "?rad/s", np.sin(np.arange(400)), False, "its unit rad/s"),
+    ("G(z)", None, 1 + 0 * np.arange(400.0), True, "named as an acceleration"),
+    ("gFz", None, np.zeros(400), True, "named as an acceleration"),
+    ("column 3", None, 9.8 + np.sin(np.arange(400)), True, "at gravity's level"),
+    ("z", None, np.random.default_rng(0).normal(0, 0.3, 400), True, "near 0 and vibrating"),
+    ("column 2", None, 3.0 + 0.001 * np.arange(400.0), False, "neither at gravity's level"),
+    ("column 1", None, np.arange(1.0, 401.0), False, "a counter"),
+])
+def test_vertical_stage_which_columns_are_accelerations(name, unit, values, expected, why):
+    from fullcar.recordings.importer.vertical import acceleration_kind
+    is_acc, said = acceleration_kind(name, unit, values)
+    assert is_acc is expected and why in said

@@ -69,7 +69,8 @@ def test_phyphox_linear_accelerometer_real_file_name_with_space(recordings_dir):
 
 def test_phyphox_gyroscope_and_location_are_refused_clearly(recordings_dir):
     for f in ("Gyroscope.csv", "Location.csv"):
-        with pytest.raises(RecordingError, match=f"{f}: no acceleration column"):
+        with pytest.raises(RecordingError,
+                           match=f"{f}: no vertical acceleration in this file; its columns"):
             read_recording(recordings_dir / "phyphox-iphone-car" / f)
 
 

@@ -28,6 +28,10 @@ _MANGLED_SQUARE = re.compile(r"^m/s(\ufffd|Â²|Ã‚Â²|\?|\*\*2)$", re.I)
 # Latin-1 ("Â²"), or a question mark from a code page without it.
 _G_RANGE = re.compile(r"^\d+(\.\d+)?\s*g$", re.I)
 # enDAQ's "X (100g)": the sensor's range in the header, the values in g.
+_AXIS_IN_BRACKETS = re.compile(r"^\s*[xyz](\s*[-_ ]?\s*axis)?\s*$", re.I)
+_FOREIGN_SUFFIX = re.compile(r"^(.*?)[\s_]+(mm|cm|km|deg|rad|kmh|kph|mph|rpm|hz|pct|percent)$",
+                             re.I)
+# A unit written after an underscore that is not an acceleration's or a time's.
 
 
 def parse_unit(text: str) -> str | None:
@@ -49,12 +53,17 @@ def split_header(name: str) -> tuple[str, str | None]:
     is not one of ours (rad/s, °, m) comes back as '?' + its text.
     """
     m = re.match(r"^(.*?)[\s_]*[\(\[\{]\s*([^\)\]\}]*)\s*[\)\]\}]\s*$", name)
+    if m and _AXIS_IN_BRACKETS.match(m.group(2)):
+        return name, None   # Torque's "G(x)": the axis, not a unit
     if m:
         unit = "g" if _G_RANGE.match(m.group(2).strip()) else parse_unit(m.group(2))
         return m.group(1).strip() or name, unit if unit else "?" + m.group(2).strip()
     m = re.match(r"^(.*?)[\s_/]+(m/s\^?2|m/s²|mg|g|mv|v|ms|us|µs|s)$", name, re.I)
     if m and m.group(1):
         return name, parse_unit(m.group(2))
+    m = _FOREIGN_SUFFIX.match(name)
+    if m and m.group(1):
+        return name, "?" + m.group(2)   # "travel_mm", "speed_kmh": a unit, not ours
     return name, None
 
 
