@@ -24,7 +24,7 @@ from .importer.options import DELIMITERS, MAX_BYTES, ReadOptions, Vertical
 from .importer.repair import SENTINELS, drop_sentinels, fill_missing
 from .importer.source import open_source, source_label
 from .importer.table import parse_table
-from .importer.timebase import uniform_time
+from .importer.timebase import check_rate, uniform_time
 from .importer.timecolumn import DEFAULT_FS_HZ, MAX_ROWS, Samples, place_samples
 from .importer.units import SEED_SENSITIVITY_MV_PER_MS2
 from .importer.vertical import choose_vertical
@@ -174,9 +174,10 @@ def _run_stages(source: Any, options: ReadOptions, name: str | None) -> Recordin
     raw = place_samples(table, options, layout.metadata, label, warnings)
     drop_sentinels(raw.values, raw.names, warnings)
     fill_missing(raw.values, raw.names, warnings)
-    t_grid, values, rate = uniform_time(raw.t, raw.values,
-                                        options.fs if raw.time_column is not None else None,
-                                        warnings)
+    # The rate given, or one the clock stage measured (rows per tick of a coarse clock).
+    hint = (options.fs or raw.rate) if raw.time_column is not None else None
+    t_grid, values, rate = uniform_time(raw.t, raw.values, hint, warnings)
+    check_rate(float(raw.rate or rate), warnings)
     samples = Samples(t_grid, values, raw.names, raw.units, raw.time_column, raw.time_unit,
                       raw.rate or rate)
     choice = choose_vertical(samples, table.names, options, label, warnings)

@@ -246,3 +246,140 @@ def test_vertical_stage_which_columns_are_accelerations(name, unit, values, expe
     from fullcar.recordings.importer.vertical import acceleration_kind
     is_acc, said = acceleration_kind(name, unit, values)
     assert is_acc is expected and why in said
+
+
+def test_layout_stage_a_units_row_and_a_source_row_under_the_header():
+    lines = ["Format,3", "", "timestamp,elapsed_time,speed,z_acc,speed",
+             "unix time,s,m/s,G,km/h", ",,100: gps,101: acc,200: calc",
+             "1685613120.0,0.0,3.1,1.01,11", "1685613120.1,0.1,3.2,0.99,12"]
+    warnings: list[str] = []
+    layout = find_layout(lines, None, None, "rc.csv", warnings)
+    assert layout.names == ["timestamp (unix time)", "elapsed_time (s)", "speed (m/s)",
+                            "z_acc (G)", "speed (km/h)"]
+    assert layout.metadata["Format"] == "3" and layout.first == 5
+    assert any("Line 5, under the header, is not data" in w for w in warnings)
+
+
+def test_layout_stage_missing_markers_and_mostly_text_rows_are_table_rows():
+    lines = ["time,a,b,c", "0.0,-,1.0,N/A", "0.1,NaN,-,2.0", "0.2,1.0,,null"]
+    assert find_layout(lines, None, None, "m.csv", []).first == 1
+    # 2 numbers among 8 text fields: a row of a wide export, not a header.
+    wide = ["t," + ",".join(f"name{j}" for j in range(8)) + ",az"] + \
+        [f"{k / 10},{','.join('txt' for _ in range(8))},{9.8 + k % 3}" for k in range(5)]
+    layout = find_layout(wide, None, None, "w.csv", [])
+    assert layout.first == 1 and layout.n_cols == 10 and layout.has_header
+
+
+def test_layout_stage_rates_in_a_preamble_misspelt_or_inside_a_line():
+    from fullcar.recordings.importer.layout import fs_from_metadata
+    assert fs_from_metadata({"Sampling freqeuncy": "500 Hz"}) == 500.0
+    assert fs_from_metadata({"fs": "1,6 kHz"}) == 1600.0
+    assert fs_from_metadata({"ODR": "400 sps"}) == 400.0
+    assert fs_from_metadata({"Config": "data_rate = 2000.0 Hz, filter = 488 Hz"}) == 2000.0
+    assert fs_from_metadata({"Range": "4 g", "Filter": "488 Hz"}) is None
+
+
+@pytest.mark.parametrize("clock", [lambda k: f"{k / 100}",                   # the C parser
+                                   lambda k: f"10:00:{k // 100:02d}.{k % 100:02d}"])  # by line
+def test_table_stage_dashes_are_missing_values_not_text(clock):
+    data = b"t,acc_z,rpm\n" + b"".join(f"{clock(k)},{9.8 + k % 3 / 10},{'-' if k % 2 else 800}\n"
+                                       .encode() for k in range(200))
+    rec = read_recording(data, name="dash.csv")
+    assert not any("holds text" in w or "not a number" in w for w in rec.warnings)
+    assert any("'rpm': 100 empty or invalid fields were filled" in w for w in rec.warnings)
+
+
+@pytest.mark.parametrize("text, seconds", [
+    ("13:28:0:169", 13 * 3600 + 28 * 60 + 0.169),        # ms after a colon, unpadded
+    ("13:28:00:5", 13 * 3600 + 28 * 60 + 0.005),
+    ("19:00:25:0160", 19 * 3600 + 25 + 0.016),           # 4 digits: a fraction
+    ("9:5:3.25", 9 * 3600 + 5 * 60 + 3.25),
+    ("10:22:05_123", 10 * 3600 + 22 * 60 + 5.123),
+])
+def test_timebase_clock_times(text, seconds):
+    from fullcar.recordings.importer.timebase import text_time_seconds
+    value, kind = text_time_seconds(text)
+    assert kind == "clock" and value == pytest.approx(seconds, abs=1e-9)
+
+
+def test_timebase_date_times():
+    import datetime as dt
+
+    from fullcar.recordings.importer.timebase import text_time_seconds
+    utc = dt.UTC
+    java = text_time_seconds("Wed Feb 23 06:37:13 GMT+08:00 2022")
+    assert java == (dt.datetime(2022, 2, 22, 22, 37, 13, tzinfo=utc).timestamp(), "date")
+    assert text_time_seconds("23-Feb-2022 06:34:27.403")[0] == pytest.approx(
+        dt.datetime(2022, 2, 23, 6, 34, 27, 403000, tzinfo=utc).timestamp())
+    assert text_time_seconds("2021-05-03 10-22-05_123")[0] == pytest.approx(
+        dt.datetime(2021, 5, 3, 10, 22, 5, 123000, tzinfo=utc).timestamp())
+    assert text_time_seconds("Wed Fbb 23 06:37:13 GMT 2022") is None
+
+
+def test_timecolumn_stage_epoch_units_by_magnitude_and_step():
+    from fullcar.recordings.importer.timecolumn import _time_unit_guess
+    t = np.arange(100) * 0.01
+    for scale, unit in ((1e9, "ns"), (1e6, "µs"), (1e3, "ms"), (1.0, "s")):
+        factor, desc = _time_unit_guess(1.7e9 * scale + t * scale, None, "t", [])
+        assert desc == f"{unit} (epoch)" and factor == pytest.approx(1 / scale)
+    # Nanoseconds since boot (5 × 10¹²) have an epoch-ms magnitude: the 10⁷ step says ns.
+    factor, desc = _time_unit_guess(5e12 + t * 1e9, None, "t", [])
+    assert desc == "ns (epoch)" and factor == 1e-9
+
+
+def test_timecolumn_stage_time_of_day_counter_and_repeats():
+    from fullcar.recordings.importer.timecolumn import (
+        hhmmss_seconds,
+        is_counter,
+        is_time_of_day,
+        spread_repeats,
+    )
+    tod = np.repeat([134558.0, 134559.0, 134600.0, 134601.0], 5)
+    assert is_time_of_day(tod, "col") and not is_time_of_day(np.arange(100.0, 200.0), "t")
+    assert is_time_of_day(np.array([101010.5, 101011.0, 101011.5]), "UTC")
+    np.testing.assert_array_equal(hhmmss_seconds(np.array([134600.25])), [13 * 3600 + 46 * 60
+                                                                         + 0.25])
+    assert is_counter("Sample", np.array([3.0, 7.0, 9.0])) and is_counter("x", np.arange(9.0))
+    assert not is_counter("t", np.arange(9.0) * 0.5)
+    warnings: list[str] = []
+    t = np.repeat(np.arange(10.0), 8)[3:]                 # 8 rows a second, cut at the start
+    spread, rate = spread_repeats(t, "UTC", warnings)
+    assert rate == pytest.approx(8.0) and np.all(np.diff(spread) > 0)
+    np.testing.assert_allclose(np.diff(spread), 0.125, atol=1e-12)
+    assert spread_repeats(np.arange(20.0), "t", [])[1] is None
+
+
+def test_timebase_stage_a_rate_too_low_names_the_bands():
+    from fullcar.recordings.importer.timebase import check_rate
+    w: list[str] = []
+    check_rate(10.0, w)
+    assert len(w) == 1 and "wheel hop (7–10 Hz)" in w[0] and "body modes" not in w[0]
+    w = []
+    check_rate(100.0, w)
+    assert w == []
+
+
+def test_acceleration_stage_static_level_above_gravity():
+    from fullcar.recordings.importer.acceleration import check_static_level
+    w: list[str] = []
+    check_static_level(np.full(100, 1.8 * GRAVITY), "az", "g", w)
+    assert "1.80 g" in w[0] and "count_scale=0.5556 with unit='g'" in w[0]
+    w = []
+    check_static_level(np.full(100, 2.0 * GRAVITY), "ch1", "mV", w)
+    assert "sensitivity=" in w[0]
+    w = []
+    check_static_level(np.full(100, 1.05 * GRAVITY), "az", "g", w)
+    assert w == []
+
+
+def test_timebase_stage_a_rate_too_fine_for_the_span_is_refused_not_allocated():
+    # A rate (given, or from a counter or a coarse clock) over a span the rows cannot fill:
+    # 3 rows over 10⁶ s at 100 Hz would be 10⁸ grid points (found by a fuzz: 1.7 × 10⁹).
+    import tracemalloc
+    data = b"t (s),acc_z\n0,9.8\n1,9.9\n1000000,9.7\n"
+    read_recording(b"t (s),acc_z\n0,9.8\n1,9.9\n2,9.7\n", name="warm.csv", fs=1.5)  # imports
+    tracemalloc.start()
+    with pytest.raises(RecordingError, match=r"would make a grid of 100,000,001 points"):
+        read_recording(data, name="sparse.csv", fs=100.0)
+    assert tracemalloc.get_traced_memory()[1] < 5_000_000
+    tracemalloc.stop()

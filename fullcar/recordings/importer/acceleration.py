@@ -15,7 +15,7 @@ from .layout import sensitivity_from_metadata
 from .options import ReadOptions
 from .timecolumn import Samples
 from .units import ACCELERATION_UNITS, parse_unit, si_scale
-from .vertical import VerticalChoice
+from .vertical import PROJECTION_PREFIX, VerticalChoice
 
 
 @dataclass(frozen=True)
@@ -48,6 +48,9 @@ def to_si(samples: Samples, choice: VerticalChoice, options: ReadOptions,
                             "preamble.")
     scale, _ = si_scale(acc_unit, sensitivity, name, warnings)
     check_plausible(raw, name, acc_unit, scale, warnings)
+    if options.unit is not None or samples.units[a_j] is not None or \
+            name.startswith(PROJECTION_PREFIX):
+        check_static_level(raw * scale, name, acc_unit, warnings)
     check_clipping(raw, name, acc_unit, scale, warnings)
     channels: dict[str, np.ndarray] = {}
     units: dict[str, str] = {}
@@ -113,6 +116,25 @@ def check_plausible(raw: np.ndarray, name: str, unit: str, scale: float,
     elif p99 > 100 * GRAVITY:
         warnings.append(f"Column '{name}' reaches {p99 / GRAVITY:.0f} g, implausible for a "
                         "car body; check the unit and sensitivity.")
+
+
+STATIC_LEVEL_MAX_G = 1.15
+"""At rest no axis reads more than gravity: a vertical whose mean, in a unit the file states,
+is above 1.15 g (and below the milli-g check's range) is a scale error until shown
+otherwise."""
+
+
+def check_static_level(acc: np.ndarray, name: str, unit: str, warnings: list[str]) -> None:
+    """Say, with the level and the fix, when the vertical's static level (its mean, m/s²)
+    is more than gravity: a wrong sensitivity or range setting."""
+    level = abs(float(np.mean(acc))) / GRAVITY
+    if STATIC_LEVEL_MAX_G < level < 20.0:
+        fix = ("sensitivity= (mV per m/s²; the level says "
+               f"{level:.3g}× the one used)" if unit in ("mV", "V") else
+               f"count_scale={1 / level:.4g} with unit='{unit}'")
+        warnings.append(f"Column '{name}' sits at {level:.2f} g on average, read in {unit}, "
+                        "where gravity alone is 1 g: a scale error until shown otherwise "
+                        f"(a wrong sensitivity or range). If the scale is wrong, give {fix}.")
 
 
 CLIP_FLOOR_G = 1.9

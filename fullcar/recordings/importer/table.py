@@ -19,7 +19,7 @@ from typing import IO
 import numpy as np
 
 from ...errors import RecordingError
-from .layout import Layout, split_fields
+from .layout import MISSING_MARKERS, Layout, split_fields
 from .timebase import text_time_seconds
 from .units import split_header
 
@@ -62,7 +62,7 @@ def _parse_columns(data: bytes | Path, encoding: str, layout: Layout, label: str
                             sep=r"\s+" if delim == " " else delim, header=None,
                             decimal=layout.decimal, engine="c", dtype=float,
                             skip_blank_lines=True, usecols=range(n_cols), quotechar='"',
-                            skipinitialspace=delim != " ")
+                            skipinitialspace=delim != " ", na_values=_NA_VALUES)
         if frame.shape[1] == n_cols:
             # Column by column: no interleaved copy of the whole table.
             return [frame.iloc[:, j].to_numpy(dtype=float) for j in range(n_cols)]
@@ -73,6 +73,11 @@ def _parse_columns(data: bytes | Path, encoding: str, layout: Layout, label: str
     except (ValueError, pd.errors.ParserError, IndexError):
         pass
     return _parse_lines(data, encoding, layout, label, warnings)
+
+
+_NA_VALUES = sorted(MISSING_MARKERS | {m.upper() for m in MISSING_MARKERS} |
+                   {m.capitalize() for m in MISSING_MARKERS} | {"NaN", "N/A", "#N/A"})
+"""The missing markers as the C parser matches them (case by case)."""
 
 
 class _Cells:
@@ -86,8 +91,8 @@ class _Cells:
 
     def value(self, field_text: str, col: int, lineno: int, decimal: str) -> float:
         """The field as a number: empty → NaN; a time stamp → seconds; other text → NaN."""
-        if field_text == "":
-            return math.nan
+        if field_text == "" or field_text.lower() in MISSING_MARKERS:
+            return math.nan   # a logger's "no value" ("-", "NaN", "N/A"), not text
         try:
             return float(field_text.replace(decimal, ".") if decimal != "." else field_text)
         except ValueError:   # text in a number's place: a time stamp, or missing

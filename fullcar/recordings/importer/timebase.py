@@ -36,6 +36,23 @@ def _refuse_gaps(t: np.ndarray, steps: np.ndarray, step: float) -> None:
         "(or drop the rows after it) and import each part")
 
 
+ANALYSIS_BANDS_HZ = (("the body modes", 1.0, 2.5), ("wheel hop", 7.0, 10.0))
+"""What the analysis looks for in a car's vertical acceleration (Hz): the body's heave and
+pitch modes, the wheels' hop (fullcar.analysis.metrics.DEFAULT_LOW_BAND_HZ, 5 Hz, parts
+them)."""
+
+
+def check_rate(fs: float, warnings: list[str]) -> None:
+    """Say which analysis band a rate cannot show: a band above the Nyquist frequency fs/2
+    is not in the recording at all (a 1 Hz GPS log shows nothing of a car's ride)."""
+    missing = [f"{what} ({lo:g}–{hi:g} Hz)" for what, lo, hi in ANALYSIS_BANDS_HZ
+               if hi > fs / 2]
+    if missing:
+        warnings.append(f"At {fs:.4g} Hz the recording holds frequencies up to {fs / 2:.4g} Hz "
+                        f"only: it cannot show {' or '.join(missing)}; read anyway. A car's "
+                        "ride needs 25 Hz or more.")
+
+
 MAX_OVERSAMPLE = 8
 OVERSAMPLED_MAX = 16_000_000
 """Irregular samples are interpolated onto a grid up to 8× finer than the output (at most
@@ -101,6 +118,13 @@ def uniform_time(t: np.ndarray, data: list[np.ndarray], fs_hint: float | None,
     fs = float(fs_hint) if fs_hint else ((t.size - 1) / span if not irregular else
                                          float(f"{1 / step:.6g}"))
     n = int(np.floor(span * fs + 1e-9)) + 1
+    if n > GRID_ROWS_MULTIPLE * t.size + GRID_MARGIN:   # a rate given or measured, too fine
+        k = int(np.argmax(steps))                        # for the span: memory stays bounded
+        raise RecordingError(
+            f"{t.size} samples over {span:.6g} s at {fs:g} Hz would make a grid of {n:,} "
+            f"points, more than {GRID_ROWS_MULTIPLE}× the rows read; the time column jumps "
+            f"from {t[k]:.6g} s to {t[k + 1]:.6g} s after data row {k + 1}. Split the file "
+            "at the gap, or check fs= and the time unit")
     grid = np.arange(n) / fs
     # Drift builds up slowly, so every 97th sample shows it (without three full-size temps).
     probe = np.arange(0, min(n, t.size), 97)
@@ -116,45 +140,99 @@ def uniform_time(t: np.ndarray, data: list[np.ndarray], fs_hint: float | None,
     return grid, [c[:n] for c in data], fs
 
 
-_CLOCK = re.compile(r"^(\d{1,2}):(\d{2}):(\d{2})(?:[.:,](\d{1,9}))?$")
+_CLOCK = re.compile(r"^(\d{1,2}):(\d{1,2}):(\d{1,2})(?:([.:,_])(\d{1,9}))?$")
+_DASHED = re.compile(r"^(\d{4})-(\d{1,2})-(\d{1,2})[ T_](\d{1,2})-(\d{1,2})-(\d{1,2})"
+                     r"(?:[_.,](\d{1,9}))?$")
+# AndroSensor's "YYYY-MO-DD HH-MI-SS_SSS".
+_JAVA_DATE = re.compile(r"^[A-Z][a-z]{2} ([A-Z][a-z]{2}) (\d{1,2}) (\d{1,2}):(\d{2}):(\d{2})"
+                        r"(?:\.(\d{1,9}))? ([A-Za-z]{1,5}(?:[+-]\d{1,2}:?\d{2})?|[+-]\d{4}) "
+                        r"(\d{4})$")
+# Java's Date.toString(), as Torque writes its GPS time: "Wed Feb 23 06:37:13 GMT+08:00 2022".
+_MONTHS = {m: i + 1 for i, m in enumerate(("Jan", "Feb", "Mar", "Apr", "May", "Jun", "Jul",
+                                          "Aug", "Sep", "Oct", "Nov", "Dec"))}
 _DATE_TIME_FORMATS = ("%d-%b-%Y %H:%M:%S.%f", "%d-%b-%Y %H:%M:%S", "%Y-%m-%d %H:%M:%S.%f %z",
-                      "%Y/%m/%d %H:%M:%S.%f", "%Y/%m/%d %H:%M:%S")
+                      "%Y/%m/%d %H:%M:%S.%f", "%Y/%m/%d %H:%M:%S", "%d.%m.%Y %H:%M:%S.%f",
+                      "%d.%m.%Y %H:%M:%S", "%m/%d/%Y %H:%M:%S.%f", "%m/%d/%Y %H:%M:%S")
+
+
+def _clock_fraction(sep: str | None, digits: str | None) -> float:
+    """The part of a second after the seconds field: after "." or "," a decimal fraction;
+    after ":" or "_" whole milliseconds when at most 3 digits (Physics Toolbox's
+    "13:28:0:5" is 5 ms, not 0.5 s), else a fraction (its older "19:00:25:0160": 0.016 s)."""
+    if not digits:
+        return 0.0
+    if sep in (":", "_") and len(digits) <= 3:
+        return int(digits) / 1000.0
+    return float("0." + digits)
 
 
 def text_time_seconds(text: str) -> tuple[float, str] | None:
     """A time stamp written as text, in seconds, and what kind it was; None if it is not one.
 
-    - Clock time ``hh:mm:ss`` with an optional fraction after ``.``, ``,`` or ``:``
-      (Physics Toolbox writes ``19:00:25:0160``, the last field the second's fraction):
-      seconds since midnight, kind "clock".
+    - Clock time ``h:m:s``, fields padded or not, with an optional part of a second: after
+      ``.`` or ``,`` a fraction; after ``:`` or ``_`` milliseconds (``13:28:0:169``; four
+      digits or more, Physics Toolbox's ``19:00:25:0160``, a fraction): seconds since
+      midnight, kind "clock".
     - Date and time — ISO 8601 (``2018-04-08 10:31:37.097``, ``…T…+01:00``, ``… -0500``),
-      ``16-Mar-2023 13:54:33.309`` (MATLAB) and a few others: seconds since 1970-01-01 UTC
-      (a time without a zone is taken as UTC: only differences matter here), kind "date".
+      ``16-Mar-2023 13:54:33.309`` (MATLAB, Torque), ``Wed Feb 23 06:37:13 GMT+08:00 2022``
+      (Java), ``2021-05-03 10-22-05_123`` (AndroSensor) and a few others: seconds since
+      1970-01-01 UTC (a time without a zone is taken as UTC: only differences matter
+      here), kind "date".
     """
-    import datetime as _dt
-
     s = text.strip()
     m = _CLOCK.match(s)
     if m:
-        h, mi, sec, frac = m.groups()
+        h, mi, sec, sep, frac = m.groups()
         if int(h) > 23 or int(mi) > 59 or int(sec) > 60:
             return None
-        return int(h) * 3600 + int(mi) * 60 + int(sec) + (float("0." + frac) if frac else 0.0), \
-            "clock"
-    if len(s) < 10 or not s[:1].isdigit():
+        return int(h) * 3600 + int(mi) * 60 + int(sec) + _clock_fraction(sep, frac), "clock"
+    if len(s) < 10:
         return None
-    stamp = None
+    stamp = _date_time(s)
+    return (stamp, "date") if stamp is not None else None
+
+
+def _date_time(s: str) -> float | None:
+    """Seconds since 1970 (UTC where no zone is given) of a date-time text, else None."""
+    import datetime as _dt
+
+    utc = _dt.UTC
+    m = _JAVA_DATE.match(s)
+    if m:
+        mon, day, h, mi, sec, frac, zone, year = m.groups()
+        if mon not in _MONTHS:
+            return None
+        try:
+            stamp = _dt.datetime(int(year), _MONTHS[mon], int(day), int(h), int(mi), int(sec),
+                                 tzinfo=utc)
+        except ValueError:
+            return None
+        z = re.search(r"([+-])(\d{1,2}):?(\d{2})$", zone)
+        offset = (1 if z.group(1) == "+" else -1) * (int(z.group(2)) * 3600 +
+                                                     int(z.group(3)) * 60) if z else 0
+        return stamp.timestamp() - offset + (float("0." + frac) if frac else 0.0)
+    if not s[:1].isdigit():
+        return None
+    m = _DASHED.match(s)
+    if m:
+        y, mo, d, h, mi, sec, frac = m.groups()
+        try:
+            stamp = _dt.datetime(int(y), int(mo), int(d), int(h), int(mi), int(sec), tzinfo=utc)
+        except ValueError:
+            return None
+        return stamp.timestamp() + _clock_fraction("_", frac)
+    parsed = None
     try:
-        stamp = _dt.datetime.fromisoformat(s)
+        parsed = _dt.datetime.fromisoformat(s)
     except ValueError:
         for fmt in _DATE_TIME_FORMATS:
             try:
-                stamp = _dt.datetime.strptime(s, fmt)
+                parsed = _dt.datetime.strptime(s, fmt)
                 break
             except ValueError:
                 continue
-    if stamp is None:
+    if parsed is None:
         return None
-    if stamp.tzinfo is None:
-        stamp = stamp.replace(tzinfo=_dt.UTC)
-    return stamp.timestamp(), "date"
+    if parsed.tzinfo is None:
+        parsed = parsed.replace(tzinfo=utc)
+    return parsed.timestamp()
