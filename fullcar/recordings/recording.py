@@ -1,4 +1,5 @@
-"""Measured drive recordings: read CSV/TXT exports of accelerometers and DAQs.
+"""Measured drive recordings: read CSV/TXT exports of accelerometers and DAQs, Excel .xlsx
+workbooks (phyphox's default export) and zip archives of CSVs (Sensor Logger, phyphox).
 
 :func:`read_recording` takes a path, bytes or a file object and returns a :class:`Recording`
 on a uniform time base in SI units, or raises :class:`RecordingError` (a ``ValueError``)
@@ -79,7 +80,8 @@ def read_recording(source: str | os.PathLike[str] | bytes | IO[bytes] | IO[str],
                    fs: float | None = None, delimiter: str | None = None,
                    decimal: str | None = None, name: str | None = None,
                    max_bytes: int = MAX_BYTES, vertical: Vertical = "auto") -> Recording:
-    """Read a measured recording (CSV or TXT) into a :class:`Recording`.
+    """Read a measured recording (CSV or TXT; an .xlsx workbook's accelerometer sheet; a zip
+    archive's accelerometer file, chosen by its name and said) into a :class:`Recording`.
 
     Args:
         source: a path, the file's bytes, or a binary/text file object.
@@ -133,7 +135,8 @@ def read_with_options(source: str | os.PathLike[str] | bytes | IO[bytes] | IO[st
     the recordings store and the dashboard's upload form keep).
 
     Args:
-        source: a path, the file's bytes, or a binary/text file object (CSV or TXT).
+        source: a path, the file's bytes, or a binary/text file object (CSV or TXT, .xlsx,
+            or a zip of CSVs).
         options: how to read it (time column, units, rate, delimiter, …; see
             :func:`read_recording`'s keywords).
         name: a label for the recording and its messages (default the file's name).

@@ -2,6 +2,8 @@
 and quirks (looked up in public files and the apps' documentation), each read right or
 refused for the real reason — never a wrong channel or a wrong clock in silence."""
 
+import io
+import zipfile
 
 import numpy as np
 import pytest
@@ -38,6 +40,119 @@ def test_sensor_logger_nanosecond_epoch_beside_seconds_elapsed():
                            for line in _sensor_logger_csv(True).splitlines())
     rec = read_recording(only_time, name="only_time.csv")
     assert rec.metadata["time_unit"] == "ns (epoch)" and rec.fs == pytest.approx(100.0, rel=1e-3)
+
+
+def test_sensor_logger_zip_reads_the_accelerometer_with_gravity_and_says_so():
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as zf:
+        zf.writestr("Metadata.csv", "version,device name,recording epoch time\n1.30,iPhone,1\n")
+        zf.writestr("Gyroscope.csv", "time,seconds_elapsed,z,y,x\n1,0.0,0.1,0.2,0.3\n")
+        zf.writestr("Location.csv", "time,seconds_elapsed,altitude,speed,latitude\n1,0,3,4,5\n")
+        zf.writestr("Accelerometer.csv", _sensor_logger_csv(gravity=False))
+        zf.writestr("TotalAcceleration.csv", _sensor_logger_csv(gravity=True))
+    rec = read_recording(buf.getvalue(), name="2023-10-31_14-17-12.zip")
+    assert rec.name == "2023-10-31_14-17-12.zip/TotalAcceleration.csv"
+    assert any(w.startswith("Zip archive: read 'TotalAcceleration.csv' (the accelerometer, "
+                            "gravity included)") for w in rec.warnings), rec.warnings
+    assert np.mean(rec.acc) == pytest.approx(GRAVITY, rel=0.02)
+    assert rec.fs == pytest.approx(100.0, rel=1e-3)
+
+
+def test_a_zip_without_an_accelerometer_is_refused_naming_its_files():
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w") as zf:
+        zf.writestr("Gyroscope.csv", "time,seconds_elapsed,z,y,x\n1,0.0,0.1,0.2,0.3\n")
+        zf.writestr("Location.csv", "time,seconds_elapsed,altitude\n1,0,3\n")
+    with pytest.raises(RecordingError, match=r"^rec.zip: no accelerometer's file in this zip "
+                                             r"archive; it holds 'Gyroscope', 'Location'"):
+        read_recording(buf.getvalue(), name="rec.zip")
+
+
+# -- phyphox: the .xlsx default export and its zip of CSVs -------------------------------------
+
+_PHYPHOX_HEADER = ["Time (s)", "Acceleration x (m/s^2)", "Acceleration y (m/s^2)",
+                   "Acceleration z (m/s^2)", "Absolute acceleration (m/s^2)"]
+
+
+def _phyphox_rows(n=1000, fs=100.0):
+    t = np.arange(n) / fs + 0.0123
+    z = _ride(t)
+    x, y = 0.2 + RNG.normal(0, 0.05, n), -0.4 + RNG.normal(0, 0.05, n)
+    return [[a, b, c, d, float(np.sqrt(b * b + c * c + d * d))]
+            for a, b, c, d in zip(t, x, y, z)]
+
+
+def _xlsx(sheets: dict[str, list[list]]) -> bytes:
+    """A workbook as Excel and phyphox write one: shared strings for the text cells, cell
+    references on every cell, one sheet per entry (phyphox: 'Raw Data', 'Metadata Device',
+    'Metadata Time')."""
+    ns = 'xmlns="http://schemas.openxmlformats.org/spreadsheetml/2006/main"'
+    rns = 'xmlns:r="http://schemas.openxmlformats.org/officeDocument/2006/relationships"'
+    strings: list[str] = []
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as zf:
+        book, rels = [], []
+        for k, (name, rows) in enumerate(sheets.items(), start=1):
+            xml_rows = []
+            for r, row in enumerate(rows, start=1):
+                cells = []
+                for c, v in enumerate(row):
+                    ref = f"{chr(65 + c)}{r}"
+                    if isinstance(v, str):
+                        strings.append(v)
+                        cells.append(f'<c r="{ref}" t="s"><v>{len(strings) - 1}</v></c>')
+                    else:
+                        cells.append(f'<c r="{ref}"><v>{float(v)!r}</v></c>')
+                xml_rows.append(f'<row r="{r}">{"".join(cells)}</row>')
+            zf.writestr(f"xl/worksheets/sheet{k}.xml",
+                        f'<?xml version="1.0"?><worksheet {ns}><sheetData>'
+                        f'{"".join(xml_rows)}</sheetData></worksheet>')
+            book.append(f'<sheet name="{name}" sheetId="{k}" r:id="rId{k}"/>')
+            rels.append(f'<Relationship Id="rId{k}" Target="worksheets/sheet{k}.xml" Type="x"/>')
+        zf.writestr("xl/workbook.xml", f'<?xml version="1.0"?><workbook {ns} {rns}><sheets>'
+                                       f'{"".join(book)}</sheets></workbook>')
+        zf.writestr("xl/_rels/workbook.xml.rels",
+                    '<?xml version="1.0"?><Relationships xmlns="http://schemas.openxmlformats'
+                    f'.org/package/2006/relationships">{"".join(rels)}</Relationships>')
+        sst = "".join(f"<si><t>{s}</t></si>" for s in strings)
+        zf.writestr("xl/sharedStrings.xml", f'<?xml version="1.0"?><sst {ns}>{sst}</sst>')
+        zf.writestr("[Content_Types].xml", '<?xml version="1.0"?><Types/>')
+    return buf.getvalue()
+
+
+def test_phyphox_xlsx_export_reads_its_raw_data_sheet():
+    rows = _phyphox_rows()
+    data = _xlsx({"Raw Data": [_PHYPHOX_HEADER, *rows],
+                  "Metadata Device": [["property", "value"], ["model", "iPhone12,1"]],
+                  "Metadata Time": [["event", "experiment time"], ["START", 0.0]]})
+    rec = read_recording(data, name="Acceleration with g 2023-05-02 10-12-31.xlsx")
+    assert any(w.startswith("Excel workbook: read sheet 'Raw Data' (phyphox's raw data)")
+               for w in rec.warnings), rec.warnings
+    assert rec.metadata["time_column"] == "Time (s)" and rec.fs == pytest.approx(100.0)
+    assert rec.acc_column.startswith("vertical (projection of Acceleration x (m/s^2)")
+    assert np.mean(rec.acc) == pytest.approx(np.mean([np.linalg.norm(r[1:4]) for r in rows]),
+                                             rel=1e-3)
+
+
+def test_phyphox_zip_of_csvs_reads_raw_data():
+    rows = _phyphox_rows()
+    text = ",".join(f'"{h}"' for h in _PHYPHOX_HEADER) + "\n" + "".join(
+        ",".join(f"{v:.9E}" for v in r) + "\n" for r in rows)
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w") as zf:
+        zf.writestr("meta/device.csv", '"property","value"\n"model","Pixel 6"\n')
+        zf.writestr("meta/time.csv", '"event","experiment time"\n"START",0\n')
+        zf.writestr("Raw Data.csv", text)
+    rec = read_recording(buf.getvalue(), name="phyphox.zip")
+    assert rec.name == "phyphox.zip/Raw Data.csv" and rec.fs == pytest.approx(100.0)
+
+
+def test_an_archive_member_larger_than_the_limit_is_refused_before_unpacking():
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as zf:
+        zf.writestr("Accelerometer.csv", b"0" * 5_000_000)      # a 5 kB zip of 5 MB
+    with pytest.raises(RecordingError, match=r"unpacks to 5\.0 MB, larger than the limit"):
+        read_recording(buf.getvalue(), name="bomb.zip", max_bytes=1_000_000)
 
 
 # -- Physics Toolbox: unpadded clock fields, milliseconds after a colon ------------------------

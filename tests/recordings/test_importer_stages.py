@@ -4,6 +4,8 @@ column, irregular samples resampled with an anti-alias filter, raw sensor counts
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from fullcar import GRAVITY, ReadOptions, RecordingError, read_recording, read_with_options
 from fullcar.recordings.importer.layout import find_layout
@@ -370,6 +372,40 @@ def test_acceleration_stage_static_level_above_gravity():
     w = []
     check_static_level(np.full(100, 1.05 * GRAVITY), "az", "g", w)
     assert w == []
+
+
+def test_archive_stage_choice_and_refusals():
+    import io
+    import zipfile
+
+    from fullcar.recordings.importer.archive import unpack
+
+    def zipped(**members):
+        buf = io.BytesIO()
+        with zipfile.ZipFile(buf, "w") as zf:
+            for name, text in members.items():
+                zf.writestr(name.replace("_", " ") + ".csv", text)
+        return buf.getvalue()
+
+    w: list[str] = []
+    body, member = unpack(zipped(Gyroscope="g", Linear_Accelerometer="l", Accelerometer="a"),
+                          "p.zip", 10**6, w)
+    assert (body, member) == (b"a", "Accelerometer.csv") and "left aside" in w[0]
+    assert unpack(zipped(drive="d"), "d.zip", 10**6, [])[1] == "drive.csv"    # the only one
+    with pytest.raises(RecordingError, match=r"^bad\.zip: starts like a zip archive but cannot"):
+        unpack(b"PK\x03\x04 not really", "bad.zip", 10**6, [])
+    with pytest.raises(RecordingError, match="without a CSV or TXT file"):
+        unpack(zipped(), "empty.zip", 10**6, [])
+
+
+@settings(max_examples=80, deadline=None, suppress_health_check=list(HealthCheck))
+@given(st.binary(max_size=400))
+def test_archive_stage_any_bytes_after_a_zip_signature(data):
+    # Only RecordingError may escape the zip and xlsx readers.
+    try:
+        read_recording(b"PK\x03\x04" + data, name="fuzz.zip")
+    except RecordingError as exc:
+        assert str(exc).startswith("fuzz.zip")
 
 
 def test_timebase_stage_a_rate_too_fine_for_the_span_is_refused_not_allocated():

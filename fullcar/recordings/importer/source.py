@@ -1,5 +1,6 @@
 """Stage 1, source and decoding: the bytes of a path, bytes or file object, bounded by
-``max_bytes``, and the decoded head used for sniffing.
+``max_bytes`` (an .xlsx workbook or a zip of CSVs unpacked to its table by
+:mod:`.archive`), and the decoded head used for sniffing.
 
 A large file on disk goes to the parser by its path, so its bytes are never held in memory
 whole; only its head is read here. Only the head is decoded: the table goes to the parser as
@@ -16,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from ...errors import RecordingError
+from .archive import is_archive, unpack
 
 SNIFF_BYTES = 256 * 1024
 """Bytes of the head decoded and used to find the table's layout."""
@@ -57,6 +59,9 @@ def open_source(source: Any, name: str | None, max_bytes: int,
         label = name or path.name
     else:
         data, label = _source_bytes(source, name, max_bytes)
+    if is_archive(data):   # an .xlsx workbook or a zip of CSVs: its table, the member named
+        data, member = unpack(data, label, max_bytes, warnings)
+        label = f"{label}/{member}"
     if re.search(rb"\S", data) is None:  # (no copy of a large file, unlike data.strip())
         raise RecordingError(f"{label}: the file is empty; expected a table of numbers")
     bom = data.startswith(codecs.BOM_UTF8)
@@ -83,8 +88,8 @@ def _large_file_head(source: Any, max_bytes: int) -> tuple[Path, bytes] | None:
             head = fh.read(2 * SNIFF_BYTES)
     except OSError:
         return None
-    if head.startswith((codecs.BOM_UTF16_LE, codecs.BOM_UTF16_BE)):
-        return None   # re-encoded whole, below
+    if head.startswith((codecs.BOM_UTF16_LE, codecs.BOM_UTF16_BE)) or is_archive(head):
+        return None   # re-encoded or unpacked whole (bounded by max_bytes), below
     return path, head
 
 
