@@ -21,6 +21,7 @@ from panel.io import hold
 from app.session.address import Address
 from app.session.session import Session
 from app.session.updater import Updater
+from app.views.calibrate import CalibrateView
 from app.views.controls import SettingsControls
 from app.views.estimate import EstimateView
 from app.views.exports import DownloadsView
@@ -51,6 +52,7 @@ class Dashboard(pn.viewable.Viewer):
         self.measured = MeasuredView(self.uploads, session=self.session)
         self.library = LibraryView(self.uploads)
         self.estimate_view = EstimateView(session=self.session)
+        self.calibrate_view = CalibrateView(self.uploads, session=self.session)
         self.ride = RideView(beside=(self.estimate_view.pane,), session=self.session)
         self.controls = SettingsControls(session=self.session)
         self.downloads = DownloadsView(session=self.session)
@@ -62,6 +64,7 @@ class Dashboard(pn.viewable.Viewer):
             *self.controls.cards, self.measured.card,
             lazy_card("Estimate pressures", self.estimate_view.widgets),
             lazy_card("Detectability", self.estimate_view.detect_widgets),
+            lazy_card("Calibrate the car", self.calibrate_view.widgets),
             lazy_card("Recordings library", self.library.contents),
             lazy_card("Downloads", self.downloads.contents)]
         self.updater.update()

@@ -207,6 +207,10 @@ class Uploads(param.Parameterized):
         self._say_ok(rec)
         return rec
 
+    def recordings(self) -> dict[str, Recording]:
+        """The session's imported recordings by name (what the Calibrate card chooses from)."""
+        return dict(self._recordings)
+
     def _on_example(self, _event: object) -> None:
         self.load_example()
 

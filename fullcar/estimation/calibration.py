@@ -95,7 +95,9 @@ class Calibration:
     fitted speed (km/h), in the order of the recordings and their crossings. misfit: the
     misfit test of the weighted residual against the recordings' quiet stretches (None
     without any). warnings: plain sentences. name: what estimates call this car. recordings:
-    the recordings' names. crossings: how many crossings were fitted.
+    the recordings' names. crossings: how many crossings were fitted. t, measured, before,
+    after: the first crossing's time (s, from the simulation's start), its high-passed
+    recording, and the model's signal with the base car and with the calibrated one (m/s²).
     """
 
     vehicle: Vehicle
@@ -108,6 +110,10 @@ class Calibration:
     name: str = ""
     recordings: list[str] = field(default_factory=list)
     crossings: int = 0
+    t: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    measured: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    before: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    after: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     def table(self) -> list[dict[str, float | str]]:
         """One row per fitted parameter: name, base, value, low, high, change_pct."""
@@ -328,8 +334,12 @@ def _report(problem: CarFitProblem, result, undetermined: list[str], warnings: l
                      f"({len(problem.segments)} crossing{'s' * (len(problem.segments) > 1)})")
     _CALIBRATED[id(vehicle)] = vehicle
     _WORDS[id(vehicle)] = label
+    first, fs = problem.segments[0][1], problem.groups[problem.segments[0][0]].fs
+    x_start = np.clip(problem.x0(), lo, hi)
     return Calibration(vehicle, params, corr, undetermined, speeds, test, warnings, label,
-                       recordings, len(problem.segments))
+                       recordings, len(problem.segments),
+                       t=np.arange(first.k0, first.k1) / fs, measured=first.target,
+                       before=problem.fitted(x_start), after=problem.fitted(x))
 
 
 FACTOR_LIMIT_WORDS = "a third or three times"

@@ -122,6 +122,13 @@ class CarFitProblem:
                 out[i] = (y[row, seg.k0:seg.k1] - seg.target) / group.noise
         return [r for r in out if r is not None]
 
+    def fitted(self, x: np.ndarray, k: int = 0) -> np.ndarray:
+        """Crossing k's simulated sensor signal at parameters ``x`` (m/s², high-passed, on
+        the segment's samples)."""
+        seg = self.segments[k][1]
+        return self._residuals([(x, k)])[0] * self.groups[self.segments[k][0]].noise \
+            + seg.target
+
     def residual(self, x: np.ndarray) -> np.ndarray:
         return np.concatenate(self._residuals([(x, k) for k in range(len(self.segments))]))
 

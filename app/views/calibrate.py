@@ -1,0 +1,196 @@
+"""The Calibrate card: the car fitted to the session's recordings made at gauged pressures
+(:func:`fullcar.calibrate`), shown with its intervals and what the drives cannot fix, the
+first crossing before and after, *Use this car* and the car as vehicle JSON.
+
+The work is built from the widgets on the session's thread and run by the session's job
+runner (:func:`app.session.jobs.run_job`: in a worker when served); what it gives is
+formatted by a pure function (:func:`calibration_markdown`) that tests call.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+from collections.abc import Callable
+from typing import Any
+
+import panel as pn
+import param
+from bokeh.models import ColumnDataSource
+from bokeh.plotting import figure
+from param.parameters import NoNone
+
+import fullcar
+from app.session.jobs import run_job
+from app.session.session import Session
+from app.views.layout import disabling
+from app.views.text import md_lines, md_text
+from app.views.uploads import Uploads
+from fullcar.estimation.calibration import CAR_PARAMETERS
+
+AUTO = "what the drives determine (auto)"
+
+
+def parse_pressures(text: str, name: str) -> tuple[float, float, float, float]:
+    """Four gauge pressures (bar) from "2.3 2.3 2.3 2.3" (spaces, commas or semicolons);
+    ValueError naming the recording and what was expected."""
+    parts = [p for p in text.replace(",", " ").replace(";", " ").split() if p]
+    try:
+        values = tuple(float(p) for p in parts)
+    except ValueError:
+        values = ()
+    if len(values) != 4 or not all(0.5 <= v <= 6.0 for v in values):
+        raise ValueError(f"{name}: the gauged pressures must be four numbers in bar, FL FR RL "
+                         f"RR, each 0.5–6 (e.g. 2.3 2.3 2.3 2.3), got {text!r}")
+    return values[0], values[1], values[2], values[3]
+
+
+def calibration_markdown(cal: fullcar.Calibration) -> str:
+    """The calibration in words: each parameter's change and 95 % interval, the crossings'
+    speeds, what the drives leave undetermined, the misfit verdict and the warnings; user
+    text (the recordings' names) shown as text."""
+    rows = ["| parameter | base | calibrated | 95 % interval | change |",
+            "|---|---:|---:|---:|---:|"]
+    for r in cal.table():
+        rows.append(f"| {r['name']} | {r['base']:.4g} | {r['value']:.4g} | "
+                    f"{r['low']:.4g} – {r['high']:.4g} | {r['change_pct']:+.1f} % |")
+    speeds = ", ".join(f"{s.value:.1f}" for s in cal.speeds)
+    text = (f"**{md_text(cal.name)}**\n\n" + "\n".join(rows)
+            + f"\n\nCrossings' speeds (km/h): {speeds}.")
+    if cal.misfit is not None:
+        text += " " + md_text(cal.misfit.words("The calibrated model"))
+    notes = [*cal.undetermined, *cal.warnings]
+    if notes:
+        text += "\n" + md_lines(notes)
+    return text
+
+
+def vehicle_json(cal: fullcar.Calibration) -> str:
+    """The calibrated car as a vehicle file with its ``calibration`` note (as ``fullcar
+    calibrate -o`` writes it)."""
+    data: dict[str, Any] = cal.vehicle.to_dict()
+    data["calibration"] = {"name": cal.name, "recordings": cal.recordings,
+                           "crossings": cal.crossings, "parameters": cal.table(),
+                           "undetermined": cal.undetermined}
+    return json.dumps(data, indent=2) + "\n"
+
+
+class CalibrateView(pn.viewable.Viewer):
+    """The Calibrate card: which recordings, their gauged pressures, the known mass, what to
+    fit; the result, its before/after plot, *Use this car* and *Save vehicle JSON*."""
+
+    session = param.ClassSelector(class_=Session, allow_None=NoNone,
+                                  doc="The session whose car is calibrated.")
+    calibration = param.ClassSelector(class_=fullcar.Calibration, default=None,
+                                      allow_None=True, doc="The last calibration.")
+
+    def __init__(self, uploads: Uploads, **params: Any) -> None:
+        super().__init__(**params)
+        self.uploads = uploads
+        self.recordings = pn.widgets.MultiChoice(label="Recordings (made at gauged pressures)",
+                                                 options=[], css_classes=["calibrate-recordings"])
+        self.pressure_rows = pn.Column(sizing_mode="stretch_width")
+        self._pressures: dict[str, pn.widgets.TextInput] = {}
+        self.mass = pn.widgets.FloatInput(label="Sprung mass from a weighbridge (kg)",
+                                          value=self.session.vehicle_settings.vehicle().ms,
+                                          start=1.0, end=20_000.0, step=10.0)
+        self.fit = pn.widgets.MultiChoice(label="Fit", options=[AUTO, *CAR_PARAMETERS],
+                                          value=[AUTO])
+        self.button = pn.widgets.Button(label="Calibrate the car", color="primary",
+                                        css_classes=["calibrate-button"])
+        self.pane = pn.pane.Markdown("", sizing_mode="stretch_width",
+                                     css_classes=["calibrate-result"])
+        self.use = pn.widgets.Button(label="Use this car", disabled=True,
+                                     css_classes=["calibrate-use"])
+        self.save = pn.widgets.FileDownload(callback=self._json, filename="calibrated_car.json",
+                                            label="Save vehicle JSON", disabled=True)
+        self.source = ColumnDataSource({"t": [], "measured": [], "before": [], "after": []})
+        self.button.on_click(lambda _event: self.run())
+        self.use.on_click(lambda _event: self.use_car())
+        self.recordings.param.watch(self._on_choice, "value")
+        uploads.param.watch(self._on_uploads, ["revision"])
+        self._on_uploads()
+
+    def _on_uploads(self, *_events: object) -> None:
+        self.recordings.options = list(self.uploads.param.active.objects or [])
+
+    def _on_choice(self, *_events: object) -> None:
+        rows = []
+        for name in self.recordings.value:
+            box = self._pressures.setdefault(name, pn.widgets.TextInput(
+                label=f"{name}: gauged pressures FL FR RL RR (bar)",
+                value=" ".join(f"{p:g}" for p in self.session.settings.pressures())))
+            rows.append(box)
+        self.pressure_rows.objects = rows
+
+    def calibrate_job(self) -> Callable[[], fullcar.Calibration]:
+        """The calibration of the chosen recordings at the current setting's road and speed,
+        read now (ValueError for a missing or malformed choice)."""
+        s = self.session
+        names = list(self.recordings.value)
+        if not names:
+            raise ValueError("choose the recordings to calibrate on (upload them first)")
+        if s.result is None:
+            raise ValueError("the current setting has no result to start from")
+        recs = [self.uploads.recordings()[n] for n in names]
+        pressures = [parse_pressures(self._pressures[n].value or "", n) for n in names]
+        if self.mass.value is None:
+            raise ValueError("the sprung mass is needed (the overall scale is not observable)")
+        base_car = s.vehicle_settings.vehicle().replace(ms=float(self.mass.value))
+        base = s.result.scenarios["current"].with_(vehicle=base_car, name="calibration")
+        scenarios = [base.with_(pressures=p) for p in pressures]
+        fit = "auto" if AUTO in self.fit.value or not self.fit.value else \
+            [f for f in self.fit.value if f != AUTO]
+        signal = s.settings.signal
+
+        def work() -> fullcar.Calibration:
+            return fullcar.calibrate(recs, base, fit, scenarios=scenarios, signal=signal)
+        return work
+
+    def run(self) -> None:
+        """Calibrate (in a worker when served); the card shows the result."""
+        try:
+            work = self.calibrate_job()
+        except ValueError as exc:
+            self.session.fail(f"Not calibrated: {exc}")
+            return
+        run_job(work, self.show_calibration,
+                lambda why: self.session.fail(f"Not calibrated: {why}"), disabling(self.button))
+
+    def show_calibration(self, cal: fullcar.Calibration) -> None:
+        self.calibration = cal
+        self.pane.object = calibration_markdown(cal)
+        self.source.data = {"t": cal.t, "measured": cal.measured, "before": cal.before,
+                            "after": cal.after}
+        self.use.disabled = self.save.disabled = False
+
+    def use_car(self) -> None:
+        """The calibrated car becomes the session's (the Vehicle card and every view follow)."""
+        if self.calibration is not None:
+            self.session.vehicle_settings.load(self.calibration.vehicle)
+
+    def _json(self) -> io.StringIO:
+        return io.StringIO(vehicle_json(self.calibration) if self.calibration else "{}")
+
+    def plot(self) -> figure:
+        """The first crossing: measured, the base car's fit and the calibrated car's."""
+        fig = figure(height=220, sizing_mode="stretch_width", tools="save,box_zoom,reset",
+                     x_axis_label="time (s)", y_axis_label="body_acc_FL (m/s²)",
+                     title="First crossing: measured, before and after calibration")
+        fig.line("t", "measured", source=self.source, color="#555555", legend_label="measured")
+        fig.line("t", "before", source=self.source, color="#E69F00", line_dash="dashed",
+                 legend_label="base car")
+        fig.line("t", "after", source=self.source, color="#0072B2", line_width=2,
+                 legend_label="calibrated")
+        fig.legend.label_text_font_size = "9px"
+        return fig
+
+    def widgets(self) -> list:
+        """The card's contents."""
+        return [self.recordings, self.pressure_rows, self.mass, self.fit, self.button,
+                self.pane, pn.pane.Bokeh(self.plot(), sizing_mode="stretch_width"),
+                pn.Row(self.use, self.save)]
+
+    def __panel__(self) -> pn.Column:
+        return pn.Column(*self.widgets())
+
