@@ -47,7 +47,8 @@ def estimate_markdown(est: fullcar.Estimation, name: str) -> str:
              f"{est.misfit:.2f}× it" if est.noise_rms is not None and est.misfit is not None
              else "no quiet stretch to measure the noise on")
     crossings = f"{est.events_used} crossing{'s' if est.events_used > 1 else ''}"
-    text = (f"**Estimated from {md_text(name)}** ({crossings}; other settings from the "
+    car = f"; car: {md_text(est.car)}" if est.car else ""
+    text = (f"**Estimated from {md_text(name)}** ({crossings}{car}; other settings from the "
             "current scenario): " + "; ".join(parts)
             + f". Residual RMS {est.residual_rms:.3g} m/s², {noise}, lag {est.lag_s:.3f} s.")
     if est.warnings:

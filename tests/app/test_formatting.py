@@ -42,6 +42,7 @@ def test_estimate_and_detectability_texts():
     text = estimate_text(est, "")
     assert text == estimate_markdown(est, rec.name)
     assert "**Estimated from" in text and "<img" not in text and "1 crossing;" in text
+    assert "car: Table 1" in text and "not calibrated" in text   # the car the fit assumed
     assert f"FL {est['FL'].value:.2f} bar" in text and "speed " in text
     assert estimate_text(est, "Not estimated: why") == "Not estimated: why"
     assert estimate_text(None, "") == ""
