@@ -5,10 +5,11 @@ from __future__ import annotations
 import math
 import os
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 from functools import cached_property
+from typing import TypeVar
 
 import numpy as np
 
@@ -45,6 +46,7 @@ MAX_OUTPUT_BYTES = 4 * 2**30
 
 _DEFAULT_WORKERS = max(1, min(4, os.cpu_count() or 1))
 _CHUNK_ELEMENTS = 2_500_000  # complex modal samples per chunk (~40 MB per working array)
+R = TypeVar("R")
 
 
 def _kmh(v: float) -> float:
@@ -331,6 +333,49 @@ def simulate(scenarios: Scenario | Sequence[Scenario], *, fs: float = 1000.0,
     n = len(items)
     t = np.arange(n_t) / fs
     signals = {name: np.empty((n, n_t)) for name in names}
+
+    def keep(y: np.ndarray, rows: slice) -> None:
+        for j, name in enumerate(names):
+            signals[name][rows] = y[:, j]
+
+    stats = _run_chunks(items, t, fs, names, keep, chunk_size, workers)
+    return Response(t=t, fs=float(fs), scenarios=tuple(items), signals=signals,
+                    lift_off=stats["lift_offs"] > 0, **stats)
+
+
+def simulate_reduced(scenarios: Sequence[Scenario], reduce: Callable[[np.ndarray], R], *,
+                     fs: float, duration: float, outputs: Sequence[str],
+                     chunk_size: int | None = None) -> tuple[list[R], dict[str, np.ndarray]]:
+    """:func:`simulate`'s work on this thread, each chunk's outputs handed to ``reduce`` as
+    they are made (while in cache) instead of kept: nothing of size N × T is built.
+
+    Args:
+        scenarios: the N scenarios.
+        reduce: called once per chunk, in order, with the chunk's outputs (n, P, T) (P =
+            ``len(outputs)``, units of :data:`fullcar.model.equations.SIGNAL_UNITS`); its
+            results are returned in that order.
+        fs: sampling rate (Hz). duration: s. outputs: signal names. chunk_size: as
+            :func:`simulate`'s.
+
+    Returns:
+        (reduce's results, one per chunk; the contact statistics of :class:`Response`:
+        ``min_tyre_load`` (N, 4) N, ``airborne_s`` (N, 4) s, ``lift_offs``, ``stop_hits``
+        (N, 4)).
+    """
+    items = _as_list(scenarios)
+    n_t, names = _check_run(items, fs, duration, outputs)
+    parts: list[R] = []
+    stats = _run_chunks(items, np.arange(n_t) / fs, fs, names,
+                        lambda y, rows: parts.append(reduce(y)), chunk_size, workers=1)
+    return parts, stats
+
+
+def _run_chunks(items: list[Scenario], t: np.ndarray, fs: float, names: list[str],
+                take: Callable[[np.ndarray, slice], None], chunk_size: int | None,
+                workers: int | None) -> dict[str, np.ndarray]:
+    """Simulate ``items`` chunk by chunk on ``workers`` threads, handing each chunk's outputs
+    (n, P, T) and its rows to ``take``; returns the contact statistics, each (N, 4)."""
+    n, n_t = len(items), t.size
     stats = {key: np.zeros((n, 4), dtype=int if key in ("lift_offs", "stop_hits") else float)
              for key in ("min_tyre_load", "airborne_s", "lift_offs", "stop_hits")}
     if chunk_size is None:
@@ -349,8 +394,7 @@ def simulate(scenarios: Scenario | Sequence[Scenario], *, fs: float = 1000.0,
                              "non-finite values: its parameters are outside what the model "
                              "can integrate (check masses, stiffnesses and fs)")
         sl = slice(start, start + len(chunk))
-        for j, name in enumerate(names):
-            signals[name][sl] = y[:, j]
+        take(y, sl)
         for key, value in chunk_stats.items():
             stats[key][sl] = value
 
@@ -365,8 +409,7 @@ def simulate(scenarios: Scenario | Sequence[Scenario], *, fs: float = 1000.0,
     else:
         for start in starts:
             run(start)
-    return Response(t=t, fs=float(fs), scenarios=tuple(items), signals=signals,
-                    lift_off=stats["lift_offs"] > 0, **stats)
+    return stats
 
 
 def warm_up() -> float:

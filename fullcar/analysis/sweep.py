@@ -9,8 +9,10 @@ the results equal the local run.
 
 from __future__ import annotations
 
+import ctypes
 import itertools
 import math
+import os
 import sys
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
@@ -20,26 +22,20 @@ from typing import Any
 
 import numpy as np
 import scipy.fft
+from numba import njit
 
 from ..errors import InputError
 from ..model.road import Bump
 from ..model.vehicle import CORNERS, Vehicle
-from ..simulation import DEFAULT_SPEED_KMH, Scenario, simulate
-from .comfort import wk_fft_length, wk_weight_of_spectrum
-from .metrics import (
-    DEFAULT_LOW_BAND_HZ,
-    band_energy_of_spectrum,
-    band_fft_length,
-    band_weights,
-    peak,
-    rms,
-    signal_energy,
-)
+from ..simulation import DEFAULT_SPEED_KMH, Scenario, sample_count, simulate_reduced, warm_up
+from .comfort import _ones_spectrum, _wk_bins, wk_fft_length
+from .metrics import DEFAULT_LOW_BAND_HZ, band_fft_length, band_weights
 
 GRID_NAMES = ("pressure_FL", "pressure_FR", "pressure_RL", "pressure_RR", "speed_kmh",
               "bump_height", "bump_length")
 """What a grid may vary."""
 DEFAULT_CHUNK = 250
+_CORES = max(1, min(8, os.cpu_count() or 1))   # chunks at once, locally: one per core
 MAX_SCENARIOS = 2_000_000
 
 
@@ -95,43 +91,159 @@ METRIC_ROWS = 8
 cache (measured 0.41–0.52 ms per row against 0.66–0.72 for blocks of 50)."""
 
 
+@njit(cache=True, nogil=True)
+def _row_sums(x: np.ndarray, out: np.ndarray) -> None:
+    """For each row of x (n, T): Σ x², max |x|, Σ x into out (n, 3), in one pass (four
+    running sums each: independent chains the core overlaps, and the rounding of a pairwise
+    sum's order, ~1e-16 relative, not a long chain's)."""
+    n_t = x.shape[1]
+    for i in range(x.shape[0]):
+        q0 = q1 = q2 = q3 = 0.0
+        s0 = s1 = s2 = s3 = 0.0
+        top = 0.0
+        j = 0
+        while j + 4 <= n_t:
+            a, b, c, d = x[i, j], x[i, j + 1], x[i, j + 2], x[i, j + 3]
+            q0 += a * a
+            q1 += b * b
+            q2 += c * c
+            q3 += d * d
+            s0 += a
+            s1 += b
+            s2 += c
+            s3 += d
+            top = max(top, abs(a), abs(b), abs(c), abs(d))
+            j += 4
+        while j < n_t:
+            a = x[i, j]
+            q0 += a * a
+            s0 += a
+            top = max(top, abs(a))
+            j += 1
+        out[i, 0] = (q0 + q1) + (q2 + q3)
+        out[i, 1] = top
+        out[i, 2] = (s0 + s1) + (s2 + s3)
+
+
+@njit(cache=True, nogil=True)
+def _weigh_spectra(spec: np.ndarray, mean: np.ndarray, ones: np.ndarray, wk: np.ndarray,
+                   weights: np.ndarray, band: np.ndarray) -> None:
+    """One pass over the rows' spectra spec (n, F) (rfft at n_fft): the band energies
+    Σ_j W_j |Y_j|² into band (n,) (:func:`fullcar.analysis.metrics.band_energy_of_spectrum`),
+    and spec overwritten by (Y − x̄ · rfft(1_T)) · Wk, the centred record's Wk-weighted
+    spectrum (:func:`fullcar.analysis.comfort.wk_weight_of_spectrum`)."""
+    for i in range(spec.shape[0]):
+        e0 = e1 = 0.0
+        m = mean[i]
+        f = 0
+        n_f = spec.shape[1]
+        while f + 2 <= n_f:
+            a, b = spec[i, f], spec[i, f + 1]
+            e0 += weights[f] * (a.real * a.real + a.imag * a.imag)
+            e1 += weights[f + 1] * (b.real * b.real + b.imag * b.imag)
+            spec[i, f] = (a - m * ones[f]) * wk[f]
+            spec[i, f + 1] = (b - m * ones[f + 1]) * wk[f + 1]
+            f += 2
+        if f < n_f:
+            a = spec[i, f]
+            e0 += weights[f] * (a.real * a.real + a.imag * a.imag)
+            spec[i, f] = (a - m * ones[f]) * wk[f]
+        band[i] = e0 + e1
+
+
 def _metrics(y: np.ndarray, fs: float, low_band_hz: float) -> dict[str, np.ndarray]:
     """Energy (full, low band), peak, RMS and ISO 2631-1 a_w for each row of y (N, T): the
     quantities of :func:`fullcar.signal_energy`, :func:`fullcar.peak`, :func:`fullcar.rms` and
     a_w of :func:`fullcar.ride_comfort`, so a sweep's row equals the analysis of the same
     scenario to rounding. The band energy and the Wk weighting share one transform per row
     (:func:`fullcar.analysis.metrics.band_weights`,
-    :func:`fullcar.analysis.comfort.wk_weight_of_spectrum`), on
-    this thread: the sweep already runs two chunks at once. Rows go through it in blocks of
-    :data:`METRIC_ROWS`."""
-    n = y.shape[1]
+    :func:`fullcar.analysis.comfort.wk_weight_of_spectrum`), on this thread (the sweep runs
+    a chunk per core); the rest is two compiled passes, one over the records, one over their
+    spectra. Rows go through it in blocks of :data:`METRIC_ROWS`."""
+    n_rows, n = y.shape
     n_fft = max(wk_fft_length(n, fs), band_fft_length(n))
     weights = band_weights(n, fs, (0.0, float(low_band_hz)), n_fft)
-    parts = []
-    for b in np.array_split(y, -(-y.shape[0] // METRIC_ROWS)):
+    ones, wk = _ones_spectrum(n, n_fft), _wk_bins(n_fft, fs)
+    sums, weighted = np.empty((n_rows, 3)), np.empty((n_rows, 3))
+    band = np.empty(n_rows)
+    for lo in range(0, n_rows, METRIC_ROWS):
+        rows = slice(lo, min(lo + METRIC_ROWS, n_rows))
+        b = y[rows]
+        _row_sums(b, sums[rows])
         spec = scipy.fft.rfft(b, n_fft, axis=1, workers=1)
-        parts.append({"energy": signal_energy(b, fs),
-                      "energy_low": band_energy_of_spectrum(spec, weights),
-                      "peak": peak(b), "rms": rms(b),
-                      "iso_aw": rms(wk_weight_of_spectrum(spec, b.mean(axis=1), n, fs, n_fft))})
-    return {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
+        _weigh_spectra(spec, sums[rows, 2] / n, ones, wk, weights, band[rows])
+        _row_sums(scipy.fft.irfft(spec, n_fft, axis=1, workers=1)[:, :n], weighted[rows])
+    return {"energy": sums[:, 0] / fs, "energy_low": band, "peak": sums[:, 1],
+            "rms": np.sqrt(sums[:, 0] / n), "iso_aw": np.sqrt(weighted[:, 0] / n)}
 
 
 def _run_chunk(scenarios: list[Scenario], signal: str, fs: float, duration: float,
-               low_band_hz: float, workers: int | None = None) -> dict[str, np.ndarray]:
-    r = simulate(scenarios, fs=fs, duration=duration, outputs=[signal], workers=workers)
-    out = _metrics(r[signal], r.fs, low_band_hz)
-    out["lift_off"] = r.lifted
+               low_band_hz: float) -> dict[str, np.ndarray]:
+    """The metrics of a chunk's scenarios, on this thread: each sub-chunk's records reduced
+    as the solver makes them (:func:`fullcar.simulation.simulate_reduced`), in cache, never
+    gathered into an (N, T) array."""
+    parts, stats = simulate_reduced(scenarios, lambda y: _metrics(y[:, 0], fs, low_band_hz),
+                                    fs=fs, duration=duration, outputs=[signal])
+    out = {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
+    out["lift_off"] = np.asarray((stats["lift_offs"] > 0).any(axis=1))
     for j, corner in enumerate(CORNERS):
-        out[f"airborne_s_{corner}"] = r.airborne_s[:, j]
+        out[f"airborne_s_{corner}"] = stats["airborne_s"][:, j]
     return out
+
+
+def _run_points(points: list[dict[str, float]], base: Scenario, signal: str, fs: float,
+                duration: float, low_band_hz: float) -> dict[str, np.ndarray]:
+    """:func:`_run_chunk` of the scenarios of ``points`` made from ``base`` here (on the
+    chunk's thread, or on the Dask worker: grid points travel, not scenarios)."""
+    return _run_chunk([_apply(base, p) for p in points], signal, fs, duration, low_band_hz)
+
+
+_WARM: set[tuple[float, int, float]] = set()
+WORKER_MMAP_THRESHOLD = 64 * 2**20
+"""Allocations a Dask worker serves from its heap, not from fresh pages (bytes): above a
+chunk's working arrays (~12 MB for 31 scenarios × 5 rows × 10 s at 1 kHz)."""
+WORKER_TRIM_THRESHOLD = 256 * 2**20
+"""Free heap a Dask worker keeps for the next chunk instead of returning it (bytes)."""
+
+
+def _keep_heap() -> bool:
+    """Let this process's glibc malloc reuse freed memory for the next chunk. Dask's nanny
+    starts workers with MALLOC_TRIM_THRESHOLD_=65536, which also fixes glibc's mmap threshold
+    at 128 kB: every array of a chunk is then fresh pages, faulted in and zeroed on each use
+    and returned at each free. Measured on a one-thread worker, 250 scenarios: 0.99–1.06 s of
+    CPU against 0.39–0.40 s with these thresholds (0.32–0.37 s in the client's process).
+    Only where that variable is set (elsewhere glibc's thresholds adapt by themselves);
+    False where nothing changed (not set, or malloc not glibc's)."""
+    if "MALLOC_TRIM_THRESHOLD_" not in os.environ:
+        return False
+    try:
+        libc = ctypes.CDLL("libc.so.6")
+        m_trim_threshold, m_mmap_threshold = -1, -3     # <malloc.h>
+        return bool(libc.mallopt(m_mmap_threshold, WORKER_MMAP_THRESHOLD)
+                    and libc.mallopt(m_trim_threshold, WORKER_TRIM_THRESHOLD))
+    except (OSError, AttributeError):
+        return False
+
+
+def _prepare_worker(fs: float, n_t: int, low_band_hz: float) -> None:
+    """Ready a Dask worker's process for a sweep's chunks of records of n_t samples at fs
+    (Hz), once per process: its freed memory reused (:func:`_keep_heap`), the solver's and the
+    metrics' compiled code loaded (from numba's cache: compiled there if the worker has
+    none), and the metrics' weights made."""
+    key = (fs, n_t, low_band_hz)
+    if key not in _WARM:
+        if not _WARM:
+            _keep_heap()
+        warm_up()
+        _metrics(np.zeros((1, n_t)), fs, low_band_hz)
+        _WARM.add(key)
 
 
 def sweep(base_scenario: Scenario, grid: Mapping[str, Sequence[float] | np.ndarray], *,
           signal: str = "body_acc_FL", fs: float = 1000.0, duration: float | None = None,
           client: Any = None, samples: int | None = None, seed: int = 0,
           low_band_hz: float = DEFAULT_LOW_BAND_HZ, chunk_size: int = DEFAULT_CHUNK,
-          progress: Callable[[int, int], None] | None = None):
+          progress: Callable[[int, int], None] | None = None, workers: int | None = None):
     """Simulate every grid point and tabulate the seed's metrics, one row per scenario.
 
     Args:
@@ -145,6 +257,8 @@ def sweep(base_scenario: Scenario, grid: Mapping[str, Sequence[float] | np.ndarr
         low_band_hz: edge of the low band (Hz).
         chunk_size: scenarios per batch.
         progress: called as progress(done, total) after each chunk.
+        workers: chunks run at once on this machine, each on its own thread (default one
+            per core, at most 8); ignored with ``client``.
 
     Returns:
         pandas DataFrame: the grid values, ``energy`` and ``energy_low`` ((m/s²)²·s),
@@ -165,28 +279,27 @@ def sweep(base_scenario: Scenario, grid: Mapping[str, Sequence[float] | np.ndarr
                        _apply(base_scenario, slowest).default_duration())
     chunks = [points[i:i + chunk_size] for i in range(0, n, chunk_size)]
     base = _run_chunk([base_scenario], signal, fs, duration, low_band_hz)
+    args: dict[str, Any] = dict(base=base_scenario, signal=signal, fs=fs, duration=duration,
+                                low_band_hz=low_band_hz)
     parts: list[dict[str, np.ndarray]] = []
     if client is not None:
-        futures = client.map(_run_chunk, [[_apply(base_scenario, p) for p in c] for c in chunks],
-                             signal=signal, fs=fs, duration=duration, low_band_hz=low_band_hz,
-                             pure=False)
+        # Each worker is readied once, before the chunks come (:func:`_prepare_worker`); a
+        # chunk runs on the worker's thread (simulate starts none: one-thread workers).
+        client.run(_prepare_worker, fs, sample_count(duration, fs), low_band_hz)
+        futures = client.map(_run_points, chunks, pure=False, **args)
         for i, fut in enumerate(futures):
             parts.append(fut.result())
             if progress:
                 progress(min((i + 1) * chunk_size, n), n)
     else:
-        # Two chunks at a time: one's metrics (FFTs, which release the GIL) overlap the
-        # other's simulation; results are taken in order, so progress and rows stay in order.
-        # Each chunk simulates on its own thread (threads within threads thrash: measured
-        # 1.65 against 1.22 ms per scenario on two cores) and makes its own scenarios there
-        # (validated as they are made): 10,000 take ~0.4 s, which then overlaps the other
-        # thread's compiled work instead of running before any.
-        def run(chunk: list[dict[str, float]]) -> dict[str, np.ndarray]:
-            scenarios = [_apply(base_scenario, p) for p in chunk]
-            return _run_chunk(scenarios, signal, fs, duration, low_band_hz, workers=1)
-
-        with ThreadPoolExecutor(max_workers=2) as pool:
-            for i, part in enumerate(pool.map(run, chunks)):
+        # A chunk per core at a time, each simulated and reduced on its own thread (threads
+        # within threads thrash: measured 1.65 against 1.22 ms per scenario on two cores),
+        # making its own scenarios there (validated as they are made: 10,000 take ~0.4 s,
+        # which then overlaps the other thread's compiled work instead of running before
+        # any). Results are taken in order, so progress and rows stay in order.
+        threads = _CORES if workers is None else max(1, int(workers))
+        with ThreadPoolExecutor(max_workers=min(threads, len(chunks))) as pool:
+            for i, part in enumerate(pool.map(lambda c: _run_points(c, **args), chunks)):
                 parts.append(part)
                 if progress:
                     progress(min((i + 1) * chunk_size, n), n)
