@@ -33,6 +33,12 @@ _log = logging.getLogger("fullcar.uploads")
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "static" / "example_drive.csv"
 MAX_FILES = 8
+ACCEPTED_FILETYPES = [".csv", ".txt", ".tsv", ".dat", ".xlsx", ".zip", "text/*",
+                      "application/zip", "application/x-zip-compressed",
+                      "application/vnd.openxmlformats-officedocument.spreadsheetml.sheet"]
+"""What the drop zone takes: text exports, Excel workbooks (phyphox's default export) and zip
+archives of CSVs (Sensor Logger, phyphox); the importer tells them apart by their first bytes
+(fullcar/recordings/importer/archive.py)."""
 _DELIMS = {"auto": None, "comma": ",", "semicolon": ";", "tab": "\t", "whitespace": " "}
 _UNITS = ["auto", "m/s²", "g", "mg", "mV", "V"]
 
@@ -112,8 +118,9 @@ class Uploads(param.Parameterized):
         self.dropper = BoundedFileDropper(
             self.max_bytes, MAX_FILES, self._on_refused, multiple=True,
             max_file_size=f"{mb}MB", max_total_file_size=f"{mb * 2}MB",
-            max_files=MAX_FILES, accepted_filetypes=[".csv", ".txt", ".tsv", ".dat", "text/*"],
-            label="Drop CSV recordings here", sizing_mode="stretch_width", height=110,
+            max_files=MAX_FILES, accepted_filetypes=ACCEPTED_FILETYPES,
+            label="Drop CSV, XLSX or ZIP recordings here", sizing_mode="stretch_width",
+            height=110,
             previews=[],   # text files: no image or PDF preview plugins to start
             css_classes=["recording-dropper"])
         self.dropper.param.watch(self._on_drop, "value")
