@@ -1,10 +1,19 @@
 """Benchmark: fullcar.sweep over 10,000 scenarios (FL × FR pressure grid), 10 s at 1 kHz.
 
-Run:  python bench/bench_sweep.py [--side 100]
+Run:  python bench/bench_sweep.py [--side 100] [--gain-scenarios 2000] [--subset 10]
 
-Prints the wall time of the whole sweep (simulation and every metric: energy, low-band energy,
-peak, RMS, ISO 2631 a_w, lift-off) beside what a loop over scipy.signal.lsim plus the same
-metrics costs per scenario on a subset, and the peak memory growth. Goal: 10,000 in ≤ 10 s.
+Prints the wall (and process CPU) time of the whole sweep (simulation and every metric:
+energy, low-band energy, peak, RMS, ISO 2631 a_w, lift-off), its peak memory growth, the
+second core's gain (a smaller sweep on one thread and on every core, alternately, medians),
+the arithmetic floor for the same work and the ratio to it, and what a loop over
+scipy.signal.lsim plus the same metrics costs per scenario on a subset. Goal: 10,000 in ≤ 3 s.
+
+The floor is what the sweep cannot do without, timed here, on one core, in compiled code
+with nothing around it, then shared among the cores: per scenario, the metrics' two
+transforms of the padded record (forward and back, the Wk weighting; the band energy shares
+the forward one), the record's T samples of the M modal recurrences and their output row, and
+a 14-state one-step map for each sample a wheel is off the road (the longest airborne time of
+the scenario's four wheels: a lower bound on the samples walked).
 """
 
 from __future__ import annotations
@@ -13,34 +22,129 @@ import argparse
 import os
 import platform
 import resource
+import statistics
 import time
 
 import numpy as np
+import scipy.fft
 import scipy.signal
+from numba import njit
 
 import fullcar
+from fullcar.analysis.comfort import wk_fft_length
+from fullcar.analysis.metrics import band_fft_length
 from fullcar.analysis.sweep import _metrics, sweep
 from fullcar.model.equations import output_matrices
 from fullcar.model.road import wheel_inputs
+
+
+@njit(cache=True, nogil=True)
+def _modal_rows(d, w, c, y):
+    """y[s, k] = Re Σ_m c_m z_m[k], z_m[k+1] = d_m z_m[k] + w_m[k]: the recurrences and the
+    output row of each scenario, d and c (N, M), w (N, M, T) complex."""
+    for s in range(y.shape[0]):
+        zr = np.zeros(d.shape[1])
+        zi = np.zeros(d.shape[1])
+        for k in range(y.shape[1]):
+            acc = 0.0
+            for m in range(d.shape[1]):
+                dr, di = d[s, m].real, d[s, m].imag
+                a = zr[m] * dr - zi[m] * di + w[s, m, k].real
+                b = zr[m] * di + zi[m] * dr + w[s, m, k].imag
+                zr[m], zi[m] = a, b
+                acc += c[s, m].real * a - c[s, m].imag * b
+            y[s, k] = acc
+
+
+@njit(cache=True, nogil=True)
+def _steps(phi, p, x, u, steps):
+    """`steps` one-step maps x ← Φ x + P u (Φ (n, n), P (n, 8)): the walk's arithmetic."""
+    xn = np.empty(x.size)
+    for _ in range(steps):
+        for r in range(x.size):
+            acc = 0.0
+            for c in range(x.size):
+                acc += phi[r, c] * x[c]
+            for w in range(u.size):
+                acc += p[r, w] * u[w]
+            xn[r] = acc
+        x[:] = xn
+
+
+def _best(f, repeats: int = 5) -> float:
+    """The shortest of a few runs of f() (s): the floor is the machine's best."""
+    f()
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        f()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def floor_per_scenario(n_t: int, fs: float, walked: float) -> dict[str, float]:
+    """The floor's parts (s per scenario, one core): records of n_t samples at fs (Hz),
+    ``walked`` samples stepped per scenario on average."""
+    rows, modes = 8, 7
+    rng = np.random.default_rng(0)
+    x = rng.standard_normal((rows, n_t))
+    n_fft = max(wk_fft_length(n_t, fs), band_fft_length(n_t))
+    fft = _best(lambda: scipy.fft.irfft(scipy.fft.rfft(x, n_fft, axis=1, workers=1), n_fft,
+                                        axis=1, workers=1)) / rows
+    d = np.exp(-rng.uniform(1e-3, 1e-1, (rows, modes)) + 1j * rng.uniform(0, 0.1, (rows, modes)))
+    w = rng.standard_normal((rows, modes, n_t)) * (1 + 0j)
+    c = rng.standard_normal((rows, modes)) + 0j
+    y = np.empty((rows, n_t))
+    modal = _best(lambda: _modal_rows(d, w, c, y)) / rows
+    phi, p = rng.standard_normal((14, 14)) * 0.2, rng.standard_normal((14, 8))
+    state, u = rng.standard_normal(14), rng.standard_normal(8)
+    per_step = _best(lambda: _steps(phi, p, state, u, 10_000)) / 10_000
+    return {"transforms": fft, "modal rows": modal, "walk steps": per_step * walked}
+
+
+def _timed(f):
+    t0, c0 = time.perf_counter(), time.process_time()
+    out = f()
+    return out, time.perf_counter() - t0, time.process_time() - c0
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--side", type=int, default=100)
     ap.add_argument("--subset", type=int, default=10)
+    ap.add_argument("--gain-scenarios", type=int, default=2000,
+                    help="scenarios of the sweeps on one thread and on every core")
+    ap.add_argument("--gain-repeats", type=int, default=3)
     ap.add_argument("--contact", choices=("unilateral", "linear"), default="unilateral",
                     help="tyre contact of the sweep (the default is the library's)")
     args = ap.parse_args(argv)
-    print(f"machine: {platform.machine()}, {os.cpu_count()} cores; Python "
+    cores = os.cpu_count() or 1
+    print(f"machine: {platform.machine()}, {cores} cores; Python "
           f"{platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}")
     g = np.linspace(1.2, 3.0, args.side)
     base = fullcar.Scenario(contact=args.contact)
+    sweep(base, {"pressure_FL": g[:2], "pressure_FR": g[:2]}, duration=10.0)   # loaded
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    t0 = time.perf_counter()
-    table = sweep(base, {"pressure_FL": g, "pressure_FR": g}, duration=10.0)
-    wall = time.perf_counter() - t0
+    table, wall, cpu = _timed(lambda: sweep(base, {"pressure_FL": g, "pressure_FR": g},
+                                            duration=10.0))
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024 - rss0
     n = len(table)
+
+    # The second core: one thread against every core, alternately (the machine wanders).
+    small = {"pressure_FL": [1.2, 3.0], "pressure_FR": [1.2, 3.0]}
+    one, every = [], []
+    for _ in range(args.gain_repeats):
+        for threads, times in ((1, one), (cores, every)):
+            t0 = time.perf_counter()
+            sweep(base, small, duration=10.0, workers=threads, samples=args.gain_scenarios,
+                  seed=1)
+            times.append(time.perf_counter() - t0)
+    gain = statistics.median(one) / statistics.median(every)
+
+    walked = float(np.mean(table[[f"airborne_s_{c}" for c in fullcar.CORNERS]].max(axis=1)))
+    parts = floor_per_scenario(10001, 1000.0, walked * 1000.0)
+    floor = sum(parts.values()) * n / cores
+
     t = np.arange(10001) / 1000.0
     pick = np.linspace(0, n - 1, args.subset).astype(int)
     t0 = time.perf_counter()
@@ -71,7 +175,15 @@ def main(argv=None) -> int:
           f"{per_lsim * n:.0f} s (extrapolated) | {per_lsim * 1e3:.2f} ms | "
           f"{per_lsim / (wall / n):.0f}× |")
     print(f"\n{args.contact} tyre contact; {int(table.lift_off.sum()):,} of {n:,} leave the "
-          f"road; peak memory growth {peak:.0f} MB; goal: 10,000 in ≤ 10 s")
+          f"road; process CPU {cpu:.2f} s ({cpu / n * 1e3:.3f} ms per scenario); peak memory "
+          f"growth {peak:.0f} MB; goal: 10,000 in ≤ 3 s")
+    print(f"second core: {args.gain_scenarios:,} scenarios on 1 thread "
+          + ", ".join(f"{x:.2f}" for x in one) + f" s, on {cores} "
+          + ", ".join(f"{x:.2f}" for x in every) + f" s: ×{gain:.2f} (goal ≥ 1.8)")
+    print(f"arithmetic floor for the same work: {floor:.2f} s on {cores} cores ("
+          + ", ".join(f"{k} {v * 1e3:.3f} ms" for k, v in parts.items())
+          + f" per scenario; {walked * 1e3:.0f} ms walked on average); "
+          f"the sweep is {wall / floor:.1f}× the floor")
     return 0
 
 
