@@ -32,8 +32,9 @@ CACHED_RUNS = 64
 only push the dashboard's out of the cache)."""
 PIECE_KEYS = ("phi", "p0", "p1", "q", "a", "b", "b_rate", "f", "c", "d", "d_rate", "e",
               "bound")
-"""A contact state's matrices, in the order the compiled kernels index them: Φ, P0, P1, q of
-the one-step map; A, B, B_rate, f of the system; C, D, D_rate, e of the outputs; the spectral
+"""A contact state's matrices, in the order the compiled kernels index them: Φ (kept
+transposed, Φᵀ: :func:`fullcar.solver._kernels.instant._add_product`), P0, P1, q of the
+one-step map; A, B, B_rate, f of the system; C, D, D_rate, e of the outputs; the spectral
 bound of A."""
 _SYSTEM_KEYS = PIECE_KEYS[4:12]   # A … e: the system, as the parts hold it
 

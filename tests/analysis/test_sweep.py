@@ -8,7 +8,9 @@ import numpy as np
 import pytest
 
 import fullcar
+from fullcar.analysis import sweep as sweep_module
 from fullcar.analysis.sweep import grid_points, sweep
+from fullcar.simulation import simulate_reduced
 
 
 def test_rows_match_scenarios_run_one_by_one():
@@ -81,6 +83,44 @@ def test_dask_local_cluster_gives_identical_results():
     assert remote.equals(local)
 
 
+def test_reduced_chunks_are_simulate_s_rows():
+    base = fullcar.Scenario()
+    scenarios = [base.with_(pressures=(p, 2.3, 2.3, 2.3)) for p in (1.2, 1.8, 2.3, 3.0, 1.5)]
+    whole = fullcar.simulate(scenarios, duration=3.0, outputs=["body_acc_FL", "body_acc_RL"])
+    parts, stats = simulate_reduced(scenarios, lambda y: y.copy(), fs=1000.0, duration=3.0,
+                                    outputs=["body_acc_FL", "body_acc_RL"], chunk_size=2)
+    assert [p.shape[0] for p in parts] == [2, 2, 1]
+    y = np.concatenate(parts)
+    np.testing.assert_array_equal(y[:, 0], whole["body_acc_FL"])
+    np.testing.assert_array_equal(y[:, 1], whole["body_acc_RL"])
+    for key in ("min_tyre_load", "airborne_s", "lift_offs", "stop_hits"):
+        np.testing.assert_array_equal(stats[key], getattr(whole, key))
+
+
+def test_one_thread_or_several_give_the_same_table():
+    base = fullcar.Scenario()
+    grid = {"pressure_FL": [1.2, 3.0], "pressure_RR": [1.2, 3.0]}
+    one = sweep(base, grid, samples=9, duration=3.0, chunk_size=2, workers=1)
+    assert one.equals(sweep(base, grid, samples=9, duration=3.0, chunk_size=2, workers=3))
+
+
+def test_dask_process_workers_are_readied_and_agree(monkeypatch):
+    distributed = pytest.importorskip("distributed")
+    base = fullcar.Scenario()
+    grid = {"pressure_FL": [1.5, 2.7]}
+    local = sweep(base, grid, duration=2.0, chunk_size=1)
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        remote = sweep(base, grid, duration=2.0, chunk_size=1, client=client)
+        readied = client.run(lambda: sorted(sweep_module._WARM))
+    assert remote.equals(local)
+    assert list(readied.values()) == [[(1000.0, 2001, 5.0)]]
+    # The heap is kept only where Dask's nanny fixed glibc's thresholds.
+    monkeypatch.delenv("MALLOC_TRIM_THRESHOLD_", raising=False)
+    assert sweep_module._keep_heap() is False
+
+
 def test_cli_sweep_writes_csv(tmp_path):
     cfg = tmp_path / "sweep.json"
     cfg.write_text(json.dumps({"base": {"speed_kmh": 15, "bump": {"height": 0.03}},
@@ -95,6 +135,6 @@ def test_cli_sweep_writes_csv(tmp_path):
     assert "3/3" in done.stderr
     bad = tmp_path / "bad.json"
     bad.write_text('{"grid": {"pressure_ZZ": [1]}}')
-    done = subprocess.run([sys.executable, "-m", "fullcar", "sweep", str(bad), "-o", str(out)],
-                          capture_output=True, text=True)
+    done = subprocess.run([sys.executable, "-m", "fullcar", "sweep", str(bad), "-o",
+                           str(tmp_path / "bad.csv")], capture_output=True, text=True)
     assert done.returncode == 2 and "pressure_ZZ" in done.stderr

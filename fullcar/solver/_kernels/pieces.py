@@ -106,7 +106,7 @@ def add_piece(parts, pool, owner, pool_n, slots, count, s, state, h):
     g1b = g1 @ b
     g2b = (g2 @ b) / h
     g1r = (g1 @ b_rate) / h
-    pool[0][slot] = phi
+    pool[0][slot] = phi.T          # transposed: the walk's product runs column by column
     pool[1][slot] = g1b - g2b - g1r
     pool[2][slot] = g2b + g1r
     pool[3][slot] = g1 @ f

@@ -27,6 +27,7 @@ from numba import njit
 
 from .bounds import SAFE_BLOCK, stays_safe
 from .instant import (
+    _add_product,
     guard_values,
     linear_state,
     locate,
@@ -190,55 +191,61 @@ def _after_step(ctx, run, i, s):
         run[3][i] = WINDOW
 
 
-@njit(cache=True, nogil=True, inline="always")
-def _window_step(ctx, run, stats, i, s, sl):
-    """One exact step in the current contact state by its one-step map; a guard that
-    changes sign inside it hands over to :func:`_cross` (given the step's end state)."""
+@njit(cache=True, nogil=True)
+def _window_steps(ctx, run, stats, i, s, sl):
+    """Exact steps in the current contact state by its one-step map, while the state holds
+    and the walk stays in it; a guard that changes sign inside a step hands over to
+    :func:`_cross` (given the step's end state). The arrays are taken out of their tuples
+    once for all the steps, not once per step: each taking is an atomic reference count up
+    and down per array, measured ~9 % of a sweep's CPU (numba's NRT_incref/decref) when
+    this ran one step per call."""
     y, n_out, u, fs, damped, gd = ctx[:6]
     pool = ctx[10]
     phi, p0, p1, q = pool[0], pool[1], pool[2], pool[3]
     gh, gj, gr, g0 = gd[0], gd[1], gd[2], gd[3]
-    k, x, state = run[0], run[1], run[4]
-    kk = k[i]
-    n = x.shape[1]
-    xn = run[9][i]        # scratch row: no allocation per step
-    for r in range(n):
-        acc = q[sl, r]
-        for c in range(n):
-            acc += phi[sl, r, c] * x[i, c]
+    k, x, state, phase = run[0], run[1], run[4], run[3]
+    n, n_t = x.shape[1], u.shape[2]
+    xi, xn = x[i], run[9][i]     # the state; a scratch row (no allocation per step)
+    phs, qs = phi[sl], q[sl]
+    while True:
+        kk = k[i]
+        xn[:] = qs                 # Φ x + P0 u[k] + P1 u[k+1] + q (Φ kept as Φᵀ)
+        _add_product(phs, xi, xn)
         for w in range(4):
-            acc += p0[sl, r, w] * u[s, w, kk] + p1[sl, r, w] * u[s, w, kk + 1]
-        xn[r] = acc
-    left_hit, right_hit = False, False
-    for g in range(gh.shape[1]):
-        # The guard row at the step's end, H x + J u, written now (a crossing's own pass
-        # rewrites it); the guard adds g0 and, for a damped tyre, the road rate on each side.
-        row = 0.0
-        for c in range(n):
-            row += gh[s, g, c] * xn[c]
-        for w in range(4):
-            row += gj[s, g, w] * u[s, w, kk + 1]
-        y[s, n_out + g, kk + 1] = row
-        left = g0[s, g] + row
-        right = left
-        if damped:
+            for r in range(n):
+                xn[r] += p0[sl, r, w] * u[s, w, kk] + p1[sl, r, w] * u[s, w, kk + 1]
+        left_hit, right_hit = False, False
+        for g in range(gh.shape[1]):
+            # The guard row at the step's end, H x + J u, written now (a crossing's own
+            # pass rewrites it); the guard adds g0 and, for a damped tyre, the road rate on
+            # each side.
+            row = 0.0
+            for c in range(n):
+                row += gh[s, g, c] * xn[c]
             for w in range(4):
-                left += gr[s, g, w] * road_slope(u, fs, s, w, kk)
-                right += gr[s, g, w] * road_slope(u, fs, s, w, kk + 1)
-        left_hit = left_hit or violated(gd, s, left, state[i], g)
-        right_hit = right_hit or (damped and violated(gd, s, right, state[i], g))
-    if left_hit:
-        run[3][i] = CROSS
-        run[5][i] = 0.0
-        run[6][i] = 0
-        return _cross(ctx, run, stats, i, s, sl, xn)
-    x[i] = xn
-    k[i] = kk + 1
-    write_outputs(y, n_out, u, fs, pool, sl, s, k[i], x[i])
-    if right_hit:
-        return _flip(ctx, run, stats, i, s)
-    _after_step(ctx, run, i, s)
-    return OK
+                row += gj[s, g, w] * u[s, w, kk + 1]
+            y[s, n_out + g, kk + 1] = row
+            left = g0[s, g] + row
+            right = left
+            if damped:
+                for w in range(4):
+                    left += gr[s, g, w] * road_slope(u, fs, s, w, kk)
+                    right += gr[s, g, w] * road_slope(u, fs, s, w, kk + 1)
+            left_hit = left_hit or violated(gd, s, left, state[i], g)
+            right_hit = right_hit or (damped and violated(gd, s, right, state[i], g))
+        if left_hit:
+            phase[i] = CROSS
+            run[5][i] = 0.0
+            run[6][i] = 0
+            return _cross(ctx, run, stats, i, s, sl, xn)
+        xi[:] = xn
+        k[i] = kk + 1
+        write_outputs(y, n_out, u, fs, pool, sl, s, k[i], xi)
+        if right_hit:
+            return _flip(ctx, run, stats, i, s)
+        _after_step(ctx, run, i, s)
+        if phase[i] != WINDOW or k[i] >= n_t - 1:
+            return OK
 
 
 @njit(cache=True, nogil=True)
@@ -348,7 +355,7 @@ def _run_one(ctx, run, stats, i, s):
             need[i] = state[i]
             return NEED
         if ph == WINDOW:
-            status = _window_step(ctx, run, stats, i, s, sl)
+            status = _window_steps(ctx, run, stats, i, s, sl)
         elif ph == CROSS:
             status = _cross(ctx, run, stats, i, s, sl, np.empty(0))
         else:   # FLIP: the sample's new state is built now; write it and go on
