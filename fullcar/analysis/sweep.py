@@ -192,9 +192,14 @@ def _run_chunk(scenarios: list[Scenario], signal: str, fs: float, duration: floa
 
 
 def _run_points(points: list[dict[str, float]], base: Scenario, signal: str, fs: float,
-                duration: float, low_band_hz: float) -> dict[str, np.ndarray]:
+                duration: float, low_band_hz: float, prepare: bool = False
+                ) -> dict[str, np.ndarray]:
     """:func:`_run_chunk` of the scenarios of ``points`` made from ``base`` here (on the
-    chunk's thread, or on the Dask worker: grid points travel, not scenarios)."""
+    chunk's thread, or on the Dask worker: grid points travel, not scenarios); ``prepare``:
+    ready this process first if it is not (:func:`_prepare_worker`: a worker that joined
+    after the sweep started)."""
+    if prepare:
+        _prepare_worker(fs, sample_count(duration, fs), low_band_hz)
     return _run_chunk([_apply(base, p) for p in points], signal, fs, duration, low_band_hz)
 
 
@@ -286,7 +291,7 @@ def sweep(base_scenario: Scenario, grid: Mapping[str, Sequence[float] | np.ndarr
         # Each worker is readied once, before the chunks come (:func:`_prepare_worker`); a
         # chunk runs on the worker's thread (simulate starts none: one-thread workers).
         client.run(_prepare_worker, fs, sample_count(duration, fs), low_band_hz)
-        futures = client.map(_run_points, chunks, pure=False, **args)
+        futures = client.map(_run_points, chunks, pure=False, prepare=True, **args)
         for i, fut in enumerate(futures):
             parts.append(fut.result())
             if progress:
