@@ -27,7 +27,7 @@ from .solver.systems import car_systems
 
 DEFAULT_SPEED_KMH = 15.0
 """The seed gives no speed over its bump; 15 km/h is a usual speed-bump crossing speed and lies
-inside the 10–20 km/h range MODEL.md discusses. A setting everywhere."""
+inside the 10–20 km/h range docs/model.md discusses. A setting everywhere."""
 
 DEFAULT_PRE_ROLL_S = 0.5
 """Time (s) before the front wheels reach the road feature: the car starts at rest at static
@@ -69,7 +69,7 @@ class Scenario:
             (point contact, the default, as in the seed).
         contact: ``"unilateral"`` (default): a tyre only pushes, the wheel leaves the road
             where its load would go below zero and lands where the road catches up
-            (MODEL.md, "Tyre contact"); ``"linear"``: the seed's tyre, which may pull.
+            (docs/model.md, "Tyre contact"); ``"linear"``: the seed's tyre, which may pull.
         name: a label for tables and plots.
     """
 

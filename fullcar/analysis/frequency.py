@@ -6,7 +6,7 @@ wheel i at frequency f is
 
     H_i(jω) = C (jωI − A)⁻¹ (B_i + jω B_rate,i) + D_i + jω D_rate,i,   ω = 2πf,
 
-in the output's unit per metre (MODEL.md, "Modes and frequency responses"). It is evaluated in
+in the output's unit per metre (docs/model.md, "Modes and frequency responses"). It is evaluated in
 modal coordinates, A = V Λ V⁻¹: H = (C V) diag(1/(jω − λ)) (V⁻¹ (B + jω B_rate)) + D + jω D_rate,
 one eigen-decomposition per scenario and a product over frequencies, with a direct solve for
 a scenario whose V is ill-conditioned. Over a road both tracks share at speed v the rear wheels

@@ -1,7 +1,7 @@
 """One place per quantity: the numbers every caller (sweeps, comparison, plots, recordings,
 the reproduction report) computes the same way.
 
-- Signal energy (MODEL.md, "Signal energy"): E = Σ x[n]² / fs, in (unit)²·s; its part in a
+- Signal energy (docs/model.md, "Signal energy"): E = Σ x[n]² / fs, in (unit)²·s; its part in a
   band by Parseval over a zero-padded DFT (:func:`signal_energy`).
 - One-sided spectrum weights: a real signal's power at ±f folded onto f ≥ 0 — 2 for every bin
   but DC and (even length) Nyquist, which are 1 (:func:`one_sided_weights`).

@@ -1,6 +1,6 @@
 """The seed's analysis: STFT spectrograms, signal energy (total and in a band), energy deltas.
 
-Energy of a signal x sampled at fs (MODEL.md, "Signal energy"): E = Σ x[n]² / fs, in
+Energy of a signal x sampled at fs (docs/model.md, "Signal energy"): E = Σ x[n]² / fs, in
 (m/s²)²·s for an acceleration. The spectrogram is scaled so its cells are energies: summed
 over frequency and time they give E (Parseval), for the default window and overlap exactly.
 """

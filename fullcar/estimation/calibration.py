@@ -6,7 +6,7 @@ stiffness at the nominal pressure, inertias and unsprung masses, shared by every
 with each crossing's speed and arrival fitted as in :func:`fullcar.estimate_pressures`
 (:mod:`fullcar.estimation.fit`: the same segments, the same batched simulation).
 
-What one body accelerometer can tell (MODEL.md, "Calibrating a car"):
+What one body accelerometer can tell (docs/model.md, "Calibrating a car"):
 
 * not the absolute scale — every mass, inertia, spring, damper and tyre scaled by one factor
   leaves every acceleration unchanged, so the sprung mass, the axle positions and the tracks

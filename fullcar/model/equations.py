@@ -2,7 +2,7 @@
 
 Coordinates q = [z_s, θ, φ, z_u,FL, z_u,FR, z_u,RL, z_u,RR] (heave m, pitch rad nose up,
 roll rad left up, wheel heights m), state x = [q, q̇] (14), input u = road heights under the
-four contact patches (4). From MODEL.md:
+four contact patches (4). From docs/model.md:
 
     M q̈ + C q̇ + K q = K_r z_r + C_r ż_r
     K = Tᵀ diag(k) T + diag(0, 0, 0, k_t),  C = Tᵀ diag(c) T + diag(0, 0, 0, c_t)
@@ -103,7 +103,7 @@ def matrices(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray,
 
     ``kt`` (N, 4) N/m are the four tyre stiffnesses; ``vehicle`` is one Vehicle or N.
     ``contact`` (N, 4) of 0/1 removes the tyre of a wheel that is off the road (its k_t and
-    c_t terms, MODEL.md "Tyre contact"); ``stop_stiffness`` (N, 4) N/m adds an engaged
+    c_t terms, docs/model.md "Tyre contact"); ``stop_stiffness`` (N, 4) N/m adds an engaged
     suspension stop's stiffness in parallel with the corner's spring (the constant forces of
     both live in :mod:`fullcar.solver.contact`); ``rebound`` (N, 4) of 0/1 selects each
     corner's damper slope, 1 the rebound coefficient (``Vehicle.damper_rebound``, the damper
@@ -182,7 +182,7 @@ def state_space_full(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray,
 
 def state_space(vehicle: Vehicle | Sequence[Vehicle], kt: np.ndarray
                 ) -> tuple[np.ndarray, np.ndarray]:
-    """State-space matrices (A, B) of the full car in MODEL.md's state and input order.
+    """State-space matrices (A, B) of the full car in docs/model.md's state and input order.
 
     Args:
         vehicle: one :class:`Vehicle`, or one per row of ``kt``.

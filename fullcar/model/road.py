@@ -3,7 +3,7 @@
 A road feature gives the elevation (m) at distance ``x`` (m, from the feature's start, along
 the direction of travel) under a point at lateral position ``y`` (m, left positive, ISO 8855).
 Each wheel meets the feature at its own time — the rear wheels ``(l1 + l2)/v`` after the front —
-and only where its lateral position lies within the feature's width (MODEL.md, "Road input").
+and only where its lateral position lies within the feature's width (docs/model.md, "Road input").
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """The vehicle: the seed's Table 1 parameters as an immutable, validated record.
 
 Symbols follow Table 1 of Hamed, Tesfa, Gu and Ball (the seed) with the errata of
-``MODEL.md``: ``wf`` and ``wr`` are track widths (the roll lever arm is half of each),
+``docs/model.md``: ``wf`` and ``wr`` are track widths (the roll lever arm is half of each),
 ``l1`` and ``l2`` are the axles' distances from the sprung mass's centre of gravity,
 dampers are in N·s/m.
 """
@@ -28,7 +28,7 @@ GRAVITY = 9.80665
 """Standard gravity g_n in m/s² (ISO 80000-3)."""
 
 CORNERS = ("FL", "FR", "RL", "RR")
-"""Corner names in MODEL.md's order; the seed's wheels 1, 2, 3, 4."""
+"""Corner names in docs/model.md's order; the seed's wheels 1, 2, 3, 4."""
 
 _POSITIVE = ("ms", "mf", "mr", "Ir", "Ip", "l1", "l2", "kf", "kr", "ktf", "ktr", "wf", "wr",
              "p_nom_bar", "bump_travel_f", "bump_travel_r", "rebound_travel_f",
@@ -99,7 +99,7 @@ class Vehicle:
             with ``cf_rebound``/``cr_rebound`` set, the compression (bump) slope.
         cf_rebound, cr_rebound: front / rear damper coefficient in rebound (extension, v < 0),
             N·s/m, or None (the default, as in the seed): the same as ``cf``/``cr``. A
-            two-slope damper (MODEL.md, "Dampers: compression and rebound") is F = c v for
+            two-slope damper (docs/model.md, "Dampers: compression and rebound") is F = c v for
             v ≥ 0 and c_rebound v for v < 0; real dampers have rebound 2–3× compression. The
             solver switches slope exactly where v changes sign (its guard, as a tyre's), so
             the model stays piecewise linear; modes and frequency responses, which need one
@@ -118,7 +118,7 @@ class Vehicle:
             rebound stop. The defaults (0.07/0.08 m bump, 0.08/0.10 m rebound) are typical of
             a small hatchback, not the seed's (it has no stops); a measured car's own values
             belong here.
-        roll_arm: the roll lever arm as a fraction of the track width: 0.5 (MODEL.md's
+        roll_arm: the roll lever arm as a fraction of the track width: 0.5 (docs/model.md's
             correction, the default: the arm is half of each track) or 1.0 (the seed's eq. (3)
             exactly as printed, the full track; roll then lands near wheel hop). Only the
             equations' arm changes; the wheels stay at ±track/2 on the road.

@@ -1,7 +1,7 @@
 """The seed's test cases (Table 3) and its reported results, for showing beside the model's.
 
 Hamed, Tesfa, Gu and Ball (University of Huddersfield): a 2003 VW Polo, right-hand drive, so
-the driver's wheel is FR and the passenger's FL (MODEL.md). The reported energy increases are
+the driver's wheel is FR and the passenger's FL (docs/model.md). The reported energy increases are
 the abstract's and the results section's: +27 % (driver wheel), +30.5 % (passenger wheel),
 +28.2 % (both front); the conclusion swaps driver and passenger (erratum 4).
 """

@@ -3,7 +3,7 @@
 The seed (Hamed et al.) reports that a front tyre at 1.5 bar raises the front-left body
 acceleration's energy by +30.5 % (passenger wheel, B), +27 % (driver wheel, C) and +28.2 % (both
 front, D). This model, with its documented defaults, finds the opposite sign. Each *variant*
-changes one assumption the seed leaves open or states loosely (MODEL.md, "What the model says
+changes one assumption the seed leaves open or states loosely (docs/model.md, "What the model says
 about the seed's claim") and reruns Table 3; the table says which variants come within
 :data:`NEAR_PCT` points of the seed's figures. Defaults never change to match the seed.
 """

@@ -73,7 +73,7 @@ def main(argv=None) -> int:
     law = MagicFormula() if args.tyre_law == "magic-formula" else Proportional()
     kw = dict(bump=bump, signal=args.signal, fs=args.fs, low_band_hz=args.low_band_hz,
               drive=args.drive, tyre_law=law)
-    print("Settings the seed leaves open (MODEL.md, erratum 5):")
+    print("Settings the seed leaves open (docs/model.md, erratum 5):")
     print(f"  speed {args.speed_kmh:g} km/h; bump {bump.shape}, {bump.height:g} m high, "
           f"{bump.length:g} m long, {bump.width:g} m wide; fs {args.fs:g} Hz; signal "
           f"{args.signal}; low band 0–{args.low_band_hz:g} Hz; tyre law {law}; "

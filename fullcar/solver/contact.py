@@ -1,7 +1,7 @@
 """Unilateral tyre contact, suspension stops and two-slope dampers: the pieces of the
 piecewise-linear model.
 
-A tyre pushes and never pulls (MODEL.md, "Tyre contact"). With F0 the static load of wheel i,
+A tyre pushes and never pulls (docs/model.md, "Tyre contact"). With F0 the static load of wheel i,
 
     F_tyre,i = max(0, s_i),   s_i = F0_i + k_t,i (z_r,i − z_u,i) + c_t,i (ż_r,i − ż_u,i),
 
@@ -11,7 +11,7 @@ flies: its equation loses the tyre terms and gains the constant force −F0_i. A
 (Vehicle ``k_stop_f``, ``k_stop_r``) engages beyond its travel: a spring k_stop in parallel
 with the corner's spring, with the constant preload −k_stop·travel (bump) or +k_stop·travel
 (rebound) on the deflection δ_i = z_u,i − z_s,i. A two-slope damper (Vehicle ``cf_rebound``,
-``cr_rebound``; MODEL.md, "Dampers: compression and rebound") takes its rebound coefficient
+``cr_rebound``; docs/model.md, "Dampers: compression and rebound") takes its rebound coefficient
 while the suspension extends, v_i = δ̇_i < 0, its compression one otherwise.
 
 Each of these sixteen conditions is a *guard*: a linear function of state, road and road rate,
