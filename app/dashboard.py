@@ -28,6 +28,7 @@ from app.views.exports import DownloadsView
 from app.views.layout import INTRO, lazy_card, page_shell, view_tabs
 from app.views.library import LibraryView
 from app.views.measured import MeasuredView
+from app.views.overview import DriveOverview
 from app.views.ride import RideView
 from app.views.seed import SeedView
 from app.views.spectra import FrequencyView, SpectrogramsView
@@ -53,7 +54,9 @@ class Dashboard(pn.viewable.Viewer):
         self.library = LibraryView(self.uploads)
         self.estimate_view = EstimateView(session=self.session)
         self.calibrate_view = CalibrateView(self.uploads, session=self.session)
-        self.ride = RideView(beside=(self.estimate_view.pane,), session=self.session)
+        self.ride = RideView(session=self.session)
+        self.overview = DriveOverview(self.measured.mark, self.ride.add_under,
+                                      session=self.session)
         self.controls = SettingsControls(session=self.session)
         self.downloads = DownloadsView(session=self.session)
         error = self.session.param.error

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import functools
 import logging
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
@@ -49,6 +49,8 @@ class Result:
     frf: dict | None = None
     recording_name: str | None = None
     event: fullcar.Event | None = None
+    windows: dict[str, float] = field(default_factory=dict)
+    """Each case's own run (s) its RMS and crest factor are taken over (:func:`own_windows`)."""
 
 
 @functools.lru_cache(maxsize=16)
@@ -99,7 +101,8 @@ def compute(s: Settings, vehicle: fullcar.Vehicle, recording: fullcar.Recording 
     sc = scenarios_on_screen(s, vehicle)
     labels = list(sc)
     # Bound the work before it starts: the run a setting implies, per case on screen.
-    duration = float(np.max(fullcar.simulation.default_durations(list(sc.values()))))
+    own = fullcar.simulation.default_durations(list(sc.values()))
+    duration = float(np.max(own))
     if duration > MAX_RUN_S:
         raise ValueError(f"this setting implies a {duration:,.0f} s run per case; the "
                          f"dashboard simulates at most {MAX_RUN_S:g} s — raise the speed or "
@@ -119,6 +122,7 @@ def compute(s: Settings, vehicle: fullcar.Vehicle, recording: fullcar.Recording 
     y = np.vstack([cases["y"], r[s.signal]])
     traces = dict(zip(labels, y))
     table = energy_table(y, r.fs, labels, baseline=0, low_band_hz=s.low_band_hz)
+    windows = own_windows(labels, own, y, r.fs, table)
     deltas = {row["case"]: (row["delta_pct"], row["delta_low_pct"]) for row in table}
     reported = {c.label: c.reported_delta_pct for c in table3_cases(s.drive)}
     f_max = min(s.f_max, r.fs / 2)
@@ -133,6 +137,7 @@ def compute(s: Settings, vehicle: fullcar.Vehicle, recording: fullcar.Recording 
     result = Result(t=r.t, fs=r.fs, signal=s.signal, unit=fullcar.SIGNAL_UNITS[s.signal],
                     traces=traces, table=table, deltas=deltas, reported=reported,
                     spectrograms=specs, modes=modes, warnings=warnings, scenarios=sc,
+                    windows=windows,
                     frf={**case_responses(sc, s.signal),
                          "modes_hz": [row["frequency_hz"] for row in modes],
                          "mode_names": [str(row["mode"]) for row in modes]})
@@ -147,6 +152,26 @@ def compute(s: Settings, vehicle: fullcar.Vehicle, recording: fullcar.Recording 
         except ValueError as exc:
             result.measured_error = f"{recording.name}: {exc}"
     return result
+
+
+def own_windows(labels: list[str], own_s: np.ndarray, y: np.ndarray, fs: float,
+                table: list[dict]) -> dict[str, float]:
+    """Each case's RMS and crest factor over its own run — its default duration
+    (:func:`fullcar.simulation.default_durations`: the crossing and the settling), rounded
+    up to whole half-seconds — rewritten into ``table``'s rows; the windows (s) by case.
+
+    Why: the simulation's time base is the slowest case's, so an RMS over it (a mean over
+    the samples) fell for case A when only the current setting slowed down (2.00 → 1.85
+    m/s²). A case's energy and peak are sums and maxima of a response that has settled in
+    its own window; they stay on the common run (what the seed's Figure 7 compares)."""
+    windows = {}
+    for k, (label, row) in enumerate(zip(labels, table)):
+        n = min(int(round(float(np.ceil(own_s[k] * 2) / 2) * fs)) + 1, y.shape[1])
+        part = y[k, :n]
+        rms = float(np.sqrt(np.mean(part ** 2)))
+        row.update(rms=rms, crest_factor=row["peak"] / rms if rms > 0 else float("nan"))
+        windows[label] = (n - 1) / fs
+    return windows
 
 
 def _lateral_words(road: fullcar.RoadFeature) -> str:

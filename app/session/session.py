@@ -48,6 +48,14 @@ class Session(param.Parameterized):
     estimation = param.ClassSelector(class_=fullcar.Estimation, default=None,
                                      allow_None=True, doc="The last pressure estimate.")
     estimate_message = param.String(default="", doc="Why there is no estimate (Markdown).")
+    estimate_note = param.String(default="", doc="Which crossing the estimate fitted, in "
+                                                 "words (Markdown), set with the estimate.")
+    crossings = param.List(default=[], item_type=fullcar.Event,
+                           doc="The crossings listed for the active recording (its table's, "
+                               "then any the user marked), in the table's order.")
+    estimate_fitted = param.List(default=[], item_type=fullcar.Event,
+                                 doc="The crossings the last estimate fitted.")
+    estimate_busy = param.Boolean(default=False, doc="An estimate is being computed.")
 
     def __init__(self, **params: Any) -> None:
         params.setdefault("settings", Settings())

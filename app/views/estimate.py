@@ -25,6 +25,7 @@ from app.session.jobs import run_job
 from app.session.session import Session
 from app.views.layout import disabling
 from app.views.text import md_lines, md_text
+from app.views.verdicts import estimate_verdict, metric
 from fullcar.estimation.detectability import Detectability, detectability_curve
 
 FIT_CHOICES = {"speed": "speed", "bump height": "bump_height", "bump length": "bump_length"}
@@ -32,9 +33,10 @@ DETECT_SPEEDS_KMH = (5, 7.5, 10, 12.5, 15, 20, 25, 30, 40)
 """Speeds of the detectability curve (km/h)."""
 
 
-def estimate_markdown(est: fullcar.Estimation, name: str) -> str:
-    """The estimate in words: pressures, the fitted drive, the noise floor and misfit, the
-    crossings used; ``name`` (the recording's) shown as text."""
+def estimate_markdown(est: fullcar.Estimation, name: str, used: str = "") -> str:
+    """The estimate in words: the verdict first, then pressures, the fitted drive, the noise
+    floor and misfit, the crossings used (``used``: which, in words); ``name`` (the
+    recording's) shown as text."""
     parts = [f"{w} {e.value:.2f} bar (95 %: {e.interval[0]:.2f}–{e.interval[1]:.2f})"
              for w, e in est.estimates.items()]
     for k, v in enumerate(est.speeds):
@@ -43,24 +45,55 @@ def estimate_markdown(est: fullcar.Estimation, name: str) -> str:
     for key, v in est.drive.items():
         parts.append(f"{key.replace('_', ' ')} {1000 * v.value:.1f} mm "
                      f"({1000 * v.interval[0]:.1f}–{1000 * v.interval[1]:.1f})")
-    noise = (f"noise floor {est.noise_rms:.3g} m/s² where the road is quiet, residual "
-             f"{est.misfit:.2f}× it" if est.noise_rms is not None and est.misfit is not None
+    noise = (f"{metric('noise floor')} {est.noise_rms:.3g} m/s² where the road is quiet, "
+             f"{metric('misfit', 'residual')} {est.misfit:.2f}× it"
+             if est.noise_rms is not None and est.misfit is not None
              else "no quiet stretch to measure the noise on")
     crossings = f"{est.events_used} crossing{'s' if est.events_used > 1 else ''}"
     car = f"; car: {md_text(est.car)}" if est.car else ""
-    text = (f"**Estimated from {md_text(name)}** ({crossings}{car}; other settings from the "
-            "current scenario): " + "; ".join(parts)
-            + f". Residual RMS {est.residual_rms:.3g} m/s², {noise}, lag {est.lag_s:.3f} s.")
+    text = (f"{estimate_verdict(est)}\n\n"
+            f"**Estimated from {md_text(name)}** ({crossings}{car}; other settings from the "
+            "current scenario)" + (f" {used}" if used else "") + ": "
+            + f"{metric('interval', '95 %')} intervals; " + "; ".join(parts)
+            + f". {metric('residual', 'Residual RMS')} {est.residual_rms:.3g} m/s², {noise}, "
+            f"{metric('lag')} {est.lag_s:.3f} s.")
     if est.warnings:
         text += "\n" + md_lines(est.warnings)
     return text
 
 
-def estimate_text(est: fullcar.Estimation | None, message: str) -> str:
-    """What the estimate pane shows: a message (why there is none), else the estimate."""
+def estimate_text(est: fullcar.Estimation | None, message: str, used: str = "",
+                  busy: bool = False) -> str:
+    """What the estimate pane shows: that it is working, a message (why there is none), else
+    the estimate (``used``: which crossing it fitted, in words)."""
+    if busy:
+        return "*Estimating… a fit takes a few seconds; the result appears here.*"
     if message or est is None:
         return message
-    return estimate_markdown(est, est.recording_name)
+    return estimate_markdown(est, est.recording_name, used)
+
+
+def used_words(chosen: fullcar.Event | None, listed: Sequence[fullcar.Event],
+               strongest: fullcar.Event | None, every: bool) -> tuple[
+                   Sequence[fullcar.Event] | None, str]:
+    """The crossings to fit and what to say about them: every listed one (``every``), the
+    one chosen under Compare, else the table's most confident one — always one the table
+    lists, never one the fit finds elsewhere in the drive; None (align anywhere) only when
+    the table lists none."""
+    def where(ev: fullcar.Event) -> str:
+        k = next((i for i, e in enumerate(listed) if e is ev), None)
+        return f"#{k + 1} at {ev.t:.2f} s" if k is not None else f"at {ev.t:.2f} s"
+    if every:
+        if not listed:
+            return None, ""
+        return list(listed), f"on every listed crossing (first: {where(listed[0])})"
+    if chosen is not None:
+        return [chosen], f"on crossing {where(chosen)}, the one chosen under Compare"
+    if strongest is not None:
+        return [strongest], (f"on crossing {where(strongest)}, the table's most confident "
+                             "(choose another under Compare)")
+    return None, ("with no crossing in the table: aligned wherever the model best matches "
+                  "the whole recording (mark one on the drive's overview)")
 
 
 def detect_markdown(d: Detectability) -> str:
@@ -92,12 +125,17 @@ class EstimateView(pn.viewable.Viewer):
                      "every crossing found, fitted together": "all"})
         self.button = pn.widgets.Button(label="Estimate pressures", color="primary",
                                         css_classes=["estimate-button"])
+        # Under its button, where the user is looking (the sidebar scrolls on its own).
         self.pane = pn.pane.Markdown(pn.bind(estimate_text, self.session.param.estimation,
-                                             self.session.param.estimate_message),
-                                     sizing_mode="stretch_width", height=110,
+                                             self.session.param.estimate_message,
+                                             self.session.param.estimate_note,
+                                             self.session.param.estimate_busy),
+                                     sizing_mode="stretch_width", min_height=40,
                                      css_classes=["estimate-result"])
+        # Shown to four digits (the measured floor's full float read 0.23239326149580647);
+        # the value kept whole, so detectability uses the recording's number exactly.
         self.noise = pn.widgets.FloatInput(label="Sensor noise (m/s² RMS)", value=0.05,
-                                           start=1e-4, end=100.0, step=0.01)
+                                           start=1e-4, end=100.0, step=0.01, format="0.[0000]")
         self.rate = pn.widgets.FloatInput(label="Sensor rate (Hz)", value=100.0, start=10.0,
                                           end=20_000.0, step=10.0)
         self.events = pn.widgets.IntInput(label="Crossings per drive", value=1, start=1,
@@ -146,13 +184,12 @@ class EstimateView(pn.viewable.Viewer):
             self.noise.value = float(noise_rms)
 
     def estimate_job(self, rec: fullcar.Recording, base: fullcar.Scenario, signal: str,
-                     event: fullcar.Event | None) -> Callable[[], fullcar.Estimation]:
+                     events: Sequence[fullcar.Event] | Literal["all"] | None
+                     ) -> Callable[[], fullcar.Estimation]:
         wheels = list(self.wheels.value) or ["FL"]
         fit = tuple(self.fit.value)
         if not isinstance(base.road, fullcar.Bump):
             fit = tuple(f for f in fit if not f.startswith("bump_"))
-        events: Sequence[fullcar.Event] | Literal["all"] | None = \
-            "all" if self.crossings.value == "all" else ([event] if event is not None else None)
 
         def work() -> fullcar.Estimation:
             return fullcar.estimate_pressures(rec, base, wheels=wheels, fit=fit,
@@ -182,14 +219,26 @@ class EstimateView(pn.viewable.Viewer):
         if rec is None or s.result is None:
             s.estimate_message = "Upload a recording (or load the example) first."
             return
+        listed = list(s.crossings)
+        strongest = max((e for e in listed if e.confidence > 0), key=lambda e: e.confidence,
+                        default=None)
+        events, used = used_words(s.event, listed, strongest, self.crossings.value == "all")
         work = self.estimate_job(rec, s.result.scenarios["current"], s.settings.signal,
-                                 s.event)
+                                 events)
 
         def show(est: fullcar.Estimation) -> None:
             self.prefill(rec, est.noise_rms)
-            s.param.update(estimation=est, estimate_message="")
-        run_job(work, show, lambda why: s.fail(f"Not estimated: {why}"),
-                disabling(self.button))
+            s.param.update(estimation=est, estimate_message="", estimate_note=used,
+                           estimate_fitted=list(events) if events else [])
+
+        def busy(flag: bool) -> None:
+            disabling(self.button)(flag)
+            self.button.loading = flag
+            s.estimate_busy = flag
+        def refuse(why: str) -> None:
+            s.fail(f"Not estimated: {why}")   # above the views, and beside the button
+            s.estimate_message = f"Not estimated: {md_text(why)}"
+        run_job(work, show, refuse, busy)
 
     def detect(self) -> None:
         """The detectability curve at the current setting."""
@@ -213,11 +262,12 @@ class EstimateView(pn.viewable.Viewer):
             span.location = here.thresholds_bar[k]
 
     def widgets(self) -> list:
-        """The estimate's controls (its result shows under the energy table)."""
-        return [self.wheels, self.fit, self.crossings, self.button]
+        """The estimate's controls and, under its button, its result: where the user looks
+        after the click (the fitted trace joins the traces plot and the drive's overview)."""
+        return [self.wheels, self.fit, self.crossings, self.button, self.pane]
 
     def __panel__(self) -> pn.Column:
-        return pn.Column(*self.widgets(), self.pane)
+        return pn.Column(*self.widgets())
 
     def detect_widgets(self) -> list:
         """The detectability card's contents."""

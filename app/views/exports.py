@@ -20,8 +20,21 @@ from app.session.settings import Settings
 from app.views.layout import download_buttons
 from app.views.plots import modes_markdown
 from app.views.text import md_lines, md_text
+from app.views.verdicts import comparison_verdict, metric
 from fullcar.export import csv_safe, csv_writer
 from fullcar.recordings.compare import Comparison
+
+
+def seed_note(speed_kmh: float) -> str:
+    """The one line under the energy bars: what the diamonds are, at which speed, and why the
+    model's bars differ (docs/model.md, "What the model says about the seed's claim")."""
+    near = " (near 5 km/h it raises it slightly)" if speed_kmh < 8 else ""
+    return (f"◆ The seed's reported Δ (Hamed et al., Table 3), at a speed the seed does not "
+            f"state; the bars: this model at {speed_kmh:g} km/h. Why they differ: here a "
+            f"softer front tyre lowers the body's energy{near}, and no documented assumption "
+            "gives the seed's +27…+30 % for all three cases — the Seed explorer tab tries the "
+            "ones the seed leaves open.")
+
 
 
 def rows_markdown(result: Result | None) -> str:
@@ -37,7 +50,11 @@ def rows_markdown(result: Result | None) -> str:
         body += (f"| {row['case']} | {row['energy']:.4g} | {row['delta_pct']:+.1f} % | "
                  f"{row['delta_low_pct']:+.1f} % | {seed} | {row['rms']:.3g} | "
                  f"{row['peak']:.3g} |\n")
-    return head + body
+    runs = ", ".join(f"{k} {v:g} s" for k, v in result.windows.items())
+    foot = (f"\nΔ against A over the common run; RMS over each case's own run ({runs}), so "
+            "a case's RMS does not change with another's setting.\n" if runs else "")
+    speed = result.scenarios["current"].speed_kmh if "current" in result.scenarios else 15.0
+    return head + body + foot + "\n" + seed_note(float(speed)) + "\n"
 
 
 def signals_csv(r: Result | None) -> str:
@@ -70,18 +87,26 @@ def energy_csv(result: Result | None) -> str:
 
 
 def comparison_markdown(c: Comparison, name: str, event: fullcar.Event | None) -> str:
-    """The comparison's metrics in a sentence (``name``, the recording's, shown as text)."""
+    """The comparison's metrics in a sentence, each name with its tooltip
+    (:mod:`app.views.verdicts`), then the verdict (``name``, the recording's, shown as
+    text)."""
     m = c.metrics
     where = (f"the crossing at {event.t:.2f} s" if event is not None else "the whole recording")
     noise = m.get("noise_rms", float("nan"))
-    above = (f", {m['energy_ratio_above_noise']:.3g} above its noise floor of {noise:.3g} m/s²"
-             if np.isfinite(noise) else ", noise floor not measured")
+    above = (f", {m['energy_ratio_above_noise']:.3g} {metric('above noise')} (its "
+             f"{metric('noise floor')} {noise:.3g} m/s²)"
+             if np.isfinite(noise) else f", {metric('noise floor')} not measured")
+    verdict = comparison_verdict(c, "this crossing" if event is not None
+                                 else "the whole recording")
     return (f"**Measured vs current setting** ({md_text(name)}, {where}; high-passed at "
-            f"0.5 Hz, common rate {c.fs:g} Hz, lag {c.lag_s:.3f} s, overlap "
-            f"{m['overlap_s']:.2f} s): RMS error {m['rms_error']:.3g} m/s², correlation "
-            f"{m['correlation']:.3f}, peak ratio {m['peak_ratio']:.3g}, energy ratio "
-            f"{m['energy_ratio']:.3g}{above} (low band {m['energy_ratio_low']:.3g}), mean "
-            f"spectrogram difference {m['spectrogram_difference_db']:.1f} dB.")
+            f"0.5 Hz, common rate {c.fs:g} Hz, {metric('lag')} {c.lag_s:.3f} s, overlap "
+            f"{m['overlap_s']:.2f} s): {metric('explained')} "
+            f"{100 * m.get('explained', float('nan')):.0f} %, {metric('RMS error')} "
+            f"{m['rms_error']:.3g} m/s², {metric('correlation')} {m['correlation']:.3f}, "
+            f"{metric('peak ratio')} {m['peak_ratio']:.3g}, {metric('energy ratio')} "
+            f"{m['energy_ratio']:.3g}{above} ({metric('low band')} "
+            f"{m['energy_ratio_low']:.3g}), mean {metric('spectrogram difference')} "
+            f"{m['spectrogram_difference_db']:.1f} dB.\n\n{verdict}")
 
 
 def measured_markdown(result: Result | None) -> str:

@@ -7,7 +7,6 @@ floor (measured once per recording, where its crossings were searched, not on ev
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import panel as pn
@@ -15,12 +14,11 @@ import param
 from param.parameterized import batch_call_watchers
 from param.parameters import NoNone
 
-import fullcar
 from app.session.session import Session
+from app.views.checks import rate_words
 from app.views.events import EventChooser
 from app.views.text import md_text
 from app.views.uploads import Uploads
-from fullcar.recordings.compare import quiet_noise_rms
 
 
 class MeasuredView(pn.viewable.Viewer):
@@ -46,15 +44,31 @@ class MeasuredView(pn.viewable.Viewer):
         rec = self.uploads.recording
         # One update for the new recording, its crossings and its noise floor together.
         with batch_call_watchers(self.session):
+            r = self.session.result
+            # The rate against the current setting's band, said once at import.
+            self.events.note = "" if rec is None else rate_words(
+                rec.fs, r.traces["current"] if r is not None else None,
+                r.fs if r is not None else 1.0)
+            # (searched, and its noise floor measured, once per recording, not per update)
             self.events.refresh(rec, md_text(rec.name) if rec is not None else "")
-            found = self.events.found   # (searched once per recording, not per update)
-            noise = quiet_noise_rms(rec, fullcar.highpass(rec.acc, rec.fs), found.quiet) \
-                if rec is not None and found else math.nan
             self.session.param.update(recording=rec, event=self.events.chosen(),
-                                      noise_rms=noise if math.isfinite(noise) else None)
+                                      noise_rms=self.events.noise_rms,
+                                      crossings=list(self.events.listed))
 
     def _on_choice(self, _event: object) -> None:
-        self.session.event = self.events.chosen()
+        # (a marked crossing joins the list before it is chosen)
+        self.session.param.update(crossings=list(self.events.listed),
+                                  event=self.events.chosen())
+
+    def mark(self, t: float) -> None:
+        """Choose the listed crossing within 1 s of ``t`` (s, a click on the drive's
+        overview), else mark one there."""
+        near = [ev for ev in self.events.listed if abs(ev.t - t) <= 1.0]
+        if near:
+            best = min(near, key=lambda ev: abs(ev.t - t))
+            self.events.select.value = self.events.index_of(best)
+        else:
+            self.events.mark(t)
 
     def _on_offset(self, event: param.parameterized.Event) -> None:
         self.session.offset_s = float(event.new or 0.0)

@@ -26,8 +26,8 @@ import numpy as np
 from ..analysis.metrics import SEED_SENSOR_HIGHPASS_HZ, highpass
 from ..errors import InputError
 from ..model.vehicle import CORNERS, Vehicle
-from ..recordings.compare import resample_to
-from ..recordings.events import Event, EventSearch, search_events
+from ..recordings.compare import resample_to, search_for_rate
+from ..recordings.events import Event, EventSearch
 from ..recordings.recording import Recording
 from ..simulation import Scenario
 from .fit import (
@@ -89,7 +89,9 @@ class Estimation:
     speed (km/h), None when held; speeds: every crossing's. drive: the fitted bump
     parameters ("bump_height", "bump_length", in m). residual_rms: m/s² at the fit.
     noise_rms: the recording's noise floor (m/s², high-passed) on its quiet stretches, None
-    when none is quiet. misfit: residual RMS over the crossings / noise_rms (None without a
+    when none is quiet — :func:`fullcar.recordings.compare.quiet_noise_rms`'s number (the
+    same search, the same stretches), at the fit's rate (above 1 kHz: low-passed first).
+    misfit: residual RMS over the crossings / noise_rms (None without a
     noise floor); misfit_test: whether that ratio is more than noise leaves, and car: the
     car assumed (both documented below). events_used: how many crossings were fitted.
     lag_s: where the (first) simulation's t = 0 falls in the recording. fs: the fit's rate.
@@ -118,7 +120,7 @@ class Estimation:
     """The misfit test of known size (:func:`fullcar.estimation.misfit.misfit_test`) of the
     residual over the crossings against the quiet stretches' noise; None without them."""
     car: str = ""
-    """Which car the estimate assumed, in words (:func:`fullcar.estimation.car_words`)."""
+    """Which car the estimate assumed, in words (:func:`fullcar.estimation.estimate.car_words`)."""
 
     def __getitem__(self, wheel: str) -> PressureEstimate:
         return self.estimates[wheel]
@@ -198,7 +200,7 @@ def _build(recording: Recording, base: Scenario, wheels: Sequence[str], fit: tup
     fs = min(recording.fs, MAX_FIT_RATE_HZ)
     meas = resample_to(highpass(recording.acc, recording.fs, f_c=f_highpass), recording.fs, fs)
     try:
-        found = search_events(recording)
+        found = search_for_rate(recording)   # the dashboard's search: its quiet stretches
     except InputError:   # a rate too low to search: no events, no quiet stretches
         found = None
     quiet = _quiet_samples(meas, found, recording.fs, fs)

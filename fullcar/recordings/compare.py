@@ -10,7 +10,7 @@ import scipy.signal
 from ..analysis.metrics import SEED_SENSOR_HIGHPASS_HZ, highpass, to_db
 from ..analysis.spectral import DEFAULT_LOW_BAND_HZ, Spectrogram, signal_energy, spectrogram
 from ..errors import InputError
-from .events import Event, search_events
+from .events import Event, EventSearch, search_events
 from .recording import Recording
 
 
@@ -26,6 +26,8 @@ class Comparison:
             offset).
         metrics: rms_error (m/s²), correlation (Pearson r), peak_ratio (measured/simulated),
             energy_ratio and energy_ratio_low (measured/simulated, full and low band),
+            explained (1 − the residual's energy / the measured energy: the share of the
+            measured energy the simulation accounts for; 1 perfect, ≤ 0 none),
             spectrogram_difference_db (mean |ΔdB| over cells within 40 dB of the louder peak,
             both floored 60 dB below it).
         spectrogram_measured, spectrogram_simulated: on the same grid.
@@ -65,14 +67,35 @@ def find_lag(measured: np.ndarray, simulated: np.ndarray, fs: float) -> float:
     return float(lags[int(np.argmax(c))]) / fs
 
 
+EVENT_WINDOW_S = 0.1
+"""The crossings' envelope window (s) :func:`search_for_rate` uses where the rate allows it
+(the event search's default)."""
+
+
+def event_window_s(fs: float) -> float:
+    """The crossings' envelope window (s) for a rate ``fs`` (Hz): 0.1 s, or three samples
+    where 0.1 s is fewer (a 16.7 Hz phone: 0.18 s); the search refuses fewer than two."""
+    return max(EVENT_WINDOW_S, 3.0 / float(fs))
+
+
+def search_for_rate(recording: Recording) -> EventSearch:
+    """:func:`fullcar.recordings.events.search_events` with its window following the
+    recording's rate (:func:`event_window_s`), so a slow phone is searched rather than
+    refused; the band's top is capped at 0.4 × the rate by the search itself. The
+    dashboard's crossings table, :func:`quiet_noise_rms` and the estimate use this one
+    search, hence one set of quiet stretches and one noise floor."""
+    return search_events(recording, window_s=event_window_s(recording.fs))
+
+
 def quiet_noise_rms(recording: Recording, highpassed: np.ndarray,
                     quiet: np.ndarray | None = None) -> float:
-    """RMS (m/s²) of the high-passed recording where :func:`fullcar.recordings.events.search_events`
+    """A recording's noise floor — the one definition the comparison, the estimate and the
+    dashboard use: the RMS (m/s²) of the high-passed recording where :func:`search_for_rate`
     finds no crossing (``quiet``: that search's mask, when the caller has it already); NaN
     when the rate is too low to search or nothing is quiet."""
     if quiet is None:
         try:
-            quiet = search_events(recording).quiet
+            quiet = search_for_rate(recording).quiet
         except InputError:
             return float("nan")
     return float(np.sqrt(np.mean(highpassed[quiet] ** 2))) if quiet.sum() > 16 else float("nan")
@@ -101,6 +124,7 @@ def _metrics(m: np.ndarray, s: np.ndarray, fs: float, low_band_hz: float,
     diff = db_m - db_s
     loud = np.maximum(db_m, db_s) > top - 40
     e_m, e_s = signal_energy(m, fs), signal_energy(s, fs)
+    e_res = signal_energy(m - s, fs)
     metrics = {
         "rms_error": err, "correlation": corr,
         "peak_ratio": _ratio(np.max(np.abs(m)), np.max(np.abs(s))),
@@ -112,6 +136,9 @@ def _metrics(m: np.ndarray, s: np.ndarray, fs: float, low_band_hz: float,
         "overlap_s": duration, "noise_rms": noise_rms,
         # NaN where the noise could not be measured
         "energy_ratio_above_noise": _ratio(e_m - noise_rms ** 2 * duration, e_s),
+        # 1 − residual energy / measured energy: 1 a perfect model, 0 one that explains
+        # nothing (the same as no simulation), negative one that adds energy of its own.
+        "explained": 1.0 - _ratio(e_res, e_m) if e_m > 0 else float("nan"),
     }
     return spec_m, spec_s, diff, metrics
 
