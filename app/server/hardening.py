@@ -4,17 +4,23 @@ Panel 1.9's server leaves a few doors open on a lab's network; :func:`install` c
 patching Panel's and Tornado's request handlers (class attributes, so every handler the server
 creates afterwards is covered):
 
+- **HTTP bounds** before any handler (:mod:`app.server.limits`): bodies over 16 kB refused
+  with 413 unread, headers within 10 s, connections per address capped, forwarding headers
+  believed only from ``$FULLCAR_TRUSTED_PROXY``.
 - **Headers** on every response: ``X-Frame-Options: DENY`` and a Content-Security-Policy with
   ``frame-ancestors 'none'`` (no clickjacking), ``object-src 'none'``, ``base-uri 'self'``,
-  ``form-action 'self'``, and sources limited to this server (Bokeh's page needs
+  ``form-action 'self'``, ``connect-src 'self'`` (the websocket to this host only), and
+  sources limited to this server (Bokeh's page needs
   inline, eval'd and blob: script; images, styles and fonts may also come from Panel's CDN,
   which its login page uses); ``X-Content-Type-Options: nosniff``; ``Referrer-Policy: same-origin``.
 - **Cookies** default to ``SameSite=Lax`` (and ``Secure`` behind HTTPS), so a cross-site POST
   carries no login.
-- **Login**: the password compared in constant time; every failure logged with the client's
-  address; the next attempts from that address answered only after a delay that doubles with
-  each failure (0.5 s … 30 s, forgotten 15 min after the last failure, reset by a success).
-  The wait is asynchronous: other sessions keep answering.
+- **Login** (:mod:`app.server.login`): the password compared in constant time; every
+  failure logged with the client's address and the user name's count; an address that failed
+  is judged again only after a wait that doubles with each failure (0.5 s … 30 s, forgotten
+  15 min after the last failure, reset by a success), attempts inside it refused at once with
+  429 and ``Retry-After``. Logout and a changed password end a login (checked on every
+  request and websocket), and the login cookies never enter the page's session token.
 - **Redirects after login** stay on this site: ``next=`` must be a path (``/…``), never
   ``//host``, ``///host`` or ``/\\host`` (Panel 1.9.4 lets ``///host`` through).
 - **/components/…** (Panel's per-component resources) answers only a logged-in user when a
@@ -33,18 +39,21 @@ do that). Nothing here touches the simulations.
 
 from __future__ import annotations
 
-import asyncio
 import hmac
 import json
 import logging
+import math
 import os
 import sys
-import time
 import urllib.parse
-from collections import OrderedDict
+from pathlib import Path
 from typing import Any
 
+from app.server import limits
+from app.server.login import AUTH_COOKIES, LOGIN_COOKIE, LoginLimiter, Logins
+
 LOG = logging.getLogger("fullcar.server")
+REVOKED_LOGINS_FILE = "revoked-logins"
 
 CONTENT_SECURITY_POLICY = "; ".join((
     "default-src 'self'",
@@ -52,7 +61,7 @@ CONTENT_SECURITY_POLICY = "; ".join((
     "style-src 'self' 'unsafe-inline' https://cdn.holoviz.org",
     "img-src 'self' data: blob: https://cdn.holoviz.org",
     "font-src 'self' data: https://cdn.holoviz.org",
-    "connect-src 'self' ws: wss:",
+    "connect-src 'self'",
     "worker-src 'self' blob:",
     "frame-ancestors 'none'",
     "base-uri 'self'",
@@ -67,48 +76,28 @@ SECURITY_HEADERS = {
 }
 
 
-class LoginThrottle:
-    """Failed logins per client address and the delay they earn.
-
-    After n failures within ``window_s`` of each other, the next attempt from that address
-    waits ``min(first_delay_s · 2**(n-1), max_delay_s)`` before it is checked. At most
-    ``max_clients`` addresses are remembered (the oldest forgotten first), so a flood of
-    addresses cannot grow the table without bound."""
-
-    def __init__(self, first_delay_s: float = 0.5, max_delay_s: float = 30.0,
-                 window_s: float = 900.0, max_clients: int = 10_000) -> None:
-        self.first_delay_s = first_delay_s
-        self.max_delay_s = max_delay_s
-        self.window_s = window_s
-        self.max_clients = max_clients
-        self._failures: OrderedDict[str, tuple[int, float]] = OrderedDict()
-
-    def failures(self, client: str, now: float | None = None) -> int:
-        """Failures recorded for ``client`` within the window (0 when forgotten)."""
-        now = time.monotonic() if now is None else now
-        count, last = self._failures.get(client, (0, -float("inf")))
-        return count if now - last <= self.window_s else 0
-
-    def delay_s(self, client: str, now: float | None = None) -> float:
-        """The wait (s) before ``client``'s next attempt is checked."""
-        n = self.failures(client, now)
-        return 0.0 if n == 0 else min(self.first_delay_s * 2.0 ** (n - 1), self.max_delay_s)
-
-    def failed(self, client: str, now: float | None = None) -> int:
-        """Record a failure; returns the failures within the window, this one included."""
-        now = time.monotonic() if now is None else now
-        n = self.failures(client, now) + 1
-        self._failures.pop(client, None)
-        self._failures[client] = (n, now)
-        while len(self._failures) > self.max_clients:
-            self._failures.popitem(last=False)
-        return n
-
-    def succeeded(self, client: str) -> None:
-        self._failures.pop(client, None)
+LIMITER = LoginLimiter()
+LOGINS: Logins | None = None
+"""The server's record of standing logins (made by :func:`install`, beside the library)."""
 
 
-THROTTLE = LoginThrottle()
+def _logins() -> Logins:
+    global LOGINS
+    if LOGINS is None:
+        from panel.config import config
+
+        from fullcar.recordings.store import default_data_dir
+
+        folder = default_data_dir()
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            os.chmod(folder, 0o700)
+            path: Path | None = folder / REVOKED_LOGINS_FILE
+        except OSError as exc:   # logouts then last until the server stops
+            LOG.warning("logouts kept in memory only: %s is not writable (%s)", folder, exc)
+            path = None
+        LOGINS = Logins(path, max_age_s=float(config.oauth_expiry) * 86_400.0)
+    return LOGINS
 
 
 def safe_next_url(next_url: str | None, base_url: str = "/") -> str | None:
@@ -156,6 +145,35 @@ def _printable(text: str, limit: int = 80) -> str:
     return terminal_safe(text[:limit])
 
 
+def _auth_info(handler: Any) -> Any:
+    """The basic-auth setting the server runs with (a password or a users file)."""
+    from panel.config import config
+    from panel.io.state import state
+
+    return state._server_config.get(handler.application, {}).get("basic_auth",
+                                                                 config.basic_auth)
+
+
+def login_stands(handler: Any, user: str) -> bool:
+    """Whether the request's login cookie for ``user`` still stands (not logged out, the
+    password unchanged since): checked on every request and websocket."""
+    from panel.config import config
+
+    token = handler.get_secure_cookie(LOGIN_COOKIE, max_age_days=config.oauth_expiry)
+    epoch = Logins.epoch(config.cookie_secret or "", _auth_info(handler), user)
+    return _logins().valid(token.decode("utf-8", "replace") if token else None, epoch)
+
+
+def _too_many(handler: Any, retry_s: float) -> None:
+    wait = max(1, math.ceil(retry_s))
+    handler.set_status(429)
+    handler.set_header("Retry-After", str(wait))
+    handler.set_header("Content-Type", "text/html; charset=utf-8")
+    handler.finish(f"<!doctype html><title>Too many login attempts</title><p>Too many login "
+                   f"attempts from this address: try again in {wait} s. "
+                   f"<a href='{handler.request.path}'>Back to the login</a></p>")
+
+
 def _install_login() -> None:
     import tornado.escape
     from panel import auth
@@ -163,33 +181,89 @@ def _install_login() -> None:
     from panel.io.state import state
 
     def _validate(self, username: str, password: str) -> bool:
-        auth_info = state._server_config.get(self.application, {}).get("basic_auth",
-                                                                        config.basic_auth)
-        return _password_matches(auth_info, username, password)
+        return _password_matches(_auth_info(self), username, password)
 
-    async def post(self) -> None:
+    def post(self) -> None:
         client = self.request.remote_ip or "?"
-        wait = THROTTLE.delay_s(client)
-        if wait:
-            await asyncio.sleep(wait)
+        wait = LIMITER.retry_after_s(client)
+        if wait > 0:   # refused, not queued: nothing is held while it waits
+            return _too_many(self, wait)
         username = self.get_argument("username", "")
         password = self.get_argument("password", "")
         if self._validate(username, password):
-            THROTTLE.succeeded(client)
+            LIMITER.succeeded(client, username)
             self.set_current_user(username)
+            epoch = Logins.epoch(config.cookie_secret or "", _auth_info(self), username)
+            self.set_secure_cookie(LOGIN_COOKIE, Logins.new_token(epoch or ""),
+                                   expires_days=config.oauth_expiry, httponly=True)
+            LOG.info("login of user %r from %s", _printable(username), client)
             self.redirect(auth._validate_next_url(self.get_cookie("next_url",
                                                                   state.base_url)))
-            return
-        n = THROTTLE.failed(client)
-        LOG.warning("login failed for user %r from %s (%d in a row; the next attempt waits "
-                    "%.1f s)", _printable(username), client, n, THROTTLE.delay_s(client))
+            return None
+        n, n_name = LIMITER.failed(client, username)
+        LOG.warning("login failed for user %r from %s (%d in a row; %d for this name; the "
+                    "next attempt is judged after %.1f s)", _printable(username), client, n,
+                    n_name, LIMITER.delay_s(n))
         error = "?error=" + tornado.escape.url_escape("Invalid username or password!")
         self.redirect(self.request.path + error)
+        return None
+
+    original_logout = auth.LogoutHandler.get
+
+    def logout(self) -> None:
+        token = self.get_secure_cookie(LOGIN_COOKIE, max_age_days=config.oauth_expiry)
+        try:
+            _logins().revoke(token.decode("utf-8", "replace") if token else None)
+        except OSError as exc:
+            LOG.warning("a logout is kept in memory only (%s)", exc)
+        self.clear_cookie(LOGIN_COOKIE)
+        LOG.info("logout from %s", self.request.remote_ip)
+        original_logout(self)
+
+    original_get_user = auth.BasicAuthProvider.get_user
+
+    def get_user(provider: Any) -> Any:
+        inner = original_get_user.fget(provider)   # type: ignore[attr-defined]
+
+        def checked(handler: Any) -> Any:
+            user = handler.get_secure_cookie("user", max_age_days=config.oauth_expiry)
+            if user and not login_stands(handler, user.decode("utf-8", "replace")):
+                return None   # logged out, or the password changed: log in again
+            return inner(handler)
+        return checked
 
     # Deliberate patches of Panel's login (see the module doc).
     auth._validate_next_url = lambda url: safe_next_url(url, state.base_url)  # type: ignore[assignment]
     auth.BasicLoginHandler._validate = _validate   # type: ignore[method-assign]
     auth.BasicLoginHandler.post = post   # type: ignore[method-assign]
+    auth.LogoutHandler.get = logout   # type: ignore[method-assign]
+    auth.BasicAuthProvider.get_user = property(get_user)   # type: ignore[assignment,method-assign]
+
+
+def _install_session_token() -> None:
+    """Login cookies stay out of the session token embedded in the page (page script can
+    read the token; the cookies are HttpOnly), and an open websocket whose login ended is
+    closed at its next message."""
+    from bokeh.server.tornado import BokehTornado
+    from panel.config import config
+    from panel.io.server import WSHandler
+
+    def exclude_cookies(self: Any) -> list[str]:
+        return sorted(set(self._exclude_cookies or []) | set(AUTH_COOKIES))
+
+    BokehTornado.exclude_cookies = property(exclude_cookies)   # type: ignore[assignment,method-assign]
+    original_on_message = WSHandler.on_message
+
+    async def on_message(self: Any, fragment: Any) -> Any:
+        if config.basic_auth:
+            user = self.get_secure_cookie("user", max_age_days=config.oauth_expiry)
+            if not user or not login_stands(self, user.decode("utf-8", "replace")):
+                LOG.info("closed a websocket from %s: its login ended", self.request.remote_ip)
+                self.close(4001, "logged out")
+                return None
+        return await original_on_message(self, fragment)
+
+    WSHandler.on_message = on_message   # type: ignore[method-assign]
 
 
 def _install_headers_and_cookies() -> None:
@@ -224,8 +298,9 @@ def _install_components() -> None:
     original = ComponentResourceHandler.parse_url_path
 
     def parse_url_path(self, path: str) -> str:
-        if config.basic_auth and not self.get_secure_cookie("user",
-                                                            max_age_days=config.oauth_expiry):
+        user = self.get_secure_cookie("user", max_age_days=config.oauth_expiry)
+        if config.basic_auth and not (user and login_stands(self, user.decode("utf-8",
+                                                                             "replace"))):
             raise HTTPError(403, "log in first")
         module = path.split("/", 1)[0]
         if module not in sys.modules:   # never import on a request's say-so
@@ -259,8 +334,49 @@ def _install_liveness() -> None:
     LivenessHandler.get = get   # type: ignore[method-assign]
 
 
+_INSTALLED = False
+MAX_SESSIONS_ENV = "FULLCAR_MAX_SESSIONS"
+MAX_SESSIONS = 40
+"""Sessions the server holds at once by default (each a dashboard: ~20–60 MB)."""
+
+
+def max_sessions() -> int:
+    """``$FULLCAR_MAX_SESSIONS`` (a whole number ≥ 1) or :data:`MAX_SESSIONS`."""
+    raw = os.environ.get(MAX_SESSIONS_ENV, "").strip()
+    return int(raw) if raw.isdigit() and int(raw) >= 1 else MAX_SESSIONS
+
+
+def _install_session_budget() -> None:
+    """A new session beyond :func:`max_sessions` gets a 503 page that says so, instead of a
+    dashboard the server has no memory for."""
+    from panel.io.server import DocHandler
+
+    original_get = DocHandler.get
+    limit = max_sessions()
+
+    async def get(self: Any, *args: Any, **kwargs: Any) -> Any:
+        held = len(self.application_context.sessions)
+        if held >= limit:
+            LOG.warning("refused a new session from %s: %d sessions open (limit %d)",
+                        self.request.remote_ip, held, limit)
+            self.set_status(503)
+            self.set_header("Retry-After", "60")
+            self.set_header("Content-Type", "text/html; charset=utf-8")
+            self.write(f"<!doctype html><title>FullCar is full</title><p>The server holds "
+                       f"{held} sessions, its limit of {limit} sessions: try again in a "
+                       "minute, or close a FullCar tab you no longer use.</p>")
+            return None
+        return await original_get(self, *args, **kwargs)   # type: ignore[misc]
+
+    DocHandler.get = get   # type: ignore[method-assign]
+
+
 def install() -> None:
     """Install everything above (idempotent). Call before the server starts."""
+    global _INSTALLED
+    if _INSTALLED:
+        return
+    _INSTALLED = True
     if not LOG.handlers:
         handler = logging.StreamHandler(sys.stderr)
         handler.setFormatter(logging.Formatter("%(asctime)s %(name)s %(levelname)s "
@@ -268,10 +384,16 @@ def install() -> None:
         LOG.addHandler(handler)
         LOG.setLevel(logging.INFO)
         LOG.propagate = False
+    limits.install()
     _install_headers_and_cookies()
     _install_login()
+    _install_session_token()
+    _install_session_budget()
     _install_components()
     _install_liveness()
     _install_local_stylesheets()
-    LOG.info("hardening installed: security headers, SameSite cookies, login throttle, "
-             "same-site next=, /components and /liveness closed, local stylesheets")
+    LOG.info("hardening installed: request bodies ≤ %d bytes, headers within %.0f s, "
+             "security headers, SameSite cookies, login limiter, logins that end, same-site "
+             "next=, /components and /liveness closed, local stylesheets; trusted proxies: %s",
+             limits.MAX_BODY_BYTES, limits.HEADER_TIMEOUT_S,
+             ", ".join(sorted(limits.trusted_proxies())) or "none")

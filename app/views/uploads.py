@@ -9,7 +9,7 @@ options as set. A broken file shows the importer's message and changes nothing e
 from __future__ import annotations
 
 import logging
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -17,7 +17,8 @@ from typing import Any
 import panel as pn
 import param
 
-from app.session.config import upload_limit_bytes
+from app.session.config import MemoryBudget, upload_limit_bytes, upload_memory
+from app.session.jobs import off_loop, served_document
 from app.views.layout import lazy_card
 from app.views.text import md_lines, md_text
 from fullcar.recordings.importer.vertical import PROJECTION_PREFIX
@@ -44,6 +45,37 @@ _UNITS = ["auto", "m/s²", "g", "mg", "mV", "V"]
 
 
 UPLOAD_CHUNK_BYTES = 1024 * 1024   # the browser sends files in slices of this size
+MIN_BYTES_PER_ROW = 3
+"""Fewest bytes a row of a large upload may take on average: each row becomes at least
+16 bytes of samples (time and value), and the import's own peak is ~45 bytes a row, so a file
+of 2-byte rows would need more than 20 times its size."""
+ROW_CHECK_FROM = 1_000_000
+"""Rows from which :data:`MIN_BYTES_PER_ROW` applies (a small file is cheap however dense)."""
+IMPORT_BYTES_PER_ROW = 48
+"""Import memory per row (bytes), measured: a 40 MB file of 20 M one-number rows peaked at
++850 MB (2026-12-22)."""
+
+
+def import_estimate(data: bytes) -> int:
+    """Memory (bytes) an import of ``data`` may take at its peak: the bytes twice (decoded
+    text) and :data:`IMPORT_BYTES_PER_ROW` per row."""
+    return 2 * len(data) + IMPORT_BYTES_PER_ROW * data.count(b"\n")
+
+
+def too_dense(data: bytes) -> str | None:
+    """Why ``data`` is refused before an import (rows too short for their number), or None."""
+    rows = data.count(b"\n")
+    if rows >= ROW_CHECK_FROM and rows * MIN_BYTES_PER_ROW > len(data):
+        return (f"{rows:,} rows in {len(data) / 1e6:.1f} MB, under {MIN_BYTES_PER_ROW} bytes a "
+                f"row: each row becomes 16 bytes of samples or more, so such a file is "
+                f"refused from {ROW_CHECK_FROM:,} rows")
+    return None
+
+
+def _recording_bytes(rec: Recording) -> int:
+    """Memory (bytes) a recording's arrays hold."""
+    arrays = [rec.t, *getattr(rec, "channels", {}).values()]
+    return int(sum(getattr(a, "nbytes", 0) for a in arrays))
 
 
 class BoundedFileDropper(pn.widgets.FileDropper):
@@ -56,19 +88,31 @@ class BoundedFileDropper(pn.widgets.FileDropper):
     sent is dropped, the rest of its chunks are ignored, and ``on_refused(name, reason)``
     says why. Peak memory per session stays near ``limit_files · limit_bytes``."""
 
-    def __init__(self, limit_bytes: int, limit_files: int, on_refused, **params) -> None:
+    def __init__(self, limit_bytes: int, limit_files: int, on_refused,
+                 budget: MemoryBudget | None = None, **params) -> None:
         super().__init__(chunk_size=UPLOAD_CHUNK_BYTES, **params)
         self._max_bytes = limit_bytes
         self._max_files = limit_files
         self._on_refused = on_refused
+        self._budget = budget or upload_memory()
         self._received: dict[str, int] = {}
         self._refused: set[str] = set()
 
+    def _let_go(self, name: str) -> None:
+        """The server-wide budget's share of ``name``'s chunks given back."""
+        self._budget.release(self._received.pop(name, 0))
+
     def _refuse(self, name: str, reason: str) -> None:
         self._file_buffer.pop(name, None)
-        self._received.pop(name, None)
+        self._let_go(name)
         self._refused.add(name)
         self._on_refused(name, reason)
+
+    def release_all(self) -> None:
+        """Give back every chunk held (the session ends)."""
+        for name in list(self._received):
+            self._let_go(name)
+        self._file_buffer.clear()
 
     def _process_event(self, event) -> None:
         data = event.data
@@ -78,6 +122,7 @@ class BoundedFileDropper(pn.widgets.FileDropper):
         size = len(data.get("data") or b"")
         if chunk == 1:   # a new upload under this name starts afresh
             self._refused.discard(name)
+            self._let_go(name)
             self._received[name] = 0
             announced = (int(data.get("total_chunks", 1)) - 1) * self.chunk_size
             if announced > self._max_bytes:
@@ -86,11 +131,16 @@ class BoundedFileDropper(pn.widgets.FileDropper):
                 return self._refuse(name, f"more than {self._max_files} files at once")
         if name in self._refused or name not in self._received:
             return None   # the rest of a refused file, or a chunk without its start
+        if self._received[name] + size > self._max_bytes:
+            return self._refuse(name, f"{(self._received[name] + size) / 1e6:.1f} MB received")
+        if not self._budget.reserve(size):
+            return self._refuse(name, f"the server's memory for uploads is full "
+                                f"({self._budget.held_bytes / 1e6:.0f} of "
+                                f"{self._budget.limit_bytes / 1e6:.0f} MB held by all sessions); "
+                                "try again in a while")
         self._received[name] += size
-        if self._received[name] > self._max_bytes:
-            return self._refuse(name, f"{self._received[name] / 1e6:.1f} MB received")
         if chunk >= int(data.get("total_chunks", 1)):
-            self._received.pop(name, None)
+            self._let_go(name)   # whole: Uploads.add holds it from here
         return super()._process_event(event)
 
 
@@ -114,9 +164,11 @@ class Uploads(param.Parameterized):
             self.max_bytes = 0
         self._raw: dict[str, bytes] = {}
         self._recordings: dict[str, Recording] = {}
+        self._held: dict[str, int] = {}   # bytes each kept recording counts in the budget
+        self._importing: set[str] = set()
         mb = max(1, self.max_bytes // (1024 * 1024))
         self.dropper = BoundedFileDropper(
-            self.max_bytes, MAX_FILES, self._on_refused, multiple=True,
+            self.max_bytes, MAX_FILES, self._on_refused, budget=upload_memory(), multiple=True,
             max_file_size=f"{mb}MB", max_total_file_size=f"{mb * 2}MB",
             max_files=MAX_FILES, accepted_filetypes=ACCEPTED_FILETYPES,
             label="Drop CSV, XLSX or ZIP recordings here", sizing_mode="stretch_width",
@@ -156,8 +208,15 @@ class Uploads(param.Parameterized):
             return None, None
         return self.active, self._raw.get(self.active)
 
+    def recordings(self) -> dict[str, Recording]:
+        """The session's imported recordings, name → Recording (a copy of the mapping)."""
+        return dict(self._recordings)
+
     def clear(self) -> None:
         """Free the session's bytes and recordings (called when the session ends)."""
+        for name in list(self._held):
+            self._forget(name)
+        self.dropper.release_all()
         self._raw.clear()
         self._recordings.clear()
         self.recording = None
@@ -165,12 +224,13 @@ class Uploads(param.Parameterized):
     # -- importing ------------------------------------------------------------------------
     def _on_drop(self, event) -> None:
         for name, content in (event.new or {}).items():
-            if name in self._raw:
+            if name in self._raw or name in self._importing:
                 continue
             data = content.encode("utf-8") if isinstance(content, str) else bytes(content)
             self.add(name, data)
         # A refused file leaves the widget's value too: its bytes are not kept in memory.
-        kept = {k: v for k, v in (event.new or {}).items() if k in self._raw}
+        kept = {k: v for k, v in (event.new or {}).items()
+                if k in self._raw or k in self._importing}
         if len(kept) != len(event.new or {}):
             self.dropper.value = kept
 
@@ -180,43 +240,101 @@ class Uploads(param.Parameterized):
                   "danger")
 
     def add(self, name: str, data: bytes,
-            options: ReadOptions | Mapping[str, Any] | None = None) -> Recording | None:
+            options: ReadOptions | Mapping[str, Any] | None = None,
+            on_done: Callable[[Recording | None], None] | None = None) -> Recording | None:
         """Import ``data`` under ``name`` with ``options`` (a library entry's, or none:
-        every guess the importer's); on failure say why and keep everything else."""
+        every guess the importer's); on failure say why and keep everything else.
+
+        Served, the import runs in a worker thread (other sessions and this one's page keep
+        answering) within the server's upload memory budget, and ``on_done(recording or
+        None)`` follows on the session's loop; None is returned then. Without a server it
+        runs now and its recording (or None) is returned."""
+        refusal = self._refusal(name, data)
+        if refusal is None:
+            try:
+                opts = options if isinstance(options, ReadOptions) else \
+                    ReadOptions.from_mapping(options)
+                opts = replace(opts, max_bytes=self.max_bytes)
+            except RecordingError as exc:
+                refusal = md_text(exc)
+        if refusal is not None:
+            self._say(refusal, "danger")
+            if on_done is not None:
+                on_done(None)
+            return None
+        done: list[Recording | None] = []
+
+        def keep(rec: Recording | None) -> None:
+            if rec is not None:
+                self._keep(name, data, rec)
+                self._prefill(rec)
+                self.active = name
+                self.recording = rec
+                self.revision += 1
+                self._say_ok(rec)
+            done.append(rec)
+            if on_done is not None:
+                on_done(rec)
+        self._import(name, data, opts, keep)
+        return done[0] if done else None
+
+    def _refusal(self, name: str, data: bytes) -> str | None:
+        """Why ``data`` cannot be imported here now (markdown), or None."""
         if self.config_error:
-            self._say(md_text(self.config_error), "danger")
-            return None
+            return md_text(self.config_error)
         if len(data) > self.max_bytes:
-            self._say(f"{md_text(name)}: {len(data) / 1e6:.1f} MB is over the upload limit "
-                      f"of {self.max_bytes / 1e6:.0f} MB.", "danger")
-            return None
-        if len(self._raw) >= MAX_FILES and name not in self._raw:
-            self._say(f"{md_text(name)}: at most {MAX_FILES} recordings per session; remove "
-                      "one first.", "danger")
-            return None
-        try:
-            opts = options if isinstance(options, ReadOptions) else \
-                ReadOptions.from_mapping(options)
-            rec = read_with_options(data, replace(opts, max_bytes=self.max_bytes), name=name)
-        except RecordingError as exc:
-            self._say(md_text(exc), "danger")
-            return None
-        except Exception as exc:   # an importer bug, not the file's fault: say which
-            self._internal_error(name, exc)
-            return None
+            return (f"{md_text(name)}: {len(data) / 1e6:.1f} MB is over the upload limit of "
+                    f"{self.max_bytes / 1e6:.0f} MB.")
+        if name in self._importing:
+            return f"{md_text(name)} is being imported already."
+        if len(self._raw) + len(self._importing) >= MAX_FILES and name not in self._raw:
+            return (f"{md_text(name)}: at most {MAX_FILES} recordings per session; remove one "
+                    "first.")
+        dense = too_dense(data)
+        return None if dense is None else f"{md_text(name)}: refused ({md_text(dense)})."
+
+    def _import(self, name: str, data: bytes, opts: ReadOptions,
+                then: Callable[[Recording | None], None]) -> None:
+        """Read ``data`` with ``opts`` off the event loop within the upload budget, then
+        ``then(recording or None)``, the failure said."""
+        need = import_estimate(data)
+        budget = upload_memory()
+        if not budget.reserve(need):
+            self._say(f"{md_text(name)}: not imported now: the server's memory for uploads is "
+                      f"taken ({budget.held_bytes / 1e6:.0f} of {budget.limit_bytes / 1e6:.0f} "
+                      f"MB, all sessions), and this import needs up to {need / 1e6:.0f} MB. Try "
+                      "again in a while.", "danger")
+            then(None)
+            return
+        self._importing.add(name)
+        self._say(f"Importing {md_text(name)} ({len(data) / 1e6:.1f} MB)…", "light")
+
+        def finish(outcome: Callable[[], Recording]) -> None:
+            budget.release(need)
+            self._importing.discard(name)
+            try:
+                rec: Recording | None = outcome()
+            except RecordingError as exc:
+                self._say(md_text(exc), "danger")
+                rec = None
+            except Exception as exc:   # an importer bug, not the file's fault: say which
+                self._internal_error(name, exc)
+                rec = None
+            then(rec)
+        off_loop(lambda: read_with_options(data, opts, name=name), finish, served_document())
+
+    def _keep(self, name: str, data: bytes, rec: Recording) -> None:
+        """Hold ``rec`` and its bytes in this session, counted in the upload budget."""
+        self._forget(name)
+        held = len(data) + _recording_bytes(rec)
+        upload_memory().reserve(held)   # held already: counted even over the budget
+        self._held[name] = held
         self._raw[name] = data
         self._recordings[name] = rec
         self.param.active.objects = list(self._recordings)
-        self._prefill(rec)
-        self.active = name
-        self.recording = rec
-        self.revision += 1
-        self._say_ok(rec)
-        return rec
 
-    def recordings(self) -> dict[str, Recording]:
-        """The session's imported recordings by name (what the Calibrate card chooses from)."""
-        return dict(self._recordings)
+    def _forget(self, name: str) -> None:
+        upload_memory().release(self._held.pop(name, 0))
 
     def _on_example(self, _event: object) -> None:
         self.load_example()
@@ -260,23 +378,32 @@ class Uploads(param.Parameterized):
         return replace(ReadOptions.from_mapping(self.options()), max_bytes=self.max_bytes)
 
     def reimport_active(self) -> None:
+        """Read the active recording's bytes again with the form's options (off the loop)."""
         name = self.active
         if name is None:
             self._say("Upload a recording first.", "warning")
             return
+        if name in self._importing:
+            self._say(f"{md_text(name)} is being imported already.", "warning")
+            return
         try:
-            rec = read_with_options(self._raw[name], self.read_options(), name=name)
+            opts = self.read_options()
         except RecordingError as exc:
             self._say(md_text(exc), "danger")
             return
-        except Exception as exc:
-            self._internal_error(name, exc)
-            return
-        self._recordings[name] = rec
-        self.recording = rec
-        self._prefill(rec)   # the options as they were used (a projection's name included)
-        self.revision += 1
-        self._say_ok(rec)
+        data = self._raw[name]
+
+        def keep(rec: Recording | None) -> None:
+            if rec is None or name not in self._raw:   # failed, or removed meanwhile
+                return
+            self._keep(name, data, rec)
+            if self.active != name:   # another recording was chosen meanwhile: keep it shown
+                return
+            self.recording = rec
+            self._prefill(rec)   # the options as they were used (a projection's name included)
+            self.revision += 1
+            self._say_ok(rec)
+        self._import(name, data, opts, keep)
 
     @param.depends("active", watch=True)
     def _on_active(self) -> None:

@@ -89,6 +89,10 @@ def _serve(args: argparse.Namespace) -> int:
         env.update(PANEL_BASIC_AUTH=password, PANEL_COOKIE_SECRET=cookie)
     for key in ("FULLCAR_BASIC_AUTH", "FULLCAR_COOKIE_SECRET"):
         env.pop(key, None)
+    _check_exposure(args.address, bool(password), args.allow_no_login)
+    if args.trusted_proxy:
+        # Forwarding headers believed from these addresses only (app/server/limits.py).
+        env["FULLCAR_TRUSTED_PROXY"] = ",".join(args.trusted_proxy)
     if args.show:
         cmd.append("--show")
     print("fullcar serve:", " ".join(cmd), "(login required)" if password else "", flush=True)
@@ -100,8 +104,55 @@ def _serve(args: argparse.Namespace) -> int:
 
 
 MIN_COOKIE_SECRET_BYTES = 32
+ALLOW_NO_LOGIN_ENV = "FULLCAR_ALLOW_NO_LOGIN"
+
+
+def _is_local(address: str) -> bool:
+    """Whether ``address`` (what the server binds to) is reachable from this machine only."""
+    import ipaddress
+
+    if address == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(address).is_loopback
+    except ValueError:   # a host name: it may resolve to any interface
+        return False
+
+
+def _check_exposure(address: str, login: bool, allowed: bool) -> None:
+    """Refuse to serve on a non-local address without a login, unless told so explicitly
+    (``--allow-no-login`` or ``FULLCAR_ALLOW_NO_LOGIN=1``): the dashboard would be open to
+    every machine that reaches the address (the Docker image binds 0.0.0.0)."""
+    if login or _is_local(address) or allowed or os.environ.get(ALLOW_NO_LOGIN_ENV) == "1":
+        return
+    raise InputError(f"--address {address} serves every machine that reaches it, and no "
+                     "login is set: set FULLCAR_BASIC_AUTH (or --basic-auth-file) and "
+                     f"FULLCAR_COOKIE_SECRET, or say --allow-no-login ({ALLOW_NO_LOGIN_ENV}=1) "
+                     "to serve without one")
 # uploads arrive in 1 MiB chunks (app/views/uploads.py)
 WEBSOCKET_MAX_MESSAGE_BYTES = 8 * 1024 * 1024
+
+
+def check_output(path: str | os.PathLike[str], force: bool) -> Path:
+    """``path`` as a file this command may write: refused (InputError, one line) when it
+    exists and ``force`` is not given, or when its folder does not exist."""
+    out = Path(path)
+    if out.is_dir():
+        raise InputError(f"{out}: is a folder; give a file name")
+    if not out.parent.is_dir():
+        raise InputError(f"{out}: the folder {out.parent} does not exist")
+    if out.exists() and not force:
+        raise InputError(f"{out} exists already; give --force to overwrite it")
+    return out
+
+
+def _shell_user() -> str:
+    import getpass
+
+    try:
+        return f"{getpass.getuser()} (shell)"
+    except (KeyError, OSError):
+        return "shell"
 
 
 def _secret(path: str | None, env_name: str, what: str) -> str:
@@ -140,7 +191,8 @@ def _simulate(args: argparse.Namespace) -> int:
     for w in r.warnings():
         print("warning:", w)
     if args.output:
-        with open(args.output, "w", newline="", encoding="utf-8") as fh:
+        with open(check_output(args.output, args.force), "w", newline="",
+                  encoding="utf-8") as fh:
             w = csv_writer(fh)
             header = ["t (s)"]
             for name in args.signal:
@@ -166,6 +218,7 @@ def _sweep(args: argparse.Namespace) -> int:
     except json.JSONDecodeError as exc:
         raise InputError(f"{args.config}: line {exc.lineno}, column {exc.colno}: {exc.msg}") \
             from None
+    output = check_output(args.output, args.force)
     base, grid, options = sweep_config(config, source=args.config)
     client = None
     if args.scheduler:
@@ -173,7 +226,7 @@ def _sweep(args: argparse.Namespace) -> int:
         client = Client(args.scheduler)
     table = sweep(base, grid, client=client, progress=None if args.quiet else text_progress(),
                   **options)
-    table.to_csv(args.output, index=False)
+    table.to_csv(output, index=False)
     print(f"{len(table):,} scenarios → {args.output} (delta_pct against the base; "
           f"{int(table['lift_off'].sum()):,} with a wheel leaving the ground)")
     return 0
@@ -182,7 +235,7 @@ def _sweep(args: argparse.Namespace) -> int:
 def _library(args: argparse.Namespace) -> int:
     import json
 
-    from ..recordings.store import RecordingStore
+    from ..recordings.store import TRASH_DAYS, RecordingStore
     store = RecordingStore(args.data_dir)
     if store.notice:
         print(f"fullcar library: {terminal_safe(store.notice)}", file=sys.stderr)
@@ -213,19 +266,26 @@ def _library(args: argparse.Namespace) -> int:
                                 f"{'added' if added else 'already in the library'}"))
     elif args.action == "export":
         data = store.original(args.id)
-        Path(args.output).write_bytes(data)
+        check_output(args.output, args.force).write_bytes(data)
         print(f"#{args.id}: {len(data):,} bytes, exactly as uploaded → {args.output}")
     elif args.action == "delete":
-        store.delete(args.id)
-        print(f"#{args.id} deleted")
+        store.delete(args.id, who=_shell_user())
+        print(f"#{args.id} moved to the trash (kept {TRASH_DAYS:g} days; `fullcar library "
+              f"restore {args.id}` brings it back)")
+    elif args.action == "restore":
+        entry = store.restore(args.id, who=_shell_user())
+        print(terminal_safe(f"#{entry.id} {entry.name}: restored"))
+    elif args.action == "trash":
+        for e, at, who in store.trash():
+            print(terminal_safe(f"#{e.id}\t{e.name}\tdeleted {at} by {who}"))
     print(f"(library: {store.path})", file=sys.stderr)
     return 0
 
 
 def _add_library_parser(sub: argparse._SubParsersAction) -> None:
-    """`fullcar library list | add | export | delete | check | recover`."""
+    """`fullcar library list | add | export | delete | restore | trash | check | recover`."""
     lib = sub.add_parser("library", help="the recordings library (list, add, export, delete, "
-                         "check, recover)",
+                         "restore, trash, check, recover)",
                          description="The shared recordings library the dashboard uses, in "
                          "$FULLCAR_DATA_DIR (default ~/.local/share/fullcar).")
     lib.add_argument("--data-dir", default=None, help="the library's folder")
@@ -241,8 +301,12 @@ def _add_library_parser(sub: argparse._SubParsersAction) -> None:
     le = lsub.add_parser("export", help="write a recording's original bytes")
     le.add_argument("id", type=int)
     le.add_argument("-o", "--output", required=True)
-    ld = lsub.add_parser("delete", help="remove a recording")
+    le.add_argument("--force", action="store_true", help="overwrite an existing file")
+    ld = lsub.add_parser("delete", help="move a recording to the trash (restorable)")
     ld.add_argument("id", type=int)
+    lt = lsub.add_parser("restore", help="take a recording out of the trash")
+    lt.add_argument("id", type=int)
+    lsub.add_parser("trash", help="list the trash (who deleted what, when)")
     lsub.add_parser("check", help="SQLite's integrity check of the library (exit 1 if damaged)")
     lr = lsub.add_parser("recover", help="copy the readable rows of a damaged library file "
                          "(one set aside as recordings.sqlite.damaged-…) into the library")
@@ -273,6 +337,13 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--cookie-secret-file", default=None,
                    help="a file holding the secret that signs the login cookie, ≥ 32 bytes "
                    "(or set FULLCAR_COOKIE_SECRET; generated per start when missing)")
+    s.add_argument("--trusted-proxy", action="append", metavar="ADDRESS",
+                   help="the address of a reverse proxy whose X-Forwarded-For and "
+                   "X-Forwarded-Proto are believed (repeatable): the login limiter then sees "
+                   "each client's address, and cookies get Secure behind TLS")
+    s.add_argument("--allow-no-login", action="store_true",
+                   help="serve a non-local --address without a login (refused otherwise; or "
+                   "FULLCAR_ALLOW_NO_LOGIN=1)")
     s.add_argument("--app-dir", default=None, help="the dashboard folder (default: app/)")
     s.add_argument("--show", action="store_true", help="open a browser")
     s.set_defaults(func=_serve)
@@ -299,6 +370,7 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--energy-signal", choices=SIGNALS, default="body_acc_FL")
     m.add_argument("--low-band-hz", type=float, default=DEFAULT_LOW_BAND_HZ)
     m.add_argument("-o", "--output", help="CSV file for the signals")
+    m.add_argument("--force", action="store_true", help="overwrite an existing -o file")
     m.set_defaults(func=_simulate)
 
     w = sub.add_parser("sweep", help="simulate a grid of scenarios; write the metrics to CSV",
@@ -308,6 +380,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "\"num\": 10}, ...}, \"samples\": null, \"signal\": \"body_acc_FL\"}")
     w.add_argument("config", help="JSON sweep config")
     w.add_argument("-o", "--output", required=True, help="CSV file for the results")
+    w.add_argument("--force", action="store_true", help="overwrite an existing -o file")
     w.add_argument("--scheduler", help="Dask scheduler address (runs on the cluster)")
     w.add_argument("--quiet", action="store_true", help="no progress bar")
     w.set_defaults(func=_sweep)

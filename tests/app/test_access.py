@@ -64,7 +64,8 @@ def test_unauthenticated_request_gets_the_login_page_not_the_app(auth_server):
 
 def test_logging_in_reaches_the_app_and_a_wrong_password_does_not(auth_server):
     url, _ = auth_server
-    for password, expect_app in (("wrong", False), ("lab-secret-123", True)):
+    # (the right one first: a wrong one makes this address wait 0.5 s before the next)
+    for password, expect_app in (("lab-secret-123", True), ("wrong", False)):
         jar = CookieJar()
         opener = urllib.request.build_opener(urllib.request.HTTPCookieProcessor(jar))
         data = urllib.parse.urlencode({"username": "lab", "password": password}).encode()
@@ -198,21 +199,30 @@ def test_liveness_is_a_fixed_ping_without_login(auth_server):
     assert status == 400
 
 
-def test_failed_logins_are_logged_and_slowed(auth_server):
-    # Last in this module: it leaves 127.0.0.1 with a delay, which its final login resets.
+def test_failed_logins_are_logged_and_limited(auth_server):
+    # Last in this module: it leaves 127.0.0.1 with a wait, which its final login resets.
     url, proc = auth_server
-    elapsed = []
-    for _ in range(3):
-        t0 = time.monotonic()
-        status, headers = _login(url, "guess")
-        elapsed.append(time.monotonic() - t0)
+    status, headers = _login(url, "guess")
+    assert status == 302 and "error=" in headers["Location"]
+    # At once again: refused, not judged (nor held), and told how long to wait.
+    status, headers = _login(url, "guess")
+    assert status == 429 and int(headers["Retry-After"]) >= 1
+    retry = int(headers["Retry-After"])
+    for _ in range(3):   # each failure judged after its wait doubles the next (0.5, 1, 2 s)
+        deadline = time.monotonic() + 60
+        while status == 429 and time.monotonic() < deadline:
+            time.sleep(retry)
+            status, headers = _login(url, "guess")
+            retry = int(headers.get("Retry-After", 0))
         assert status == 302 and "error=" in headers["Location"]
-    # After two failures the third attempt waits 1 s (0.5 s · 2): a lower bound, which a slow
-    # machine cannot break.
-    assert elapsed[2] >= 0.95, elapsed
-    status, headers = _login(url, "lab-secret-123")
-    assert status == 302 and "error" not in headers["Location"]
+        status = 429
     log = proc.log_path.read_text()
-    assert log.count("login failed for user 'lab' from 127.0.0.1") >= 3, log[-2000:]
-    _login(url, "guess")   # a success forgot the failures: no wait now
+    assert log.count("login failed for user 'lab' from 127.0.0.1") >= 4, log[-2000:]
+    assert "(4 in a row" in log and "judged after 4.0 s" in log
+    status, headers = _login(url, "lab-secret-123")
+    while status == 429:
+        time.sleep(int(headers["Retry-After"]))
+        status, headers = _login(url, "lab-secret-123")
+    assert status == 302 and "error" not in headers["Location"]
+    _login(url, "guess")   # a success forgot the failures
     assert "(1 in a row" in proc.log_path.read_text()

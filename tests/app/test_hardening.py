@@ -6,25 +6,44 @@ from types import SimpleNamespace
 import pytest
 from tornado.web import HTTPError
 
-from app.server.hardening import LoginThrottle, _password_matches, safe_next_url
-from app.views.uploads import UPLOAD_CHUNK_BYTES, Uploads
+from app.server.hardening import _password_matches, safe_next_url
+from app.server.login import LoginLimiter, Logins
+from app.session.config import MemoryBudget
+from app.views.uploads import UPLOAD_CHUNK_BYTES, BoundedFileDropper, Uploads
 
 
-def test_the_throttle_doubles_caps_forgets_and_stays_bounded():
-    t = LoginThrottle(first_delay_s=0.5, max_delay_s=4.0, window_s=100.0, max_clients=3)
-    assert t.delay_s("a", now=0.0) == 0.0
-    delays = []
+def test_the_limiter_doubles_caps_forgets_and_stays_bounded():
+    t = LoginLimiter(first_delay_s=0.5, max_delay_s=4.0, window_s=100.0, max_keys=3)
+    assert t.retry_after_s("a", now=0.0) == 0.0
+    waits = []
     for i in range(6):
-        t.failed("a", now=float(i))
-        delays.append(t.delay_s("a", now=float(i)))
-    assert delays == [0.5, 1.0, 2.0, 4.0, 4.0, 4.0]
-    assert t.delay_s("b", now=5.0) == 0.0          # per client
-    assert t.delay_s("a", now=5.0 + 100.5) == 0.0   # forgotten after the window
-    t.succeeded("a")
-    assert t.failures("a", now=6.0) == 0
+        t.failed("a", "lab", now=float(10 * i))
+        waits.append(t.retry_after_s("a", now=float(10 * i)))
+    assert waits == [0.5, 1.0, 2.0, 4.0, 4.0, 4.0]
+    assert t.retry_after_s("a", now=52.0) == 2.0   # the wait runs from the last failure
+    assert t.retry_after_s("b", now=50.0) == 0.0   # per address
+    assert t.name_failures("lab", now=50.0) == 6   # and counted per name
+    assert t.retry_after_s("a", now=50.0 + 100.5) == 0.0   # forgotten after the window
+    t.succeeded("a", "lab")
+    assert t.failures("a", now=51.0) == 0 and t.name_failures("lab", now=51.0) == 0
     for c in "bcde":
-        t.failed(c, now=7.0)
-    assert len(t._failures) == 3 and t.failures("b", now=7.0) == 0   # oldest dropped
+        t.failed(c, c, now=60.0)
+    assert len(t._by_address) == 3 and t.failures("b", now=60.0) == 0   # oldest dropped
+
+
+def test_a_login_stands_until_logged_out_or_its_password_changes(tmp_path):
+    logins = Logins(tmp_path / "revoked")
+    epoch = Logins.epoch("secret", "pw", "lab")
+    token = Logins.new_token(epoch)
+    assert logins.valid(token, epoch)
+    assert not logins.valid(token, Logins.epoch("secret", "pw2", "lab"))   # password changed
+    assert not logins.valid(token, Logins.epoch("other-secret", "pw", "lab"))
+    other = Logins.new_token(epoch)
+    logins.revoke(token)
+    assert not logins.valid(token, epoch) and logins.valid(other, epoch)
+    # Kept across a restart (a new Logins reads the file).
+    assert not Logins(tmp_path / "revoked").valid(token, epoch)
+    assert not logins.valid("forged", epoch) and not logins.valid(None, epoch)
 
 
 @pytest.mark.parametrize("bad", ["///evil.example", "//evil.example/", "/\\evil.example",
@@ -94,6 +113,34 @@ def test_too_many_files_at_once_are_refused():
     for i in range(9):   # MAX_FILES = 8 in flight at most
         d._process_event(_chunk(f"f{i}.csv", 1, 2, b"x" * 10))
     assert len(d._file_buffer) == 8 and "f8.csv" in u.message
+
+
+def test_a_file_of_rows_too_short_for_their_number_is_refused_before_its_import():
+    # Found: 40 MB of one-number rows (inside every limit) took +1.95 GB and 8.2 s of the
+    # event loop; here 2 M two-byte rows are refused at once, with the reason.
+    u = Uploads(max_bytes=50 * UPLOAD_CHUNK_BYTES)
+    assert u.add("dense.csv", b"a\n" + b"1\n" * 2_000_000) is None
+    assert "dense.csv" in u.message and "bytes a row" in u.message and u.recording is None
+    assert u.add("good.csv", CSV) is not None   # the session goes on
+
+
+def test_uploads_share_one_server_wide_memory_budget():
+    budget = MemoryBudget(3 * UPLOAD_CHUNK_BYTES)
+    refused = []
+    a = BoundedFileDropper(10 * UPLOAD_CHUNK_BYTES, 8, lambda n, r: refused.append((n, r)),
+                           budget=budget)
+    b = BoundedFileDropper(10 * UPLOAD_CHUNK_BYTES, 8, lambda n, r: refused.append((n, r)),
+                           budget=budget)
+    chunk = b"x" * UPLOAD_CHUNK_BYTES
+    a._process_event(_chunk("a.csv", 1, 5, chunk))
+    a._process_event(_chunk("a.csv", 2, 5, chunk))
+    b._process_event(_chunk("b.csv", 1, 5, chunk))
+    assert budget.held_bytes == 3 * UPLOAD_CHUNK_BYTES and not refused
+    b._process_event(_chunk("b.csv", 2, 5, chunk))   # another session's: over the budget
+    assert refused and refused[0][0] == "b.csv" and "memory for uploads is full" in refused[0][1]
+    assert budget.held_bytes == 2 * UPLOAD_CHUNK_BYTES   # b's chunk given back
+    a.release_all()   # a session that ends gives back what it held
+    assert budget.held_bytes == 0
 
 
 def test_the_servers_start_keeps_blas_to_one_thread_per_call():
