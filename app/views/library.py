@@ -1,8 +1,10 @@
-"""The shared recordings library in the dashboard: save, list, filter, open, export, delete.
+"""The shared recordings library in the dashboard: save, list, filter, open, export, delete
+(to a trash, after asking), restore.
 
 Every session sees the same library (one SQLite file under the data directory); a session's
 own uploads stay private until it saves them. Exports are named by the entry's number, never
-by a name a user chose.
+by a name a user chose. Saving and opening run off the event loop (:func:`off_loop`); every
+save, delete and restore is logged with the logged-in user's name (the store's history).
 """
 
 from __future__ import annotations
@@ -14,13 +16,32 @@ from typing import Any
 
 import panel as pn
 
+from app.session.jobs import off_loop, served_document
 from app.views.text import md_text
 from app.views.uploads import Uploads
 from fullcar.export import csv_safe, csv_writer
 from fullcar.recordings.recording import RecordingError
-from fullcar.recordings.store import METADATA_FIELDS, RecordingStore
+from fullcar.recordings.store import METADATA_FIELDS, TRASH_DAYS, RecordingStore
 
 _log = logging.getLogger("fullcar.library")
+
+
+def session_user() -> str:
+    """Who is acting: the logged-in user of the current session (from its request's
+    ``user`` cookie, read on the server: the session's token no longer carries it), else
+    "anonymous"."""
+    doc = pn.state.curdoc
+    context = getattr(doc, "session_context", None) if doc is not None else None
+    request = getattr(context, "request", None)
+    raw = getattr(request, "_request", None)   # Bokeh keeps the handshake's own request
+    cookie = raw.cookies.get("user") if raw is not None and hasattr(raw, "cookies") else None
+    if cookie is not None and pn.config.cookie_secret:
+        from tornado.web import decode_signed_value
+
+        name = decode_signed_value(pn.config.cookie_secret, "user", cookie.value)
+        if name:
+            return name.decode("utf-8", "replace")
+    return "anonymous"
 
 
 class LibraryView(pn.viewable.Viewer):
@@ -57,7 +78,17 @@ class LibraryView(pn.viewable.Viewer):
                                          css_classes=["library-entries"])
         self.refresh_button = pn.widgets.Button(label="Refresh", width=80)
         self.open_button = pn.widgets.Button(label="Open", width=70, css_classes=["library-open"])
-        self.delete_button = pn.widgets.Button(label="Delete", color="danger", width=70)
+        self.delete_button = pn.widgets.Button(label="Delete", color="danger", width=70,
+                                               css_classes=["library-delete"])
+        self.confirm_delete = pn.widgets.Button(label="Yes, move it to the trash",
+                                                color="danger", css_classes=["library-confirm"])
+        self.cancel_delete = pn.widgets.Button(label="Cancel", width=80)
+        self.confirm_row = pn.Row(self.confirm_delete, self.cancel_delete, visible=False)
+        self._pending_delete: int | None = None
+        self.trash = pn.widgets.Select(label=f"Trash (kept {TRASH_DAYS:g} days)", options={},
+                                       css_classes=["library-trash"])
+        self.restore_button = pn.widgets.Button(label="Restore", width=80,
+                                                css_classes=["library-restore"])
         self.export = pn.widgets.FileDownload(callback=self._export_original,
                                               filename="recording.csv", label="Original",
                                               width=90)
@@ -68,7 +99,10 @@ class LibraryView(pn.viewable.Viewer):
                                      css_classes=["library-message"])
         self.refresh_button.on_click(lambda _e: self.refresh())
         self.open_button.on_click(lambda _e: self.open_selected())
-        self.delete_button.on_click(lambda _e: self.delete_selected())
+        self.delete_button.on_click(lambda _e: self.ask_delete())
+        self.confirm_delete.on_click(lambda _e: self.delete_selected())
+        self.cancel_delete.on_click(lambda _e: self._end_asking())
+        self.restore_button.on_click(lambda _e: self.restore_selected())
         self.filter.param.watch(lambda _e: self.refresh(), "value")
         self.filter_case.param.watch(lambda _e: self.refresh(), "value")
         self.entries.param.watch(self._on_select, "value")
@@ -95,6 +129,7 @@ class LibraryView(pn.viewable.Viewer):
         return self.store
 
     def save_active(self) -> None:
+        """Store the active recording with the metadata (off the event loop)."""
         store = self._open_store()
         if store is None:
             return
@@ -103,20 +138,32 @@ class LibraryView(pn.viewable.Viewer):
             self._say("Upload a recording (or load the example) first.", "warning")
             return
         try:
-            entry, added = store.add(name or "recording", data, options=self.uploads.read_options(),
-                                     metadata=self.metadata())
-        except (RecordingError, ValueError) as exc:
+            options = self.uploads.read_options()
+        except RecordingError as exc:
             self._say(md_text(exc), "danger")
             return
-        except Exception as exc:   # a bug (or the disk): not the recording's fault
-            _log.exception("saving %r to the library failed", name)
-            self._say(f"Not saved: an internal error ({md_text(type(exc).__name__)}); the "
-                      "recording stays open in this session.", "danger")
-            return
-        self._say(f"Saved as #{entry.id}." if added else
-                  f"Already in the library as #{entry.id} (same bytes); not stored twice.")
-        self.refresh()
-        self.entries.value = entry.id
+        meta, who = self.metadata(), session_user()
+        self.save.disabled = True
+        self._say(f"Saving {md_text(name or 'recording')}…", "light")
+
+        def done(outcome) -> None:
+            self.save.disabled = False
+            try:
+                entry, added = outcome()
+            except (RecordingError, ValueError) as exc:
+                self._say(md_text(exc), "danger")
+                return
+            except Exception as exc:   # a bug (or the disk): not the recording's fault
+                _log.exception("saving %r to the library failed", name)
+                self._say(f"Not saved: an internal error ({md_text(type(exc).__name__)}); the "
+                          "recording stays open in this session.", "danger")
+                return
+            self._say(f"Saved as #{entry.id}." if added else
+                      f"Already in the library as #{entry.id} (same bytes); not stored twice.")
+            self.refresh()
+            self.entries.value = entry.id
+        off_loop(lambda: store.add(name or "recording", data, options=options, metadata=meta,
+                                   who=who), done, served_document())
 
     def refresh(self) -> None:
         if self.store is None:
@@ -125,12 +172,16 @@ class LibraryView(pn.viewable.Viewer):
         entries = self.store.list(text=self.filter.value or None,
                                   case=self.filter_case.value or None)
         self.entries.options = {e.label(): e.id for e in entries}
+        self.trash.options = {f"{e.label()} · deleted {at[:16].replace('T', ' ')} by {who}": e.id
+                              for e, at, who in self.store.trash()}
 
     def _on_select(self, event) -> None:
         if event.new is not None:
             self.export.filename = f"recording_{event.new}.csv"
 
     def open_selected(self) -> None:
+        """Open the chosen entry into this session's recordings (read and imported off the
+        event loop)."""
         store = self._open_store()
         if store is None:
             return
@@ -138,28 +189,70 @@ class LibraryView(pn.viewable.Viewer):
         if entry_id is None:
             self._say("Choose a recording in the list.", "warning")
             return
-        try:
-            entry = store.get(entry_id)
-            rec = self.uploads.add(f"#{entry.id} {entry.name}", store.original(entry_id),
-                                   entry.options)
-        except KeyError as exc:
-            self._say(md_text(exc), "danger")
-            self.refresh()
+
+        def opened(outcome) -> None:
+            try:
+                entry, data = outcome()
+            except KeyError as exc:
+                self._say(md_text(exc), "danger")
+                self.refresh()
+                return
+
+            def shown(rec) -> None:
+                if rec is not None:
+                    self._say(f"Opened #{entry.id} {md_text(entry.name)}.")
+            self.uploads.add(f"#{entry.id} {entry.name}", data, entry.options, on_done=shown)
+        off_loop(lambda: (store.get(entry_id), store.original(entry_id)), opened,
+                 served_document())
+
+    def ask_delete(self) -> None:
+        """Ask before deleting the chosen entry (the confirmation row shows)."""
+        entry_id = self.entries.value
+        if entry_id is None:
+            self._say("Choose a recording in the list.", "warning")
             return
-        if rec is not None:
-            self._say(f"Opened #{entry.id} {md_text(entry.name)}.")
+        self._pending_delete = entry_id
+        self.confirm_delete.label = f"Yes, move #{entry_id} to the trash"
+        self.confirm_row.visible = True
+        self._say(f"Move #{entry_id} to the trash? Every session's library loses it; it can be "
+                  f"restored for {TRASH_DAYS:g} days.", "warning")
+
+    def _end_asking(self) -> None:
+        self._pending_delete = None
+        self.confirm_row.visible = False
+        self.message.visible = False
 
     def delete_selected(self) -> None:
-        entry_id = self.entries.value
+        """Move the entry asked about (:meth:`ask_delete`; the Delete button asks first) to
+        the trash, or, called directly, the chosen one."""
+        entry_id = self._pending_delete if self._pending_delete is not None \
+            else self.entries.value
+        self._pending_delete = None
+        self.confirm_row.visible = False
         store = self._open_store() if entry_id is not None else None
         if entry_id is None or store is None:
             return
         try:
-            store.delete(entry_id)
+            store.delete(entry_id, who=session_user())
         except KeyError as exc:
             self._say(md_text(exc), "danger")
         else:
-            self._say(f"Deleted #{entry_id}.")
+            self._say(f"Moved #{entry_id} to the trash (restorable for {TRASH_DAYS:g} days).")
+        self.refresh()
+
+    def restore_selected(self) -> None:
+        """Take the entry chosen in the trash back into the library."""
+        entry_id = self.trash.value
+        store = self._open_store() if entry_id is not None else None
+        if entry_id is None or store is None:
+            self._say("Choose a recording in the trash.", "warning")
+            return
+        try:
+            entry = store.restore(entry_id, who=session_user())
+        except KeyError as exc:
+            self._say(md_text(exc), "danger")
+        else:
+            self._say(f"Restored #{entry.id} {md_text(entry.name)}.")
         self.refresh()
 
     def _export_original(self) -> io.BytesIO:
@@ -196,4 +289,6 @@ class LibraryView(pn.viewable.Viewer):
             pn.layout.Divider(),
             self.filter, self.filter_case, self.entries,
             pn.Row(self.open_button, self.delete_button, self.refresh_button),
-            pn.Row(self.export, self.export_list), self.message]
+            self.confirm_row,
+            pn.Row(self.export, self.export_list), self.message,
+            pn.layout.Divider(), self.trash, self.restore_button]

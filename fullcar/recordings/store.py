@@ -14,6 +14,7 @@ import dataclasses
 import datetime as _dt
 import hashlib
 import json
+import logging
 import os
 import sqlite3
 from collections.abc import Iterator, Mapping
@@ -47,7 +48,40 @@ CREATE TABLE IF NOT EXISTS recordings (
     created_at  TEXT NOT NULL
 );
 CREATE INDEX IF NOT EXISTS recordings_created ON recordings(created_at);
+CREATE TABLE IF NOT EXISTS history (
+    at        TEXT NOT NULL,
+    who       TEXT NOT NULL,
+    action    TEXT NOT NULL,
+    entry_id  INTEGER NOT NULL,
+    name      TEXT NOT NULL
+);
 """
+_ADDED_COLUMNS = (("deleted_at", "TEXT"), ("deleted_by", "TEXT"), ("added_by", "TEXT"))
+"""Columns later versions added to ``recordings`` (an older library gains them on open)."""
+TRASH_DAYS = 30.0
+"""Days a deleted recording stays in the trash, restorable, before it is purged."""
+QUOTA_ENV = "FULLCAR_LIBRARY_QUOTA_MB"
+QUOTA_BYTES = 4 * 1024 ** 3
+"""Default size quota of the recordings kept (4 GiB of originals, the trash included)."""
+_log = logging.getLogger("fullcar.library")
+
+
+def default_quota_bytes() -> int:
+    """``$FULLCAR_LIBRARY_QUOTA_MB`` (MiB, a positive number) or :data:`QUOTA_BYTES`."""
+    raw = os.environ.get(QUOTA_ENV, "").strip()
+    if not raw:
+        return QUOTA_BYTES
+    try:
+        mib = float(raw)
+    except ValueError:
+        mib = -1.0
+    if not 0 < mib < 1e9:
+        raise InputError(f"{QUOTA_ENV} must be a positive number of MiB, got {raw!r}")
+    return int(mib * 1024 * 1024)
+
+
+def _now() -> str:
+    return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
 
 
 def default_data_dir() -> Path:
@@ -131,9 +165,16 @@ class RecordingStore:
 
     Safe to use from several threads and processes: each call opens its own connection,
     SQLite serialises the writers, WAL lets readers go on while one writes.
+
+    Nothing saved is lost without a trace: :meth:`delete` moves an entry to the trash, where
+    it stays restorable (:meth:`restore`) for :data:`TRASH_DAYS` before it is purged; every
+    add, delete, restore and purge is logged (``fullcar.library``) and kept in the
+    ``history`` table with who and when (:meth:`history`). The originals kept, the trash's
+    included, stay within ``quota_bytes``.
     """
 
-    def __init__(self, data_dir: str | os.PathLike[str] | None = None) -> None:
+    def __init__(self, data_dir: str | os.PathLike[str] | None = None, *,
+                 quota_bytes: int | None = None) -> None:
         self.data_dir = Path(data_dir) if data_dir is not None else default_data_dir()
         self.data_dir.mkdir(parents=True, exist_ok=True)
         os.chmod(self.data_dir, 0o700)   # the lab's recordings: the server's user only
@@ -148,10 +189,17 @@ class RecordingStore:
                            f"moved to {self.damaged_copy.name} and a new, empty library "
                            "started. `fullcar library recover "
                            f"{self.damaged_copy}` salvages the rows it can.")
+        self.quota_bytes = default_quota_bytes() if quota_bytes is None else quota_bytes
+        """Largest total size (bytes) of the originals kept, the trash's included."""
         with self._connect() as db:
             db.execute("PRAGMA journal_mode=WAL")
             db.executescript(_SCHEMA)
+            have = {r[1] for r in db.execute("PRAGMA table_info(recordings)")}
+            for column, kind in _ADDED_COLUMNS:
+                if column not in have:
+                    db.execute(f"ALTER TABLE recordings ADD COLUMN {column} {kind}")
         os.chmod(self.path, 0o600)
+        self.purge_trash()
 
     def _damage(self) -> str | None:
         """Why the library file is unusable, or None: a zero-length file, a file SQLite
@@ -218,14 +266,27 @@ class RecordingStore:
             db.close()
 
     # -- writing ----------------------------------------------------------------------------
+    def _record(self, db: sqlite3.Connection, who: str, action: str, entry_id: int,
+                name: str) -> None:
+        db.execute("INSERT INTO history (at, who, action, entry_id, name) VALUES (?, ?, ?, ?, ?)",
+                   (_now(), str(who)[:200], action, entry_id, str(name)[:255]))
+        _log.info("library: %s #%d %r by %s", action, entry_id, str(name)[:80], str(who)[:80])
+
+    def used_bytes(self) -> int:
+        """Bytes of originals kept, the trash's included (what the quota counts)."""
+        with self._connect() as db:
+            return int(db.execute("SELECT COALESCE(SUM(size), 0) FROM recordings").fetchone()[0])
+
     def add(self, name: str, data: bytes, *,
             options: ReadOptions | Mapping[str, Any] | None = None,
-            metadata: dict[str, Any] | None = None) -> tuple[Entry, bool]:
-        """Import and store a recording. Returns (entry, added); ``added`` is False when the
-        same bytes are already in the library (the existing entry is returned).
+            metadata: dict[str, Any] | None = None, who: str = "?") -> tuple[Entry, bool]:
+        """Import and store a recording for the user ``who``. Returns (entry, added);
+        ``added`` is False when the same bytes are already in the library (the existing
+        entry is returned; one in the trash is restored).
 
         Raises :class:`fullcar.RecordingError` when the bytes cannot be read with these
-        options (nothing is stored), ValueError for bad metadata.
+        options (nothing is stored), ValueError for bad metadata or when the library's
+        quota has no room for the bytes.
         """
         opts = _check_options(options)
         meta = _check_metadata(metadata)
@@ -233,8 +294,17 @@ class RecordingStore:
         existing = self.find(sha)
         if existing is not None:
             return existing, False
+        trashed = self._find_any(sha)
+        if trashed is not None:
+            return self.restore(trashed, who=who), False
+        used = self.used_bytes()
+        if used + len(data) > self.quota_bytes:
+            raise InputError(f"the library is full: it holds {used / 1e6:.1f} MB of its "
+                             f"{self.quota_bytes / 1e6:.0f} MB quota (the trash included) and "
+                             f"this recording needs {len(data) / 1e6:.1f} MB; ask whoever runs "
+                             "the server to raise FULLCAR_LIBRARY_QUOTA_MB or purge the trash")
         rec = read_with_options(data, opts, name=name)
-        now = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
+        now = _now()
         with self._connect() as db:
             db.execute("BEGIN IMMEDIATE")
             try:
@@ -242,11 +312,12 @@ class RecordingStore:
                 if row is None:
                     cur = db.execute(
                         "INSERT INTO recordings (name, sha256, size, original, options, summary,"
-                        " metadata, created_at) VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
+                        " metadata, created_at, added_by) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
                         (str(name)[:255], sha, len(data), sqlite3.Binary(data),
                          json.dumps(opts.given()), json.dumps(summarise(rec)), json.dumps(meta),
-                         now))
+                         now, str(who)[:200]))
                     new_id, added = int(cur.lastrowid or 0), True   # set after an INSERT
+                    self._record(db, who, "added", new_id, name)
                 else:
                     new_id, added = row[0], False
                 db.execute("COMMIT")
@@ -273,11 +344,66 @@ class RecordingStore:
                        (json.dumps(opts.given()), json.dumps(summarise(rec)), entry_id))
         return self.get(entry_id), rec
 
-    def delete(self, entry_id: int) -> None:
+    def delete(self, entry_id: int, *, who: str = "?") -> None:
+        """Move the entry to the trash (restorable for :data:`TRASH_DAYS`)."""
         with self._connect() as db:
-            cur = db.execute("DELETE FROM recordings WHERE id = ?", (entry_id,))
-        if cur.rowcount == 0:
+            db.execute("BEGIN IMMEDIATE")
+            row = db.execute("SELECT name FROM recordings WHERE id = ? AND deleted_at IS NULL",
+                             (int(entry_id),)).fetchone()
+            if row is not None:
+                db.execute("UPDATE recordings SET deleted_at = ?, deleted_by = ? WHERE id = ?",
+                           (_now(), str(who)[:200], int(entry_id)))
+                self._record(db, who, "moved to the trash", int(entry_id), row[0])
+            db.execute("COMMIT")
+        if row is None:
             raise KeyError(f"no recording #{entry_id} in the library")
+
+    def restore(self, entry_id: int, *, who: str = "?") -> Entry:
+        """Take the entry out of the trash; returns it."""
+        with self._connect() as db:
+            db.execute("BEGIN IMMEDIATE")
+            row = db.execute("SELECT name FROM recordings WHERE id = ? AND deleted_at IS NOT "
+                             "NULL", (int(entry_id),)).fetchone()
+            if row is not None:
+                db.execute("UPDATE recordings SET deleted_at = NULL, deleted_by = NULL WHERE "
+                           "id = ?", (int(entry_id),))
+                self._record(db, who, "restored", int(entry_id), row[0])
+            db.execute("COMMIT")
+        if row is None:
+            raise KeyError(f"no recording #{entry_id} in the trash")
+        return self.get(entry_id)
+
+    def trash(self) -> list[tuple[Entry, str, str]]:
+        """The trash, newest deletion first: (entry, deleted_at, deleted_by)."""
+        with self._connect() as db:
+            rows = db.execute(f"SELECT {self._COLUMNS}, deleted_at, deleted_by FROM recordings "
+                              "WHERE deleted_at IS NOT NULL ORDER BY deleted_at DESC").fetchall()
+        return [(self._entry(r[:8]), r[8], r[9] or "?") for r in rows]
+
+    def purge_trash(self, now: _dt.datetime | None = None) -> int:
+        """Remove for good what has been in the trash over :data:`TRASH_DAYS`; returns how
+        many."""
+        cutoff = ((now or _dt.datetime.now(_dt.UTC)) - _dt.timedelta(days=TRASH_DAYS)
+                  ).isoformat(timespec="seconds")
+        with self._connect() as db:
+            db.execute("BEGIN IMMEDIATE")
+            rows = db.execute("SELECT id, name FROM recordings WHERE deleted_at IS NOT NULL "
+                              "AND deleted_at < ?", (cutoff,)).fetchall()
+            for entry_id, name in rows:
+                db.execute("DELETE FROM recordings WHERE id = ?", (entry_id,))
+                self._record(db, f"trash kept for {TRASH_DAYS:g} days", "purged", entry_id,
+                             name)
+            db.execute("COMMIT")
+        return len(rows)
+
+    def history(self, entry_id: int | None = None) -> list[tuple[str, str, str, int, str]]:
+        """Every add, delete, restore and purge, oldest first: (at, who, action, id, name)."""
+        query = "SELECT at, who, action, entry_id, name FROM history"
+        args: tuple = ()
+        if entry_id is not None:
+            query, args = query + " WHERE entry_id = ?", (int(entry_id),)
+        with self._connect() as db:
+            return [tuple(r) for r in db.execute(query + " ORDER BY rowid", args)]
 
     # -- reading ----------------------------------------------------------------------------
     def _entry(self, row: tuple) -> Entry:
@@ -289,24 +415,30 @@ class RecordingStore:
 
     def get(self, entry_id: int) -> Entry:
         with self._connect() as db:
-            row = db.execute(f"SELECT {self._COLUMNS} FROM recordings WHERE id = ?",
-                             (int(entry_id),)).fetchone()
+            row = db.execute(f"SELECT {self._COLUMNS} FROM recordings WHERE id = ? AND "
+                             "deleted_at IS NULL", (int(entry_id),)).fetchone()
         if row is None:
             raise KeyError(f"no recording #{entry_id} in the library")
         return self._entry(row)
 
     def find(self, sha256: str) -> Entry | None:
+        """The live entry holding the bytes of this SHA-256, or None."""
         with self._connect() as db:
-            row = db.execute(f"SELECT {self._COLUMNS} FROM recordings WHERE sha256 = ?",
-                             (sha256,)).fetchone()
+            row = db.execute(f"SELECT {self._COLUMNS} FROM recordings WHERE sha256 = ? AND "
+                             "deleted_at IS NULL", (sha256,)).fetchone()
         return None if row is None else self._entry(row)
+
+    def _find_any(self, sha256: str) -> int | None:
+        with self._connect() as db:
+            row = db.execute("SELECT id FROM recordings WHERE sha256 = ?", (sha256,)).fetchone()
+        return None if row is None else int(row[0])
 
     def list(self, text: str | None = None, case: str | None = None) -> list[Entry]:
         """Entries, newest first; ``text`` filters on name and metadata, ``case`` on the
         Table 3 case."""
         with self._connect() as db:
-            rows = db.execute(f"SELECT {self._COLUMNS} FROM recordings ORDER BY id DESC"
-                              ).fetchall()
+            rows = db.execute(f"SELECT {self._COLUMNS} FROM recordings WHERE deleted_at IS "
+                              "NULL ORDER BY id DESC").fetchall()
         out = [self._entry(r) for r in rows]
         if text:
             low = text.lower()
@@ -319,8 +451,8 @@ class RecordingStore:
     def original(self, entry_id: int) -> bytes:
         """The bytes exactly as uploaded."""
         with self._connect() as db:
-            row = db.execute("SELECT original FROM recordings WHERE id = ?",
-                             (int(entry_id),)).fetchone()
+            row = db.execute("SELECT original FROM recordings WHERE id = ? AND deleted_at IS "
+                             "NULL", (int(entry_id),)).fetchone()
         if row is None:
             raise KeyError(f"no recording #{entry_id} in the library")
         return bytes(row[0])
