@@ -1,9 +1,11 @@
 # FullCar dashboard for a lab's own server.
 #   docker build -t fullcar .
-#   docker run -p 5006:5006 -v fullcar-data:/data fullcar
+#   docker run -p 127.0.0.1:5006:5006 -v fullcar-data:/data --env-file .env fullcar
 # Settings (environment): FULLCAR_ALLOW_WEBSOCKET_ORIGIN (comma-separated host[:port] the
 # browsers use), FULLCAR_NUM_PROCS, FULLCAR_BASIC_AUTH (a password, or a JSON file of
-# user: password), FULLCAR_COOKIE_SECRET (signs the login cookie). See README, "Docker".
+# user: password), FULLCAR_COOKIE_SECRET (signs the login cookie), FULLCAR_TRUSTED_PROXY.
+# Without FULLCAR_BASIC_AUTH the server refuses to start (it binds 0.0.0.0 in here) unless
+# FULLCAR_ALLOW_NO_LOGIN=1 says so. See README, "Docker".
 
 # -- build: resolve and install the pinned dependencies into a virtual environment --------
 FROM python:3.12-slim AS build

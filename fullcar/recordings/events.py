@@ -109,8 +109,12 @@ class _Hit:
     """When the envelope next falls back below the threshold (s): the response's end."""
 
 
+DEFAULT_WINDOW_S = 0.1
+"""The envelope's moving-RMS window (s) where the rate allows 2 samples in it."""
+
+
 def find_events(recording: Recording, *, vehicle: Vehicle | None = None,
-                band_hz: tuple[float, float] = (2.0, 20.0), window_s: float = 0.1,
+                band_hz: tuple[float, float] = (2.0, 20.0), window_s: float | None = None,
                 threshold: float = 6.0, speed_kmh_range: tuple[float, float] = (3.0, 80.0)
                 ) -> list[Event]:
     """The bump crossings in ``recording`` (see the module's method), in time order.
@@ -119,7 +123,8 @@ def find_events(recording: Recording, *, vehicle: Vehicle | None = None,
         recording: a :class:`fullcar.Recording` (gravity in it or not).
         vehicle: gives the wheelbase (default the seed's car, ``Vehicle()``).
         band_hz: (low, high) Hz of the band-pass; high is capped at 0.4 × the rate.
-        window_s: the envelope's moving-RMS window (s).
+        window_s: the envelope's moving-RMS window (s); None: 0.1 s, or 2 samples where the
+            rate is below 20 Hz (a default that follows the recording's rate).
         threshold: a hit exceeds the envelope's median by this many robust σ.
         speed_kmh_range: the speeds (km/h) at which a front and a rear hit may pair.
 
@@ -131,11 +136,13 @@ def find_events(recording: Recording, *, vehicle: Vehicle | None = None,
 
 
 def search_events(recording: Recording, vehicle: Vehicle | None = None, *,
-                  band_hz: tuple[float, float] = (2.0, 20.0), window_s: float = 0.1,
+                  band_hz: tuple[float, float] = (2.0, 20.0), window_s: float | None = None,
                   threshold: float = 6.0, speed_kmh_range: tuple[float, float] = (3.0, 80.0)
                   ) -> EventSearch:
     """:func:`find_events` with the noise floor, threshold and quiet samples it used."""
     fs = float(recording.fs)
+    if window_s is None:   # 0.1 s is under 2 samples below 20 Hz (e.g. a 16.7 Hz phone log)
+        window_s = max(DEFAULT_WINDOW_S, 2.0 / fs) if fs > 0 else DEFAULT_WINDOW_S
     band = _check_settings(fs, band_hz, window_s, threshold, speed_kmh_range)
     wheelbase = (vehicle or Vehicle()).wheelbase
     dynamic = highpass(recording.acc, fs, f_c=SEED_SENSOR_HIGHPASS_HZ)
@@ -173,8 +180,8 @@ def _check_settings(fs: float, band_hz: tuple[float, float], window_s: float,
         raise InputError(f"band_hz must be 0 < low < high (high capped at 0.4 × the "
                          f"{fs:g} Hz rate), got {band_hz!r}")
     if not (np.isfinite(window_s) and 2 / fs <= window_s <= 5.0):
-        raise InputError(f"window_s must be between 2 samples ({2 / fs:.3g} s) and 5 s, got "
-                         f"{window_s!r}")
+        raise InputError(f"window_s must be between 2 samples ({2 / fs:.3g} s at the "
+                         f"recording's {fs:.4g} Hz rate) and 5 s, got {window_s!r}")
     if not (np.isfinite(threshold) and 1.0 <= threshold <= 100.0):
         raise InputError(f"threshold must be 1–100 robust σ, got {threshold!r}")
     if not (np.isfinite(v_lo) and 0.5 <= v_lo < v_hi <= 300.0):

@@ -117,6 +117,20 @@ def test_compose_requires_a_login_and_binds_localhost():
     text = (ROOT / "docker-compose.yml").read_text(encoding="utf-8")
     assert '"${FULLCAR_BASIC_AUTH:?' in text and '"${FULLCAR_COOKIE_SECRET:?' in text
     assert '"${FULLCAR_BIND:-127.0.0.1}:' in text
+    # Found: no memory limit, read-only root, dropped capabilities or no-new-privileges.
+    assert "mem_limit:" in text and "read_only: true" in text
+    assert "cap_drop: [ALL]" in text and "no-new-privileges:true" in text
+
+
+def test_serve_refuses_a_public_address_without_a_login(tmp_path):
+    # Found: the README's `docker run -p 5006:5006 …` served the dashboard without a login
+    # on every interface (the image binds 0.0.0.0).
+    env = {k: v for k, v in os.environ.items() if k not in ("FULLCAR_BASIC_AUTH",
+                                                             "FULLCAR_ALLOW_NO_LOGIN")}
+    env["FULLCAR_DATA_DIR"] = str(tmp_path)
+    out = subprocess.run([sys.executable, "-m", "fullcar", "serve", "--address", "0.0.0.0",
+                          "--port", "1"], env=env, capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2 and "no login" in out.stderr and "--allow-no-login" in out.stderr
 
 
 # -- hardening (app/server/hardening.py, installed by `fullcar serve --setup app/server_setup.py`)
@@ -170,6 +184,7 @@ def test_every_response_forbids_framing_and_cookies_are_same_site(auth_server):
     assert headers["X-Frame-Options"] == "DENY"
     csp = headers["Content-Security-Policy"]
     assert "frame-ancestors 'none'" in csp and "object-src 'none'" in csp
+    assert "connect-src 'self'" in csp and "ws:" not in csp   # found: any host's websocket
     assert headers["X-Content-Type-Options"] == "nosniff"
     status, headers = _login(url, "lab-secret-123", _cookies(headers))
     assert status == 302
