@@ -240,6 +240,9 @@ def _prepare_worker(fs: float, n_t: int, low_band_hz: float) -> None:
         if not _WARM:
             _keep_heap()
         warm_up()
+        # Both kinds of record the chunks pass: rows of a sub-chunk's outputs (strided), a
+        # lone row (contiguous); numba compiles, caches and loads one version of each.
+        _metrics(np.zeros((2, 2, n_t))[:, 0], fs, low_band_hz)
         _metrics(np.zeros((1, n_t)), fs, low_band_hz)
         _WARM.add(key)
 
