@@ -105,7 +105,9 @@ def preset_row(cases: list, apply: Callable[[str], None]) -> pn.Row:
                               width=46, margin=(5, 3), css_classes=[f"preset-{case.label}"])
         b.on_click(_caller(apply, case.label))
         buttons.append(b)
-    reset = pn.widgets.Button(label="Reset", color="warning", width=64, margin=(5, 3),
+    # Outlined, not Bootstrap's "warning" yellow: its white label was 1.95:1 on it.
+    reset = pn.widgets.Button(label="Reset", button_type="default", button_style="outline",
+                              width=64, margin=(5, 3),
                               description="All pressures back to standard.",
                               css_classes=["preset-reset"])
     reset.on_click(lambda _e: apply("A"))
@@ -158,6 +160,8 @@ class SettingsControls(pn.viewable.Viewer):
         self.presets = preset_row(table3_cases(s.drive), self.apply_preset)
         self._relabel()
         s.param.watch(self._relabel, ["drive"])
+        self._mark_active()
+        s.param.watch(self._mark_active, [f"pressure_{c}" for c in fullcar.CORNERS] + ["drive"])
         widget = functools.partial(setting_widget, s)
         pressures = pressures_card(list(self.pressure_sliders.values()), self.presets,
                                    widget("drive"))
@@ -184,6 +188,17 @@ class SettingsControls(pn.viewable.Viewer):
         for button, case in zip(self.presets.objects,
                                 table3_cases(self.session.settings.drive)):
             button.description = preset_description(case)
+
+    def _mark_active(self, *_events: object) -> None:
+        """The preset whose pressures the sliders hold is shown pressed (primary), the
+        others plain: which case is on screen, at a glance."""
+        s = self.session.settings
+        car: Any = self.session.vehicle_settings
+        now = s.pressures()
+        for button, case in zip(self.presets.objects,
+                                table3_cases(s.drive, standard_bar=car.p_nom_bar)):
+            on = all(abs(a - b) < 5e-3 for a, b in zip(now, case.pressures))
+            button.button_type = "primary" if on else "light"
 
     def apply_preset(self, label: str) -> None:
         """Table 3 case A–D for the current driving side (A is also the reset)."""

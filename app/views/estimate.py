@@ -15,7 +15,7 @@ from typing import Any, Literal
 
 import panel as pn
 import param
-from bokeh.models import ColumnDataSource
+from bokeh.models import ColumnDataSource, Range1d
 from bokeh.models.annotations import Span
 from bokeh.plotting import figure
 from param.parameters import NoNone
@@ -159,9 +159,11 @@ class EstimateView(pn.viewable.Viewer):
     def plot(self) -> figure:
         """The detectable drop against speed, the regulations' thresholds dashed (made when
         its card is first opened)."""
-        fig = figure(height=220, sizing_mode="stretch_width", tools="save",
+        # A short title: the sidebar's card is ~320 px wide (the long one was cut off).
+        fig = figure(height=260, sizing_mode="stretch_width", tools="save",
                      x_axis_label="speed (km/h)", y_axis_label="smallest drop (bar)",
-                     title="Detectable drop against speed (dashed: FMVSS 138, UN R141)")
+                     title="Detectable drop; dashed: FMVSS 138, UN R141",
+                     y_range=Range1d(start=0, end=1))
         fig.line("speed", "drop", source=self.source, line_width=2, color="#0072B2",
                  legend_label="the sensor's noise")
         fig.scatter("speed", "drop", source=self.source, size=5, color="#0072B2")
@@ -260,6 +262,9 @@ class EstimateView(pn.viewable.Viewer):
                             "drop_double": [2.0 * d for d in drops]}
         for k, span in self.spans.items():
             span.location = here.thresholds_bar[k]
+        # The thresholds' lines inside the range, whatever the curve's own reach.
+        top = max([*[2.0 * d for d in drops], *here.thresholds_bar.values()])
+        self.plot.y_range.update(start=0.0, end=1.1 * top)
 
     def widgets(self) -> list:
         """The estimate's controls and, under its button, its result: where the user looks

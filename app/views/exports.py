@@ -161,9 +161,25 @@ class DownloadsView(pn.viewable.Viewer):
         return io.StringIO(scenario_json(self.session.settings,
                                          self.session.vehicle_settings.vehicle()))
 
+    def signals_file(self) -> io.BytesIO:
+        """What the Signals button gives: the simulated traces with the measured and fitted
+        ones beside them, UTF-8 with a byte-order mark (app/views/report.py)."""
+        from app.views.report import signals_bytes  # (report.py uses this module's text)
+        return signals_bytes(self.session.result, self.session.estimation)
+
+    def report(self) -> io.StringIO:
+        """The current study as one self-contained HTML page (app/views/report.py)."""
+        from app.views.estimate import estimate_text
+        from app.views.report import report_html
+        s = self.session
+        text = estimate_text(s.estimation, s.estimate_message, s.estimate_note)
+        values = {k: v for k, v in s.settings.param.values().items() if k != "name"}
+        return io.StringIO(report_html(s.result, values, s.recording, s.estimation, text))
+
     def contents(self) -> list:
-        """The card's download buttons."""
-        return download_buttons([(self.signals, "fullcar_signals.csv", "Signals (CSV)"),
+        """The card's download buttons: the report first (one click for the whole study)."""
+        return download_buttons([(self.report, "fullcar_report.html", "Report (HTML)"),
+                                 (self.signals_file, "fullcar_signals.csv", "Signals (CSV)"),
                                  (self.energy, "fullcar_energy.csv", "Energy table (CSV)"),
                                  (self.scenario, "fullcar_scenario.json", "Scenario (JSON)")])
 

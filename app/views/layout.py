@@ -37,7 +37,8 @@ def lazy_card(title: str, build: Callable[[], list], **params) -> pn.Card:
 
 
 
-def download_buttons(files: list[tuple[Callable[[], io.StringIO], str, str]]) -> list:
+def download_buttons(files: list[tuple[Callable[[], io.StringIO | io.BytesIO], str, str]]
+                     ) -> list:
     """A download button per (callback, file name, label)."""
     return [pn.widgets.FileDownload(callback=callback, filename=filename, label=label,
                                     color="light") for callback, filename, label in files]

@@ -26,7 +26,7 @@ from bokeh.models import (
 from bokeh.models.annotations import ColorBar, Legend, LegendItem
 from bokeh.models.plots import Plot
 from bokeh.models.renderers import GlyphRenderer
-from bokeh.palettes import Viridis256
+from bokeh.palettes import RdBu11, Viridis256
 from bokeh.plotting import figure as _figure
 from bokeh.transform import factor_cmap
 
@@ -44,10 +44,16 @@ def figure(**kwargs):
 
 
 CASE_COLOURS = {"A": "#000000", "B": "#0072B2", "C": "#009E73", "D": "#CC79A7",
-                "current": "#D55E00", "measured": "#E69F00", "fitted": "#56B4E9"}
-"""Okabe & Ito's colour-blind-safe palette (Color Universal Design, 2008)."""
+                "current": "#D55E00", "measured": "#595959", "fitted": "#56B4E9"}
+"""Okabe & Ito's colour-blind-safe palette (Color Universal Design, 2008); the measured trace
+dark grey, not Okabe & Ito's orange, which sat beside the current setting's vermilion as two
+similar oranges."""
 DB_RANGE = 60.0
 """Dynamic range (dB) of the shared spectrogram colour scale below the loudest cell."""
+DIFF_DB = 10.0
+"""The difference spectrogram's scale: ±10 dB (a pressure change moves cells by a few dB)."""
+DIFF_PALETTE = RdBu11[::-1]
+"""Blue: less energy than the baseline, red: more (ColorBrewer's RdBu, low to high)."""
 
 
 def lean(fig: Plot) -> None:
@@ -238,6 +244,20 @@ class SpectrogramPanel:
             self.sources[key] = src
         bar = ColorBar(color_mapper=self.mapper, title="dB re 1 (m/s²)²·s", width=10)
         self.figures["measured"].add_layout(bar, "right")
+        # Current − baseline in dB, on a diverging scale centred on 0: where the pressure
+        # change adds energy (red) and where it removes it (blue).
+        self.diff_mapper = LinearColorMapper(palette=DIFF_PALETTE, low=-DIFF_DB, high=DIFF_DB)
+        fig = figure(height=260, sizing_mode="stretch_width", title="Current − baseline (dB)",
+                     x_range=self.x_range, y_range=self.y_range, x_axis_label="time (s)",
+                     y_axis_label="frequency (Hz)", tools="pan,box_zoom,reset,save",
+                     name="spectrogram_difference")
+        self.diff_source = ColumnDataSource(data={"image": [], "x": [], "y": [], "dw": [],
+                                                  "dh": []}, name="spec_difference")
+        fig.image(image="image", x="x", y="y", dw="dw", dh="dh", source=self.diff_source,
+                  color_mapper=self.diff_mapper)
+        fig.add_layout(ColorBar(color_mapper=self.diff_mapper, width=10,
+                                title="Δ dB, current − baseline"), "right")
+        self.figures["difference"] = fig
 
     def update(self, specs: Mapping[str, Spectrogram | None]) -> None:
         """``specs`` maps baseline/current/measured to a fullcar Spectrogram (or None)."""
@@ -263,8 +283,25 @@ class SpectrogramPanel:
             set_data(src, {"image": [np.maximum(db, top - DB_RANGE - 1)],
                            "x": [spec.t[0] - dt / 2], "y": [spec.f[0] - df / 2],
                            "dw": [dt * spec.t.size], "dh": [df * spec.f.size]})
+        self._difference(specs.get("baseline"), specs.get("current"), top)
         self.x_range.update(start=0, end=t_max)
         self.y_range.update(start=0, end=f_max)
+
+    def _difference(self, base: Spectrogram | None, cur: Spectrogram | None, top: float
+                    ) -> None:
+        """The current setting's spectrogram minus the baseline's (dB, both floored
+        :data:`DB_RANGE` below the louder, so silent cells differ by 0, not by ±200 dB)."""
+        if base is None or cur is None or base.energy.shape != cur.energy.shape \
+                or base.energy.size == 0:
+            set_data(self.diff_source, {"image": [], "x": [], "y": [], "dw": [], "dh": []})
+            return
+        floor = top - DB_RANGE
+        diff = np.maximum(to_db(cur.energy[0]), floor) - np.maximum(to_db(base.energy[0]), floor)
+        dt = cur.t[1] - cur.t[0] if cur.t.size > 1 else cur.window_s
+        df = cur.f[1] - cur.f[0] if cur.f.size > 1 else 1.0
+        set_data(self.diff_source, {"image": [diff], "x": [cur.t[0] - dt / 2],
+                                    "y": [cur.f[0] - df / 2], "dw": [dt * cur.t.size],
+                                    "dh": [df * cur.f.size]})
 
 
 class EnergyBars:
@@ -322,14 +359,18 @@ class FrequencyPlot:
                                       name="frf_modes")
         self.magnitude = figure(height=280, sizing_mode="stretch_width", x_axis_type="log",
                                 y_axis_type="log", title="Frequency response to the FL road "
-                                "input (all tyres on the road)", x_axis_label="f (Hz)",
-                                y_axis_label="|H|", tools="pan,wheel_zoom,box_zoom,reset,save",
-                                name="frf")
+                                "input (all tyres on the road); dotted: the car's modes",
+                                x_axis_label="f (Hz)", y_axis_label="|H| ((m/s²)/m)",
+                                tools="pan,wheel_zoom,box_zoom,reset,save", name="frf")
         for c in self.cases:
             self.magnitude.line("f", "mag", source=self.sources[c], color=CASE_COLOURS[c],
                                 line_width=2.5 if c == "current" else 1.5, legend_label=c)
         self.magnitude.segment(x0="f", x1="f", y0="bottom", y1="top", source=self.modes,
                                color="#999999", line_dash="dotted")
+        # Each mode line named at its top (heave, pitch, roll, the wheel hops).
+        self.magnitude.text(x="f", y="top", text="mode", source=self.modes, angle=1.5708,
+                            text_font_size="9px", text_color="#444444", text_align="right",
+                            text_baseline="bottom", x_offset=-2)
         self.magnitude.add_tools(HoverTool(tooltips=[("f", "@f{0.00} Hz"), ("|H|", "@mag")]))
         self.magnitude.add_layout(self.magnitude.legend[0], "right")
         self.phase = figure(height=180, sizing_mode="stretch_width", x_axis_type="log",

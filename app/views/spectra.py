@@ -35,8 +35,11 @@ class SpectrogramsView(pn.viewable.Viewer):
             self.plot.update(result.spectrograms)
 
     def contents(self) -> list:
-        """The tab's objects: the three spectrograms in a row."""
-        return [pn.Row(*self.plot.figures.values(), sizing_mode="stretch_width")]
+        """The tab's objects: the three spectrograms in a row, the current setting's
+        difference from the baseline under them."""
+        figs = self.plot.figures
+        return [pn.Row(*(figs[k] for k in self.plot.titles), sizing_mode="stretch_width"),
+                pn.Row(figs["difference"], sizing_mode="stretch_width")]
 
     def __panel__(self) -> pn.Column:
         return pn.Column(*self.contents(), sizing_mode="stretch_width")
@@ -62,6 +65,8 @@ class FrequencyView(pn.viewable.Viewer):
     def _draw(self, result: Result | None) -> None:
         if result is not None and result.frf is not None:
             self.plot.update(result.frf)
+            # |H|'s unit: the signal's per metre of road input.
+            self.plot.magnitude.yaxis.axis_label = f"|H| (({result.unit})/m)"
 
     def contents(self) -> list:
         """The tab's objects: magnitude, phase, change against A, then the modes."""

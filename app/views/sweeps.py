@@ -52,7 +52,8 @@ class SweepsView(pn.viewable.Viewer):
                            line_color=None)
         self.heat_fig.scatter("fl", "fr", source=self.marker, marker="x", size=16,
                               line_width=3, color="black", legend_label="current setting")
-        self.heat_fig.add_layout(ColorBar(color_mapper=self.mapper, width=10), "right")
+        self.heat_fig.add_layout(ColorBar(color_mapper=self.mapper, width=10,
+                                          title="Δ energy (%)"), "right")
         self.speed = {c: ColumnDataSource(data={"v": [], "delta": []}, name=f"sweep_speed_{c}")
                       for c in ("B", "C", "D")}
         self.speed_fig = figure(height=320, sizing_mode="stretch_width",

@@ -140,3 +140,56 @@ def test_a_cases_rms_does_not_depend_on_the_current_setting():
     assert a.windows["A"] == b.windows["A"]
     n = int(round(a.windows["A"] * a.fs)) + 1
     assert a.table[0]["rms"] == pytest.approx(float(np.sqrt(np.mean(a.traces["A"][:n] ** 2))))
+
+
+def test_the_report_and_the_signals_csv_carry_the_study(dash):
+    import csv
+    import io
+
+    from app.views.report import recording_hash
+    dash.uploads.load_example()
+    dash.estimate_view.estimate()
+    raw = dash.downloads.signals_file().getvalue()
+    assert raw.startswith(b"\xef\xbb\xbf")                      # UTF-8's byte-order mark
+    rows = list(csv.reader(io.StringIO(raw.decode("utf-8-sig"))))
+    head = rows[0]
+    assert head[0] == "t (s)" and "body_acc_FL measured, high-passed (m/s²)" in head
+    assert "body_acc_FL fitted to measured (m/s²)" in head
+    r, est = dash.session.result, dash.session.estimation
+    assert len(rows) == r.t.size + 1
+    col = head.index("body_acc_FL fitted to measured (m/s²)")
+    k = int(np.searchsorted(r.t, est.t[10]))
+    assert float(rows[k + 1][col]) == pytest.approx(float(np.interp(r.t[k], est.t, est.fitted)),
+                                                    rel=1e-6, abs=1e-9)
+    page = dash.downloads.report().getvalue()
+    rec = dash.uploads.recording
+    assert "example_drive.csv" in page and recording_hash(rec) in page
+    assert page.count("<svg") == 1 and "estimate <strong>usable</strong>" in page
+    assert "Verdict:" in page and "<script" not in page and "http://" not in \
+        page.replace('xmlns="http://www.w3.org/2000/svg"', "")
+
+
+def test_layout_points_presets_ranges_units_and_the_difference_spectrogram(dash):
+    from app.views.plots import CASE_COLOURS
+    presets = dash.controls.presets.objects
+    assert [b.button_type for b in presets[:4]] == ["primary", "light", "light", "light"]
+    dash.controls.apply_preset("C")
+    assert [b.button_type for b in presets[:4]] == ["light", "light", "primary", "light"]
+    dash.session.settings.pressure_FL = 2.0                 # no preset any more
+    assert "primary" not in [b.button_type for b in presets[:4]]
+    assert CASE_COLOURS["measured"] != "#E69F00"             # not a second orange
+    dash.estimate_view.detect()
+    plot = dash.estimate_view.plot
+    top = max(s.location for s in dash.estimate_view.spans.values())
+    assert plot.y_range.start == 0 and plot.y_range.end > top
+    freq = dash.frequency
+    assert freq.plot.magnitude.yaxis[0].axis_label == "|H| ((m/s²)/m)"
+    assert len(freq.plot.modes.data["mode"]) == len(freq.plot.modes.data["f"]) > 0
+    spec = dash.spectrograms.plot
+    image = spec.diff_source.data["image"][0]
+    assert image.shape == dash.session.result.spectrograms["current"].energy[0].shape
+    assert np.nanmax(np.abs(image)) > 0.1                    # the FL change shows
+    from bokeh.models.annotations import ColorBar
+    bars = [r for f in (*spec.figures.values(), dash.sweeps.heat_fig)
+            for r in f.right if isinstance(r, ColorBar)]
+    assert len(bars) == 3 and all(b.title for b in bars)
