@@ -11,7 +11,10 @@ One more session is hostile (``--no-hostile`` leaves it out): on its turns it fi
 waiting for the answers, the heaviest legitimate setting (1 km/h over a 5 m plank, STFT windows
 of 4 s at 95 % overlap), a random road whose run would exceed the limit, a 60-byte CSV whose time
 column jumps (it would expand to 100 M samples), a file over the upload limit sent with the
-page's own limits lifted, and a sweep. Its actions are not timed; the others' p95 must hold.
+page's own limits lifted, a sweep, and (issue 32) raw HTTP abuse: a 50 MB announced request
+body, 20 parallel POSTs to /login, 10 half-sent requests left open, and a pathological upload
+(rows of one number: 2 bytes a row, inside the upload limit). Its actions are not timed; the
+others' p95 must hold, and /liveness, polled every 0.5 s by a thread, must answer within 1 s.
 Phase 2: ``--cycles`` sessions are opened (page loaded) and closed one after another; the
 server's resident memory is read from /proc before (after a warm-up) and after (once Bokeh
 has discarded the closed sessions).
@@ -24,9 +27,13 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import socket
 import statistics
 import tempfile
+import threading
 import time
+import urllib.parse
+import urllib.request
 
 import numpy as np
 from serving import (
@@ -68,10 +75,68 @@ def hostile_files(folder: str) -> tuple[str, str]:
     return expanding, big
 
 
-def hostile_action(page, url: str, turn: int, files: tuple[str, str]) -> str:
+def pathological_file(folder: str) -> str:
+    """Rows of one number (2 bytes a row) just inside the upload limit: 13 s and +850 MB of
+    import for 40 MB before issue 32."""
+    path = os.path.join(folder, "one-number-rows.csv")
+    with open(path, "wb") as fh:
+        fh.write(b"a\n" + b"1\n" * ((UPLOAD_LIMIT_MB * 1024 * 1024 - 1024) // 2))
+    return path
+
+
+HELD: list[socket.socket] = []   # the half-sent requests (the server should close them)
+
+
+def raw_abuse(url: str, kind: str) -> None:
+    """The hostile session's HTTP-level actions, straight to the server's port."""
+    parts = urllib.parse.urlsplit(url)
+    address = (parts.hostname, parts.port)
+    if kind == "big body":
+        with socket.create_connection(address, timeout=10) as s:
+            s.sendall(b"POST /login HTTP/1.1\r\nHost: x\r\nContent-Length: 52428800\r\n\r\n")
+            try:
+                s.sendall(b"x" * 1_000_000)
+            except OSError:
+                pass
+    elif kind == "parallel guesses":
+        def guess() -> None:
+            try:
+                urllib.request.urlopen(url.rsplit("/", 1)[0] + "/login",
+                                       data=b"username=lab&password=guess", timeout=10)
+            except OSError:
+                pass
+        threads = [threading.Thread(target=guess) for _ in range(20)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join(15)
+    elif kind == "slow headers":
+        for _ in range(10):
+            s = socket.create_connection(address, timeout=10)
+            s.sendall(b"GET /liveness HTTP/1.1\r\nHost: x\r\nX-Slow: ")
+            HELD.append(s)
+
+
+def liveness_probe(url: str, stop: threading.Event, seconds: list[float]) -> None:
+    """/liveness every 0.5 s until ``stop``; each answer's time (s), 10 s for none."""
+    ping = url.rsplit("/", 1)[0] + "/liveness"
+    while not stop.wait(0.5):
+        t0 = time.monotonic()
+        try:
+            urllib.request.urlopen(ping, timeout=10).read()
+            seconds.append(time.monotonic() - t0)
+        except OSError:
+            seconds.append(10.0)
+
+
+def hostile_action(page, url: str, turn: int, files: tuple[str, ...]) -> str:
     """One hostile action, fired without waiting for the server's answer; returns its kind."""
     kind = ("heavy setting", "over-long road", "expanding file", "oversized file",
-            "sweep")[turn % 5]
+            "sweep", "big body", "parallel guesses", "slow headers",
+            "pathological upload")[turn % 9]
+    if kind in ("big body", "parallel guesses", "slow headers"):
+        raw_abuse(url, kind)
+        return kind
     dropper = page.locator(".recording-dropper input[type=file]").first
     if kind in ("heavy setting", "over-long road"):
         page.goto(url + HEAVY_QUERY[kind != "heavy setting"], wait_until="commit")
@@ -80,6 +145,8 @@ def hostile_action(page, url: str, turn: int, files: tuple[str, str]) -> str:
                                timeout=30000)
         if kind == "expanding file":
             dropper.set_input_files(files[0])
+        elif kind == "pathological upload":
+            dropper.set_input_files(files[2])
         elif kind == "oversized file":
             page.evaluate(LIFT_PAGE_LIMITS)
             dropper.set_input_files(files[1])
@@ -101,7 +168,9 @@ def main(argv=None) -> int:
     folder = tempfile.mkdtemp(prefix="fullcar-load-")
     env = {**os.environ, "FULLCAR_DATA_DIR": folder,
            "FULLCAR_UPLOAD_LIMIT_MB": str(UPLOAD_LIMIT_MB)}
-    files = hostile_files(folder)
+    files = (*hostile_files(folder), pathological_file(folder))
+    live: list[float] = []
+    stop_probe = threading.Event()
     hostile_kinds: dict[str, int] = {}
     hostile_errors: list[str] = []
     # Bokeh discards a closed session after a second here (default: minutes), so phase 2
@@ -128,6 +197,9 @@ def main(argv=None) -> int:
             hostile = browser.new_context(viewport={"width": 1400, "height": 1000}).new_page()
             hostile.goto(url)
             hostile.wait_for_function(READY_JS, timeout=90000)
+        probe = threading.Thread(target=liveness_probe, args=(url, stop_probe, live),
+                                 daemon=True)
+        probe.start()
         t_end = time.time() + args.seconds
         k = 0
         turns = len(pages) + (hostile is not None)
@@ -151,6 +223,8 @@ def main(argv=None) -> int:
             except Exception as exc:  # a timeout or a broken page counts as an error
                 errors.append(f"{k}: {type(exc).__name__}: {str(exc)[:120]}")
             k += 1
+        stop_probe.set()
+        probe.join(15)
         for page in pages + ([hostile] if hostile is not None else []):
             page.context.close()
         # Phase 2: sessions opened and closed.
@@ -169,6 +243,16 @@ def main(argv=None) -> int:
             ctx.close()
         time.sleep(8)
         after = rss_mb(server.pid)
+        held_open = 0
+        for s in HELD:   # closed by the server's header timeout (10 s) long since?
+            s.settimeout(0.1)
+            try:
+                held_open += s.recv(1) != b""
+            except TimeoutError:
+                held_open += 1
+            except OSError:
+                pass
+            s.close()
         browser.close()
     lat = np.array(latencies)
     print()
@@ -181,6 +265,11 @@ def main(argv=None) -> int:
         print(f"| update latency median / p95 | {statistics.median(lat):.0f} ms / "
               f"{np.percentile(lat, 95):.0f} ms | p95 ≤ 1000 ms |")
     print(f"| errors | {len(errors)} | 0 |")
+    if live:
+        print(f"| /liveness median / p95 / max (every 0.5 s) | {statistics.median(live) * 1e3:.0f}"
+              f" / {np.percentile(live, 95) * 1e3:.0f} / {max(live) * 1e3:.0f} ms | ≤ 1000 ms |")
+    if HELD:
+        print(f"| half-sent requests still open at the end | {held_open} of {len(HELD)} | 0 |")
     if not args.no_hostile:
         fired = ", ".join(f"{n} {kind}" for kind, n in hostile_kinds.items()) or "none"
         print(f"| hostile session's actions (not timed) | {fired} | — |")
