@@ -106,7 +106,7 @@ def preset_row(cases: list, apply: Callable[[str], None]) -> pn.Row:
         b.on_click(_caller(apply, case.label))
         buttons.append(b)
     # Outlined, not Bootstrap's "warning" yellow: its white label was 1.95:1 on it.
-    reset = pn.widgets.Button(label="Reset", button_type="default", button_style="outline",
+    reset = pn.widgets.Button(label="Reset", color="default", variant="outline",
                               width=64, margin=(5, 3),
                               description="All pressures back to standard.",
                               css_classes=["preset-reset"])
@@ -198,7 +198,7 @@ class SettingsControls(pn.viewable.Viewer):
         for button, case in zip(self.presets.objects,
                                 table3_cases(s.drive, standard_bar=car.p_nom_bar)):
             on = all(abs(a - b) < 5e-3 for a, b in zip(now, case.pressures))
-            button.button_type = "primary" if on else "light"
+            button.color = "primary" if on else "light"
 
     def apply_preset(self, label: str) -> None:
         """Table 3 case A–D for the current driving side (A is also the reset)."""

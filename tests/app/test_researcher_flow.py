@@ -172,11 +172,11 @@ def test_the_report_and_the_signals_csv_carry_the_study(dash):
 def test_layout_points_presets_ranges_units_and_the_difference_spectrogram(dash):
     from app.views.plots import CASE_COLOURS
     presets = dash.controls.presets.objects
-    assert [b.button_type for b in presets[:4]] == ["primary", "light", "light", "light"]
+    assert [b.color for b in presets[:4]] == ["primary", "light", "light", "light"]
     dash.controls.apply_preset("C")
-    assert [b.button_type for b in presets[:4]] == ["light", "light", "primary", "light"]
+    assert [b.color for b in presets[:4]] == ["light", "light", "primary", "light"]
     dash.session.settings.pressure_FL = 2.0                 # no preset any more
-    assert "primary" not in [b.button_type for b in presets[:4]]
+    assert "primary" not in [b.color for b in presets[:4]]
     assert CASE_COLOURS["measured"] != "#E69F00"             # not a second orange
     dash.estimate_view.detect()
     plot = dash.estimate_view.plot
