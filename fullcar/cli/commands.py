@@ -72,6 +72,16 @@ def _serve(args: argparse.Namespace) -> int:
     _check_upload_limit(app)   # a bad FULLCAR_UPLOAD_LIMIT_MB stops the start, with its message
     env = dict(os.environ)
     password = _secret(args.basic_auth_file, "FULLCAR_BASIC_AUTH", "password")
+    if not password and os.environ.get(GENERATE_LOGIN_ENV) == "1" \
+            and not _is_local(args.address) and not args.allow_no_login \
+            and os.environ.get(ALLOW_NO_LOGIN_ENV) != "1":
+        # The Docker image's default (it binds 0.0.0.0): a login made for this run and said
+        # once in the log, as Jupyter's token — the server starts, closed, and the lab sets
+        # its own with FULLCAR_BASIC_AUTH.
+        password = secrets.token_urlsafe(12)
+        print(f"fullcar serve: no login set; this run's password is {password} (any user "
+              "name). Set FULLCAR_BASIC_AUTH and FULLCAR_COOKIE_SECRET to choose your own.",
+              file=sys.stderr, flush=True)
     if password:
         cookie = _secret(args.cookie_secret_file, "FULLCAR_COOKIE_SECRET", "cookie secret")
         if not cookie:
@@ -105,6 +115,9 @@ def _serve(args: argparse.Namespace) -> int:
 
 MIN_COOKIE_SECRET_BYTES = 32
 ALLOW_NO_LOGIN_ENV = "FULLCAR_ALLOW_NO_LOGIN"
+GENERATE_LOGIN_ENV = "FULLCAR_GENERATE_LOGIN"
+"""Set to 1 (the Docker image does): on a public address with no login set, make one for the
+run and print it, instead of refusing to start."""
 
 
 def _is_local(address: str) -> bool:

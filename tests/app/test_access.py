@@ -133,6 +133,41 @@ def test_serve_refuses_a_public_address_without_a_login(tmp_path):
     assert out.returncode == 2 and "no login" in out.stderr and "--allow-no-login" in out.stderr
 
 
+def test_the_image_makes_a_login_for_the_run_instead_of_serving_open(tmp_path):
+    # The Docker image sets FULLCAR_GENERATE_LOGIN=1: with no login on its public address it
+    # starts closed, with a password made for the run and said once in the log.
+    env = {k: v for k, v in os.environ.items() if k not in ("FULLCAR_BASIC_AUTH",
+                                                             "FULLCAR_ALLOW_NO_LOGIN")}
+    env.update(FULLCAR_DATA_DIR=str(tmp_path), FULLCAR_GENERATE_LOGIN="1", PYTHONUNBUFFERED="1")
+    port = _free_port()
+    log_path = tmp_path / "serve.log"
+    with open(log_path, "w") as log:
+        proc = subprocess.Popen([sys.executable, "-m", "fullcar", "serve", "--address",
+                                 "0.0.0.0", "--port", str(port)], env=env, stdout=log,
+                                stderr=subprocess.STDOUT, text=True, cwd=ROOT)
+    url = f"http://127.0.0.1:{port}"
+    try:
+        for _ in range(240):   # until the server answers (its kernels load first)
+            try:
+                urllib.request.urlopen(url + "/liveness", timeout=1)
+                break
+            except urllib.error.HTTPError:
+                break
+            except OSError:
+                time.sleep(0.5)
+        text = log_path.read_text()
+        assert "this run's password is" in text, text
+        password = text.split("this run's password is ")[1].split()[0]
+        assert len(password) >= 12
+        status, headers, _ = _raw(url, "/app")
+        assert status == 302 and "login" in headers.get("Location", "")
+        status, _ = _login(url, password)
+        assert status == 302   # the run's password opens it
+    finally:
+        proc.terminate()
+        proc.wait(timeout=30)
+
+
 # -- hardening (app/server/hardening.py, installed by `fullcar serve --setup app/server_setup.py`)
 def _raw(url: str, path: str, method: str = "GET", form: dict | None = None,
          cookie: str = "") -> tuple[int, http.client.HTTPMessage, str]:
