@@ -61,7 +61,7 @@ class Settings(param.Parameterized):
                                   "road for every case on screen).")
     bump_shape: param.Selector[str] = param.Selector(objects=list(BUMP_SHAPES), default="half-sine",
                                 label="Bump shape", doc="The seed gives no shape; half-sine "
-                                "is the natural default (MODEL.md).")
+                                "is the natural default (docs/model.md).")
     bump_height = param.Number(0.05, bounds=(0.005, 0.2), step=0.005, label="Bump height (m)",
                                doc="The seed's bump: 0.050 m.")
     bump_length = param.Number(0.45, bounds=(0.05, 5.0), step=0.05, label="Bump length (m)",
@@ -76,7 +76,7 @@ class Settings(param.Parameterized):
         doc="Unilateral (default): a tyre only pushes, so a wheel leaves "
         "the road where its load would go below zero and lands where "
         "the road catches up. Linear: the seed's tyre, which may pull "
-        "the wheel down (MODEL.md, 'Tyre contact').")
+        "the wheel down (docs/model.md, 'Tyre contact').")
     tyre_law: param.Selector[str] = param.Selector(
         objects=["magic-formula", "proportional"], default="magic-formula",
         label="Tyre-pressure law",

@@ -300,6 +300,10 @@ class Vehicle:
                              f"column {exc.colno}: {exc.msg}") from None
         except UnicodeDecodeError as exc:
             raise InputError(f"{source}: not UTF-8 text ({exc.reason})") from None
+        except RecursionError:
+            # json's decoder recurses per nesting level: 10⁶ brackets exhaust the stack.
+            raise InputError(f"{source}: not a vehicle file (JSON nested too deep; a vehicle "
+                             "file is one flat object of numbers)") from None
         return cls.from_dict(data, source=source)
 
     def save(self, path: str | os.PathLike[str]) -> None:

@@ -208,3 +208,9 @@ def test_a_feature_reached_long_after_the_run_leaves_the_road_level(speed):
         z = wheel_inputs([fullcar.Bump(height=0.05)], v.wheel_y[None], np.array([speed]),
                          np.array([0.5]), np.array([v.wheelbase]), t)
     assert z.shape == (1, 4, t.size) and np.all(np.abs(z) < 1e-12)
+
+
+def test_a_vehicle_file_nested_too_deep_is_refused_by_name():
+    # Found: 10⁶ nested brackets raised RecursionError, which the dashboard did not catch.
+    with pytest.raises(fullcar.FullCarInputError, match=r"deep\.json: not a vehicle file .*too deep"):
+        fullcar.Vehicle.from_json("[" * 1_000_000 + "]" * 1_000_000, source="deep.json")
