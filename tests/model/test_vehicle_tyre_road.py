@@ -212,5 +212,6 @@ def test_a_feature_reached_long_after_the_run_leaves_the_road_level(speed):
 
 def test_a_vehicle_file_nested_too_deep_is_refused_by_name():
     # Found: 10⁶ nested brackets raised RecursionError, which the dashboard did not catch.
-    with pytest.raises(fullcar.FullCarInputError, match=r"deep\.json: not a vehicle file .*too deep"):
+    with pytest.raises(fullcar.FullCarInputError,
+                       match=r"deep\.json: not a vehicle file .*too deep"):
         fullcar.Vehicle.from_json("[" * 1_000_000 + "]" * 1_000_000, source="deep.json")
