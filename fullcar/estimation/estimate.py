@@ -120,7 +120,7 @@ class Estimation:
     """The misfit test of known size (:func:`fullcar.estimation.misfit.misfit_test`) of the
     residual over the crossings against the quiet stretches' noise; None without them."""
     car: str = ""
-    """Which car the estimate assumed, in words (:func:`fullcar.estimation.estimate.car_words`)."""
+    """Which car the estimate assumed, in words (``fullcar.estimation.estimate.car_words``)."""
 
     def __getitem__(self, wheel: str) -> PressureEstimate:
         return self.estimates[wheel]
