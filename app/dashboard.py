@@ -25,7 +25,7 @@ from app.views.calibrate import CalibrateView
 from app.views.controls import SettingsControls
 from app.views.estimate import EstimateView
 from app.views.exports import DownloadsView
-from app.views.layout import INTRO, lazy_card, page_shell, view_tabs
+from app.views.layout import intro, lazy_card, page_shell, view_tabs
 from app.views.library import LibraryView
 from app.views.measured import MeasuredView
 from app.views.overview import DriveOverview
@@ -134,5 +134,5 @@ class Dashboard(pn.viewable.Viewer):
         self.tabs, self._tab_columns = view_tabs(("Time & energy", self.ride.__panel__()),
                                                  tuple(LAZY_TABS))
         self.tabs.param.watch(self._tab_opened, "active")
-        return pn.Column(pn.pane.Markdown(INTRO, sizing_mode="stretch_width"), self.error_pane,
+        return pn.Column(pn.pane.Markdown(intro(), sizing_mode="stretch_width"), self.error_pane,
                          self.ride.warning_pane, self.tabs, sizing_mode="stretch_width")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+import os
 from collections.abc import Callable
 from pathlib import Path
 
@@ -48,6 +49,15 @@ INTRO = ("# FullCar\nHow tyre pressure changes a car's ride: the 7-DOF full-car 
          "Tesfa, Gu & Ball, over a bump, with the front-left body acceleration's STFT and "
          "energy against the standard-pressure baseline.")
 """The page's title and its one-sentence summary (Markdown)."""
+
+
+def intro() -> str:
+    """INTRO, with a link to the documentation where this server serves it (``fullcar
+    serve`` sets FULLCAR_DOCS_URL when it serves the built docs at /docs)."""
+    url = os.environ.get("FULLCAR_DOCS_URL", "")
+    if not url.startswith("/"):   # this server's own path only: never a link elsewhere
+        return INTRO
+    return INTRO + f" [Documentation]({url}): the model, a user guide, the API, examples."
 
 
 def view_tabs(first: tuple[str, pn.viewable.Viewable], lazy_titles: tuple[str, ...]

@@ -103,6 +103,12 @@ def _serve(args: argparse.Namespace) -> int:
     if args.trusted_proxy:
         # Forwarding headers believed from these addresses only (app/server/limits.py).
         env["FULLCAR_TRUSTED_PROXY"] = ",".join(args.trusted_proxy)
+    docs = _built_docs(app)
+    if docs is not None:
+        # The documentation, built (docs/_build/html, or FULLCAR_DOCS_DIR: the image builds
+        # it), at /docs on this server: a lab's server is offline.
+        cmd += ["--static-dirs", f"docs={docs}"]
+        env[DOCS_URL_ENV] = "/docs/index.html"
     if args.show:
         cmd.append("--show")
     print("fullcar serve:", " ".join(cmd), "(login required)" if password else "", flush=True)
@@ -114,6 +120,18 @@ def _serve(args: argparse.Namespace) -> int:
 
 
 MIN_COOKIE_SECRET_BYTES = 32
+DOCS_URL_ENV = "FULLCAR_DOCS_URL"
+"""Where the dashboard links its documentation; set by ``fullcar serve`` when it serves it."""
+
+
+def _built_docs(app: Path) -> Path | None:
+    """The built HTML documentation to serve at /docs: FULLCAR_DOCS_DIR, else the checkout's
+    docs/_build/html beside the app; None where neither holds an index.html."""
+    given = os.environ.get("FULLCAR_DOCS_DIR")
+    for folder in ([Path(given)] if given else []) + [app.parent / "docs" / "_build" / "html"]:
+        if (folder / "index.html").is_file():
+            return folder.resolve()
+    return None
 ALLOW_NO_LOGIN_ENV = "FULLCAR_ALLOW_NO_LOGIN"
 GENERATE_LOGIN_ENV = "FULLCAR_GENERATE_LOGIN"
 """Set to 1 (the Docker image does): on a public address with no login set, make one for the
