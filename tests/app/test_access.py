@@ -133,6 +133,19 @@ def test_serve_refuses_a_public_address_without_a_login(tmp_path):
     assert out.returncode == 2 and "no login" in out.stderr and "--allow-no-login" in out.stderr
 
 
+def wait_until_answering(url: str, tries: int = 240) -> None:
+    """Poll ``url``/liveness until the server answers (any HTTP status: it may sit behind the
+    login), at most ``tries`` × 0.5 s: a server's start loads its compiled kernels first."""
+    for _ in range(tries):
+        try:
+            urllib.request.urlopen(url + "/liveness", timeout=1)
+            return
+        except urllib.error.HTTPError:
+            return
+        except OSError:
+            time.sleep(0.5)
+
+
 def test_the_image_makes_a_login_for_the_run_instead_of_serving_open(tmp_path):
     # The Docker image sets FULLCAR_GENERATE_LOGIN=1: with no login on its public address it
     # starts closed, with a password made for the run and said once in the log.
@@ -147,14 +160,7 @@ def test_the_image_makes_a_login_for_the_run_instead_of_serving_open(tmp_path):
                                 stderr=subprocess.STDOUT, text=True, cwd=ROOT)
     url = f"http://127.0.0.1:{port}"
     try:
-        for _ in range(240):   # until the server answers (its kernels load first)
-            try:
-                urllib.request.urlopen(url + "/liveness", timeout=1)
-                break
-            except urllib.error.HTTPError:
-                break
-            except OSError:
-                time.sleep(0.5)
+        wait_until_answering(url)
         text = log_path.read_text()
         assert "this run's password is" in text, text
         password = text.split("this run's password is ")[1].split()[0]

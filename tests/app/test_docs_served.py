@@ -4,13 +4,11 @@ server is offline), and the page links to it; without built docs there is no lin
 import os
 import subprocess
 import sys
-import time
-import urllib.error
 import urllib.request
 from pathlib import Path
 
 from app.views.layout import INTRO, intro
-from tests.app.test_access import _free_port
+from tests.app.test_access import _free_port, wait_until_answering
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -47,14 +45,7 @@ def test_fullcar_serve_serves_the_built_docs_at_docs(tmp_path):
                                 cwd=ROOT, env=env, stdout=log, stderr=subprocess.STDOUT)
     url = f"http://127.0.0.1:{port}"
     try:
-        for _ in range(240):   # until the server answers
-            try:
-                urllib.request.urlopen(url + "/liveness", timeout=1)
-                break
-            except urllib.error.HTTPError:
-                break
-            except OSError:
-                time.sleep(0.5)
+        wait_until_answering(url)
         with urllib.request.urlopen(url + "/docs/index.html", timeout=30) as r:
             assert r.status == 200 and b"FullCar documentation" in r.read()
         # The server was told where its docs are (the page's link follows FULLCAR_DOCS_URL).
