@@ -20,6 +20,8 @@ from pathlib import Path
 import pytest
 from bokeh.util.token import get_token_payload
 
+from tests.app.test_access import _cookies
+
 ROOT = Path(__file__).resolve().parents[2]
 APP = Path(os.environ.get("FULLCAR_TEST_APP_DIR", ROOT / "app"))   # another tree's app/
 COOKIE_SECRET = "s3cret-" + "y" * 32
@@ -87,10 +89,6 @@ def _request(port: int, path: str, method: str = "GET", form: dict | None = None
     text = r.read().decode("utf-8", "replace")
     conn.close()
     return r.status, r.headers, text
-
-
-def _cookies(headers: http.client.HTTPMessage) -> str:
-    return "; ".join(c.split(";", 1)[0] for c in headers.get_all("Set-Cookie") or [])
 
 
 def _login(port: int, user: str, password: str,
