@@ -122,6 +122,31 @@ class LibraryView(pn.viewable.Viewer):
                 **{f"pressure_{c}": w.value for c, w in self.pressures.items()}}
         return {k: v for k, v in meta.items() if v not in (None, "") and k in METADATA_FIELDS}
 
+    def show_metadata(self, meta: dict) -> None:
+        """Fill the "Test metadata" form from an entry's stored ``metadata`` (every field:
+        one the entry lacks is cleared, not left from the entry shown before), so saving
+        the opened recording again keeps what was recorded about it."""
+        def number(key: str) -> float | None:
+            value = meta.get(key)
+            try:
+                return None if value in (None, "") else float(value)
+            except (TypeError, ValueError):
+                return None
+
+        def text(key: str) -> str:
+            value = meta.get(key)
+            return "" if value is None else str(value)
+
+        self.date.value = text("date")
+        self.vehicle.value = text("vehicle")
+        for c, w in self.pressures.items():
+            w.value = number(f"pressure_{c}")
+        self.speed.value = number("speed_kmh")
+        self.bump.value = text("bump")
+        case = text("case")
+        self.case.value = case if case in self.case.options else ""
+        self.notes.value = text("notes")
+
     def _open_store(self) -> RecordingStore | None:
         """The library, or None after saying why it is unavailable."""
         if self.store is None:
@@ -200,6 +225,7 @@ class LibraryView(pn.viewable.Viewer):
 
             def shown(rec) -> None:
                 if rec is not None:
+                    self.show_metadata(entry.metadata)
                     self._say(f"Opened #{entry.id} {md_text(entry.name)}.")
             self.uploads.add(f"#{entry.id} {entry.name}", data, entry.options, on_done=shown)
         off_loop(lambda: (store.get(entry_id), store.original(entry_id)), opened,
