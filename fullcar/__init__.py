@@ -28,6 +28,7 @@ Analyse a signal (:mod:`fullcar.analysis`)
 Measured drives (:mod:`fullcar.recordings`)
     read_recording, read_with_options, ReadOptions, Recording, RecordingError
     find_events, Event — bump crossings; compare, Comparison — a recording against the model
+    CarStore, LibraryCar — the library's named cars (kept, listed, trashed, restored)
 
 Estimate from a drive (:mod:`fullcar.estimation`)
     estimate_pressures, Estimation, PressureEstimate, detectability, Detectability
@@ -67,6 +68,7 @@ from .model.equations import (
 from .model.road import BUMP_SHAPES, Bump, Profile, RandomRoad, RoadFeature
 from .model.tyre import ContactPatch, MagicFormula, MeasuredTable, Proportional, tyre_stiffness
 from .model.vehicle import CORNERS, GRAVITY, Vehicle
+from .recordings.cars import CarStore, LibraryCar
 from .recordings.compare import Comparison, compare
 from .recordings.events import Event, find_events
 from .recordings.recording import (
@@ -90,6 +92,7 @@ __all__ = [
     "Bump",
     "CalibratedParameter",
     "Calibration",
+    "CarStore",
     "Comfort",
     "Comparison",
     "ContactPatch",
@@ -98,6 +101,7 @@ __all__ = [
     "Event",
     "FrequencyResponse",
     "FullCarInputError",
+    "LibraryCar",
     "MagicFormula",
     "MeasuredTable",
     "Modes",

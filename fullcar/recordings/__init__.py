@@ -4,6 +4,8 @@
 * ``importer/`` — the importer's numbered stages (bytes → layout → table → clock → vertical
   → SI units);
 * :mod:`.store` — the recordings library (SQLite, originals kept byte for byte);
+* :mod:`.cars` — the library's named cars (calibrated or loaded), with the recordings'
+  trash and history;
 * :mod:`.events` — bump crossings in a long recording;
 * :mod:`.compare` — align a recording with a simulated signal; metrics.
 """

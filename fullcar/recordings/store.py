@@ -160,7 +160,105 @@ def summarise(rec: Recording) -> dict[str, Any]:
             "events": json.loads(json.dumps(events, default=float))}
 
 
-class RecordingStore:
+class TrashedTable:
+    """The mechanics one table of the library's database shares with the others: a
+    connection per call, delete to a trash restorable for :data:`TRASH_DAYS`, the purge after
+    it, and every change logged (``fullcar.library``) and kept in a history table with who and
+    when. :class:`RecordingStore` keeps recordings this way, :class:`fullcar.recordings.cars.
+    CarStore` named cars; a subclass sets ``path`` and the names below, and its table has
+    ``id``, ``name``, ``deleted_at`` and ``deleted_by`` columns."""
+
+    path: Path
+    _TABLE = "recordings"
+    _HISTORY = "history"
+    _WHAT = "recording"   # messages: "no recording #3 in the library"
+    _LOG_AS = ""          # the log line: "library: car added #1 …" for "car "
+
+    @contextmanager
+    def _connect(self) -> Iterator[sqlite3.Connection]:
+        db = sqlite3.connect(self.path, timeout=30.0, isolation_level=None)
+        try:
+            db.execute("PRAGMA foreign_keys=ON")
+            db.execute("PRAGMA synchronous=NORMAL")  # with WAL: durable at each commit's end
+            yield db
+        finally:
+            db.close()
+
+    def _record(self, db: sqlite3.Connection, who: str, action: str, entry_id: int,
+                name: str) -> None:
+        db.execute(f"INSERT INTO {self._HISTORY} (at, who, action, entry_id, name) VALUES "
+                   "(?, ?, ?, ?, ?)", (_now(), str(who)[:200], action, entry_id, str(name)[:255]))
+        _log.info("library: %s%s #%d %r by %s", self._LOG_AS, action, entry_id, str(name)[:80],
+                  str(who)[:80])
+
+    def _trash_row(self, db: sqlite3.Connection, entry_id: int, who: str,
+                   action: str = "moved to the trash") -> bool:
+        """Within the caller's transaction: move a live row to the trash; False if none."""
+        row = db.execute(f"SELECT name FROM {self._TABLE} WHERE id = ? AND deleted_at IS NULL",
+                         (int(entry_id),)).fetchone()
+        if row is None:
+            return False
+        db.execute(f"UPDATE {self._TABLE} SET deleted_at = ?, deleted_by = ? WHERE id = ?",
+                   (_now(), str(who)[:200], int(entry_id)))
+        self._record(db, who, action, int(entry_id), row[0])
+        return True
+
+    def _to_trash(self, entry_id: int, who: str) -> None:
+        """Move the row to the trash (KeyError when no live row has this id)."""
+        with self._connect() as db:
+            db.execute("BEGIN IMMEDIATE")
+            moved = self._trash_row(db, entry_id, who)
+            db.execute("COMMIT")
+        if not moved:
+            raise KeyError(f"no {self._WHAT} #{entry_id} in the library")
+
+    def _from_trash(self, entry_id: int, who: str) -> None:
+        """Take the row out of the trash (KeyError when it is not there; the table's own
+        constraints, e.g. a unique name, refuse with sqlite3.IntegrityError, nothing changed)."""
+        with self._connect() as db:
+            db.execute("BEGIN IMMEDIATE")
+            try:
+                row = db.execute(f"SELECT name FROM {self._TABLE} WHERE id = ? AND deleted_at "
+                                 "IS NOT NULL", (int(entry_id),)).fetchone()
+                if row is not None:
+                    db.execute(f"UPDATE {self._TABLE} SET deleted_at = NULL, deleted_by = NULL "
+                               "WHERE id = ?", (int(entry_id),))
+                    self._record(db, who, "restored", int(entry_id), row[0])
+                db.execute("COMMIT")
+            except BaseException:
+                db.execute("ROLLBACK")
+                raise
+        if row is None:
+            raise KeyError(f"no {self._WHAT} #{entry_id} in the trash")
+
+    def purge_trash(self, now: _dt.datetime | None = None) -> int:
+        """Remove for good what has been in the trash over :data:`TRASH_DAYS` counted to
+        ``now`` (default: now, UTC); returns how many."""
+        cutoff = ((now or _dt.datetime.now(_dt.UTC)) - _dt.timedelta(days=TRASH_DAYS)
+                  ).isoformat(timespec="seconds")
+        with self._connect() as db:
+            db.execute("BEGIN IMMEDIATE")
+            rows = db.execute(f"SELECT id, name FROM {self._TABLE} WHERE deleted_at IS NOT "
+                              "NULL AND deleted_at < ?", (cutoff,)).fetchall()
+            for entry_id, name in rows:
+                db.execute(f"DELETE FROM {self._TABLE} WHERE id = ?", (entry_id,))
+                self._record(db, f"trash kept for {TRASH_DAYS:g} days", "purged", entry_id,
+                             name)
+            db.execute("COMMIT")
+        return len(rows)
+
+    def history(self, entry_id: int | None = None) -> list[tuple[str, str, str, int, str]]:
+        """Every add, delete, restore and purge (only ``entry_id``'s if given), oldest first:
+        (at, who, action, id, name)."""
+        query = f"SELECT at, who, action, entry_id, name FROM {self._HISTORY}"
+        args: tuple = ()
+        if entry_id is not None:
+            query, args = query + " WHERE entry_id = ?", (int(entry_id),)
+        with self._connect() as db:
+            return [tuple(r) for r in db.execute(query + " ORDER BY rowid", args)]
+
+
+class RecordingStore(TrashedTable):
     """The shared recordings library in ``data_dir/recordings.sqlite``.
 
     Safe to use from several threads and processes: each call opens its own connection,
@@ -255,23 +353,7 @@ class RecordingStore:
             src.close()
         return recovered, lost
 
-    @contextmanager
-    def _connect(self) -> Iterator[sqlite3.Connection]:
-        db = sqlite3.connect(self.path, timeout=30.0, isolation_level=None)
-        try:
-            db.execute("PRAGMA foreign_keys=ON")
-            db.execute("PRAGMA synchronous=NORMAL")  # with WAL: durable at each commit's end
-            yield db
-        finally:
-            db.close()
-
     # -- writing ----------------------------------------------------------------------------
-    def _record(self, db: sqlite3.Connection, who: str, action: str, entry_id: int,
-                name: str) -> None:
-        db.execute("INSERT INTO history (at, who, action, entry_id, name) VALUES (?, ?, ?, ?, ?)",
-                   (_now(), str(who)[:200], action, entry_id, str(name)[:255]))
-        _log.info("library: %s #%d %r by %s", action, entry_id, str(name)[:80], str(who)[:80])
-
     def used_bytes(self) -> int:
         """Bytes of originals kept, the trash's included (what the quota counts)."""
         with self._connect() as db:
@@ -346,31 +428,11 @@ class RecordingStore:
 
     def delete(self, entry_id: int, *, who: str = "?") -> None:
         """Move the entry to the trash (restorable for :data:`TRASH_DAYS`)."""
-        with self._connect() as db:
-            db.execute("BEGIN IMMEDIATE")
-            row = db.execute("SELECT name FROM recordings WHERE id = ? AND deleted_at IS NULL",
-                             (int(entry_id),)).fetchone()
-            if row is not None:
-                db.execute("UPDATE recordings SET deleted_at = ?, deleted_by = ? WHERE id = ?",
-                           (_now(), str(who)[:200], int(entry_id)))
-                self._record(db, who, "moved to the trash", int(entry_id), row[0])
-            db.execute("COMMIT")
-        if row is None:
-            raise KeyError(f"no recording #{entry_id} in the library")
+        self._to_trash(entry_id, who)
 
     def restore(self, entry_id: int, *, who: str = "?") -> Entry:
         """Take the entry out of the trash; returns it."""
-        with self._connect() as db:
-            db.execute("BEGIN IMMEDIATE")
-            row = db.execute("SELECT name FROM recordings WHERE id = ? AND deleted_at IS NOT "
-                             "NULL", (int(entry_id),)).fetchone()
-            if row is not None:
-                db.execute("UPDATE recordings SET deleted_at = NULL, deleted_by = NULL WHERE "
-                           "id = ?", (int(entry_id),))
-                self._record(db, who, "restored", int(entry_id), row[0])
-            db.execute("COMMIT")
-        if row is None:
-            raise KeyError(f"no recording #{entry_id} in the trash")
+        self._from_trash(entry_id, who)
         return self.get(entry_id)
 
     def trash(self) -> list[tuple[Entry, str, str]]:
@@ -379,31 +441,6 @@ class RecordingStore:
             rows = db.execute(f"SELECT {self._COLUMNS}, deleted_at, deleted_by FROM recordings "
                               "WHERE deleted_at IS NOT NULL ORDER BY deleted_at DESC").fetchall()
         return [(self._entry(r[:8]), r[8], r[9] or "?") for r in rows]
-
-    def purge_trash(self, now: _dt.datetime | None = None) -> int:
-        """Remove for good what has been in the trash over :data:`TRASH_DAYS`; returns how
-        many."""
-        cutoff = ((now or _dt.datetime.now(_dt.UTC)) - _dt.timedelta(days=TRASH_DAYS)
-                  ).isoformat(timespec="seconds")
-        with self._connect() as db:
-            db.execute("BEGIN IMMEDIATE")
-            rows = db.execute("SELECT id, name FROM recordings WHERE deleted_at IS NOT NULL "
-                              "AND deleted_at < ?", (cutoff,)).fetchall()
-            for entry_id, name in rows:
-                db.execute("DELETE FROM recordings WHERE id = ?", (entry_id,))
-                self._record(db, f"trash kept for {TRASH_DAYS:g} days", "purged", entry_id,
-                             name)
-            db.execute("COMMIT")
-        return len(rows)
-
-    def history(self, entry_id: int | None = None) -> list[tuple[str, str, str, int, str]]:
-        """Every add, delete, restore and purge, oldest first: (at, who, action, id, name)."""
-        query = "SELECT at, who, action, entry_id, name FROM history"
-        args: tuple = ()
-        if entry_id is not None:
-            query, args = query + " WHERE entry_id = ?", (int(entry_id),)
-        with self._connect() as db:
-            return [tuple(r) for r in db.execute(query + " ORDER BY rowid", args)]
 
     # -- reading ----------------------------------------------------------------------------
     def _entry(self, row: tuple) -> Entry:
