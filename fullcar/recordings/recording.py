@@ -23,14 +23,23 @@ from .importer.layout import find_layout
 from .importer.lvm import apply_lvm, lvm_channels
 from .importer.options import DELIMITERS, MAX_BYTES, ReadOptions, Vertical
 from .importer.repair import SENTINELS, drop_sentinels, fill_missing
-from .importer.source import open_source, source_label
+from .importer.source import open_source, source_label, table_size
 from .importer.table import parse_table
 from .importer.timebase import check_rate, uniform_time
-from .importer.timecolumn import DEFAULT_FS_HZ, MAX_ROWS, Samples, place_samples
+from .importer.timecolumn import (
+    DEFAULT_FS_HZ,
+    MAX_ROWS,
+    MEMORY_ALLOWANCE,
+    MEMORY_MULTIPLE,
+    Samples,
+    check_samples,
+    place_samples,
+)
 from .importer.units import SEED_SENSITIVITY_MV_PER_MS2
 from .importer.vertical import choose_vertical
 
-__all__ = ["DEFAULT_FS_HZ", "MAX_BYTES", "MAX_ROWS", "SEED_SENSITIVITY_MV_PER_MS2",
+__all__ = ["DEFAULT_FS_HZ", "MAX_BYTES", "MAX_ROWS", "MEMORY_ALLOWANCE", "MEMORY_MULTIPLE",
+           "SEED_SENSITIVITY_MV_PER_MS2",
            "SENTINELS", "ReadOptions", "Recording", "RecordingError",
            "read_recording", "read_with_options"]
 
@@ -113,6 +122,15 @@ def read_recording(source: str | os.PathLike[str] | bytes | IO[bytes] | IO[str],
     The keywords are validated first, as one :class:`ReadOptions`
     (:func:`read_with_options` takes that object).
 
+    Memory follows the file: an import takes at most :data:`MEMORY_MULTIPLE` (8) times the
+    table's bytes plus :data:`MEMORY_ALLOWANCE` (32 MiB). A table whose rows are too short for
+    that (a file of one-number rows, "1\\n": 2 bytes a row, 16 or more of samples) is refused
+    before any row is parsed, its line count against
+    :func:`~fullcar.recordings.importer.timecolumn.check_samples`' estimate; a phone's CSV
+    (time + 3 axes, ~40 bytes a row) takes 2–3× its size. (A clock so irregular that the
+    samples are interpolated onto a grid up to 8× finer may take more: up to 16 M points a
+    column.)
+
     Raises:
         RecordingError: the input cannot be read or an option is invalid; the message names
             the file and, where it can, the line and column (or the option) and what was
@@ -168,6 +186,9 @@ def _run_stages(source: Any, options: ReadOptions, name: str | None) -> Recordin
     src = open_source(source, name, options.max_bytes, warnings)
     label = src.label
     layout = find_layout(src.head_lines, options.delimiter, options.decimal, label, warnings)
+    # The sample cap follows the bytes: at most MEMORY_MULTIPLE × the table + an allowance.
+    rows, n_bytes = table_size(src.table)
+    check_samples(rows, layout.n_cols, n_bytes, label)
     table = parse_table(src.table, src.encoding, layout, label, warnings)
     encoding, src_head = src.encoding, src.head_lines
     del src   # (the bytes of a file read whole)
@@ -183,6 +204,7 @@ def _run_stages(source: Any, options: ReadOptions, name: str | None) -> Recordin
     check_rate(float(raw.rate or rate), warnings)
     samples = Samples(t_grid, values, raw.names, raw.units, raw.time_column, raw.time_unit,
                       raw.rate or rate)
+    del raw   # its clock (a column of its own) is not held beside the grid
     choice = choose_vertical(samples, table.names, options, label, warnings)
     si = to_si(samples, choice, options, layout.metadata, warnings)
     meta = dict(layout.metadata)

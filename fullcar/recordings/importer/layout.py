@@ -203,9 +203,17 @@ def _longest_run_start(widths: list[int], has_number: list[bool], rows: list[int
     return start
 
 
+SNIFF_LINES = 20_000
+"""Lines of the head the separator and the table's start are sniffed from: a head of short
+rows (2 bytes each: 131,072 lines in 256 kB) took 2.5 s of sniffing, four separators tried on
+each line, before the import could even be refused."""
+
+
 def _sniff(lines: list[str], delimiter: str | None, decimal: str | None, label: str
            ) -> tuple[str, str, int, int]:
-    """(delimiter, decimal, index of the first data line, number of columns)."""
+    """(delimiter, decimal, index of the first data line, number of columns), from the
+    first :data:`SNIFF_LINES` lines of the head."""
+    lines = lines[:SNIFF_LINES]
     best = None
     for delim in [delimiter] if delimiter else [",", ";", "\t", " "]:
         widths, has_number, all_numbers, numbers = _line_widths(lines, delim)

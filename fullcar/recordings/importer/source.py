@@ -37,6 +37,22 @@ class Source:
     head_lines: list[str]
 
 
+def table_size(table: bytes | Path) -> tuple[int, int]:
+    """(lines, bytes) of a source's table, counted without parsing it (a large file read in
+    1 MiB blocks): its line ends, LF or an old Mac's CR alone, and a last line without one."""
+    if isinstance(table, Path):
+        lf = cr = size = 0
+        last = b"\n"
+        with open(table, "rb") as fh:
+            while block := fh.read(1024 * 1024):
+                lf, cr, size = lf + block.count(b"\n"), cr + block.count(b"\r"), size + len(block)
+                last = block[-1:]
+    else:
+        lf, cr, size = table.count(b"\n"), table.count(b"\r"), len(table)
+        last = table[-1:] or b"\n"
+    return max(lf, cr) + (last not in (b"\n", b"\r")), size
+
+
 def source_label(source: Any, name: str | None) -> str:
     """The name a message uses for the input: ``name``, the file's name, or a description."""
     if name:

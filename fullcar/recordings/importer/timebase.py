@@ -109,7 +109,10 @@ def uniform_time(t: np.ndarray, data: list[np.ndarray], fs_hint: float | None,
     if t.size < 2:
         raise RecordingError("fewer than two samples with increasing time")
     step = float(np.median(steps))
-    irregular = int(np.count_nonzero(np.abs(steps - step) > 0.05 * step))
+    deviation = steps - step   # (one temporary, made absolute in place)
+    np.abs(deviation, out=deviation)
+    irregular = int(np.count_nonzero(deviation > 0.05 * step))
+    del deviation
     _refuse_gaps(t, steps, step)
     span = float(t[-1] - t[0])
     # Regular sampling: the rate from the whole span, which a median step would miss by the
@@ -125,7 +128,8 @@ def uniform_time(t: np.ndarray, data: list[np.ndarray], fs_hint: float | None,
             f"points, more than {GRID_ROWS_MULTIPLE}× the rows read; the time column jumps "
             f"from {t[k]:.6g} s to {t[k + 1]:.6g} s after data row {k + 1}. Split the file "
             "at the gap, or check fs= and the time unit")
-    grid = np.arange(n) / fs
+    grid = np.arange(n, dtype=float)   # in place: no int64 copy beside it
+    grid /= fs
     # Drift builds up slowly, so every 97th sample shows it (without three full-size temps).
     probe = np.arange(0, min(n, t.size), 97)
     drift = n != t.size or float(np.max(np.abs((t[probe] - t[0]) - grid[probe]))) > 0.25 / fs

@@ -29,7 +29,58 @@ from .units import TIME_SCALE, parse_unit, split_header
 DEFAULT_FS_HZ = 100.0
 """Rate assumed, with a warning, for a file with no time column when no ``fs`` is given."""
 MAX_ROWS = 100_000_000
-"""Most samples a recording may have (100 M: 10 kHz for 2.7 hours)."""
+"""Most samples a recording may have (100 M: 10 kHz for 2.7 hours), whatever the file's size;
+:func:`check_samples` bounds them by the file's bytes first."""
+MEMORY_MULTIPLE = 8
+"""K: an import may take at most K times the table's bytes, plus :data:`MEMORY_ALLOWANCE`."""
+MEMORY_ALLOWANCE = 32 * 1024 * 1024
+"""The fixed part of the import's memory bound (32 MiB): a small file is cheap however
+dense."""
+BYTES_PER_SAMPLE = 24
+"""Peak import memory per sample (bytes): three float64 copies. Measured (2026-12-22,
+tracemalloc, samples counted as :func:`samples_estimate` does) 16.6 for a file of one-number
+rows, 19 for a phone's time + 3 axes, 24 for the same with a jittery clock (resampled onto a
+2× finer grid). Not covered: a clock so irregular that its samples are interpolated onto a
+grid up to 8× finer (at most 16 M points a column, ``timebase.OVERSAMPLED_MAX``)."""
+
+
+def samples_estimate(rows: int, n_cols: int) -> int:
+    """Peak memory (bytes) an import of ``rows`` rows of ``n_cols`` columns may take: each
+    row's columns and one more (the clock made for a file without one, or the vertical's
+    own array) at :data:`BYTES_PER_SAMPLE`."""
+    return rows * (n_cols + 1) * BYTES_PER_SAMPLE
+
+
+def memory_limit(n_bytes: int) -> int:
+    """The most memory (bytes) an import of a table of ``n_bytes`` may take: K × the bytes +
+    the allowance (:data:`MEMORY_MULTIPLE`, :data:`MEMORY_ALLOWANCE`)."""
+    return MEMORY_MULTIPLE * n_bytes + MEMORY_ALLOWANCE
+
+
+def check_samples(rows: int, n_cols: int, n_bytes: int, label: str) -> None:
+    """Refuse, before any row is parsed, a table whose rows (its line count, cheap to take)
+    would hold more samples than its bytes pay for: a 2-byte row ("1\\n") becomes 16 bytes
+    of samples or more (its value and a clock), so a file of such rows would take 20× its size
+    or more. The bound: :func:`samples_estimate` ≤ :func:`memory_limit`, i.e. at most
+    K = :data:`MEMORY_MULTIPLE` times the file plus :data:`MEMORY_ALLOWANCE` in memory (a
+    phone's CSV, time + 3 axes at ~40 bytes a row, is estimated at 3× and measured at 2–3×;
+    one column needs 6 bytes a row, "0.123\\n", beyond the allowance). Also refuses more
+    than :data:`MAX_ROWS` rows.
+
+    Raises RecordingError naming the file, its rows and the limit."""
+    need, limit = samples_estimate(rows, n_cols), memory_limit(n_bytes)
+    if need > limit:
+        cols = f"{n_cols} column{'s' if n_cols != 1 else ''}"
+        raise RecordingError(
+            f"{label}: {rows:,} rows of {cols} in {n_bytes / 1e6:.1f} MB would take up to "
+            f"{need / 1e6:,.0f} MB to import, more than the limit of {MEMORY_MULTIPLE}× the "
+            f"file plus {MEMORY_ALLOWANCE / 2**20:.0f} MiB ({limit / 1e6:,.0f} MB): rows this "
+            f"short hold more samples than their bytes (each value takes "
+            f"{BYTES_PER_SAMPLE} bytes while imported). Split the recording, or export it "
+            "at a lower rate")
+    if rows > MAX_ROWS:
+        raise RecordingError(f"{label}: {rows:,} rows is more than the limit of "
+                             f"{MAX_ROWS:,} samples; split the recording")
 
 _INTERVAL_NAMES = re.compile(r"^(dt|delta_?t|Δt|d_?t|interval|time_?diff|time_?delta|"
                              r"time_?since_?(last|prev\w*)|elapsed_?since_?(last|prev\w*))$",
@@ -98,8 +149,10 @@ def place_samples(table: Table, options: ReadOptions, metadata: dict[str, object
                             "fs= (the recording's rate) for true times and frequencies.")
         elif options.fs is None:
             warnings.append(f"No time column: used the rate {rate:g} Hz stated in the file.")
-        return Samples(np.arange(table.n_rows) / rate, list(table.columns), names, units,
-                       None, "none (rate given)", float(rate))
+        clock = np.arange(table.n_rows, dtype=float)   # in place: no int64 copy beside it
+        clock /= rate
+        return Samples(clock, list(table.columns), names, units, None, "none (rate given)",
+                       float(rate))
     columns = table.columns
     # Rows whose time is missing cannot be placed; drop them.
     bad_t = ~np.isfinite(columns[t_idx])
