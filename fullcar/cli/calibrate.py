@@ -4,16 +4,23 @@
             [--pressures FL FR RL RR per recording] [--fit auto | kf kr cf …]
             [--speed-kmh 15 --bump-height 0.03 …] [--vehicle base.json] [--all-crossings]
     fullcar estimate later.csv --vehicle mycar.json
+    fullcar calibrate a.csv b.csv … --save-as "lab Polo" [--replace]
+    fullcar estimate later.csv --vehicle "lab Polo"
 
 The JSON is a vehicle file (:meth:`fullcar.Vehicle.load` reads it) with one more key,
 ``calibration``: what it was calibrated on, each fitted parameter with its 95 % interval, and
 what the drives left undetermined; ``fullcar estimate --vehicle`` names the car from it.
+``--save-as`` keeps the car in the library instead (or as well) (:class:`fullcar.CarStore`:
+the recordings' names and SHA-256, the crossings, who and when); every ``--vehicle`` takes a
+library car's name as well as a file (:func:`load_car`: an existing file wins).
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -21,6 +28,7 @@ from ..errors import InputError
 from ..export import terminal_safe
 from ..model.road import BUMP_SHAPES, Bump
 from ..model.vehicle import Vehicle
+from ..recordings.cars import CarStore, _check_name, calibrated_origin
 from ..recordings.recording import ReadOptions, read_with_options
 from ..simulation import DEFAULT_SPEED_KMH, Scenario
 
@@ -50,15 +58,58 @@ def add_calibrate_command(sub: Any) -> None:
     c.add_argument("--bump-shape", choices=BUMP_SHAPES, default="half-sine")
     c.add_argument("--bump-height", type=float, default=0.05, help="m")
     c.add_argument("--bump-length", type=float, default=0.45, help="m")
-    c.add_argument("--vehicle", help="the base car's vehicle JSON (default Table 1)")
+    c.add_argument("--vehicle", help="the base car: " + VEHICLE_HELP + " (default Table 1)")
     c.add_argument("--column", default=None, help="the vertical acceleration column")
     c.add_argument("--unit", default=None, help="m/s², g, mg, mV or V")
     c.add_argument("--fs", type=float, default=None, help="Hz, for files without a clock")
     c.add_argument("-o", "--output", help="vehicle JSON for the calibrated car")
+    c.add_argument("--save-as", metavar="NAME",
+                   help="keep the calibrated car in the library ($FULLCAR_DATA_DIR) under this "
+                   "name, with the recordings' names and SHA-256 and the crossings; then "
+                   "fullcar estimate --vehicle NAME (a taken name is refused before fitting)")
+    c.add_argument("--replace", action="store_true",
+                   help="with --save-as: replace a library car of that name (the old one goes "
+                   "to the trash)")
     c.set_defaults(func=_calibrate)
 
 
-def load_car(path: str) -> tuple[Vehicle, str | None]:
+VEHICLE_HELP = ("a vehicle JSON file, or the name of a car in the library (fullcar library "
+                "cars); where both exist, the file wins")
+
+
+def vehicle_option_help(parser: argparse.ArgumentParser) -> None:
+    """Say :data:`VEHICLE_HELP` on a subcommand's existing ``--vehicle`` option."""
+    for action in parser._actions:
+        if action.dest == "vehicle":
+            action.help = VEHICLE_HELP + " (default Table 1)"
+
+
+def load_car(spec: str, data_dir: str | None = None) -> tuple[Vehicle, str | None]:
+    """The car a ``--vehicle`` names and, where known, the words naming it for estimates.
+
+    ``spec`` is a vehicle JSON file (its ``calibration`` note, as ``fullcar calibrate -o`` or
+    ``fullcar library car-export`` write it, names the car) or the name of a car in the
+    library in ``data_dir`` (default ``$FULLCAR_DATA_DIR``). An existing file wins where both
+    match (said on stderr); neither is an InputError naming ``spec``."""
+    path = Path(spec)
+    if path.is_file():
+        try:
+            also = CarStore(data_dir).find(spec)
+        except (OSError, ValueError):
+            also = None
+        if also is not None:
+            print(terminal_safe(f"note: --vehicle {spec}: the file was used, not the library's "
+                                "car of that name"), file=sys.stderr)
+        return _load_file(spec)
+    found = CarStore(data_dir).find(spec)
+    if found is None:
+        names = ", ".join(f"'{c.name}'" for c in CarStore(data_dir).list()[:10]) or "none yet"
+        raise InputError(f"{spec}: no such vehicle file, and no car of that name in the "
+                         f"library (its cars: {names})")
+    return found.vehicle, found.words
+
+
+def _load_file(path: str) -> tuple[Vehicle, str | None]:
     """A vehicle JSON and, where ``fullcar calibrate`` wrote it, the words naming the car."""
     vehicle = Vehicle.load(path)
     try:
@@ -74,6 +125,16 @@ def _calibrate(args: argparse.Namespace) -> int:
 
     options = ReadOptions.from_mapping({"column": args.column, "unit": args.unit,
                                         "fs": args.fs})
+    store = None
+    if args.save_as is not None:   # a taken name is refused now, not after the fit
+        store, name = CarStore(), _check_name(args.save_as)
+        taken = store.find(name)
+        if taken is not None and not args.replace:
+            raise InputError(f"--save-as: a car named '{taken.name}' is in the library "
+                             f"already (added {taken.added_at} by {taken.added_by}); choose "
+                             "another name, or give --replace (the old one goes to the trash)")
+    elif args.replace:
+        raise InputError("--replace goes with --save-as NAME")
     recs = [read_with_options(p, options) for p in args.recordings]
     pressures = args.pressures or [[2.3] * 4]
     if len(pressures) not in (1, len(recs)):
@@ -107,4 +168,24 @@ def _calibrate(args: argparse.Namespace) -> int:
                                "undetermined": cal.undetermined}
         Path(args.output).write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
         print(f"→ {terminal_safe(args.output)}")
+    if store is not None:
+        from .commands import _shell_user
+
+        shas = [_sha256(p) for p in args.recordings]
+        kept = store.add(args.save_as, cal.vehicle, origin=calibrated_origin(cal, shas),
+                         who=_shell_user(), replace=args.replace)
+        print(terminal_safe(f"→ {kept.words} (#{kept.id}; fullcar estimate --vehicle "
+                            f"'{kept.name}'; library: {store.path})"))
     return 0
+
+
+def _sha256(path: str) -> str | None:
+    """The SHA-256 of a recording file's bytes (what the recordings library keys it by)."""
+    digest = hashlib.sha256()
+    try:
+        with open(path, "rb") as fh:
+            for block in iter(lambda: fh.read(1 << 20), b""):
+                digest.update(block)
+    except OSError:
+        return None
+    return digest.hexdigest()

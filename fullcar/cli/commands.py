@@ -19,7 +19,7 @@ from ..model.road import BUMP_SHAPES, Bump
 from ..model.vehicle import Vehicle
 from ..simulation import DEFAULT_SPEED_KMH, Scenario, simulate
 from ..solver.contact import CONTACT_MODELS
-from .calibrate import add_calibrate_command
+from .calibrate import add_calibrate_command, load_car, vehicle_option_help
 from .drive import add_drive_commands
 
 APP_DIR = Path(__file__).resolve().parents[2] / "app"
@@ -198,7 +198,7 @@ def _secret(path: str | None, env_name: str, what: str) -> str:
 
 
 def _simulate(args: argparse.Namespace) -> int:
-    vehicle = Vehicle.load(args.vehicle) if args.vehicle else Vehicle()
+    vehicle = load_car(args.vehicle)[0] if args.vehicle else Vehicle()
     bump = Bump(shape=args.bump_shape, height=args.bump_height, length=args.bump_length,
                 width=args.bump_width, offset=args.bump_offset)
     base = Scenario(vehicle=vehicle, speed_kmh=args.speed_kmh, road=bump, name="baseline",
@@ -267,6 +267,8 @@ def _library(args: argparse.Namespace) -> int:
     import json
 
     from ..recordings.store import TRASH_DAYS, RecordingStore
+    if args.action.startswith("car"):
+        return _library_cars(args)
     store = RecordingStore(args.data_dir)
     if store.notice:
         print(f"fullcar library: {terminal_safe(store.notice)}", file=sys.stderr)
@@ -309,16 +311,59 @@ def _library(args: argparse.Namespace) -> int:
     elif args.action == "trash":
         for e, at, who in store.trash():
             print(terminal_safe(f"#{e.id}\t{e.name}\tdeleted {at} by {who}"))
+        from ..recordings.cars import CarStore
+        for car, at, who in CarStore(args.data_dir).trash():
+            print(terminal_safe(f"car\t{car.name}\tdeleted {at} by {who} (`fullcar library "
+                                "car-restore NAME` brings it back)"))
+    print(f"(library: {store.path})", file=sys.stderr)
+    return 0
+
+
+def _library_cars(args: argparse.Namespace) -> int:
+    """`fullcar library cars | car-add | car-export | car-delete | car-restore`."""
+    from ..recordings.cars import MAX_CAR_JSON_BYTES, CarStore, file_origin
+    from ..recordings.store import TRASH_DAYS
+    store = CarStore(args.data_dir)
+    if store.notice:
+        print(f"fullcar library: {terminal_safe(store.notice)}", file=sys.stderr)
+    if args.action == "cars":
+        for car in store.list():
+            print(terminal_safe(f"{car.name}\t{car.words}\tadded {car.added_at} by "
+                                f"{car.added_by}"))
+    elif args.action == "car-add":
+        p = Path(args.file)
+        try:
+            with p.open("rb") as fh:   # no more than a car may hold (CarStore.add says so)
+                data = fh.read(MAX_CAR_JSON_BYTES + 1)
+        except OSError as exc:
+            raise InputError(f"{p}: cannot read ({exc.strerror})") from None
+        car = store.add(args.name, data, origin=file_origin(p.name, data), who=_shell_user(),
+                        replace=args.replace)
+        print(terminal_safe(f"{car.words}: added (#{car.id})"))
+    elif args.action == "car-export":
+        text = store.vehicle_file(args.name)
+        check_output(args.output, args.force).write_text(text, encoding="utf-8")
+        print(terminal_safe(f"'{store.car(args.name).name}' → {args.output} (vehicle JSON)"))
+    elif args.action == "car-delete":
+        store.delete(args.name, who=_shell_user())
+        print(terminal_safe(f"car '{args.name}' moved to the trash (kept {TRASH_DAYS:g} days; "
+                            f"`fullcar library car-restore` brings it back)"))
+    elif args.action == "car-restore":
+        car = store.restore(args.name, who=_shell_user())
+        print(terminal_safe(f"car '{car.name}': restored"))
     print(f"(library: {store.path})", file=sys.stderr)
     return 0
 
 
 def _add_library_parser(sub: argparse._SubParsersAction) -> None:
-    """`fullcar library list | add | export | delete | restore | trash | check | recover`."""
+    """`fullcar library list | add | export | delete | restore | trash | check | recover`,
+    and its named cars: `cars | car-add | car-export | car-delete | car-restore`."""
     lib = sub.add_parser("library", help="the recordings library (list, add, export, delete, "
-                         "restore, trash, check, recover)",
+                         "restore, trash, check, recover) and its named cars (cars, car-add, "
+                         "car-export, car-delete, car-restore)",
                          description="The shared recordings library the dashboard uses, in "
-                         "$FULLCAR_DATA_DIR (default ~/.local/share/fullcar).")
+                         "$FULLCAR_DATA_DIR (default ~/.local/share/fullcar), with the cars "
+                         "kept by name (fullcar calibrate --save-as, the Calibrate card).")
     lib.add_argument("--data-dir", default=None, help="the library's folder")
     lsub = lib.add_subparsers(dest="action", required=True)
     ls = lsub.add_parser("list", help="list the recordings")
@@ -342,6 +387,24 @@ def _add_library_parser(sub: argparse._SubParsersAction) -> None:
     lr = lsub.add_parser("recover", help="copy the readable rows of a damaged library file "
                          "(one set aside as recordings.sqlite.damaged-…) into the library")
     lr.add_argument("file")
+    lsub.add_parser("cars", help="list the library's named cars (where each came from, who "
+                    "added it when)")
+    lca = lsub.add_parser("car-add", help="keep a vehicle JSON file in the library as a named "
+                          "car (fullcar calibrate --save-as keeps a calibrated one)")
+    lca.add_argument("name")
+    lca.add_argument("file", help="vehicle JSON")
+    lca.add_argument("--replace", action="store_true",
+                     help="replace a car of that name (the old one goes to the trash)")
+    lce = lsub.add_parser("car-export", help="write a library car as vehicle JSON (fullcar "
+                          "estimate --vehicle FILE names it as the library does)")
+    lce.add_argument("name")
+    lce.add_argument("-o", "--output", required=True)
+    lce.add_argument("--force", action="store_true", help="overwrite an existing file")
+    lcd = lsub.add_parser("car-delete", help="move a named car to the trash (restorable)")
+    lcd.add_argument("name")
+    lcr = lsub.add_parser("car-restore", help="take a named car out of the trash (its newest "
+                          "deletion)")
+    lcr.add_argument("name")
     lib.set_defaults(func=_library)
 
 
@@ -419,6 +482,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_library_parser(sub)
     add_drive_commands(sub)
     add_calibrate_command(sub)
+    for name in ("estimate", "simulate"):   # a library car's name as well as a file
+        vehicle_option_help(sub.choices[name])
 
     sub.add_parser("reproduce", help="Table 3 cases A–D beside the seed's reported values "
                    "(fullcar reproduce --help)")
