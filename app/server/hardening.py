@@ -371,6 +371,86 @@ def _install_session_budget() -> None:
     DocHandler.get = get   # type: ignore[method-assign]
 
 
+CLOSED_SOCKET_LOGGERS = ("asyncio", "tornado.application", "tornado.general",
+                         "tornado.websocket", "bokeh.server.views.ws", "panel.io.document")
+"""The loggers that write one record per message queued for a websocket already closed."""
+_CLOSED_TEXT = ("WebSocketClosedError", "StreamClosedError",
+                "Failed sending message as connection was closed")
+
+
+def _closed_socket_error(exc: BaseException | None) -> bool:
+    """True when ``exc`` (or what it was raised from) is a closed websocket or stream."""
+    from tornado.iostream import StreamClosedError
+    from tornado.websocket import WebSocketClosedError
+
+    seen = 0
+    while exc is not None and seen < 8:
+        if isinstance(exc, (WebSocketClosedError, StreamClosedError)):
+            return True
+        exc, seen = exc.__cause__ or exc.__context__, seen + 1
+    return False
+
+
+class ClosedSocketFilter(logging.Filter):
+    """Drops the records that a message queued for a closed websocket makes, one each (Bokeh's
+    and Panel's "Failed sending message as connection was closed", asyncio's "Task exception
+    was never retrieved … WebSocketClosedError" with its traceback, Tornado's "Exception in
+    callback" with a StreamClosedError): a flooding client that disconnects wrote 2.2 MB of
+    them in 25 s (issue 32). The disconnect is said once instead, by the send path
+    (:func:`_install_one_line_per_disconnect`), with the client's address."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        if record.exc_info and _closed_socket_error(record.exc_info[1]):
+            return False
+        try:
+            text = record.getMessage()
+        except Exception:   # a record whose arguments do not format: not ours to judge
+            return True
+        return not any(t in text for t in _CLOSED_TEXT)
+
+
+def _said_closed(handler: Any) -> None:
+    """The one line for a websocket found closed with messages still queued for it."""
+    if getattr(handler, "_fullcar_closed_said", False):
+        return
+    handler._fullcar_closed_said = True
+    request = getattr(handler, "request", None)
+    client = getattr(request, "remote_ip", None) or "?"
+    LOG.warning("websocket from %s closed by the client with messages still queued; they "
+                "were dropped (one line per disconnect)", _printable(str(client), 64))
+
+
+def _install_one_line_per_disconnect() -> None:
+    """Bokeh's send path says a closed websocket once per connection (its address named),
+    not once per queued message, and :class:`ClosedSocketFilter` drops the per-message records
+    of Bokeh, Panel, asyncio and Tornado."""
+    from bokeh.server.views import ws
+    from tornado.websocket import WebSocketClosedError
+
+    handler_cls = ws.WSHandler
+    if getattr(handler_cls.send_message, "_fullcar", False):
+        return
+
+    async def send_message(self: Any, message: Any) -> None:
+        if getattr(self, "_fullcar_closed_said", False):
+            return None   # closed: the rest of the queue is dropped without a word
+        try:
+            if ws._message_test_port is not None:
+                ws._message_test_port.sent.append(message)
+            await message.send(self)
+        except WebSocketClosedError:
+            _said_closed(self)
+        return None
+
+    send_message._fullcar = True   # type: ignore[attr-defined]
+    handler_cls.send_message = send_message   # type: ignore[method-assign]
+    closed = ClosedSocketFilter()
+    for name in CLOSED_SOCKET_LOGGERS:
+        logger = logging.getLogger(name)
+        if not any(isinstance(f, ClosedSocketFilter) for f in logger.filters):
+            logger.addFilter(closed)
+
+
 def install() -> None:
     """Install everything above (idempotent). Call before the server starts."""
     global _INSTALLED
@@ -392,8 +472,10 @@ def install() -> None:
     _install_components()
     _install_liveness()
     _install_local_stylesheets()
+    _install_one_line_per_disconnect()
     LOG.info("hardening installed: request bodies ≤ %d bytes, headers within %.0f s, "
              "security headers, SameSite cookies, login limiter, logins that end, same-site "
-             "next=, /components and /liveness closed, local stylesheets; trusted proxies: %s",
+             "next=, /components and /liveness closed, local stylesheets, one line per "
+             "disconnect; trusted proxies: %s",
              limits.MAX_BODY_BYTES, limits.HEADER_TIMEOUT_S,
              ", ".join(sorted(limits.trusted_proxies())) or "none")
