@@ -356,8 +356,13 @@ class CarStore(TrashedTable):
 
 def _remember(vehicle: Vehicle, words: str) -> None:
     """Estimates made with ``vehicle`` (while it lives) name it with ``words``: the registry
-    :func:`fullcar.calibrate` fills (:func:`fullcar.estimation.calibration.calibrated_as`)."""
+    :func:`fullcar.calibrate` fills (:func:`fullcar.estimation.calibration.calibrated_as`).
+    An equal car a calibration of this process registered is named so too: it was kept, and
+    the library's name is the one its users know it by."""
     from ..estimation import calibration
 
+    for key, car in list(calibration._CALIBRATED.items()):
+        if car == vehicle:
+            calibration._WORDS[key] = words
     calibration._CALIBRATED[id(vehicle)] = vehicle
     calibration._WORDS[id(vehicle)] = words

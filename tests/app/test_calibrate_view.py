@@ -1,6 +1,8 @@
 """The Calibrate card without a server: uploads at gauged pressures → fullcar.calibrate → the
-table, the before/after traces, Use this car, the vehicle JSON; bad input said by name."""
+table, the before/after traces, Use this car, the vehicle JSON; bad input said by name; Save
+to library as … and the library's cars with their own Use this car."""
 
+import hashlib
 import json
 
 import numpy as np
@@ -79,3 +81,54 @@ def test_the_markdown_says_what_stays_undetermined():
                             fullcar.Scenario(speed_kmh=14.0, road=fullcar.Bump(height=0.03)))
     assert md_text("Ir (roll inertia): these drives do not determine it") in \
         calibration_markdown(cal)
+
+
+@pytest.fixture
+def small_fit():
+    """One drive, two parameters: a fit of a few seconds, enough for the library's part."""
+    dash = Dashboard()
+    dash.session.settings.param.update(speed_kmh=14.0, bump_height=0.03)
+    data = _csv(_drive(LABS_CAR, 15.0, 0))
+    assert dash.uploads.add("drive 0.csv", data)
+    view = dash.calibrate_view
+    view.widgets()   # the card opened: the library's list read (empty)
+    assert view.cars.options == {} and view.use_library.disabled and view.keep.disabled
+    view.recordings.value = ["drive 0.csv"]
+    view.fit.value = ["kf", "cf"]
+    view.run()
+    assert view.calibration is not None and not dash.session.error
+    return dash, view, hashlib.sha256(data).hexdigest()
+
+
+def test_save_to_library_then_use_the_library_car(small_fit):
+    dash, view, sha = small_fit
+    cal = view.calibration
+    view.car_name.value = "lab <b>Polo</b>"
+    view.save_to_library()
+    assert not dash.session.error, dash.session.error
+    store = fullcar.CarStore()
+    car = store.car("lab <b>Polo</b>")
+    assert car.vehicle == cal.vehicle and car.vehicle.kf != fullcar.Vehicle().kf
+    assert car.origin["recordings"] == [{"name": "drive 0.csv", "sha256": sha}]
+    assert car.origin["crossings"] == 1 and car.added_by == "anonymous"
+    assert "&lt;b&gt;" in view.library_note.object and "<b>" not in view.library_note.object
+    # Listed and chosen; a second save under the name is refused naming the car.
+    assert view.cars.value == "lab <b>Polo</b>" and not view.use_library.disabled
+    assert "calibrated on drive 0.csv (1 crossing)" in next(iter(view.cars.options))
+    view.save_to_library()
+    assert "a car named 'lab <b>Polo</b>' is in the library already" in dash.session.error
+    assert len(store.list()) == 1
+    # Use it: the session's car is the library's, as the card's own Use this car does.
+    dash.session.vehicle_settings.load(fullcar.Vehicle())
+    assert dash.session.vehicle_settings.vehicle() == fullcar.Vehicle()
+    view.use_library_car()
+    assert dash.session.vehicle_settings.vehicle() == car.vehicle
+    assert dash.session.result.scenarios["current"].vehicle == car.vehicle
+    # An estimate now names the library's car.
+    from fullcar.estimation.estimate import car_words
+    assert car_words(dash.session.vehicle_settings.vehicle()) == car.words
+    # Deleted meanwhile (another session, the shell): said, the session's car kept.
+    store.delete("lab <b>Polo</b>")
+    view.use_library_car()
+    assert "no car named" in dash.session.error
+    assert dash.session.vehicle_settings.vehicle() == car.vehicle
