@@ -12,8 +12,6 @@ import gc  # noqa: E402
 
 import threadpoolctl  # noqa: E402
 
-import fullcar  # noqa: E402
-
 BLAS_THREADS = 1
 """Threads numpy's and scipy's BLAS may use per product in the server. The server's own
 threads (sessions' updates, heavy views) already share the cores; a BLAS call that also
@@ -39,16 +37,30 @@ def freeze_startup_objects() -> int:
 
 
 def on_server_loaded(server_context: object) -> None:
-    """Keep BLAS to :data:`BLAS_THREADS` per call, load the solver's compiled kernels (or,
-    right after an install, compile them), freeze what the start made
-    (:func:`freeze_startup_objects`) and build the first visitor's Dashboard before the
-    first visitor instead of in the first visitor's session."""
+    """Prepare the process (:func:`app.server.startup.prepare_process`: the hardening, also
+    for a plain ``panel serve app/``), keep BLAS to :data:`BLAS_THREADS` per call, and start
+    the solver (:mod:`app.server.kernels`): loaded now where numba's cache has it, else
+    compiled in a child process while sessions get a page that shows the progress. Once it
+    is loaded, freeze what the start made (:func:`freeze_startup_objects`) and build the first
+    visitor's Dashboard ahead."""
+    # Bokeh put the app's folder on sys.path while it ran this file and has restored it since:
+    # the repository root goes back on, or `app` cannot be imported here (issue 34).
+    if ROOT not in sys.path:
+        sys.path.insert(0, ROOT)
+    from app.server.startup import prepare_process
+
+    prepare_process()
     threadpoolctl.threadpool_limits(limits=BLAS_THREADS, user_api="blas")
-    print(f"fullcar: solver kernels ready in {fullcar.warm_up():.1f} s", flush=True)
-    from app.server import spare  # (imports the dashboard's modules: frozen with the rest)
-    print(f"fullcar: {freeze_startup_objects()} objects of the start frozen", flush=True)
+    from app.server import kernels, spare  # (imports the dashboard's modules)
+    from app.views.first_start import linear_preview
+
     # Sessions of this app start in a Document whose page was made ahead (app/server/spare.py).
     spare.serve_documents_made_ahead(getattr(server_context, "application_context", None))
-    # The first visitor's Dashboard and page, built now, after the freeze: a session's objects
-    # must stay collectable once it ends.
-    spare.build_next(wait=True)
+
+    def when_ready() -> None:
+        print(f"fullcar: {freeze_startup_objects()} objects of the start frozen", flush=True)
+        # The first visitor's Dashboard and page, built after the freeze: a session's objects
+        # must stay collectable once it ends.
+        spare.build_next(wait=True)
+
+    kernels.start(on_ready=when_ready, on_linear=linear_preview)

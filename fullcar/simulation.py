@@ -13,6 +13,7 @@ from typing import TypeVar
 
 import numpy as np
 
+from .compiling import first_use_notice
 from .errors import InputError
 from .model.equations import SIGNAL_UNITS, SIGNALS, state_space_full
 from .model.road import Bump, RoadFeature
@@ -375,6 +376,13 @@ def _run_chunks(items: list[Scenario], t: np.ndarray, fs: float, names: list[str
                 workers: int | None) -> dict[str, np.ndarray]:
     """Simulate ``items`` chunk by chunk on ``workers`` threads, handing each chunk's outputs
     (n, P, T) and its rows to ``take``; returns the contact statistics, each (N, 4)."""
+    with first_use_notice():   # a fresh install's first run compiles: said on stderr
+        return _run_chunks_compiled(items, t, fs, names, take, chunk_size, workers)
+
+
+def _run_chunks_compiled(items: list[Scenario], t: np.ndarray, fs: float, names: list[str],
+                         take: Callable[[np.ndarray, slice], None], chunk_size: int | None,
+                         workers: int | None) -> dict[str, np.ndarray]:
     n, n_t = len(items), t.size
     stats = {key: np.zeros((n, 4), dtype=int if key in ("lift_offs", "stop_hits") else float)
              for key in ("min_tyre_load", "airborne_s", "lift_offs", "stop_hits")}

@@ -34,6 +34,7 @@ from panel.io.document import init_doc
 from panel.io.state import set_curdoc
 
 from app.dashboard import Dashboard
+from app.server import kernels
 from app.views.layout import page_shell
 
 _log = logging.getLogger("fullcar.dashboard")
@@ -166,8 +167,8 @@ def serve_documents_made_ahead(application_context: object) -> None:
 
 def _new_document() -> Document:
     """A new session's Document: the spare's, with its page, for this app; else a new one."""
-    if _creating.get() not in _ours:
-        return Document()
+    if _creating.get() not in _ours or not kernels.ready():
+        return Document()   # (while the solver compiles, app/main.py shows its progress)
     prepared = take_prepared()
     if prepared.document is None:   # its build failed, or it was built before pages were
         doc = Document()

@@ -1,0 +1,159 @@
+"""The solver's kernels in the server: loaded at the start, or compiled beside it on a fresh
+install while the page says so.
+
+Right after an install numba compiles the kernels (:mod:`fullcar.compiling`: about
+``EXPECTED_COMPILE_S`` s on 2 cores). Done inside the server's start hook, the server would not
+answer at all meanwhile (measured 122 s of a blank tab); done on a thread of the server, it
+would hold the interpreter's lock against every session. So the compile runs in a child
+process (``python -m fullcar.compiling``), which writes numba's cache and reports each
+compiled function on its stdout; the server answers at once with a page that shows the
+progress (:mod:`app.views.first_start`), computes a preview with the linear solver as soon as
+its stage is done (the child has cached it: loading takes a moment), and, when the child
+ends, loads everything from the cache and runs ``on_ready`` (the first Dashboard built ahead).
+
+Where the kernels are compiled already (every start but the first), :func:`start` loads them
+in the start hook as before (~1 s) and the server is ready when it answers.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import fullcar
+from fullcar.compiling import EXPECTED_COMPILE_S, EXPECTED_FUNCTIONS, compiled_on_disk
+
+LOG = logging.getLogger("fullcar.server")
+
+
+@dataclass
+class Progress:
+    """Where the start is: ``stage`` "loading", "compiling", "ready" or "failed"."""
+
+    stage: str = "loading"
+    started: float = field(default_factory=time.monotonic)
+    functions: int = 0
+    linear_done: bool = False
+    finished_s: float | None = None
+    message: str = ""
+    preview: dict | None = None
+    """The linear preview (:func:`app.views.first_start.linear_preview`), once computed."""
+
+    @property
+    def elapsed_s(self) -> float:
+        return (self.finished_s if self.finished_s is not None
+                else time.monotonic() - self.started)
+
+    @property
+    def fraction(self) -> float:
+        """0–1 for the progress bar: the larger of the functions and the time so far against
+        the first compile's usual count and duration, held below 1 until it is done."""
+        if self.stage == "ready":
+            return 1.0
+        return min(0.99, max(self.functions / EXPECTED_FUNCTIONS,
+                             self.elapsed_s / EXPECTED_COMPILE_S))
+
+
+COMPILE_COMMAND = [sys.executable, "-m", "fullcar.compiling"]
+"""The child's command (:func:`fullcar.compiling.main`); its stdout lines say the progress."""
+
+_progress = Progress()
+_lock = threading.Lock()
+_started = False
+
+
+def progress() -> Progress:
+    """The start's progress (read-only for the page)."""
+    return _progress
+
+
+def started() -> bool:
+    """Whether :func:`start` ran in this process (the server's start hook did)."""
+    return _started
+
+
+def ready() -> bool:
+    """Whether the kernels are loaded in this process (sessions get the Dashboard)."""
+    return _progress.stage == "ready"
+
+
+def start(on_ready: Callable[[], None],
+          on_linear: Callable[[], dict | None] | None = None) -> None:
+    """Load the kernels now if numba's cache has them (then call ``on_ready`` here); else
+    compile them in a child process and return at once: ``on_linear()`` (its result kept as
+    the preview) runs on a thread when the linear stage is done, ``on_ready()`` when all is."""
+    global _started
+    import fullcar.compiling
+
+    _started = True
+    fullcar.compiling._noticed = True   # the server says it itself, below
+    cached = compiled_on_disk()
+    if cached is not False:   # compiled already, or not knowable: load (or compile) here
+        _load_here(on_ready)
+        return
+    _progress.stage = "compiling"
+    print(f"fullcar: compiling the solver's kernels once for this machine (about "
+          f"{EXPECTED_COMPILE_S:.0f} s on 2 cores); the page shows the progress meanwhile",
+          file=sys.stderr, flush=True)
+    threading.Thread(target=_compile_in_child, args=(on_ready, on_linear), daemon=True,
+                     name="fullcar-compile").start()
+
+
+def _load_here(on_ready: Callable[[], None]) -> None:
+    seconds = fullcar.warm_up()
+    print(f"fullcar: solver kernels ready in {seconds:.1f} s", flush=True)
+    _progress.finished_s = _progress.elapsed_s
+    _progress.stage = "ready"
+    on_ready()
+
+
+def _compile_in_child(on_ready: Callable[[], None],
+                      on_linear: Callable[[], dict | None] | None) -> None:
+    cmd = list(COMPILE_COMMAND)
+    # The child imports the same fullcar as this server (a source checkout need not be
+    # installed: the server found it through sys.path).
+    root = os.path.dirname(os.path.dirname(os.path.abspath(fullcar.__file__)))
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
+        [root, *filter(None, [os.environ.get("PYTHONPATH")])])}
+    try:
+        child = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                 text=True, env=env)
+        assert child.stdout is not None
+        for line in child.stdout:
+            kind, _, rest = line.strip().partition(" ")
+            if kind == "function":
+                _progress.functions += 1
+            elif kind == "stage" and rest.startswith("linear"):
+                _progress.linear_done = True
+                if on_linear is not None:
+                    threading.Thread(target=_preview, args=(on_linear,), daemon=True,
+                                     name="fullcar-linear-preview").start()
+        stderr = child.stderr.read() if child.stderr is not None else ""
+        if child.wait() != 0:
+            raise RuntimeError(f"{' '.join(cmd)} exited with {child.returncode}: "
+                               f"{stderr.strip()[-2000:]}")
+    except Exception as exc:   # compile here instead: slower for sessions, still right
+        LOG.error("compiling the kernels in a child process failed (%s); compiling them in "
+                  "the server instead", exc)
+        _progress.message = "compiling in the server itself (the child process failed)"
+    try:
+        with _lock:
+            _load_here(on_ready)
+        print(f"fullcar: the solver's kernels compiled in {_progress.elapsed_s:.0f} s; later "
+              "starts load them in about 1 s", file=sys.stderr, flush=True)
+    except Exception as exc:
+        LOG.exception("loading the solver's kernels failed")
+        _progress.stage, _progress.message = "failed", f"the solver could not load: {exc}"
+
+
+def _preview(on_linear: Callable[[], dict | None]) -> None:
+    try:
+        _progress.preview = on_linear()
+    except Exception:   # a preview is a courtesy: the page still shows the progress
+        LOG.exception("the linear preview failed")

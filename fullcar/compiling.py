@@ -1,0 +1,140 @@
+"""The solver's compiled kernels: whether this machine has them yet, a notice when it does not,
+and a compile in stages that reports its progress (``python -m fullcar.compiling``).
+
+numba compiles the kernels in :mod:`fullcar.solver._kernels` the first time they run after an
+install and keeps the machine code in its cache (beside the sources, or in
+``$NUMBA_CACHE_DIR``); later processes load it in about a second. Measured on this project's
+2-core build machine (2026-12-22, numba 0.68): the compile takes about
+:data:`EXPECTED_COMPILE_S` seconds of one core, ~110 functions, 70 % of it in the contact
+solver's walk (:mod:`fullcar.solver._kernels.walk`, whose functions take the chunk's data as
+one large tuple); the linear solver's kernels alone take ~10 s. Nothing here changes a result.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import sys
+import time
+from collections.abc import Callable, Iterator
+
+EXPECTED_COMPILE_S = 100.0
+"""About how long the first compile takes on a 2-core machine (s), said to the user while it
+runs. Measured 99.7 s (2026-12-22, idle machine) and 124 s with other work on the cores."""
+EXPECTED_FUNCTIONS = 110
+"""About how many function specializations the first compile makes (numba's compile events
+during :func:`fullcar.simulation.warm_up`, counted 2026-12-22): the progress's denominator."""
+STAGES = ("linear", "contact")
+"""The compile's stages: the linear solver's kernels (tyres that stay on the road), then the
+contact solver's (a wheel that leaves the road)."""
+
+_noticed = False
+
+
+def _root_dispatchers() -> list:
+    """The kernels every simulation of a wheel leaving the road runs: their callees are
+    compiled with them, so their cache says whether the whole solver is compiled."""
+    from .solver._kernels import linear, walk
+
+    return [walk.advance, linear.modal_scan, linear.modal_setup]
+
+
+def compiled_on_disk() -> bool | None:
+    """Whether numba's cache holds this machine's code for the current kernels' sources: True,
+    False (the next simulation compiles), or None when numba's cache cannot be read this way
+    (its layout is numba's own: a later numba may change it)."""
+    try:
+        for dispatcher in _root_dispatchers():
+            if not dispatcher._cache._cache_file._load_index():
+                return False
+        return True
+    except Exception:   # numba's private cache layout moved: say "unknown", never fail
+        return None
+
+
+@contextlib.contextmanager
+def first_use_notice(stream=None) -> Iterator[None]:
+    """Around a process's first simulation: when the kernels are not compiled yet, say so on
+    ``stream`` (default stderr) before, and how long it took after, once per process."""
+    global _noticed
+    if _noticed:
+        yield
+        return
+    _noticed = True
+    if compiled_on_disk() is not False:
+        yield
+        return
+    out = stream if stream is not None else sys.stderr
+    print(f"fullcar: compiling the solver's kernels for this machine, once after an install "
+          f"(about {EXPECTED_COMPILE_S:.0f} s on 2 cores; numba keeps them, later runs load "
+          "them in about 1 s)…", file=out, flush=True)
+    start = time.perf_counter()
+    yield
+    print(f"fullcar: the solver's kernels compiled in {time.perf_counter() - start:.0f} s; "
+          "kept for later runs", file=out, flush=True)
+    if compiled_on_disk() is False:   # only the linear solver's ran: the contact's said later
+        _noticed = False
+
+
+def compile_stages(report: Callable[[str], None]) -> float:
+    """Compile (or load) the kernels stage by stage (:data:`STAGES`), calling ``report`` with
+    one line per compiled function (``function <name> <seconds since start>``) and per
+    finished stage (``stage <name> <seconds since start>``); returns the total seconds."""
+    from numba.core import event
+
+    from .simulation import Scenario, simulate
+
+    start = time.perf_counter()
+
+    class Listener(event.Listener):
+        def on_start(self, ev: event.Event) -> None:
+            pass
+
+        def on_end(self, ev: event.Event) -> None:
+            name = getattr(ev.data.get("dispatcher"), "__name__", "?")
+            report(f"function {name} {time.perf_counter() - start:.2f}")
+
+    listener = Listener()
+    event.register("numba:compile", listener)
+    try:
+        # The linear solver alone first: "linear" contact (a tyre may pull) never walks.
+        simulate(Scenario(contact="linear"), fs=200.0, duration=3.0,
+                 outputs=["body_acc_FL"])
+        report(f"stage linear {time.perf_counter() - start:.2f}")
+        from .simulation import warm_up
+
+        warm_up()
+        report(f"stage contact {time.perf_counter() - start:.2f}")
+    finally:
+        event.unregister("numba:compile", listener)
+    return time.perf_counter() - start
+
+
+def _exit_with_parent() -> None:
+    """End this process when the one that started it ends (a server stopped mid-compile must
+    not leave a compiler running): its parent's id changes when it is gone."""
+    import os
+    import threading
+
+    parent = os.getppid()
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        os._exit(3)
+
+    threading.Thread(target=watch, daemon=True, name="fullcar-parent-watch").start()
+
+
+def main() -> int:
+    """``python -m fullcar.compiling``: compile in stages, progress on stdout, one line each;
+    the process ends with its parent."""
+    global _noticed
+    _noticed = True   # the progress lines say it
+    _exit_with_parent()
+    total = compile_stages(lambda line: print(line, flush=True))
+    print(f"done {total:.2f}", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,157 @@
+"""The first start after an install (issue 34, item 1): the server answers while the solver
+compiles in a child process, shows the progress and a linear preview, and fills in when ready;
+the library says on stderr that it compiles, once."""
+
+from __future__ import annotations
+
+import io
+import subprocess
+import sys
+import threading
+
+import pytest
+
+import fullcar
+import fullcar.compiling as compiling
+from app.server import kernels
+from app.views.first_start import first_start_page, linear_preview, status_text
+
+
+@pytest.fixture
+def fresh_progress(monkeypatch):
+    monkeypatch.setattr(kernels, "_progress", kernels.Progress())
+    monkeypatch.setattr(kernels, "_started", False)
+    monkeypatch.setattr(compiling, "_noticed", False)
+    return kernels
+
+
+FAKE_CHILD = """
+import sys
+for name in ("modal_setup", "modal_scan"):
+    print("function", name, "0.1", flush=True)
+print("stage linear 0.2", flush=True)
+print("function advance 0.3", flush=True)
+print("stage contact 0.4", flush=True)
+print("done 0.4", flush=True)
+sys.exit(int(sys.argv[1]))
+"""
+
+
+def _start(monkeypatch, exit_code: int):
+    monkeypatch.setattr(kernels, "compiled_on_disk", lambda: False)
+    monkeypatch.setattr(kernels, "COMPILE_COMMAND", [sys.executable, "-c", FAKE_CHILD,
+                                                     str(exit_code)])
+    ready, previewed = threading.Event(), threading.Event()
+
+    def preview():
+        previewed.set()
+        return {"t": [], "cases": []}
+
+    kernels.start(on_ready=ready.set, on_linear=preview)
+    assert kernels.started()
+    return ready, previewed
+
+
+def test_a_fresh_install_compiles_in_a_child_and_the_server_answers_meanwhile(
+        fresh_progress, monkeypatch):
+    ready, previewed = _start(monkeypatch, 0)
+    # start() returned with the compile still to come: sessions get the progress page.
+    assert ready.wait(60), "on_ready never ran"
+    assert previewed.wait(10), "the linear preview never ran"
+    p = kernels.progress()
+    assert (p.stage, p.functions, p.linear_done) == ("ready", 3, True)
+    assert p.preview == {"t": [], "cases": []}
+    assert p.fraction == 1.0
+
+
+def test_a_failed_child_falls_back_to_loading_in_the_server_and_says_so(
+        fresh_progress, monkeypatch, caplog):
+    ready, _ = _start(monkeypatch, 1)
+    assert ready.wait(60)
+    assert kernels.ready()
+    assert "child process failed" in kernels.progress().message
+
+
+def test_compiled_kernels_load_in_the_start_hook(fresh_progress, monkeypatch):
+    calls = []
+    monkeypatch.setattr(kernels, "compiled_on_disk", lambda: True)
+    kernels.start(on_ready=lambda: calls.append("ready"))
+    assert calls == ["ready"] and kernels.ready()   # ready before start() returned
+
+
+def test_the_page_shows_progress_then_the_preview_then_reloads_once(fresh_progress):
+    p = kernels.progress()
+    p.stage, p.functions = "compiling", 55
+    reloads = []
+    page, update = first_start_page(kernels.progress, lambda: reloads.append(1))
+    bar = page.objects[1]
+    assert bar.value >= 50    # 55 of about 110 functions
+    assert "55 of about 110 functions" in status_text(p)
+    assert len(page.objects[3].objects) == 0          # no preview yet
+    p.preview = {"t": [0.0, 0.1], "cases": [("A", "all standard", [0.0, 1.0], 0.0, False),
+                                            ("B", "FL at 1.5 bar", [0.0, 2.0], 30.0, True)]}
+    update()
+    assert len(page.objects[3].objects) == 1
+    table = page.objects[3].objects[0].objects[2].object
+    assert "| B | FL at 1.5 bar | +30.0 % | yes: not valid here |" in table
+    assert reloads == []
+    p.stage = "ready"
+    update()
+    update()
+    assert reloads == [1] and bar.value == 100
+
+
+def test_a_failed_start_says_so_in_words_as_text(fresh_progress):
+    p = kernels.progress()
+    p.stage, p.message = "failed", "the solver could not load: <b>boom</b>"
+    assert "<b>" not in status_text(p)   # server text reaches the page as text
+    assert "could not start" in status_text(p)
+
+
+def test_the_linear_preview_is_table_3_with_linear_tyres():
+    preview = linear_preview()
+    labels = [c[0] for c in preview["cases"]]
+    assert labels == ["A", "B", "C", "D"]
+    a, b = preview["cases"][0], preview["cases"][1]
+    assert a[3] == 0.0          # A against itself
+    # The same numbers as the library's, with linear contact, computed independently here.
+    r = fullcar.simulate([fullcar.Scenario(pressures=(2.3,) * 4, contact="linear"),
+                          fullcar.Scenario(pressures=(1.5, 2.3, 2.3, 2.3), contact="linear")],
+                         fs=500.0, outputs=["body_acc_FL"])
+    e = (r["body_acc_FL"] ** 2).sum(axis=1) / 500.0
+    assert b[3] == pytest.approx(100 * (e[1] / e[0] - 1), rel=1e-9)
+
+
+def test_the_library_says_once_on_stderr_that_it_compiles(monkeypatch):
+    monkeypatch.setattr(compiling, "_noticed", False)
+    states = iter([False, True])
+    monkeypatch.setattr(compiling, "compiled_on_disk", lambda: next(states))
+    out = io.StringIO()
+    with compiling.first_use_notice(out):
+        pass
+    with compiling.first_use_notice(out):   # a second run in the process: nothing said
+        pass
+    lines = out.getvalue().splitlines()
+    assert len(lines) == 2
+    assert "compiling the solver's kernels" in lines[0] and "once" in lines[0]
+    assert "compiled in" in lines[1]
+
+
+def test_nothing_is_said_when_the_kernels_are_compiled(monkeypatch):
+    monkeypatch.setattr(compiling, "_noticed", False)
+    monkeypatch.setattr(compiling, "compiled_on_disk", lambda: True)
+    out = io.StringIO()
+    with compiling.first_use_notice(out):
+        pass
+    assert out.getvalue() == ""
+
+
+def test_an_empty_numba_cache_reads_as_not_compiled(tmp_path):
+    code = "import fullcar.compiling as c; print(c.compiled_on_disk())"
+    env = {**__import__("os").environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         env=env, check=True, cwd=str(__import__("pathlib").Path(
+                             fullcar.__file__).parents[1]))
+    assert out.stdout.strip() == "False"
+    fullcar.warm_up()   # this process's cache (beside the sources) is filled
+    assert compiling.compiled_on_disk() is True
