@@ -17,7 +17,7 @@ from param.parameters import NoNone
 import fullcar
 from app.session.session import Session
 from app.session.settings import Settings, VehicleSettingsBase, corner_labels
-from app.views.layout import lazy_card
+from app.views.layout import lazy_card, with_accessible_names
 from fullcar.seed.cases import table3_cases
 
 
@@ -84,10 +84,11 @@ per slider for a new session to make and build, all saying the same)."""
 
 def pressures_card(sliders: list, presets: pn.Row, drive: pn.viewable.Viewable) -> pn.Card:
     """Tyre pressures: their line of help, a slider per wheel, Table 3's presets and the
-    driving side."""
+    driving side. The presets' line carries the page's accessible-names script (the first
+    card is on every first view)."""
     return pn.Card(pn.pane.Markdown(PRESSURE_HELP, margin=(0, 10),
                                     css_classes=["pressure-help"]),
-                   *sliders, pn.pane.Markdown("Table 3 presets:", margin=(0, 10)), presets,
+                   *sliders, with_accessible_names("Table 3 presets:", margin=(0, 10)), presets,
                    drive, title="Tyre pressures", sizing_mode="stretch_width")
 
 

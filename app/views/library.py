@@ -17,6 +17,7 @@ from typing import Any
 import panel as pn
 
 from app.session.jobs import off_loop, served_document
+from app.views.layout import DANGER_BUTTON_CSS
 from app.views.text import md_text
 from app.views.uploads import Uploads
 from fullcar.export import csv_safe, csv_writer
@@ -79,9 +80,11 @@ class LibraryView(pn.viewable.Viewer):
         self.refresh_button = pn.widgets.Button(label="Refresh", width=80)
         self.open_button = pn.widgets.Button(label="Open", width=70, css_classes=["library-open"])
         self.delete_button = pn.widgets.Button(label="Delete", color="danger", width=70,
-                                               css_classes=["library-delete"])
+                                               css_classes=["library-delete"],
+                                               stylesheets=[DANGER_BUTTON_CSS])
         self.confirm_delete = pn.widgets.Button(label="Yes, move it to the trash",
-                                                color="danger", css_classes=["library-confirm"])
+                                                color="danger", css_classes=["library-confirm"],
+                                                stylesheets=[DANGER_BUTTON_CSS])
         self.cancel_delete = pn.widgets.Button(label="Cancel", width=80)
         self.confirm_row = pn.Row(self.confirm_delete, self.cancel_delete, visible=False)
         self._pending_delete: int | None = None
