@@ -13,8 +13,9 @@ of 4 s at 95 % overlap), a random road whose run would exceed the limit, a 60-by
 column jumps (it would expand to 100 M samples), a file over the upload limit sent with the
 page's own limits lifted, a sweep, and (issue 32) raw HTTP abuse: a 50 MB announced request
 body, 20 parallel POSTs to /login, 10 half-sent requests left open, and a pathological upload
-(rows of one number: 2 bytes a row, inside the upload limit). Its actions are not timed; the
-others' p95 must hold, and /liveness, polled every 0.5 s by a thread, must answer within 1 s.
+(rows of one number: 2 bytes a row, 40 MB, inside the upload limit of 48 MB). Its actions are
+not timed; the others' p95 must hold, and /liveness, polled every 0.5 s by a thread, must
+answer within 1 s.
 Phase 2: ``--cycles`` sessions are opened (page loaded) and closed one after another; the
 server's resident memory is read from /proc before (after a warm-up) and after (once Bokeh
 has discarded the closed sessions).
@@ -55,7 +56,8 @@ def rss_mb(pid: int) -> float:
     return float("nan")
 
 
-UPLOAD_LIMIT_MB = 20   # the server's limit in this bench; the hostile file exceeds it
+UPLOAD_LIMIT_MB = 48   # the server's limit in this bench; the hostile file exceeds it
+PATHOLOGICAL_MB = 40   # issue 32: a 40 MB file of one-number rows, inside the limit
 HEAVY_QUERY = ("?speed_kmh=1&bump_length=5&bump_height=0.2&window_s=4&overlap=0.95",
                "?road=random%20road%20(ISO%208608)&road_length=500&speed_kmh=1")
 LIFT_PAGE_LIMITS = """() => { for (const m of Bokeh.documents[0].all_models)
@@ -75,12 +77,13 @@ def hostile_files(folder: str) -> tuple[str, str]:
     return expanding, big
 
 
-def pathological_file(folder: str) -> str:
-    """Rows of one number (2 bytes a row) just inside the upload limit: 13 s and +850 MB of
-    import for 40 MB before issue 32."""
+def pathological_file(folder: str, mb: float = PATHOLOGICAL_MB) -> str:
+    """Rows of one number (2 bytes a row), ``mb`` MB inside the upload limit (generated in the
+    run's temporary folder, never committed): 13 s and +850 MB of import for 40 MB before
+    issue 32."""
     path = os.path.join(folder, "one-number-rows.csv")
     with open(path, "wb") as fh:
-        fh.write(b"a\n" + b"1\n" * ((UPLOAD_LIMIT_MB * 1024 * 1024 - 1024) // 2))
+        fh.write(b"a\n" + b"1\n" * (int(mb * 1e6) // 2))
     return path
 
 
@@ -162,13 +165,17 @@ def main(argv=None) -> int:
     ap.add_argument("--seconds", type=float, default=120.0)
     ap.add_argument("--cycles", type=int, default=100)
     ap.add_argument("--no-hostile", action="store_true", help="leave the hostile session out")
+    ap.add_argument("--pathological-mb", type=float, default=PATHOLOGICAL_MB,
+                    help="size of the hostile session's file of one-number rows (MB)")
     args = ap.parse_args(argv)
     from playwright.sync_api import sync_playwright
 
     folder = tempfile.mkdtemp(prefix="fullcar-load-")
     env = {**os.environ, "FULLCAR_DATA_DIR": folder,
            "FULLCAR_UPLOAD_LIMIT_MB": str(UPLOAD_LIMIT_MB)}
-    files = (*hostile_files(folder), pathological_file(folder))
+    if not args.pathological_mb < UPLOAD_LIMIT_MB:
+        ap.error(f"--pathological-mb must be under the bench's upload limit, {UPLOAD_LIMIT_MB}")
+    files = (*hostile_files(folder), pathological_file(folder, args.pathological_mb))
     live: list[float] = []
     stop_probe = threading.Event()
     hostile_kinds: dict[str, int] = {}
@@ -273,6 +280,7 @@ def main(argv=None) -> int:
     if not args.no_hostile:
         fired = ", ".join(f"{n} {kind}" for kind, n in hostile_kinds.items()) or "none"
         print(f"| hostile session's actions (not timed) | {fired} | — |")
+        print(f"| pathological upload (one-number rows) | {args.pathological_mb:g} MB | 40 MB |")
     print(f"| server memory before → after {args.cycles} sessions opened and closed | "
           f"{before:.0f} → {after:.0f} MB ({after - before:+.0f} MB) | within 50 MB |")
     for e in errors[:10]:
