@@ -68,6 +68,9 @@ def preview_pane(preview: dict[str, Any]) -> pn.Column:
                     f"{'yes: not valid here' if pulled else 'no'} |")
     table = "\n".join(["| case | setting | energy vs A | a tyre pulled on the road |",
                        "|---|---|---|---|", *rows])
+    if all(case[4] for case in preview["cases"]):
+        table += ("\n\nIn every case a tyre pulled on the road: at this bump the wheels leave "
+                  "it, so these figures are the linear model's, not the car's.")
     return pn.Column(
         pn.pane.Markdown(
             "**A preview while the contact solver compiles**, from the linear solver: here a "

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import os
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -20,6 +21,7 @@ from tests.ui.conftest import ARTIFACTS, ROOT, DashboardPage, _free_port
 
 pytestmark = pytest.mark.ui
 LOCAL_HOSTS = {"localhost", "127.0.0.1"}
+PANEL = shutil.which("panel", path=str(Path(sys.executable).parent)) or shutil.which("panel")
 TRACEBACK_WORDS = ("Traceback", "Error in server loaded hook", "ModuleNotFoundError")
 
 
@@ -30,9 +32,10 @@ def _serve_as_the_readme_says(log_name: str, env: dict[str, str]):
     ARTIFACTS.mkdir(exist_ok=True)
     log_path = ARTIFACTS / log_name
     log = open(log_path, "w")
-    proc = subprocess.Popen([sys.executable, "-m", "panel", "serve", "app/", "--port",
-                             str(port)], cwd=ROOT, stdout=log, stderr=subprocess.STDOUT,
-                            env={**os.environ, **env})
+    # The `panel` script itself, not `python -m panel`: that would put the current folder on
+    # sys.path and hide an import that works only from the repository's root.
+    proc = subprocess.Popen([PANEL, "serve", "app/", "--port", str(port)], cwd=ROOT,
+                            stdout=log, stderr=subprocess.STDOUT, env={**os.environ, **env})
     log.close()
     return proc, f"http://localhost:{port}", log_path
 
