@@ -177,7 +177,7 @@ class LibraryView(pn.viewable.Viewer):
         def done(outcome) -> None:
             self.save.disabled = False
             try:
-                entry, added = outcome()
+                entry, added, updated = outcome()
             except (RecordingError, ValueError) as exc:
                 self._say(md_text(exc), "danger")
                 return
@@ -187,11 +187,22 @@ class LibraryView(pn.viewable.Viewer):
                           "recording stays open in this session.", "danger")
                 return
             self._say(f"Saved as #{entry.id}." if added else
-                      f"Already in the library as #{entry.id} (same bytes); not stored twice.")
+                      f"Already in the library as #{entry.id} (same bytes); not stored twice"
+                      + ("; its metadata updated from the form." if updated else "."))
             self.refresh()
             self.entries.value = entry.id
-        off_loop(lambda: store.add(name or "recording", data, options=options, metadata=meta,
-                                   who=who), done, served_document())
+
+        def work() -> tuple:
+            entry, added = store.add(name or "recording", data, options=options, metadata=meta,
+                                     who=who)
+            # The same bytes again (an opened entry saved after its form was edited): the
+            # form's metadata replace the entry's, or the edit would be lost.
+            changed = not added and meta and dict(entry.metadata) != meta
+            if changed:
+                entry = store.update_metadata(entry.id, **meta)
+            return entry, added, bool(changed)
+
+        off_loop(work, done, served_document())
 
     def refresh(self) -> None:
         if self.store is None:

@@ -59,3 +59,21 @@ def test_opening_an_entry_without_metadata_clears_the_previous_entrys(tmp_path):
     view.open_selected()
     assert view.metadata() == {}
     assert view.case.value == "" and all(w.value is None for w in view.pressures.values())
+
+
+def test_saving_an_opened_entry_after_editing_its_form_keeps_the_edit(tmp_path):
+    # The same bytes are not stored twice; the form's edit must reach the entry all the same.
+    store = RecordingStore(tmp_path)
+    view = LibraryView(Uploads(max_bytes=10_000_000), store=store)
+    view.uploads.add("drive.csv", _csv(5))
+    _fill(view, META)
+    view.save_active()
+    view.entries.value = 1
+    view.open_selected()
+    view.notes.value = "wet, one person"
+    view.save_active()
+    assert "metadata updated" in view.message.object
+    assert store.get(1).metadata == {**META, "notes": "wet, one person"}
+    assert len(store.list()) == 1
+    view.save_active()   # nothing changed: nothing said about metadata
+    assert "metadata updated" not in view.message.object
