@@ -83,6 +83,8 @@ def compile_stages(report: Callable[[str], None]) -> float:
 
     from .simulation import Scenario, simulate
 
+    global _noticed
+    _noticed = True   # the report says it
     start = time.perf_counter()
 
     class Listener(event.Listener):
@@ -128,8 +130,6 @@ def _exit_with_parent() -> None:
 def main() -> int:
     """``python -m fullcar.compiling``: compile in stages, progress on stdout, one line each;
     the process ends with its parent."""
-    global _noticed
-    _noticed = True   # the progress lines say it
     _exit_with_parent()
     total = compile_stages(lambda line: print(line, flush=True))
     print(f"done {total:.2f}", flush=True)
