@@ -20,9 +20,9 @@ from collections.abc import Callable, Iterator
 EXPECTED_COMPILE_S = 100.0
 """About how long the first compile takes on a 2-core machine (s), said to the user while it
 runs. Measured 99.7 s (2026-12-22, idle machine) and 124 s with other work on the cores."""
-EXPECTED_FUNCTIONS = 110
+EXPECTED_FUNCTIONS = 125
 """About how many function specializations the first compile makes (numba's compile events
-during :func:`fullcar.simulation.warm_up`, counted 2026-12-22): the progress's denominator."""
+during :func:`compile_stages`, 126 counted 2026-12-22): the progress's denominator."""
 STAGES = ("linear", "contact")
 """The compile's stages: the linear solver's kernels (tyres that stay on the road), then the
 contact solver's (a wheel that leaves the road)."""
