@@ -120,8 +120,10 @@ def raw_abuse(url: str, kind: str) -> None:
             HELD.append(s)
 
 
-def liveness_probe(url: str, stop: threading.Event, seconds: list[float]) -> None:
-    """/liveness every 0.5 s until ``stop``; each answer's time (s), 10 s for none."""
+def liveness_probe(url: str, stop: threading.Event, seconds: list[float],
+                   when: list[float] | None = None) -> None:
+    """/liveness every 0.5 s until ``stop``; each answer's time (s), 10 s for none, and in
+    ``when`` the monotonic time each probe started (to tell which action a slow one followed)."""
     ping = url.rsplit("/", 1)[0] + "/liveness"
     while not stop.wait(0.5):
         t0 = time.monotonic()
@@ -130,13 +132,36 @@ def liveness_probe(url: str, stop: threading.Event, seconds: list[float]) -> Non
             seconds.append(time.monotonic() - t0)
         except OSError:
             seconds.append(10.0)
+        if when is not None:
+            when.append(t0)
 
 
-def hostile_action(page, url: str, turn: int, files: tuple[str, ...]) -> str:
-    """One hostile action, fired without waiting for the server's answer; returns its kind."""
-    kind = ("heavy setting", "over-long road", "expanding file", "oversized file",
-            "sweep", "big body", "parallel guesses", "slow headers",
-            "pathological upload")[turn % 9]
+AFTER_ACTION_S = 5.0
+"""A /liveness probe started within this long after a hostile action is counted as its."""
+
+
+def worst_after(fired: list[tuple[float, str]], when: list[float], live: list[float]
+                ) -> dict[str, float]:
+    """Per hostile kind, the slowest /liveness answer (s) among the probes started within
+    :data:`AFTER_ACTION_S` after an action of that kind."""
+    worst: dict[str, float] = {}
+    for t_fired, kind in fired:
+        for t0, took in zip(when, live):
+            if t_fired <= t0 <= t_fired + AFTER_ACTION_S:
+                worst[kind] = max(worst.get(kind, 0.0), took)
+    return worst
+
+
+HOSTILE_KINDS = ("heavy setting", "over-long road", "expanding file", "oversized file",
+                 "sweep", "big body", "parallel guesses", "slow headers",
+                 "pathological upload")
+
+
+def hostile_action(page, url: str, turn: int, files: tuple[str, ...],
+                   only: str | None = None) -> str:
+    """One hostile action, fired without waiting for the server's answer; returns its kind
+    (``only``: always that kind)."""
+    kind = only or HOSTILE_KINDS[turn % len(HOSTILE_KINDS)]
     if kind in ("big body", "parallel guesses", "slow headers"):
         raw_abuse(url, kind)
         return kind
@@ -167,6 +192,8 @@ def main(argv=None) -> int:
     ap.add_argument("--no-hostile", action="store_true", help="leave the hostile session out")
     ap.add_argument("--pathological-mb", type=float, default=PATHOLOGICAL_MB,
                     help="size of the hostile session's file of one-number rows (MB)")
+    ap.add_argument("--hostile-only", choices=HOSTILE_KINDS, default=None,
+                    help="the hostile session fires only this kind of action")
     args = ap.parse_args(argv)
     from playwright.sync_api import sync_playwright
 
@@ -177,6 +204,8 @@ def main(argv=None) -> int:
         ap.error(f"--pathological-mb must be under the bench's upload limit, {UPLOAD_LIMIT_MB}")
     files = (*hostile_files(folder), pathological_file(folder, args.pathological_mb))
     live: list[float] = []
+    live_when: list[float] = []
+    fired: list[tuple[float, str]] = []
     stop_probe = threading.Event()
     hostile_kinds: dict[str, int] = {}
     hostile_errors: list[str] = []
@@ -204,7 +233,7 @@ def main(argv=None) -> int:
             hostile = browser.new_context(viewport={"width": 1400, "height": 1000}).new_page()
             hostile.goto(url)
             hostile.wait_for_function(READY_JS, timeout=90000)
-        probe = threading.Thread(target=liveness_probe, args=(url, stop_probe, live),
+        probe = threading.Thread(target=liveness_probe, args=(url, stop_probe, live, live_when),
                                  daemon=True)
         probe.start()
         t_end = time.time() + args.seconds
@@ -213,8 +242,10 @@ def main(argv=None) -> int:
         while time.time() < t_end and k < 100_000:
             if hostile is not None and k % turns == turns - 1:
                 try:
-                    kind = hostile_action(hostile, url, k // turns, files)
+                    t_fired = time.monotonic()
+                    kind = hostile_action(hostile, url, k // turns, files, args.hostile_only)
                     hostile_kinds[kind] = hostile_kinds.get(kind, 0) + 1
+                    fired.append((t_fired, kind))
                 except Exception as exc:   # the hostile page's own trouble is not counted
                     hostile_errors.append(f"{type(exc).__name__}: {str(exc)[:100]}")
                 k += 1
@@ -281,6 +312,9 @@ def main(argv=None) -> int:
         fired = ", ".join(f"{n} {kind}" for kind, n in hostile_kinds.items()) or "none"
         print(f"| hostile session's actions (not timed) | {fired} | — |")
         print(f"| pathological upload (one-number rows) | {args.pathological_mb:g} MB | 40 MB |")
+        for kind, took in sorted(worst_after(fired, live_when, live).items()):
+            print(f"| /liveness max within {AFTER_ACTION_S:g} s after a {kind} | "
+                  f"{took * 1e3:.0f} ms | ≤ 1000 ms |")
     print(f"| server memory before → after {args.cycles} sessions opened and closed | "
           f"{before:.0f} → {after:.0f} MB ({after - before:+.0f} MB) | within 50 MB |")
     for e in errors[:10]:

@@ -51,24 +51,16 @@ ACCESSIBLE_NAMES_JS = """
     for (const button of root.querySelectorAll("button.card-header"))
       set(button, shown(button).replace(/\\s+/g, " ").trim());
   };
-  const changed = (records) => {
-    const roots = new Set();
-    for (const r of records) {
-      roots.add(r.target.getRootNode());
-      for (const n of r.addedNodes) if (n.nodeType === Node.ELEMENT_NODE) scan(n);
-    }
-    // A card's title renders in a shadow root inside its header's: the roots around a
-    // change are named again too (a few, small).
-    const around = new Set();
-    for (let root of roots) for (; root && !around.has(root); root = root.host &&
-                                 root.host.getRootNode()) around.add(root);
-    for (const root of around) name(root);
-  };
+  // The shadow roots are named again once a second, not watched: MutationObservers on
+  // every root halved a drag's updates (bench_live, the page's mouse events: 6.4–7.4 a
+  // second against 16.4 without the script, debounced or not). A pass over all roots is a
+  // few ms; a relabelled slider is named within a second. attachShadow below collects each
+  // new root as it is made; a root whose element left the page is dropped.
+  const roots = new Set([document]);
   const watch = (root) => {
     if (seen.has(root)) return;
     seen.add(root);
-    new MutationObserver(changed).observe(root, {childList: true, subtree: true,
-                                                 characterData: true});
+    roots.add(root);
     scan(root);
   };
   const scan = (node) => {
@@ -76,13 +68,21 @@ ACCESSIBLE_NAMES_JS = """
     for (const el of node.querySelectorAll("*")) if (el.shadowRoot) watch(el.shadowRoot);
     name(node);
   };
+  const shownOnce = new WeakSet();   // a root made before its element joins the page waits
+  const pass = () => {
+    for (const root of roots) {
+      if (root === document || root.host.isConnected) { shownOnce.add(root); name(root); }
+      else if (shownOnce.has(root)) roots.delete(root);   // its element left the page
+    }
+  };
   const attach = Element.prototype.attachShadow;
   Element.prototype.attachShadow = function (init) {
     const root = attach.call(this, init);
     watch(root);
     return root;
   };
-  window.fullcarNames = {scan: (node) => { watch(document); scan(node); }};
+  setInterval(pass, 1000);
+  window.fullcarNames = {scan: (node) => { scan(node); pass(); }};
   window.fullcarNames.scan(document);
 })();
 """
