@@ -205,7 +205,7 @@ def main(argv=None) -> int:
     files = (*hostile_files(folder), pathological_file(folder, args.pathological_mb))
     live: list[float] = []
     live_when: list[float] = []
-    fired: list[tuple[float, str]] = []
+    fired_at: list[tuple[float, str]] = []
     stop_probe = threading.Event()
     hostile_kinds: dict[str, int] = {}
     hostile_errors: list[str] = []
@@ -245,7 +245,7 @@ def main(argv=None) -> int:
                     t_fired = time.monotonic()
                     kind = hostile_action(hostile, url, k // turns, files, args.hostile_only)
                     hostile_kinds[kind] = hostile_kinds.get(kind, 0) + 1
-                    fired.append((t_fired, kind))
+                    fired_at.append((t_fired, kind))
                 except Exception as exc:   # the hostile page's own trouble is not counted
                     hostile_errors.append(f"{type(exc).__name__}: {str(exc)[:100]}")
                 k += 1
@@ -312,7 +312,7 @@ def main(argv=None) -> int:
         fired = ", ".join(f"{n} {kind}" for kind, n in hostile_kinds.items()) or "none"
         print(f"| hostile session's actions (not timed) | {fired} | — |")
         print(f"| pathological upload (one-number rows) | {args.pathological_mb:g} MB | 40 MB |")
-        for kind, took in sorted(worst_after(fired, live_when, live).items()):
+        for kind, took in sorted(worst_after(fired_at, live_when, live).items()):
             print(f"| /liveness max within {AFTER_ACTION_S:g} s after a {kind} | "
                   f"{took * 1e3:.0f} ms | ≤ 1000 ms |")
     print(f"| server memory before → after {args.cycles} sessions opened and closed | "
