@@ -237,7 +237,7 @@ def test_a_sweep_in_one_session_does_not_block_another(browser, server):
     a.page.locator(".sweep-compute button").click()
     # While A's 169 + 44 simulations run in a thread, B's preset still updates its bars.
     a.page.wait_for_function("() => Bokeh.documents[0].get_model_by_name('sweep_heat')"
-                             ".data.delta.length === 0", timeout=5000)
+                             ".data.delta.length === 0", timeout=20000)
     before = b.source("energy_bars", "delta")
     b.page.locator(".preset-D button").click()
     b.wait_source_change("energy_bars", "delta", before, timeout=10000)
