@@ -26,6 +26,7 @@ from numba import njit
 
 from ..errors import InputError
 from ..model.road import Bump
+from ..model.tyre import P_MAX_BAR
 from ..model.vehicle import CORNERS, Vehicle
 from ..simulation import DEFAULT_SPEED_KMH, Scenario, sample_count, simulate_reduced, warm_up
 from .comfort import _ones_spectrum, _wk_bins, wk_fft_length
@@ -56,6 +57,49 @@ def _apply(base: Scenario, point: Mapping[str, float]) -> Scenario:
             road = replace(road, **field)
     fl, fr, rl, rr = pressures
     return replace(base, pressures=(fl, fr, rl, rr), road=road, **changes)
+
+
+def _scenarios(base: Scenario, points: list[dict[str, float]]) -> list[Scenario]:
+    """The scenarios of ``points`` made from ``base``, equal to ``[_apply(base, p) for p in
+    points]``, validated together: the chunk's pressures (N, 4) bar and speeds (N,) km/h are
+    range-checked as arrays and the tyre law gives the (N, 4) stiffnesses (N/m) in one call
+    (elementwise: the same values as one scenario's), so each scenario is then made without
+    its own validation. Why: :meth:`Scenario.__post_init__` costs ~0.1 ms of Python holding
+    the GIL, a second of 10,000 scenarios during which the other core's chunk waits.
+
+    A point that changes the road (bump height or length), or any value the checks refuse,
+    takes the one-by-one path, which raises the scenario's own error."""
+    if not points or any(k.startswith("bump_") for k in points[0]):
+        return [_apply(base, p) for p in points]
+    n = len(points)
+    pressures = np.tile(np.asarray(base.pressures, dtype=float), (n, 1))
+    speeds = None
+    for name in points[0]:
+        column = np.fromiter((p[name] for p in points), dtype=float, count=n)
+        if name == "speed_kmh":
+            speeds = column
+        else:
+            pressures[:, CORNERS.index(name.split("_", 1)[1])] = column
+    ok = bool(np.all(np.isfinite(pressures) & (pressures > 0) & (pressures <= P_MAX_BAR))
+              and (speeds is None or np.all(np.isfinite(speeds) & (speeds > 0)
+                                            & (speeds <= 250))))
+    if ok:
+        car = base.vehicle
+        try:
+            kt = base.tyre_law.stiffness(pressures, car.nominal_tyre_stiffness, car.p_nom_bar)
+        except InputError:
+            ok = False
+    if not ok:
+        return [_apply(base, p) for p in points]   # raises the scenario's own error
+    template = dict(base.__dict__)
+    out = []
+    for i, p_row in enumerate(pressures.tolist()):
+        s = object.__new__(Scenario)   # frozen: its fields go straight into its __dict__
+        s.__dict__.update(template, pressures=tuple(p_row), tyre_stiffness=kt[i])
+        if speeds is not None:
+            s.__dict__["speed_kmh"] = float(speeds[i])
+        out.append(s)
+    return out
 
 
 def grid_points(grid: Mapping[str, Sequence[float] | np.ndarray], *, samples: int | None = None,
@@ -200,7 +244,7 @@ def _run_points(points: list[dict[str, float]], base: Scenario, signal: str, fs:
     after the sweep started)."""
     if prepare:
         _prepare_worker(fs, sample_count(duration, fs), low_band_hz)
-    return _run_chunk([_apply(base, p) for p in points], signal, fs, duration, low_band_hz)
+    return _run_chunk(_scenarios(base, points), signal, fs, duration, low_band_hz)
 
 
 _WARM: set[tuple[float, int, float]] = set()
