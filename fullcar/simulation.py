@@ -23,7 +23,7 @@ from .solver.contact import CONTACT_MODELS, DAMPERS, STOPS, ContactModel
 from .solver.linear import LinearTrajectory, simulate_lti
 from .solver.pieces import CACHED_RUNS
 from .solver.piecewise import PiecewiseRun
-from .solver.road_inputs import road_inputs
+from .solver.road_inputs import road_inputs_and_span
 from .solver.systems import car_systems
 
 DEFAULT_SPEED_KMH = 15.0
@@ -453,7 +453,8 @@ def _simulate_chunk(chunk: list[Scenario], t: np.ndarray, fs: float, names: list
     lengths = [s.contact_length() for s in chunk]
     contact = None if all(x is None for x in lengths) else \
         np.stack([np.full(4, 1e-9) if x is None else x for x in lengths])
-    u = road_inputs([s.road for s in chunk], lateral, speed, t_start, wheelbase, t, contact)
+    u, span = road_inputs_and_span([s.road for s in chunk], lateral, speed, t_start, wheelbase,
+                                   t, contact)
     g = systems.guards
     unilateral = np.array([s.contact == "unilateral" for s in chunk])
     g.enabled[:, :4] = unilateral[:, None]
@@ -469,7 +470,7 @@ def _simulate_chunk(chunk: list[Scenario], t: np.ndarray, fs: float, names: list
     # them whole (a walked scenario's in the pass that adds its deviation's free response).
     y = simulate_lti(a, b, b_rate, c_all, d_all, r_all, u, fs, trajectory,
                      tail_rows=0 if trajectory is not None else None,
-                     modes=(systems.lam, systems.vec, systems.vinv))
+                     modes=(systems.lam, systems.vec, systems.vinv), span=span)
     n_out = len(names)
     piecewise = PiecewiseRun(y, n_out, names, c, g, trajectory, u, fs, vehicles, kt,
                              keep_pieces)

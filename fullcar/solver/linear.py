@@ -157,7 +157,8 @@ def simulate_lti(a: np.ndarray, b: np.ndarray, b_rate: np.ndarray, c: np.ndarray
                  d: np.ndarray, d_rate: np.ndarray, u: np.ndarray, fs: float,
                  trajectory: LinearTrajectory | None = None,
                  tail_rows: int | None = None,
-                 modes: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+                 modes: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+                 span: tuple[int, int] | None = None) -> np.ndarray:
     """Outputs y = C x + D u + D_rate u̇ of N linear systems driven by sampled inputs.
 
     Args:
@@ -176,6 +177,9 @@ def simulate_lti(a: np.ndarray, b: np.ndarray, b_rate: np.ndarray, c: np.ndarray
         as it needs (``trajectory.tail``; :func:`linear_tail`). ``tail_rows=0``: every row.
         ``modes``: A's eigenvalues, eigenvectors and their inverse (complex), where the
         caller has them (:mod:`fullcar.solver.systems`); computed here otherwise.
+        ``span``: the first and last sample where u changes, as
+        :func:`fullcar.solver._kernels.linear.change_span` gives it, where the caller knows it
+        (:func:`fullcar.solver.road_inputs.road_inputs_and_span`); found here otherwise.
     """
     n_s, _m, n_t = u.shape
     h = 1.0 / fs
@@ -186,7 +190,7 @@ def simulate_lti(a: np.ndarray, b: np.ndarray, b_rate: np.ndarray, c: np.ndarray
     good = np.isfinite(cond) & (cond < _COND_LIMIT) & np.all(lam != 0, axis=1)
     if np.all(good):
         y = _modal(a, b, b_rate, c, u, fs, lam, vec, vinv, trajectory, np.arange(n_s),
-                   tail_rows)
+                   tail_rows, span)
     else:
         y = np.empty((n_s, c.shape[1], n_t))
         bad = ~good
@@ -208,7 +212,7 @@ def simulate_lti(a: np.ndarray, b: np.ndarray, b_rate: np.ndarray, c: np.ndarray
 
 
 def _modal(a, b, b_rate, c, u, fs, lam, vec, vinv, trajectory=None, rows=None,
-           tail_rows=None) -> np.ndarray:
+           tail_rows=None, span=None) -> np.ndarray:
     h = 1.0 / fs
     # One of each complex-conjugate pair (doubled at the output) and every real mode; the
     # modal drive, poles and output rows in one compiled pass (lti_kernel.modal_setup).
@@ -218,7 +222,7 @@ def _modal(a, b, b_rate, c, u, fs, lam, vec, vinv, trajectory=None, rows=None,
     # Where the road is level (constant input) the modal states are known in closed form:
     # at rest before the first change, and a fixed point plus free decay after the last. Only
     # the samples in between need the scan — for a bump, a small share of the run.
-    k_first, k_last = change_span(u)
+    k_first, k_last = change_span(u) if span is None else span
     record = {"vec": vec_k, "weight": weight, "vinv": vinv_k, "d": d_pole, "z0": z0,
               "z": None}
     if trajectory is not None:

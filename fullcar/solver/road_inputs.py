@@ -9,6 +9,12 @@ theirs, at most :data:`CACHE_BYTES` in all, least recently used out first; large
 only read them (the solver and the contact walk do). They are not flagged read-only: numba
 compiles a second version of every kernel for read-only arrays (measured: ~20 MB more
 memory per process, and a first compile in the server after each install).
+
+A sweep's chunk varies pressures far more often than the road, the speed or the car's
+geometry, so many of its scenarios have the same road input: larger calls evaluate each
+distinct input once and copy it to the scenarios that share it
+(:func:`road_inputs_and_span`), and say over which samples the road changes from those
+distinct rows alone (the solver would otherwise scan all N × 4 × T values for it).
 """
 
 from __future__ import annotations
@@ -17,6 +23,7 @@ import numpy as np
 
 from ..caching import LRUCache
 from ..model.road import RoadFeature, wheel_inputs
+from ._kernels.linear import change_span
 
 CACHED_SCENARIOS = 8
 """Largest call whose road inputs are kept (a dashboard's cases; a sweep's chunks are not)."""
@@ -43,3 +50,57 @@ def road_inputs(roads: list[RoadFeature], lateral: np.ndarray, speed: np.ndarray
         u = wheel_inputs(roads, lateral, speed, t_start, wheelbase, t, contact_length)
         ROAD_CACHE.put(key, u)
     return u
+
+
+def _distinct(roads: list[RoadFeature], lateral: np.ndarray, speed: np.ndarray,
+              t_start: np.ndarray, wheelbase: np.ndarray, contact_length: np.ndarray | None
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """Scenarios whose road inputs are the same (same road, lateral wheel positions (N, 4) m,
+    speed (N,) m/s, start (N,) s, wheelbase (N,) m and contact lengths (N, 4) m): (the first
+    scenario of each distinct input (D,), each scenario's distinct input (N,)), both int."""
+    lat = np.ascontiguousarray(lateral, dtype=float)
+    contact = (None,) * len(roads) if contact_length is None else \
+        [row.tobytes() for row in np.ascontiguousarray(contact_length, dtype=float)]
+    seen: dict[tuple, int] = {}
+    which = np.empty(len(roads), dtype=np.int64)
+    first: list[int] = []
+    for i, key in enumerate(zip(roads, [row.tobytes() for row in lat],
+                                np.asarray(speed, float).tolist(),
+                                np.asarray(t_start, float).tolist(),
+                                np.asarray(wheelbase, float).tolist(), contact)):
+        j = seen.setdefault(key, len(seen))
+        if j == len(first):
+            first.append(i)
+        which[i] = j
+    return np.asarray(first, dtype=np.int64), which
+
+
+def road_inputs_and_span(roads: list[RoadFeature], lateral: np.ndarray, speed: np.ndarray,
+                         t_start: np.ndarray, wheelbase: np.ndarray, t: np.ndarray,
+                         contact_length: np.ndarray | None = None
+                         ) -> tuple[np.ndarray, tuple[int, int]]:
+    """:func:`road_inputs` (same arguments; (N, 4, T) m) and the span of samples where any of
+    them changes, (first, last) as :func:`fullcar.solver._kernels.linear.change_span` gives
+    it for the whole array ((−1, −1): level throughout).
+
+    Calls larger than :data:`CACHED_SCENARIOS` evaluate each distinct road input once
+    (:func:`_distinct`; a pressure sweep's chunk has one) and copy it to every scenario that
+    shares it, and take the span from the distinct rows alone: the same values (each row is
+    evaluated elementwise, whatever else is in the batch) without the work per scenario.
+    """
+    if len(roads) <= CACHED_SCENARIOS:
+        u = road_inputs(roads, lateral, speed, t_start, wheelbase, t, contact_length)
+        return u, change_span(u)
+    first, which = _distinct(roads, lateral, speed, t_start, wheelbase, contact_length)
+    if first.size * 2 > len(roads):       # mostly distinct: nothing to share
+        u = wheel_inputs(roads, lateral, speed, t_start, wheelbase, t, contact_length)
+        return u, change_span(u)
+    u_d = wheel_inputs([roads[i] for i in first], lateral[first], speed[first],
+                       t_start[first], wheelbase[first], t,
+                       None if contact_length is None else contact_length[first])
+    span = change_span(u_d)
+    if first.size == 1:
+        u = np.empty((len(roads), *u_d.shape[1:]))
+        u[:] = u_d
+        return u, span
+    return u_d[which], span

@@ -138,3 +138,25 @@ def test_cli_sweep_writes_csv(tmp_path):
     done = subprocess.run([sys.executable, "-m", "fullcar", "sweep", str(bad), "-o",
                            str(tmp_path / "bad.csv")], capture_output=True, text=True)
     assert done.returncode == 2 and "pressure_ZZ" in done.stderr
+
+
+@pytest.mark.parametrize("grid", [{"pressure_FL": [1.2, 3.0], "pressure_RR": [1.5, 2.5]},
+                                  {"pressure_FR": [1.2, 3.0], "speed_kmh": [8.0, 40.0]},
+                                  {"bump_height": [0.02, 0.08]}])
+def test_chunk_scenarios_equal_those_made_one_by_one(grid):
+    # The chunk's scenarios are validated together; each equals the one _apply makes.
+    base = fullcar.Scenario(speed_kmh=15)
+    points = grid_points(grid, samples=40, seed=5)
+    made = sweep_module._scenarios(base, points)
+    one_by_one = [sweep_module._apply(base, p) for p in points]
+    assert made == one_by_one
+    for a, b in zip(made, one_by_one):
+        assert np.array_equal(a.tyre_stiffness, b.tyre_stiffness)
+        assert type(a.speed_kmh) is type(b.speed_kmh)
+
+
+def test_chunk_scenarios_refuse_what_a_scenario_refuses():
+    with pytest.raises(fullcar.FullCarInputError, match="pressures\\[FR\\]"):
+        sweep_module._scenarios(fullcar.Scenario(), [{"pressure_FR": 2.0}, {"pressure_FR": 6.5}])
+    with pytest.raises(fullcar.FullCarInputError, match="speed_kmh"):
+        sweep_module._scenarios(fullcar.Scenario(), [{"speed_kmh": 0.0}])

@@ -1,0 +1,38 @@
+"""A large call's road inputs, evaluated once per distinct input and shared, against
+wheel_inputs of every scenario, and the change span against the scan of the whole array."""
+
+import numpy as np
+import pytest
+
+import fullcar
+from fullcar.model.road import wheel_inputs
+from fullcar.solver._kernels.linear import change_span
+from fullcar.solver.road_inputs import road_inputs_and_span
+
+
+def _args(speeds, roads):
+    car = fullcar.Vehicle()
+    n = len(roads)
+    return (roads, np.tile(car.wheel_y, (n, 1)), np.asarray(speeds, float), np.full(n, 0.5),
+            np.full(n, car.wheelbase), np.arange(3001) / 1000.0)
+
+
+@pytest.mark.parametrize("speeds, roads", [
+    ([4.0] * 20, [fullcar.Bump()] * 20),                                 # one distinct input
+    ([4.0, 6.0] * 10, [fullcar.Bump()] * 20),                            # two
+    ([4.0] * 10 + [5.0] * 10, [fullcar.Bump()] * 10 + [fullcar.Bump(height=0.03)] * 10),
+    (list(np.linspace(3.0, 9.0, 20)), [fullcar.Bump()] * 20),            # all distinct
+    ([4.0] * 3, [fullcar.Bump()] * 3),                                   # small: the cache's
+])
+def test_shared_inputs_equal_each_scenario_s(speeds, roads):
+    args = _args(speeds, roads)
+    u, span = road_inputs_and_span(*args)
+    want = wheel_inputs(*args)
+    assert np.array_equal(u, want)
+    assert span == change_span(want)
+
+
+def test_level_road_has_no_span():
+    args = _args([4.0] * 12, [fullcar.Bump(offset=40.0, width=1.0)] * 12)   # meets no wheel
+    u, span = road_inputs_and_span(*args)
+    assert span == (-1, -1) and not u.any()
