@@ -1,12 +1,18 @@
 """Benchmark: fullcar.sweep over 10,000 scenarios (FL × FR pressure grid), 10 s at 1 kHz.
 
-Run:  python bench/bench_sweep.py [--side 100] [--gain-scenarios 2000] [--subset 10]
+Run:  python bench/bench_sweep.py [--side 100] [--repeats 3] [--gain-scenarios 2000]
+      [--subset 10]
 
 Prints the wall (and process CPU) time of the whole sweep (simulation and every metric:
-energy, low-band energy, peak, RMS, ISO 2631 a_w, lift-off), its peak memory growth, the
-second core's gain (a smaller sweep on one thread and on every core, alternately, medians),
-the arithmetic floor for the same work and the ratio to it, and what a loop over
-scipy.signal.lsim plus the same metrics costs per scenario on a subset. Goal: 10,000 in ≤ 3 s.
+energy, low-band energy, peak, RMS, ISO 2631 a_w, lift-off), each of ``--repeats`` runs and
+the best, its peak memory (the process's high-water mark, and its growth over the first run),
+the second core's gain (a smaller sweep on one thread and on every core, alternately: the
+ratio of the bests and of the medians), the arithmetic floor for the same work, measured in
+this run, and the best time's ratio to it, and what a loop over scipy.signal.lsim plus the
+same metrics costs per scenario on a subset. The machine's load (1-minute average, which
+counts this process) is printed beside each figure: on a shared machine the figures are only
+comparable with the floor measured beside them. Goal: 10,000 in ≤ 3 s, the second core
+≥ 1.8×.
 
 The floor is what the sweep cannot do without, timed here, on one core, in compiled code
 with nothing around it, then shared among the cores: per scenario, the metrics' two
@@ -111,6 +117,7 @@ def _timed(f):
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--side", type=int, default=100)
+    ap.add_argument("--repeats", type=int, default=3, help="runs of the whole sweep (best)")
     ap.add_argument("--subset", type=int, default=10)
     ap.add_argument("--gain-scenarios", type=int, default=2000,
                     help="scenarios of the sweeps on one thread and on every core")
@@ -125,9 +132,18 @@ def main(argv=None) -> int:
     base = fullcar.Scenario(contact=args.contact)
     sweep(base, {"pressure_FL": g[:2], "pressure_FR": g[:2]}, duration=10.0)   # loaded
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    table, wall, cpu = _timed(lambda: sweep(base, {"pressure_FL": g, "pressure_FR": g},
-                                            duration=10.0))
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024 - rss0
+    walls, cpus, loads = [], [], []
+    for i in range(max(1, args.repeats)):
+        table, wall, cpu = _timed(lambda: sweep(base, {"pressure_FL": g, "pressure_FR": g},
+                                                duration=10.0))
+        walls.append(wall)
+        cpus.append(cpu)
+        loads.append(os.getloadavg()[0])
+        if i == 0:
+            peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024 - rss0
+    best = int(np.argmin(walls))
+    wall, cpu = walls[best], cpus[best]
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     n = len(table)
 
     # The second core: one thread against every core, alternately (the machine wanders).
@@ -139,11 +155,14 @@ def main(argv=None) -> int:
             sweep(base, small, duration=10.0, workers=threads, samples=args.gain_scenarios,
                   seed=1)
             times.append(time.perf_counter() - t0)
-    gain = statistics.median(one) / statistics.median(every)
+    gain = min(one) / min(every)
+    gain_median = statistics.median(one) / statistics.median(every)
+    gain_load = os.getloadavg()[0]
 
     walked = float(np.mean(table[[f"airborne_s_{c}" for c in fullcar.CORNERS]].max(axis=1)))
     parts = floor_per_scenario(10001, 1000.0, walked * 1000.0)
     floor = sum(parts.values()) * n / cores
+    floor_load = os.getloadavg()[0]
 
     t = np.arange(10001) / 1000.0
     pick = np.linspace(0, n - 1, args.subset).astype(int)
@@ -170,20 +189,27 @@ def main(argv=None) -> int:
     print()
     print("| sweep of FL × FR pressures, 10 s at 1 kHz | wall | per scenario | speed-up |")
     print("|---|---:|---:|---:|")
-    print(f"| fullcar.sweep, {n:,} scenarios | {wall:.2f} s | {wall / n * 1e3:.3f} ms | — |")
+    print(f"| fullcar.sweep, {n:,} scenarios (best of {len(walls)}) | {wall:.2f} s | "
+          f"{wall / n * 1e3:.3f} ms | — |")
     print(f"| scipy.signal.lsim loop + the same metrics ({len(pick)} scenarios) | "
           f"{per_lsim * n:.0f} s (extrapolated) | {per_lsim * 1e3:.2f} ms | "
           f"{per_lsim / (wall / n):.0f}× |")
     print(f"\n{args.contact} tyre contact; {int(table.lift_off.sum()):,} of {n:,} leave the "
-          f"road; process CPU {cpu:.2f} s ({cpu / n * 1e3:.3f} ms per scenario); peak memory "
-          f"growth {peak:.0f} MB; goal: 10,000 in ≤ 3 s")
+          f"road; goal: 10,000 in ≤ 3 s")
+    print(f"sweep of {n:,}: " + ", ".join(f"{w:.2f} s (load {x:.2f})"
+                                         for w, x in zip(walls, loads))
+          + f"; best {wall:.2f} s, process CPU {cpu:.2f} s ({cpu / n * 1e3:.3f} ms per "
+          "scenario)")
+    print(f"peak memory: {rss:.0f} MB resident at most, {peak:.0f} MB growth over the first "
+          "sweep")
     print(f"second core: {args.gain_scenarios:,} scenarios on 1 thread "
           + ", ".join(f"{x:.2f}" for x in one) + f" s, on {cores} "
-          + ", ".join(f"{x:.2f}" for x in every) + f" s: ×{gain:.2f} (goal ≥ 1.8)")
+          + ", ".join(f"{x:.2f}" for x in every) + f" s: ×{gain:.2f} best to best, "
+          f"×{gain_median:.2f} median to median (goal ≥ 1.8; load {gain_load:.2f})")
     print(f"arithmetic floor for the same work: {floor:.2f} s on {cores} cores ("
           + ", ".join(f"{k} {v * 1e3:.3f} ms" for k, v in parts.items())
-          + f" per scenario; {walked * 1e3:.0f} ms walked on average); "
-          f"the sweep is {wall / floor:.1f}× the floor")
+          + f" per scenario; {walked * 1e3:.0f} ms walked on average; load {floor_load:.2f}); "
+          f"the sweep's best is {wall / floor:.1f}× the floor")
     return 0
 
 
