@@ -19,7 +19,8 @@ with nothing around it, then shared among the cores: per scenario, the metrics' 
 transforms of the padded record (forward and back, the Wk weighting; the band energy shares
 the forward one), the record's T samples of the M modal recurrences and their output row, and
 a 14-state one-step map for each sample a wheel is off the road (the longest airborne time of
-the scenario's four wheels: a lower bound on the samples walked).
+the scenario's four wheels: a lower bound on the samples walked). The transforms are at the
+sweep's length (:func:`fullcar.analysis.sweep.metric_fft_length`).
 """
 
 from __future__ import annotations
@@ -37,9 +38,7 @@ import scipy.signal
 from numba import njit
 
 import fullcar
-from fullcar.analysis.comfort import wk_fft_length
-from fullcar.analysis.metrics import band_fft_length
-from fullcar.analysis.sweep import _metrics, sweep
+from fullcar.analysis.sweep import _metrics, metric_fft_length, sweep
 from fullcar.model.equations import output_matrices
 from fullcar.model.road import wheel_inputs
 
@@ -94,7 +93,7 @@ def floor_per_scenario(n_t: int, fs: float, walked: float) -> dict[str, float]:
     rows, modes = 8, 7
     rng = np.random.default_rng(0)
     x = rng.standard_normal((rows, n_t))
-    n_fft = max(wk_fft_length(n_t, fs), band_fft_length(n_t))
+    n_fft = metric_fft_length(n_t, fs)   # the sweep's own transform length
     fft = _best(lambda: scipy.fft.irfft(scipy.fft.rfft(x, n_fft, axis=1, workers=1), n_fft,
                                         axis=1, workers=1)) / rows
     d = np.exp(-rng.uniform(1e-3, 1e-1, (rows, modes)) + 1j * rng.uniform(0, 0.1, (rows, modes)))

@@ -29,8 +29,8 @@ from ..model.road import Bump
 from ..model.tyre import P_MAX_BAR
 from ..model.vehicle import CORNERS, Vehicle
 from ..simulation import DEFAULT_SPEED_KMH, Scenario, sample_count, simulate_reduced, warm_up
-from .comfort import _ones_spectrum, _wk_bins, wk_fft_length
-from .metrics import DEFAULT_LOW_BAND_HZ, band_fft_length, band_weights
+from .comfort import _ones_spectrum, _wk_bins
+from .metrics import DEFAULT_LOW_BAND_HZ, band_weights
 
 GRID_NAMES = ("pressure_FL", "pressure_FR", "pressure_RL", "pressure_RR", "speed_kmh",
               "bump_height", "bump_length")
@@ -130,6 +130,30 @@ def grid_points(grid: Mapping[str, Sequence[float] | np.ndarray], *, samples: in
     return [dict(zip(names, combo)) for combo in itertools.product(*values.values())]
 
 
+def metric_fft_length(n_samples: int, fs: float) -> int:
+    """The transform length of a sweep's metrics for records of ``n_samples`` samples at ``fs``
+    Hz: the smallest m · 2^j (m ∈ 1, 3, 5, 9, 15) at which both the Wk weighting's padding
+    (≥ T + 20 s · fs + 1, :func:`fullcar.analysis.comfort.wk_fft_length`'s condition) and the
+    band energy's (≥ 2T − 1, :func:`fullcar.analysis.metrics.band_fft_length`) hold.
+
+    Why not wk_fft_length's power of two: for 10 s at 1 kHz that is 32,768 points where
+    30,720 (15 · 2^11) suffice, and pocketfft does a length with a large power of two about as
+    fast per point as a pure one (measured on this project's 2-core machine, 8 rows forward
+    and back, 40 runs interleaved: median 0.72 against 0.90 ms per row, best 0.32 against
+    0.37); scipy's next_fast_len (30,375 = 3^5 · 5^3) was slower than either. The metrics
+    equal those at 32,768 to rounding (measured ≤ 4e-15 relative): past 20 s the high-pass's
+    impulse response has decayed by e^−35, and the band energy is exact at any length
+    ≥ 2T − 1."""
+    need = max(n_samples + int(20 * fs) + 1, 2 * n_samples - 1)
+    lengths = []
+    for m in (1, 3, 5, 9, 15):
+        length = m
+        while length < need:
+            length *= 2
+        lengths.append(length)
+    return min(lengths)
+
+
 METRIC_ROWS = 8
 """Rows whose metrics are computed at once in a sweep: their padded spectra (~2 MB) stay in
 cache (measured 0.41–0.52 ms per row against 0.66–0.72 for blocks of 50)."""
@@ -203,9 +227,10 @@ def _metrics(y: np.ndarray, fs: float, low_band_hz: float) -> dict[str, np.ndarr
     (:func:`fullcar.analysis.metrics.band_weights`,
     :func:`fullcar.analysis.comfort.wk_weight_of_spectrum`), on this thread (the sweep runs
     a chunk per core); the rest is two compiled passes, one over the records, one over their
-    spectra. Rows go through it in blocks of :data:`METRIC_ROWS`."""
+    spectra. Rows go through it in blocks of :data:`METRIC_ROWS`, transformed at
+    :func:`metric_fft_length`."""
     n_rows, n = y.shape
-    n_fft = max(wk_fft_length(n, fs), band_fft_length(n))
+    n_fft = metric_fft_length(n, fs)
     weights = band_weights(n, fs, (0.0, float(low_band_hz)), n_fft)
     ones, wk = _ones_spectrum(n, n_fft), _wk_bins(n_fft, fs)
     sums, weighted = np.empty((n_rows, 3)), np.empty((n_rows, 3))

@@ -160,3 +160,29 @@ def test_chunk_scenarios_refuse_what_a_scenario_refuses():
         sweep_module._scenarios(fullcar.Scenario(), [{"pressure_FR": 2.0}, {"pressure_FR": 6.5}])
     with pytest.raises(fullcar.FullCarInputError, match="speed_kmh"):
         sweep_module._scenarios(fullcar.Scenario(), [{"speed_kmh": 0.0}])
+
+
+@pytest.mark.parametrize("n, fs", [(10001, 1000.0), (4001, 1000.0), (601, 200.0), (3, 200.0),
+                                   (100001, 1000.0)])
+def test_metric_fft_length_pads_enough_for_both_measures(n, fs):
+    from fullcar.analysis.comfort import wk_fft_length
+    from fullcar.analysis.metrics import band_fft_length
+    length = sweep_module.metric_fft_length(n, fs)
+    assert length >= n + int(20 * fs) + 1 and length >= 2 * n - 1
+    assert length <= max(wk_fft_length(n, fs), band_fft_length(n)) * 2
+    odd = length
+    while odd % 2 == 0:
+        odd //= 2
+    assert odd in (1, 3, 5, 9, 15)
+
+
+def test_metrics_at_the_sweep_s_length_equal_the_analysis_functions():
+    # The sweep's transform length is not ride_comfort's power of two: the same a_w and band
+    # energy to rounding.
+    r = fullcar.simulate([fullcar.Scenario(pressures=(p, 2.3, 2.3, 2.3)) for p in (1.5, 2.3)],
+                         duration=6.0, outputs=["body_acc_FL"])
+    y = r["body_acc_FL"]
+    m = sweep_module._metrics(y, r.fs, 5.0)
+    assert m["iso_aw"] == pytest.approx(fullcar.ride_comfort(y, r.fs).a_w, rel=1e-13)
+    low = fullcar.signal_energy(y, r.fs, band=(0.0, 5.0))
+    assert m["energy_low"] == pytest.approx(low, rel=1e-13)
