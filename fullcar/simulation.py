@@ -391,10 +391,13 @@ def _run_chunks_compiled(items: list[Scenario], t: np.ndarray, fs: float, names:
     # A small run's contact states are kept for the next (the dashboard re-runs its cases);
     # a large one's would only push those out of the cache.
     keep_pieces = n <= CACHED_RUNS
+    # The road inputs of the chunk before, handed to the next where they are the same (a
+    # pressure sweep's): read only, shared by the threads (road_inputs_and_span).
+    last_road: dict = {}
 
     def run(start: int) -> None:
         chunk = items[start:start + chunk_size]
-        y, chunk_stats = _simulate_chunk(chunk, t, fs, names, keep_pieces)
+        y, chunk_stats = _simulate_chunk(chunk, t, fs, names, keep_pieces, last_road)
         finite = np.isfinite(y).all(axis=(1, 2))
         if not finite.all():
             bad = start + int(np.flatnonzero(~finite)[0])
@@ -432,8 +435,11 @@ def warm_up() -> float:
 
 
 def _simulate_chunk(chunk: list[Scenario], t: np.ndarray, fs: float, names: list[str],
-                    keep_pieces: bool = False) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+                    keep_pieces: bool = False, last_road: dict | None = None
+                    ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """(n, len(names), T) outputs for a chunk of scenarios, and the contact statistics.
+    ``last_road``: the run's memo of the previous chunk's road inputs
+    (:func:`fullcar.solver.road_inputs.road_inputs_and_span`).
 
     The linear solution comes first (exact, :mod:`fullcar.solver.linear`); it carries the guards of
     :mod:`fullcar.solver.contact` (tyre loads; stop clearances where a car has stops) as extra rows,
@@ -454,7 +460,7 @@ def _simulate_chunk(chunk: list[Scenario], t: np.ndarray, fs: float, names: list
     contact = None if all(x is None for x in lengths) else \
         np.stack([np.full(4, 1e-9) if x is None else x for x in lengths])
     u, span = road_inputs_and_span([s.road for s in chunk], lateral, speed, t_start, wheelbase,
-                                   t, contact)
+                                   t, contact, last_road)
     g = systems.guards
     unilateral = np.array([s.contact == "unilateral" for s in chunk])
     g.enabled[:, :4] = unilateral[:, None]

@@ -54,10 +54,11 @@ def road_inputs(roads: list[RoadFeature], lateral: np.ndarray, speed: np.ndarray
 
 def _distinct(roads: list[RoadFeature], lateral: np.ndarray, speed: np.ndarray,
               t_start: np.ndarray, wheelbase: np.ndarray, contact_length: np.ndarray | None
-              ) -> tuple[np.ndarray, np.ndarray]:
+              ) -> tuple[np.ndarray, np.ndarray, tuple]:
     """Scenarios whose road inputs are the same (same road, lateral wheel positions (N, 4) m,
     speed (N,) m/s, start (N,) s, wheelbase (N,) m and contact lengths (N, 4) m): (the first
-    scenario of each distinct input (D,), each scenario's distinct input (N,)), both int."""
+    scenario of each distinct input (D,), each scenario's distinct input (N,), both int; the
+    distinct inputs' keys (D,), hashable)."""
     lat = np.ascontiguousarray(lateral, dtype=float)
     contact = (None,) * len(roads) if contact_length is None else \
         [row.tobytes() for row in np.ascontiguousarray(contact_length, dtype=float)]
@@ -72,13 +73,13 @@ def _distinct(roads: list[RoadFeature], lateral: np.ndarray, speed: np.ndarray,
         if j == len(first):
             first.append(i)
         which[i] = j
-    return np.asarray(first, dtype=np.int64), which
+    return np.asarray(first, dtype=np.int64), which, tuple(seen)
 
 
 def road_inputs_and_span(roads: list[RoadFeature], lateral: np.ndarray, speed: np.ndarray,
                          t_start: np.ndarray, wheelbase: np.ndarray, t: np.ndarray,
-                         contact_length: np.ndarray | None = None
-                         ) -> tuple[np.ndarray, tuple[int, int]]:
+                         contact_length: np.ndarray | None = None,
+                         last: dict | None = None) -> tuple[np.ndarray, tuple[int, int]]:
     """:func:`road_inputs` (same arguments; (N, 4, T) m) and the span of samples where any of
     them changes, (first, last) as :func:`fullcar.solver._kernels.linear.change_span` gives
     it for the whole array ((−1, −1): level throughout).
@@ -87,14 +88,23 @@ def road_inputs_and_span(roads: list[RoadFeature], lateral: np.ndarray, speed: n
     (:func:`_distinct`; a pressure sweep's chunk has one) and copy it to every scenario that
     shares it, and take the span from the distinct rows alone: the same values (each row is
     evaluated elementwise, whatever else is in the batch) without the work per scenario.
+    ``last``: a dict the caller keeps over one run's chunks, holding the previous call's
+    result: a chunk whose scenarios have the same road inputs, in the same pattern, as the
+    one before (a pressure sweep's next sub-chunk) gets that same array back, neither
+    evaluated nor written again (callers only read it, as the module says). Why: writing
+    (N, 4, T) is ~10 MB per sub-chunk of 31 scenarios of 10 s at 1 kHz, memory traffic the
+    two cores share.
     """
     if len(roads) <= CACHED_SCENARIOS:
         u = road_inputs(roads, lateral, speed, t_start, wheelbase, t, contact_length)
         return u, change_span(u)
-    first, which = _distinct(roads, lateral, speed, t_start, wheelbase, contact_length)
+    first, which, keys = _distinct(roads, lateral, speed, t_start, wheelbase, contact_length)
     if first.size * 2 > len(roads):       # mostly distinct: nothing to share
         u = wheel_inputs(roads, lateral, speed, t_start, wheelbase, t, contact_length)
         return u, change_span(u)
+    key = (keys, which.tobytes(), t.size, float(t[0]), float(t[-1]))
+    if last is not None and last.get("key") == key:
+        return last["u"], last["span"]
     u_d = wheel_inputs([roads[i] for i in first], lateral[first], speed[first],
                        t_start[first], wheelbase[first], t,
                        None if contact_length is None else contact_length[first])
@@ -102,5 +112,8 @@ def road_inputs_and_span(roads: list[RoadFeature], lateral: np.ndarray, speed: n
     if first.size == 1:
         u = np.empty((len(roads), *u_d.shape[1:]))
         u[:] = u_d
-        return u, span
-    return u_d[which], span
+    else:
+        u = u_d[which]
+    if last is not None:
+        last.update(key=key, u=u, span=span)
+    return u, span

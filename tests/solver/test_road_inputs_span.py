@@ -36,3 +36,17 @@ def test_level_road_has_no_span():
     args = _args([4.0] * 12, [fullcar.Bump(offset=40.0, width=1.0)] * 12)   # meets no wheel
     u, span = road_inputs_and_span(*args)
     assert span == (-1, -1) and not u.any()
+
+
+def test_a_run_s_next_chunk_with_the_same_inputs_gets_the_same_array():
+    last: dict = {}
+    args = _args([4.0] * 20, [fullcar.Bump()] * 20)
+    u1, span1 = road_inputs_and_span(*args, last=last)
+    u2, span2 = road_inputs_and_span(*args, last=last)
+    assert u2 is u1 and span2 == span1
+    other = _args([4.0] * 19, [fullcar.Bump()] * 19)       # a shorter last chunk
+    u3, _ = road_inputs_and_span(*other, last=last)
+    assert u3 is not u1 and np.array_equal(u3, wheel_inputs(*other))
+    faster = _args([5.0] * 20, [fullcar.Bump()] * 20)
+    u4, span4 = road_inputs_and_span(*faster, last=last)
+    assert np.array_equal(u4, wheel_inputs(*faster)) and span4 == change_span(u4)
