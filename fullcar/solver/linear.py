@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
+from ._kernels.direct import direct_terms
 from ._kernels.linear import add_direct, change_span, modal_scan, modal_setup
 
 _COND_LIMIT = 1e8
@@ -189,8 +190,11 @@ def simulate_lti(a: np.ndarray, b: np.ndarray, b_rate: np.ndarray, c: np.ndarray
     # The modal path starts from z0 = −Λ⁻¹ V⁻¹ B u0: it needs every λ ≠ 0.
     good = np.isfinite(cond) & (cond < _COND_LIMIT) & np.all(lam != 0, axis=1)
     if np.all(good):
-        y = _modal(a, b, b_rate, c, u, fs, lam, vec, vinv, trajectory, np.arange(n_s),
-                   tail_rows, span)
+        y, unwritten = _modal(a, b, b_rate, c, u, fs, lam, vec, vinv, trajectory,
+                              np.arange(n_s), tail_rows, span)
+        # Rows from unwritten[0] on, samples from unwritten[1] on: D u alone, in the pass
+        # that adds D u everywhere else (no zeroing pass first).
+        direct_terms(y, d, u, *unwritten)
     else:
         y = np.empty((n_s, c.shape[1], n_t))
         bad = ~good
@@ -204,15 +208,18 @@ def simulate_lti(a: np.ndarray, b: np.ndarray, b_rate: np.ndarray, c: np.ndarray
             y[bad] = _direct(a[bad], b[bad], b_rate[bad], c[bad], u[bad], x0, fs)
         if np.any(good):
             y[good] = _modal(a[good], b[good], b_rate[good], c[good], u[good], fs, lam[good],
-                             vec[good], vinv[good], trajectory, np.flatnonzero(good))
-    add_direct(y, d, u)
+                             vec[good], vinv[good], trajectory, np.flatnonzero(good))[0]
+        add_direct(y, d, u)
     if np.any(d_rate):
         y += d_rate @ np.gradient(u, h, axis=2)
     return y
 
 
 def _modal(a, b, b_rate, c, u, fs, lam, vec, vinv, trajectory=None, rows=None,
-           tail_rows=None, span=None) -> np.ndarray:
+           tail_rows=None, span=None) -> tuple[np.ndarray, tuple[int, int]]:
+    """The modal solution's outputs (N, P, T) without the direct term, and (p, k): rows p and
+    on are left unwritten (not even zeroed) from sample k on, the tail ``tail_rows`` leaves
+    to the caller ((P, T): none); the caller writes D u there (:func:`simulate_lti`)."""
     h = 1.0 / fs
     # One of each complex-conjugate pair (doubled at the output) and every real mode; the
     # modal drive, poles and output rows in one compiled pass (lti_kernel.modal_setup).
@@ -228,19 +235,20 @@ def _modal(a, b, b_rate, c, u, fs, lam, vec, vinv, trajectory=None, rows=None,
     if trajectory is not None:
         trajectory.add_modal(rows, record)
     if k_first < 0:
-        return np.repeat((cv @ z0[:, :, None]).real, n_t, axis=2)
+        return np.repeat((cv @ z0[:, :, None]).real, n_t, axis=2), (c.shape[1], n_t)
     n_tail = n_t - (k_last + 2)
     y = np.empty((n_s, c.shape[1], n_t))
     z, z_fixed = modal_scan(d_pole, p0, p1, cv, u, z0, k_first, k_last, y)
     start = z[:, :, -1] - z_fixed
     record.update(z=z, k_first=k_first, k_last=k_last, z_fixed=z_fixed, start=start)
     p_tail = c.shape[1] if tail_rows is None or trajectory is None else tail_rows
+    unwritten = (c.shape[1], n_t)
     if trajectory is not None and p_tail < c.shape[1]:
-        y[:, p_tail:, k_last + 2:] = 0.0
+        unwritten = (p_tail, k_last + 2)
         trajectory.tail = Tail(k_last=k_last, cv=cv, z_fixed=z_fixed, start=start, d=d_pole)
     if n_tail > 0 and p_tail:
         linear_tail(cv[:, :p_tail], start, z_fixed, d_pole, n_tail, y[:, :p_tail, k_last + 2:])
-    return y
+    return y, unwritten
 
 
 def linear_tail(cv: np.ndarray, start: np.ndarray, z_fixed: np.ndarray, d: np.ndarray,
