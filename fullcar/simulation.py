@@ -24,7 +24,7 @@ from .solver.linear import LinearTrajectory, simulate_lti
 from .solver.pieces import CACHED_RUNS
 from .solver.piecewise import PiecewiseRun
 from .solver.road_inputs import road_inputs_and_span
-from .solver.systems import car_systems
+from .solver.systems import CarSystems, car_systems
 
 DEFAULT_SPEED_KMH = 15.0
 """The seed gives no speed over its bump; 15 km/h is a usual speed-bump crossing speed and lies
@@ -47,6 +47,9 @@ MAX_OUTPUT_BYTES = 4 * 2**30
 
 _DEFAULT_WORKERS = max(1, min(4, os.cpu_count() or 1))
 _CHUNK_ELEMENTS = 2_500_000  # complex modal samples per chunk (~40 MB per working array)
+_SYSTEM_BLOCK = 256
+"""Scenarios whose systems a run of chunks one after another builds at once (~20 kB each):
+a sweep's chunk of 250 in one batched call instead of one per sub-chunk of 31."""
 R = TypeVar("R")
 
 
@@ -394,10 +397,34 @@ def _run_chunks_compiled(items: list[Scenario], t: np.ndarray, fs: float, names:
     # The road inputs of the chunk before, handed to the next where they are the same (a
     # pressure sweep's): read only, shared by the threads (road_inputs_and_span).
     last_road: dict = {}
+    starts = range(0, n, chunk_size)
+    if workers is None:
+        workers = min(_DEFAULT_WORKERS, len(starts))
+    threaded = workers > 1 and len(starts) > 1
+    # Chunks run one after another (a sweep's, each on its own thread): their systems are
+    # built for blocks of several chunks at once, in fewer, larger batched calls (the Python
+    # around each call holds the GIL the other thread's chunk waits for).
+    block = chunk_size * max(1, _SYSTEM_BLOCK // chunk_size) if not threaded and \
+        not keep_pieces else 0
+    built: dict[int, CarSystems] = {}
+
+    def systems_of(start: int) -> CarSystems | None:
+        if not block:
+            return None
+        first = start - start % block
+        if first not in built:
+            built.clear()
+            part = items[first:first + block]
+            built[first] = car_systems([s.vehicle for s in part],
+                                       np.stack([s.tyre_stiffness for s in part]), names,
+                                       [s.name for s in part])
+        stop = min(start + chunk_size, n)
+        return built[first].rows(slice(start - first, stop - first))
 
     def run(start: int) -> None:
         chunk = items[start:start + chunk_size]
-        y, chunk_stats = _simulate_chunk(chunk, t, fs, names, keep_pieces, last_road)
+        y, chunk_stats = _simulate_chunk(chunk, t, fs, names, keep_pieces, last_road,
+                                         systems_of(start))
         finite = np.isfinite(y).all(axis=(1, 2))
         if not finite.all():
             bad = start + int(np.flatnonzero(~finite)[0])
@@ -409,10 +436,7 @@ def _run_chunks_compiled(items: list[Scenario], t: np.ndarray, fs: float, names:
         for key, value in chunk_stats.items():
             stats[key][sl] = value
 
-    starts = range(0, n, chunk_size)
-    if workers is None:
-        workers = min(_DEFAULT_WORKERS, len(starts))
-    if workers > 1 and len(starts) > 1:
+    if threaded:
         # numpy releases the GIL in its loops, so chunks on threads share the cores; each
         # chunk writes its own rows of the outputs.
         with ThreadPoolExecutor(max_workers=workers) as pool:
@@ -435,11 +459,14 @@ def warm_up() -> float:
 
 
 def _simulate_chunk(chunk: list[Scenario], t: np.ndarray, fs: float, names: list[str],
-                    keep_pieces: bool = False, last_road: dict | None = None
+                    keep_pieces: bool = False, last_road: dict | None = None,
+                    systems: CarSystems | None = None
                     ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """(n, len(names), T) outputs for a chunk of scenarios, and the contact statistics.
     ``last_road``: the run's memo of the previous chunk's road inputs
-    (:func:`fullcar.solver.road_inputs.road_inputs_and_span`).
+    (:func:`fullcar.solver.road_inputs.road_inputs_and_span`); ``systems``: the chunk's
+    all-on-road systems where the caller built them (:func:`fullcar.solver.systems.build`,
+    for these scenarios and ``names``), built here otherwise.
 
     The linear solution comes first (exact, :mod:`fullcar.solver.linear`); it carries the guards of
     :mod:`fullcar.solver.contact` (tyre loads; stop clearances where a car has stops) as extra rows,
@@ -448,7 +475,8 @@ def _simulate_chunk(chunk: list[Scenario], t: np.ndarray, fs: float, names: list
     """
     vehicles = [s.vehicle for s in chunk]
     kt = np.stack([s.tyre_stiffness for s in chunk])
-    systems = car_systems(vehicles, kt, names, [s.name for s in chunk], keep=keep_pieces)
+    if systems is None:
+        systems = car_systems(vehicles, kt, names, [s.name for s in chunk], keep=keep_pieces)
     a, b, b_rate = systems.a, systems.b, systems.b_rate
     c, d, d_rate = systems.c, systems.d, systems.d_rate
     table = vehicle_table(vehicles)

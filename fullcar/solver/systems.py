@@ -42,7 +42,11 @@ class CarSystems:
 
     def row(self, i: int) -> CarSystems:
         """Scenario i alone (a batch of one; views)."""
-        sl, g = slice(i, i + 1), self.guards
+        return self.rows(slice(i, i + 1))
+
+    def rows(self, sl: slice) -> CarSystems:
+        """Scenarios ``sl`` (a slice of the leading axis; views, C-contiguous as the whole)."""
+        g = self.guards
         return CarSystems(self.a[sl], self.b[sl], self.b_rate[sl], self.c[sl], self.d[sl],
                           self.d_rate[sl],
                           Guards(g.h[sl], g.j[sl], g.r[sl], g.g0[sl], g.enabled[sl]),
