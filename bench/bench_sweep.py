@@ -38,7 +38,16 @@ import scipy.signal
 from numba import njit
 
 import fullcar
-from fullcar.analysis.sweep import _metrics, metric_fft_length, sweep
+from fullcar.analysis.sweep import _metrics, sweep
+
+try:
+    from fullcar.analysis.sweep import metric_fft_length
+except ImportError:   # a library before the sweep had its own length: the analysis' length
+    from fullcar.analysis.comfort import wk_fft_length
+    from fullcar.analysis.metrics import band_fft_length
+
+    def metric_fft_length(n_samples: int, fs: float) -> int:
+        return max(wk_fft_length(n_samples, fs), band_fft_length(n_samples))
 from fullcar.model.equations import output_matrices
 from fullcar.model.road import wheel_inputs
 
