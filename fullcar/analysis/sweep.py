@@ -26,10 +26,11 @@ from numba import njit
 
 from ..errors import InputError
 from ..model.road import Bump
+from ..model.tyre import P_MAX_BAR
 from ..model.vehicle import CORNERS, Vehicle
 from ..simulation import DEFAULT_SPEED_KMH, Scenario, sample_count, simulate_reduced, warm_up
-from .comfort import _ones_spectrum, _wk_bins, wk_fft_length
-from .metrics import DEFAULT_LOW_BAND_HZ, band_fft_length, band_weights
+from .comfort import _ones_spectrum, _wk_bins
+from .metrics import DEFAULT_LOW_BAND_HZ, band_weights
 
 GRID_NAMES = ("pressure_FL", "pressure_FR", "pressure_RL", "pressure_RR", "speed_kmh",
               "bump_height", "bump_length")
@@ -58,6 +59,49 @@ def _apply(base: Scenario, point: Mapping[str, float]) -> Scenario:
     return replace(base, pressures=(fl, fr, rl, rr), road=road, **changes)
 
 
+def _scenarios(base: Scenario, points: list[dict[str, float]]) -> list[Scenario]:
+    """The scenarios of ``points`` made from ``base``, equal to ``[_apply(base, p) for p in
+    points]``, validated together: the chunk's pressures (N, 4) bar and speeds (N,) km/h are
+    range-checked as arrays and the tyre law gives the (N, 4) stiffnesses (N/m) in one call
+    (elementwise: the same values as one scenario's), so each scenario is then made without
+    its own validation. Why: :meth:`Scenario.__post_init__` costs ~0.1 ms of Python holding
+    the GIL, a second of 10,000 scenarios during which the other core's chunk waits.
+
+    A point that changes the road (bump height or length), or any value the checks refuse,
+    takes the one-by-one path, which raises the scenario's own error."""
+    if not points or any(k.startswith("bump_") for k in points[0]):
+        return [_apply(base, p) for p in points]
+    n = len(points)
+    pressures = np.tile(np.asarray(base.pressures, dtype=float), (n, 1))
+    speeds = None
+    for name in points[0]:
+        column = np.fromiter((p[name] for p in points), dtype=float, count=n)
+        if name == "speed_kmh":
+            speeds = column
+        else:
+            pressures[:, CORNERS.index(name.split("_", 1)[1])] = column
+    ok = bool(np.all(np.isfinite(pressures) & (pressures > 0) & (pressures <= P_MAX_BAR))
+              and (speeds is None or np.all(np.isfinite(speeds) & (speeds > 0)
+                                            & (speeds <= 250))))
+    if ok:
+        car = base.vehicle
+        try:
+            kt = base.tyre_law.stiffness(pressures, car.nominal_tyre_stiffness, car.p_nom_bar)
+        except InputError:
+            ok = False
+    if not ok:
+        return [_apply(base, p) for p in points]   # raises the scenario's own error
+    template = dict(base.__dict__)
+    out = []
+    for i, p_row in enumerate(pressures.tolist()):
+        s = object.__new__(Scenario)   # frozen: its fields go straight into its __dict__
+        s.__dict__.update(template, pressures=tuple(p_row), tyre_stiffness=kt[i])
+        if speeds is not None:
+            s.__dict__["speed_kmh"] = float(speeds[i])
+        out.append(s)
+    return out
+
+
 def grid_points(grid: Mapping[str, Sequence[float] | np.ndarray], *, samples: int | None = None,
                 seed: int = 0) -> list[dict[str, float]]:
     """The full grid (a Cartesian product, last name fastest), or ``samples`` points drawn
@@ -84,6 +128,30 @@ def grid_points(grid: Mapping[str, Sequence[float] | np.ndarray], *, samples: in
                          f"{MAX_SCENARIOS:,}; sample it (samples=) or coarsen it")
     names = list(values)
     return [dict(zip(names, combo)) for combo in itertools.product(*values.values())]
+
+
+def metric_fft_length(n_samples: int, fs: float) -> int:
+    """The transform length of a sweep's metrics for records of ``n_samples`` samples at ``fs``
+    Hz: the smallest m · 2^j (m ∈ 1, 3, 5, 9, 15) at which both the Wk weighting's padding
+    (≥ T + 20 s · fs + 1, :func:`fullcar.analysis.comfort.wk_fft_length`'s condition) and the
+    band energy's (≥ 2T − 1, :func:`fullcar.analysis.metrics.band_fft_length`) hold.
+
+    Why not wk_fft_length's power of two: for 10 s at 1 kHz that is 32,768 points where
+    30,720 (15 · 2^11) suffice, and pocketfft does a length with a large power of two about as
+    fast per point as a pure one (measured on this project's 2-core machine, 8 rows forward
+    and back, 40 runs interleaved: median 0.72 against 0.90 ms per row, best 0.32 against
+    0.37); scipy's next_fast_len (30,375 = 3^5 · 5^3) was slower than either. The metrics
+    equal those at 32,768 to rounding (measured ≤ 4e-15 relative): past 20 s the high-pass's
+    impulse response has decayed by e^−35, and the band energy is exact at any length
+    ≥ 2T − 1."""
+    need = max(n_samples + int(20 * fs) + 1, 2 * n_samples - 1)
+    lengths = []
+    for m in (1, 3, 5, 9, 15):
+        length = m
+        while length < need:
+            length *= 2
+        lengths.append(length)
+    return min(lengths)
 
 
 METRIC_ROWS = 8
@@ -159,9 +227,10 @@ def _metrics(y: np.ndarray, fs: float, low_band_hz: float) -> dict[str, np.ndarr
     (:func:`fullcar.analysis.metrics.band_weights`,
     :func:`fullcar.analysis.comfort.wk_weight_of_spectrum`), on this thread (the sweep runs
     a chunk per core); the rest is two compiled passes, one over the records, one over their
-    spectra. Rows go through it in blocks of :data:`METRIC_ROWS`."""
+    spectra. Rows go through it in blocks of :data:`METRIC_ROWS`, transformed at
+    :func:`metric_fft_length`."""
     n_rows, n = y.shape
-    n_fft = max(wk_fft_length(n, fs), band_fft_length(n))
+    n_fft = metric_fft_length(n, fs)
     weights = band_weights(n, fs, (0.0, float(low_band_hz)), n_fft)
     ones, wk = _ones_spectrum(n, n_fft), _wk_bins(n_fft, fs)
     sums, weighted = np.empty((n_rows, 3)), np.empty((n_rows, 3))
@@ -200,7 +269,7 @@ def _run_points(points: list[dict[str, float]], base: Scenario, signal: str, fs:
     after the sweep started)."""
     if prepare:
         _prepare_worker(fs, sample_count(duration, fs), low_band_hz)
-    return _run_chunk([_apply(base, p) for p in points], signal, fs, duration, low_band_hz)
+    return _run_chunk(_scenarios(base, points), signal, fs, duration, low_band_hz)
 
 
 _WARM: set[tuple[float, int, float]] = set()

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
+from ._kernels.direct import direct_terms
 from ._kernels.linear import add_direct, change_span, modal_scan, modal_setup
 
 _COND_LIMIT = 1e8
@@ -157,7 +158,8 @@ def simulate_lti(a: np.ndarray, b: np.ndarray, b_rate: np.ndarray, c: np.ndarray
                  d: np.ndarray, d_rate: np.ndarray, u: np.ndarray, fs: float,
                  trajectory: LinearTrajectory | None = None,
                  tail_rows: int | None = None,
-                 modes: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+                 modes: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+                 span: tuple[int, int] | None = None) -> np.ndarray:
     """Outputs y = C x + D u + D_rate u̇ of N linear systems driven by sampled inputs.
 
     Args:
@@ -176,6 +178,9 @@ def simulate_lti(a: np.ndarray, b: np.ndarray, b_rate: np.ndarray, c: np.ndarray
         as it needs (``trajectory.tail``; :func:`linear_tail`). ``tail_rows=0``: every row.
         ``modes``: A's eigenvalues, eigenvectors and their inverse (complex), where the
         caller has them (:mod:`fullcar.solver.systems`); computed here otherwise.
+        ``span``: the first and last sample where u changes, as
+        :func:`fullcar.solver._kernels.linear.change_span` gives it, where the caller knows it
+        (:func:`fullcar.solver.road_inputs.road_inputs_and_span`); found here otherwise.
     """
     n_s, _m, n_t = u.shape
     h = 1.0 / fs
@@ -185,8 +190,11 @@ def simulate_lti(a: np.ndarray, b: np.ndarray, b_rate: np.ndarray, c: np.ndarray
     # The modal path starts from z0 = −Λ⁻¹ V⁻¹ B u0: it needs every λ ≠ 0.
     good = np.isfinite(cond) & (cond < _COND_LIMIT) & np.all(lam != 0, axis=1)
     if np.all(good):
-        y = _modal(a, b, b_rate, c, u, fs, lam, vec, vinv, trajectory, np.arange(n_s),
-                   tail_rows)
+        y, unwritten = _modal(a, b, b_rate, c, u, fs, lam, vec, vinv, trajectory,
+                              np.arange(n_s), tail_rows, span)
+        # Rows from unwritten[0] on, samples from unwritten[1] on: D u alone, in the pass
+        # that adds D u everywhere else (no zeroing pass first).
+        direct_terms(y, d, u, *unwritten)
     else:
         y = np.empty((n_s, c.shape[1], n_t))
         bad = ~good
@@ -200,15 +208,18 @@ def simulate_lti(a: np.ndarray, b: np.ndarray, b_rate: np.ndarray, c: np.ndarray
             y[bad] = _direct(a[bad], b[bad], b_rate[bad], c[bad], u[bad], x0, fs)
         if np.any(good):
             y[good] = _modal(a[good], b[good], b_rate[good], c[good], u[good], fs, lam[good],
-                             vec[good], vinv[good], trajectory, np.flatnonzero(good))
-    add_direct(y, d, u)
+                             vec[good], vinv[good], trajectory, np.flatnonzero(good))[0]
+        add_direct(y, d, u)
     if np.any(d_rate):
         y += d_rate @ np.gradient(u, h, axis=2)
     return y
 
 
 def _modal(a, b, b_rate, c, u, fs, lam, vec, vinv, trajectory=None, rows=None,
-           tail_rows=None) -> np.ndarray:
+           tail_rows=None, span=None) -> tuple[np.ndarray, tuple[int, int]]:
+    """The modal solution's outputs (N, P, T) without the direct term, and (p, k): rows p and
+    on are left unwritten (not even zeroed) from sample k on, the tail ``tail_rows`` leaves
+    to the caller ((P, T): none); the caller writes D u there (:func:`simulate_lti`)."""
     h = 1.0 / fs
     # One of each complex-conjugate pair (doubled at the output) and every real mode; the
     # modal drive, poles and output rows in one compiled pass (lti_kernel.modal_setup).
@@ -218,25 +229,26 @@ def _modal(a, b, b_rate, c, u, fs, lam, vec, vinv, trajectory=None, rows=None,
     # Where the road is level (constant input) the modal states are known in closed form:
     # at rest before the first change, and a fixed point plus free decay after the last. Only
     # the samples in between need the scan — for a bump, a small share of the run.
-    k_first, k_last = change_span(u)
+    k_first, k_last = change_span(u) if span is None else span
     record = {"vec": vec_k, "weight": weight, "vinv": vinv_k, "d": d_pole, "z0": z0,
               "z": None}
     if trajectory is not None:
         trajectory.add_modal(rows, record)
     if k_first < 0:
-        return np.repeat((cv @ z0[:, :, None]).real, n_t, axis=2)
+        return np.repeat((cv @ z0[:, :, None]).real, n_t, axis=2), (c.shape[1], n_t)
     n_tail = n_t - (k_last + 2)
     y = np.empty((n_s, c.shape[1], n_t))
     z, z_fixed = modal_scan(d_pole, p0, p1, cv, u, z0, k_first, k_last, y)
     start = z[:, :, -1] - z_fixed
     record.update(z=z, k_first=k_first, k_last=k_last, z_fixed=z_fixed, start=start)
     p_tail = c.shape[1] if tail_rows is None or trajectory is None else tail_rows
+    unwritten = (c.shape[1], n_t)
     if trajectory is not None and p_tail < c.shape[1]:
-        y[:, p_tail:, k_last + 2:] = 0.0
+        unwritten = (p_tail, k_last + 2)
         trajectory.tail = Tail(k_last=k_last, cv=cv, z_fixed=z_fixed, start=start, d=d_pole)
     if n_tail > 0 and p_tail:
         linear_tail(cv[:, :p_tail], start, z_fixed, d_pole, n_tail, y[:, :p_tail, k_last + 2:])
-    return y
+    return y, unwritten
 
 
 def linear_tail(cv: np.ndarray, start: np.ndarray, z_fixed: np.ndarray, d: np.ndarray,
