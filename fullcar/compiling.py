@@ -33,9 +33,9 @@ _noticed = False
 def _root_dispatchers() -> list:
     """The kernels every simulation of a wheel leaving the road runs: their callees are
     compiled with them, so their cache says whether the whole solver is compiled."""
-    from .solver._kernels import linear, walk
+    from .solver._kernels import direct, linear, walk
 
-    return [walk.advance, linear.modal_scan, linear.modal_setup]
+    return [walk.advance, linear.modal_scan, linear.modal_setup, direct.direct_terms]
 
 
 def compiled_on_disk() -> bool | None:
