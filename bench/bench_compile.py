@@ -48,7 +48,8 @@ total = compiling.compile_stages(report)
 print(f"  {sum(count.values())} specializations compiled in {total:.1f} s")
 print("  longest to compile (own time, callees excluded):")
 for name, s in own.most_common(10):
-    print(f"    {s:6.1f} s  {name}" + (f" ({count[name]} specializations)" if count[name] > 1 else ""))
+    many = f" ({count[name]} specializations)" if count[name] > 1 else ""
+    print(f"    {s:6.1f} s  {name}{many}")
 """
 
 LOAD = r"""
