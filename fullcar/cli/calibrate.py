@@ -78,7 +78,7 @@ VEHICLE_HELP = ("a vehicle JSON file, or the name of a car in the library (fullc
 
 
 def vehicle_option_help(parser: argparse.ArgumentParser) -> None:
-    """Say :data:`VEHICLE_HELP` on a subcommand's existing ``--vehicle`` option."""
+    """Say ``VEHICLE_HELP`` on a subcommand's existing ``--vehicle`` option."""
     for action in parser._actions:
         if action.dest == "vehicle":
             action.help = VEHICLE_HELP + " (default Table 1)"

@@ -180,9 +180,10 @@ class CarStore(TrashedTable):
     """The library's named cars, in the recordings library's database in ``data_dir``
     (default ``$FULLCAR_DATA_DIR``, else ``~/.local/share/fullcar``).
 
-    Safe from several threads and processes, as :class:`~fullcar.recordings.store.
-    RecordingStore` (it opens that library first: the same file, its damage check, its
-    permissions). :meth:`delete` moves a car to the trash (restorable with :meth:`restore`
+    Safe from several threads and processes, as
+    :class:`~fullcar.recordings.store.RecordingStore` (it opens that library first: the
+    same file, its damage check, its permissions). :meth:`delete` moves a car to the trash
+    (restorable with :meth:`restore`
     for :data:`~fullcar.recordings.store.TRASH_DAYS`); every change is in :meth:`history`.
 
     Args:
@@ -211,7 +212,7 @@ class CarStore(TrashedTable):
         """Keep ``vehicle`` in the library as ``name``.
 
         Args:
-            name: the car's name (up to :data:`MAX_NAME_CHARS` characters; spaces folded).
+            name: the car's name (up to ``MAX_NAME_CHARS`` characters; spaces folded).
             vehicle: a :class:`~fullcar.Vehicle`, or vehicle JSON text (a file's bytes;
                 checked by :meth:`Vehicle.from_json`, a ``calibration`` note skipped).
             origin: where it came from (:func:`calibrated_origin`, :func:`file_origin`;

@@ -164,9 +164,9 @@ class TrashedTable:
     """The mechanics one table of the library's database shares with the others: a
     connection per call, delete to a trash restorable for :data:`TRASH_DAYS`, the purge after
     it, and every change logged (``fullcar.library``) and kept in a history table with who and
-    when. :class:`RecordingStore` keeps recordings this way, :class:`fullcar.recordings.cars.
-    CarStore` named cars; a subclass sets ``path`` and the names below, and its table has
-    ``id``, ``name``, ``deleted_at`` and ``deleted_by`` columns."""
+    when. :class:`RecordingStore` keeps recordings this way,
+    :class:`fullcar.recordings.cars.CarStore` named cars; a subclass sets ``path`` and the
+    names below, and its table has ``id``, ``name``, ``deleted_at`` and ``deleted_by`` columns."""
 
     path: Path
     _TABLE = "recordings"

@@ -85,7 +85,7 @@ def road_inputs_and_span(roads: list[RoadFeature], lateral: np.ndarray, speed: n
     it for the whole array ((−1, −1): level throughout).
 
     Calls larger than :data:`CACHED_SCENARIOS` evaluate each distinct road input once
-    (:func:`_distinct`; a pressure sweep's chunk has one) and copy it to every scenario that
+    (``_distinct``; a pressure sweep's chunk has one) and copy it to every scenario that
     shares it, and take the span from the distinct rows alone: the same values (each row is
     evaluated elementwise, whatever else is in the batch) without the work per scenario.
     ``last``: a dict the caller keeps over one run's chunks, holding the previous call's

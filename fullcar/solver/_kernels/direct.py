@@ -1,6 +1,7 @@
 """The linear outputs' direct term D u in one pass with the tail the solver leaves unwritten
 (:func:`fullcar.solver.linear.simulate_lti` with ``tail_rows``): a new kernel module for the
-sweep's work, beside :mod:`.linear`'s ``add_direct`` (which it equals where it adds)."""
+sweep's work, beside :mod:`fullcar.solver._kernels.linear`'s ``add_direct`` (which it
+equals where it adds)."""
 
 from __future__ import annotations
 
