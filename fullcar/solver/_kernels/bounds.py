@@ -12,6 +12,7 @@ from numba import njit
 from .instant import road_slope
 
 SAFE_BLOCK = 64   # samples between checks that a deviation can no longer reach a guard
+FIRST_DAMPER = 12   # guards 12–15 are the dampers' (fullcar.solver.contact.DAMPERS)
 
 @njit(cache=True, nogil=True)
 def stays_safe(safe, cm_abs, i, s, block, n_out, n_g, zr, zi):
@@ -34,11 +35,14 @@ def triggers(y, n_out, u, fs, gd, damped, safe, filled, tail_margin):
     from each block of SAFE_BLOCK samples on (+inf for disabled guards). The margin of a tyre
     is its load plus tol (with the road-rate term of the worse side of each sample, damped
     tyres), of a stop its clearance plus tol. Rows are read below ``filled``; beyond, each
-    guard's margin is at least ``tail_margin`` (N, G)."""
+    guard's margin is at least ``tail_margin`` (N, G). A scenario with a damper's guard whose
+    margin there is unknown (−inf, :func:`fill_guard_tail`) and no switch in the rows starts
+    at the first unfilled sample: whether its linear solution switches there is not known."""
     gr, g0, enabled, tol = gd[2], gd[3], gd[4], gd[5]
     n, n_g = y.shape[0], y.shape[1] - n_out
     n_b = safe.shape[2]
     first = np.full(n, -1, dtype=np.int64)
+    n_t = u.shape[2]
     for s in range(n):
         for g in range(n_g):
             running = np.inf
@@ -65,6 +69,10 @@ def triggers(y, n_out, u, fs, gd, damped, safe, filled, tail_margin):
                             first[s] = j
                 running = min(running, low)
                 safe[s, g, b] = running
+        if first[s] < 0 and filled < n_t:   # a damper's guard unresolved past the rows
+            for g in range(FIRST_DAMPER, n_g):
+                if enabled[s, g] and tail_margin[s, g] < 0:
+                    first[s] = filled
     return first
 
 
@@ -206,6 +214,11 @@ def fill_guard_tail(y, n_out, u, fs, gd, k_last, cg, start, poles, fixed, tail_m
     far, 0), and for every engaged-able stop B < tol − fixed clearance, no guard of the
     linear solution switches and no tyre load falls below the minimum or below zero, so the
     rows stop there; ``tail_margin`` (N, G) gets each guard's margin beyond (from B there).
+    A damper's guard, the velocity, tends to zero, where it switches: no l clears it, and
+    waiting for it filled every tail sample of every guard (measured 0.9 ms per scenario of
+    10 s). It is left out of the stopping rule, its margin beyond is −inf, and
+    :func:`triggers` walks from the first unfilled sample a scenario whose filled rows never
+    leave the all-on-road state (the walk computes its guards there whole).
     ``cg`` (N, G, M) complex: the guards' C v_m; ``fixed`` (N, G) their final values."""
     g0, enabled, tol = gd[3], gd[4], gd[5]
     n, n_g, m_count = y.shape[0], y.shape[1] - n_out, poles.shape[1]
@@ -223,7 +236,7 @@ def fill_guard_tail(y, n_out, u, fs, gd, k_last, cg, start, poles, fixed, tail_m
                 for j in range(k_tail):
                     low = min(low, _load(y, n_out, u, fs, gd, s, g, j))
                 room[s, g] = fixed[s, g] + g0[s, g] - max(low, 0.0)
-            elif enabled[s, g]:
+            elif enabled[s, g] and g < FIRST_DAMPER:
                 room[s, g] = tol[s, g] - fixed[s, g] - g0[s, g]
         first = n_tail                       # certified from l = first + 1 on
         for l0 in range(1, n_tail + 1, SAFE_BLOCK):
@@ -248,6 +261,8 @@ def fill_guard_tail(y, n_out, u, fs, gd, k_last, cg, start, poles, fixed, tail_m
                     bound += size[s, g, m] * abs(poles[s, m]) ** (length + 1)
                 if not enabled[s, g]:
                     tail_margin[s, g] = np.inf
+                elif g >= FIRST_DAMPER:
+                    tail_margin[s, g] = -np.inf
                 elif g < 4:
                     tail_margin[s, g] = fixed[s, g] + g0[s, g] + tol[s, g] - bound
                 else:
