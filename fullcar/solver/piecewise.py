@@ -23,6 +23,12 @@ linear solution in three kinds of stretch:
 Switches are located in continuous time, not at sample boundaries, so the result converges to
 the piecewise-linear model's solution, not to a sampled approximation of it.
 
+A fourth kind serves two-slope dampers, whose guards (the damper velocities) tend to zero and
+so are never cleared by the bounds that end stretch 1: *a state with every tyre down and no
+stop engaged, on the level road after the road's last change*, coasts in closed form on that
+state's own modes, block by block while each guard is certified to stay on its side
+(:mod:`fullcar.solver._kernels.coast`); a block that is not certified is stepped as in 2.
+
 The stretches are walked scenario by scenario, sample by sample, in compiled code
 (:mod:`fullcar.solver._kernels.walk`), which also builds each contact state's matrices where a
 scenario first reaches it (:mod:`fullcar.solver._kernels.pieces`); this module prepares its arrays,
@@ -148,7 +154,8 @@ class PiecewiseRun:
                np.full(n, kernel.WINDOW, dtype=np.int64),
                np.full(n, ALL_ON_ROAD, dtype=np.int64), np.zeros(n),
                np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64),
-               np.full(n, -1, dtype=np.int64), np.zeros((n, self.traj.n_state)))
+               np.full(n, -1, dtype=np.int64), np.zeros((n, self.traj.n_state)),
+               np.zeros(n, dtype=np.int64), np.full(n, self.n_t, dtype=np.int64))
         stats = (np.zeros((n, 4)), np.zeros((n, 4), dtype=np.int64),
                  np.zeros((n, 4), dtype=np.int64), np.zeros((n, 4)),
                  np.zeros(n, dtype=np.int64))
@@ -168,7 +175,7 @@ class PiecewiseRun:
         todo = np.arange(n)
         while todo.size:
             ctx = (*fixed, self._pool, self._slots, self._count, self.safe,
-                   np.abs(c_modal), tail, parts, self._owner, self._pool_n)
+                   np.abs(c_modal), tail, parts, self._owner, self._pool_n, self._modal)
             kernel.advance(todo, scen, ctx, run, stats, status)
             self._check(status, run, stats)
             todo = np.flatnonzero(status == kernel.NEED)
@@ -182,7 +189,8 @@ class PiecewiseRun:
         bounds.add_free_tail(self.y, self.n_out, self.u, float(self.fs), self._gd, scen, run[8],
                              run[2], fixed[7], fixed[8], self.traj.poles, self.safe, tail,
                              valid)
-        self.valid_until[scen] = valid
+        # A coast to the run's end may leave the tyre rows early (fullcar.solver._kernels.coast)
+        self.valid_until[scen] = np.minimum(valid, run[11])
         airborne, lift_offs, stop_hits, t_off, _ = stats
         off = ((run[4][:, None] >> np.arange(4)) & 1) == 0       # still in the air at the end
         airborne += np.where(off, (self.n_t - 1) * self.h - t_off, 0.0)
@@ -231,6 +239,7 @@ class PiecewiseRun:
         self._pool_n = np.array([rows.size], dtype=np.int64)
         self._slots = np.zeros((self.y.shape[0], _SLOTS, 2), dtype=np.int64)
         self._count = np.zeros(self.y.shape[0], dtype=np.int64)
+        self._modal = self._modal_pool(cap)
         if flat is None:
             return
         for part, value in zip(self._pool, self.pieces.unpack(flat)):
@@ -242,11 +251,23 @@ class PiecewiseRun:
             self._slots[row, self._count[row]] = (state, slot)
             self._count[row] += 1
 
+    def _modal_pool(self, cap: int) -> tuple[np.ndarray, ...]:
+        """Room for ``cap`` slots' modes (:mod:`fullcar.solver._kernels.coast`): flag (0: not
+        built), d, V, V⁻¹, x_eq, [C; H] V, the rows at x_eq. Only cars with two-slope dampers
+        coast (the only states it serves are a damper's); others get no slots."""
+        cap = cap if self.n_g > 12 else 0
+        n, p = self.traj.n_state, self.y.shape[1]
+        return (np.zeros(cap, dtype=np.int64), np.empty((cap, n), complex),
+                np.empty((cap, n, n), complex), np.empty((cap, n, n), complex),
+                np.empty((cap, n)), np.empty((cap, p, n), complex), np.empty((cap, p)))
+
     def _grow(self) -> None:
         """Double the pool where it is full, and the slot tables where a row's is."""
         if self._pool_n[0] >= self._pool[0].shape[0]:
             self._pool = tuple(np.concatenate([part, np.empty_like(part)]) for part in self._pool)
             self._owner = np.concatenate([self._owner, np.full_like(self._owner, -1)])
+            self._modal = tuple(np.concatenate([part, self._modal_pool(part.shape[0])[j]])
+                                for j, part in enumerate(self._modal))
         if self._count.max() >= self._slots.shape[1]:
             self._slots = np.concatenate([self._slots, np.zeros_like(self._slots)], axis=1)
 

@@ -10,14 +10,17 @@ Each scenario's run is resumable: where the pool or its slot table is full it st
 scenario (index i of the triggered scenarios): sample ``k``, state vector ``x`` (14),
 deviation's modal coordinates ``z`` (M), ``phase`` (SCAN, WINDOW, CROSS, FLIP, DONE),
 contact ``state``, the switch time inside the step ``theta`` and the switches taken in it
-``attempt``.
+``attempt``; ``need``, the sample ``j_free`` from which the free tail is added, a scratch
+row, the sample from which a coast (:mod:`fullcar.solver._kernels.coast`) is tried next and
+the sample from which a coast left the tyre rows unwritten (``valid``).
 
 The chunk's data come as one tuple ``ctx``: y, n_out, u, fs, damped, the guards ``gd``, the
 linear solution ``lin``, the projected modal coefficients C v_m (real and imaginary parts),
 V⁻¹, the built states' matrices ``pool``, each scenario's slot table and its fill count, the
 guards' block margins ``safe`` and |C v_m| (:mod:`fullcar.solver._kernels.bounds`), the linear
 tail, then the systems' ``parts`` (:mod:`fullcar.solver._kernels.pieces`), each slot's ``owner``
-(row, state) and the pool's fill count ``pool_n`` (1,).
+(row, state), the pool's fill count ``pool_n`` (1,) and each slot's modes for coasting
+``modal`` (:mod:`fullcar.solver._kernels.coast`).
 """
 
 from __future__ import annotations
@@ -25,7 +28,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ..contact import ALL_ON_ROAD
 from .bounds import SAFE_BLOCK, stays_safe
+from .coast import COAST_BLOCK, build_modes, coast
 from .instant import (
     _add_product,
     guard_values,
@@ -45,6 +50,7 @@ SCAN, WINDOW, CROSS, FLIP, DONE = 0, 1, 2, 3, 4
 OK, NEED, TOO_MANY_SWITCHES, CHATTER = 0, 1, 2, 3
 MAX_SWITCHES_PER_STEP = 16
 MAX_SWITCHES_PER_RUN = 10_000   # a guard against chattering, not a physical limit
+COAST_DELAY = 64   # samples a state lasts before a coast is tried in it
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -207,18 +213,39 @@ def _window_steps(ctx, run, stats, i, s, sl):
     n, n_t = x.shape[1], u.shape[2]
     xi, xn = x[i], run[9][i]     # the state; a scratch row (no allocation per step)
     phs, qs = phi[sl], q[sl]
+    # Every tyre down, no stop, a damper on its rebound slope: on the level road after the
+    # road's last change, the state may coast (closed form, certified blocks) instead.
+    st = state[i]
+    coastable = (st & 0xFFF) == ALL_ON_ROAD and st != ALL_ON_ROAD
+    out_from, next_try = ctx[15][4], run[10]
+    # A state entered just now may well leave again soon (a damper's velocity overshooting
+    # zero): its modes are built only once it has lasted COAST_DELAY samples.
+    next_try[i] = max(next_try[i], k[i] + COAST_DELAY)
+    enabled = gd[4]
+    slope0, slope1 = np.zeros(4), np.zeros(4)
     while True:
+        if coastable and k[i] >= out_from and k[i] >= next_try[i]:
+            if _coast(ctx, run, i, s, sl):
+                return OK
         kk = k[i]
         xn[:] = qs                 # Φ x + P0 u[k] + P1 u[k+1] + q (Φ kept as Φᵀ)
         _add_product(phs, xi, xn)
         for w in range(4):
             for r in range(n):
                 xn[r] += p0[sl, r, w] * u[s, w, kk] + p1[sl, r, w] * u[s, w, kk + 1]
+        if damped:               # the hold's slopes either side of the step's end, once
+            for w in range(4):
+                slope0[w] = road_slope(u, fs, s, w, kk)
+                slope1[w] = road_slope(u, fs, s, w, kk + 1)
         left_hit, right_hit = False, False
         for g in range(gh.shape[1]):
+            # A disabled stop's or damper's row is read by nothing: skipped (a tyre's row
+            # gives the tyre loads even where its guard is off, the linear tyre).
+            if g >= 4 and not enabled[s, g]:
+                continue
             # The guard row at the step's end, H x + J u, written now (a crossing's own
             # pass rewrites it); the guard adds g0 and, for a damped tyre, the road rate on
-            # each side.
+            # each side (only a tyre's guard has a road-rate term).
             row = 0.0
             for c in range(n):
                 row += gh[s, g, c] * xn[c]
@@ -227,10 +254,10 @@ def _window_steps(ctx, run, stats, i, s, sl):
             y[s, n_out + g, kk + 1] = row
             left = g0[s, g] + row
             right = left
-            if damped:
+            if damped and g < 4:
                 for w in range(4):
-                    left += gr[s, g, w] * road_slope(u, fs, s, w, kk)
-                    right += gr[s, g, w] * road_slope(u, fs, s, w, kk + 1)
+                    left += gr[s, g, w] * slope0[w]
+                    right += gr[s, g, w] * slope1[w]
             left_hit = left_hit or violated(gd, s, left, state[i], g)
             right_hit = right_hit or (damped and violated(gd, s, right, state[i], g))
         if left_hit:
@@ -246,6 +273,30 @@ def _window_steps(ctx, run, stats, i, s, sl):
         _after_step(ctx, run, i, s)
         if phase[i] != WINDOW or k[i] >= n_t - 1:
             return OK
+
+
+@njit(cache=True, nogil=True)
+def _coast(ctx, run, i, s, sl):
+    """Coast scenario i in slot sl's state from its current sample as far as no guard can
+    switch (:func:`fullcar.solver._kernels.coast.coast`; the slot's modes built the first
+    time). True where that reached the run's end; else the walk steps on, and tries again a
+    block later."""
+    u, modal = ctx[2], ctx[19]
+    n_t = u.shape[2]
+    k, x = run[0], run[1]
+    flag = modal[0][sl]
+    if flag == 0:
+        u_end = u[s, :, n_t - 1].copy()
+        flag = build_modes(ctx[10], sl, ctx[5], s, ctx[1], u_end, 1.0 / ctx[3], modal)
+    if flag > 0:
+        k[i], valid = coast(ctx[0], ctx[1], u, ctx[3], ctx[5], modal, sl, s, run[4][i], x[i],
+                            k[i])
+        if k[i] >= n_t - 1:
+            run[11][i] = valid
+            run[3][i] = DONE
+            return True
+    run[10][i] = k[i] + COAST_BLOCK
+    return False
 
 
 @njit(cache=True, nogil=True)
