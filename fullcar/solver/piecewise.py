@@ -42,6 +42,7 @@ from typing import cast
 
 import numpy as np
 
+from ..caching import LRUCache
 from ..errors import InputError
 from ..model.vehicle import Vehicle, vehicle_table
 from ._kernels import bounds as bounds
@@ -49,8 +50,11 @@ from ._kernels import walk as kernel
 from ._kernels.instant import linear_states
 from .contact import ALL_ON_ROAD, Guards
 from .linear import LinearTrajectory, linear_tail
-from .pieces import PieceTables
+from .pieces import PIECE_CACHE_SIZE, PieceTables
 
+MODE_CACHE: LRUCache[tuple[np.ndarray, ...]] = LRUCache(max_items=PIECE_CACHE_SIZE)
+"""(piece key, road's final height, guard count) → a coasting state's modes
+(:meth:`PiecewiseRun._store_modes`), ≈ 12 kB each."""
 _SLOTS = 16    # contact states per scenario before its slot table grows
 _POOL_PER_SCENARIO = 6   # contact states per scenario the pool has room for before it grows
 
@@ -185,6 +189,8 @@ class PiecewiseRun:
         if self.keep_pieces and self._pool_n[0] > n_cached:
             built = slice(n_cached, int(self._pool_n[0]))
             self.pieces.store(self._owner[built], tuple(part[built] for part in self._pool))
+        if self.keep_pieces:
+            self._store_modes()
         valid = np.full(n, self.n_t, dtype=np.int64)
         bounds.add_free_tail(self.y, self.n_out, self.u, float(self.fs), self._gd, scen, run[8],
                              run[2], fixed[7], fixed[8], self.traj.poles, self.safe, tail,
@@ -240,6 +246,7 @@ class PiecewiseRun:
         self._slots = np.zeros((self.y.shape[0], _SLOTS, 2), dtype=np.int64)
         self._count = np.zeros(self.y.shape[0], dtype=np.int64)
         self._modal = self._modal_pool(cap)
+        self._modes_loaded = np.zeros(cap, dtype=bool)
         if flat is None:
             return
         for part, value in zip(self._pool, self.pieces.unpack(flat)):
@@ -250,6 +257,31 @@ class PiecewiseRun:
                 self._slots = np.concatenate([self._slots, np.zeros_like(self._slots)], axis=1)
             self._slots[row, self._count[row]] = (state, slot)
             self._count[row] += 1
+        if self._modal[0].size:
+            for slot, (row, state) in enumerate(zip(rows.tolist(), states.tolist())):
+                modes = MODE_CACHE.get(self._mode_key(row, state))
+                if modes is not None:
+                    for part, value in zip(self._modal, modes):
+                        part[slot] = value
+                    self._modes_loaded[slot] = True
+
+    def _mode_key(self, row: int, state: int) -> tuple:
+        """A cached piece's key, with the road's final height (the modes' x_eq depends on
+        it) and the guard count (their rows do)."""
+        return (*self.pieces._key(row, state), self.u[row, :, -1].tobytes(), self.n_g)
+
+    def _store_modes(self) -> None:
+        """Keep the coast's modes built in this run (fullcar.solver._kernels.coast) beside the
+        pieces, so a re-run (the dashboard's Table 3 on every change) does not build them again:
+        an eigendecomposition, ~0.15 ms each, 2–4 per two-slope scenario."""
+        if not self._modal[0].size:
+            return
+        n_built = int(self._pool_n[0])
+        new = np.flatnonzero((self._modal[0][:n_built] != 0)
+                             & ~self._modes_loaded[:n_built])
+        MODE_CACHE.put_many(
+            (self._mode_key(int(self._owner[slot, 0]), int(self._owner[slot, 1])),
+             tuple(part[slot].copy() for part in self._modal)) for slot in new.tolist())
 
     def _modal_pool(self, cap: int) -> tuple[np.ndarray, ...]:
         """Room for ``cap`` slots' modes (:mod:`fullcar.solver._kernels.coast`): flag (0: not
@@ -268,6 +300,8 @@ class PiecewiseRun:
             self._owner = np.concatenate([self._owner, np.full_like(self._owner, -1)])
             self._modal = tuple(np.concatenate([part, self._modal_pool(part.shape[0])[j]])
                                 for j, part in enumerate(self._modal))
+            self._modes_loaded = np.concatenate([self._modes_loaded,
+                                                 np.zeros_like(self._modes_loaded)])
         if self._count.max() >= self._slots.shape[1]:
             self._slots = np.concatenate([self._slots, np.zeros_like(self._slots)], axis=1)
 
