@@ -12,6 +12,7 @@ import pytest
 from scipy.linalg import expm
 
 from fullcar.solver._kernels.bounds import SAFE_BLOCK, fill_guard_tail
+from fullcar.solver._kernels.coast import build_modes, coast
 from fullcar.solver._kernels.instant import hermite_root, locate, propagate
 from fullcar.solver._kernels.pieces import spectral_bound
 
@@ -146,3 +147,51 @@ def test_the_guard_rows_deferred_tail_stops_where_no_guard_can_switch():
                                rtol=1e-12)
     assert not y[0, 0, k_tail + length:].any()                      # the rest left unfilled
     assert margin[0, 0] == pytest.approx(g0 + 1e-6 - size * d ** (length + 1), rel=1e-12)
+
+
+def _coasting(x0: np.ndarray, state: int, n_t: int = 1000, fs: float = 1000.0):
+    """A state whose modes are its coordinates (A diagonal, rates −3, −10, −20, … 1/s), one
+    guard g = x₀ + x₁ (also the one output), coasted from x0 at sample 0
+    (fullcar.solver._kernels.coast)."""
+    rates = -np.array([3.0, 10.0, *(20.0 * np.arange(1, N_STATE - 1))])
+    a = np.diag(rates)
+    row = np.zeros(N_STATE)
+    row[:2] = 1.0
+    pool = list(_pool(a))
+    pool[8] = np.ascontiguousarray(row[None, None])            # C: the output is g too
+    gd = _guards([row])
+    modal = (np.zeros(1, dtype=np.int64), np.empty((1, N_STATE), complex),
+             np.empty((1, N_STATE, N_STATE), complex), np.empty((1, N_STATE, N_STATE), complex),
+             np.empty((1, N_STATE)), np.empty((1, 2, N_STATE), complex), np.empty((1, 2)))
+    assert build_modes(tuple(pool), 0, gd, 0, 1, np.zeros(4), 1.0 / fs, modal) == 1
+    y = np.zeros((1, 2, n_t))
+    x = x0.astype(float).copy()
+    reached, _ = coast(y, 1, np.zeros((1, 4, n_t)), fs, gd, modal, 0, 0, state, x, 0)
+    t = np.arange(n_t) / fs
+    exact = x0[0] * np.exp(rates[0] * t) + x0[1] * np.exp(rates[1] * t)
+    return reached, y[0, 0], exact, x, x0 * np.exp(rates * reached / fs)
+
+
+def test_a_coast_keeps_a_velocity_that_decays_to_zero_from_one_side_to_the_end():
+    # g = e^{−3t} − 0.5 e^{−10t} > 0 for all t, tending to zero: no bound on |g| clears it, the
+    # coast's interval bound (a real mode keeps its sign) does, to the run's end.
+    x0 = np.zeros(N_STATE)
+    x0[:2] = 1.0, -0.5
+    reached, out, exact, x, x_exact = _coasting(x0, state=1)
+    assert reached == out.size - 1
+    np.testing.assert_allclose(out[1:], exact[1:], rtol=0, atol=1e-13)
+    np.testing.assert_allclose(x, x_exact, rtol=0, atol=1e-13)
+
+
+def test_a_coast_stops_before_the_block_where_the_guard_changes_sign():
+    # g = e^{−3t} − 2 e^{−10t} < 0 until t* = ln 2 / 7 (sample 99.02 at 1 kHz): a state on the
+    # guard's negative side may coast only up to a sample before t*, and every sample it wrote
+    # is the exact solution. Its bounds are tight enough to get within a few blocks of t*.
+    x0 = np.zeros(N_STATE)
+    x0[:2] = 1.0, -2.0
+    reached, out, exact, x, x_exact = _coasting(x0, state=0)
+    crossing = math.log(2.0) / 7.0 * 1000.0
+    assert 50 <= reached < crossing
+    np.testing.assert_allclose(out[1:reached + 1], exact[1:reached + 1], rtol=0, atol=1e-13)
+    assert not out[reached + 1:].any()                 # nothing written past it
+    np.testing.assert_allclose(x, x_exact, rtol=0, atol=1e-13)
