@@ -18,12 +18,10 @@ from .errors import InputError
 from .model.equations import SIGNAL_UNITS, SIGNALS, state_space_full
 from .model.road import Bump, RoadFeature
 from .model.tyre import P_MAX_BAR, ContactPatch, MagicFormula, TyreLaw, check_pressures
-from .model.vehicle import CORNERS, Vehicle, vehicle_table
-from .solver.contact import CONTACT_MODELS, DAMPERS, STOPS, ContactModel
-from .solver.linear import LinearTrajectory, simulate_lti
+from .model.vehicle import CORNERS, Vehicle
+from .solver.batch import simulate_chunk
+from .solver.contact import CONTACT_MODELS, ContactModel
 from .solver.pieces import CACHED_RUNS
-from .solver.piecewise import PiecewiseRun
-from .solver.road_inputs import road_inputs_and_span
 from .solver.systems import CarSystems, car_systems
 
 DEFAULT_SPEED_KMH = 15.0
@@ -423,7 +421,7 @@ def _run_chunks_compiled(items: list[Scenario], t: np.ndarray, fs: float, names:
 
     def run(start: int) -> None:
         chunk = items[start:start + chunk_size]
-        y, chunk_stats = _simulate_chunk(chunk, t, fs, names, keep_pieces, last_road,
+        y, chunk_stats = simulate_chunk(chunk, t, fs, names, keep_pieces, last_road,
                                          systems_of(start))
         finite = np.isfinite(y).all(axis=(1, 2))
         if not finite.all():
@@ -456,78 +454,3 @@ def warm_up() -> float:
     start = time.perf_counter()
     simulate(Scenario(), fs=200.0, duration=3.0, outputs=["body_acc_FL"])
     return time.perf_counter() - start
-
-
-def _simulate_chunk(chunk: list[Scenario], t: np.ndarray, fs: float, names: list[str],
-                    keep_pieces: bool = False, last_road: dict | None = None,
-                    systems: CarSystems | None = None
-                    ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-    """(n, len(names), T) outputs for a chunk of scenarios, and the contact statistics.
-    ``last_road``: the run's memo of the previous chunk's road inputs
-    (:func:`fullcar.solver.road_inputs.road_inputs_and_span`); ``systems``: the chunk's
-    all-on-road systems where the caller built them (:func:`fullcar.solver.systems.build`,
-    for these scenarios and ``names``), built here otherwise.
-
-    The linear solution comes first (exact, :mod:`fullcar.solver.linear`); it carries the guards of
-    :mod:`fullcar.solver.contact` (tyre loads; stop clearances where a car has stops) as extra rows,
-    and :class:`fullcar.solver.piecewise.PiecewiseRun` corrects every scenario whose wheels leave
-    the road or whose stops engage. A scenario that does neither keeps the linear result.
-    """
-    vehicles = [s.vehicle for s in chunk]
-    kt = np.stack([s.tyre_stiffness for s in chunk])
-    if systems is None:
-        systems = car_systems(vehicles, kt, names, [s.name for s in chunk], keep=keep_pieces)
-    a, b, b_rate = systems.a, systems.b, systems.b_rate
-    c, d, d_rate = systems.c, systems.d, systems.d_rate
-    table = vehicle_table(vehicles)
-    lateral = table["wheel_y"]
-    speed = np.array([s.speed for s in chunk])
-    t_start = np.array([s.t_start for s in chunk])
-    wheelbase = table["wheelbase"]
-    lengths = [s.contact_length() for s in chunk]
-    contact = None if all(x is None for x in lengths) else \
-        np.stack([np.full(4, 1e-9) if x is None else x for x in lengths])
-    u, span = road_inputs_and_span([s.road for s in chunk], lateral, speed, t_start, wheelbase,
-                                   t, contact, last_road)
-    g = systems.guards
-    unilateral = np.array([s.contact == "unilateral" for s in chunk])
-    g.enabled[:, :4] = unilateral[:, None]
-    # Stop guards only where a car has stops, damper guards only where one has two slopes.
-    n_g = 16 if g.enabled[:, DAMPERS].any() else 12 if g.enabled[:, STOPS].any() else 4
-    g = g.rows(n_g)
-    c_all = np.concatenate([c, g.h], axis=1)
-    d_all = np.concatenate([d, g.j], axis=1)
-    r_all = np.concatenate([d_rate, np.zeros_like(g.j)], axis=1)
-    trajectory = LinearTrajectory(len(chunk), a.shape[1]) if g.enabled.any() else None
-    # With guards to follow, the rows' linear tails are left to the piecewise run: the
-    # guards' filled only as far as they matter, the outputs' where the walk does not write
-    # them whole (a walked scenario's in the pass that adds its deviation's free response).
-    y = simulate_lti(a, b, b_rate, c_all, d_all, r_all, u, fs, trajectory,
-                     tail_rows=0 if trajectory is not None else None,
-                     modes=(systems.lam, systems.vec, systems.vinv), span=span)
-    n_out = len(names)
-    piecewise = PiecewiseRun(y, n_out, names, c, g, trajectory, u, fs, vehicles, kt,
-                             keep_pieces)
-    if trajectory is not None:
-        piecewise.run()
-    load = piecewise.tyre_loads()                         # (n, 4, T) total tyre load, N
-    stats = {"min_tyre_load": np.where(unilateral[:, None], np.maximum(load.min(axis=2), 0.0),
-                                       load.min(axis=2)),
-             "airborne_s": piecewise.airborne, "lift_offs": piecewise.lift_offs,
-             "stop_hits": piecewise.stop_hits}
-    # The outputs take the road rate by central differences (as the linear model's do), the
-    # contact logic the exact slope of each hold segment; where the two differ by a sample
-    # around a sharp edge, a damped tyre's sampled load could dip below zero. It cannot.
-    for j, name in enumerate(names):
-        if name.startswith("tyre_force_") and unilateral.any():
-            corner = CORNERS.index(name.rsplit("_", 1)[1])
-            f0 = table["static_wheel_loads"][:, corner]
-            floor = np.where(unilateral, -f0, -np.inf)[:, None]
-            np.maximum(y[:, j], floor, out=y[:, j])
-    linear = np.flatnonzero(~unilateral)
-    if linear.size:
-        pulls = load[linear] < 0
-        stats["airborne_s"][linear] = pulls.sum(axis=2) / fs
-        stats["lift_offs"][linear] = (pulls[:, :, 1:] & ~pulls[:, :, :-1]).sum(axis=2) \
-            + pulls[:, :, 0]
-    return y[:, :n_out], stats

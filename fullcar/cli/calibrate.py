@@ -169,11 +169,11 @@ def _calibrate(args: argparse.Namespace) -> int:
         Path(args.output).write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
         print(f"→ {terminal_safe(args.output)}")
     if store is not None:
-        from .commands import _shell_user
+        from .output import shell_user
 
         shas = [_sha256(p) for p in args.recordings]
         kept = store.add(args.save_as, cal.vehicle, origin=calibrated_origin(cal, shas),
-                         who=_shell_user(), replace=args.replace)
+                         who=shell_user(), replace=args.replace)
         print(terminal_safe(f"→ {kept.words} (#{kept.id}; fullcar estimate --vehicle "
                             f"'{kept.name}'; library: {store.path})"))
     return 0
