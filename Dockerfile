@@ -19,7 +19,7 @@ RUN python -m venv /opt/venv \
  && /opt/venv/bin/pip install -c constraints.txt . \
  && /opt/venv/bin/pip uninstall -y pip \
  && cd / && /opt/venv/bin/python -c "import fullcar; fullcar.warm_up()"
-# The solver's numba kernels compiled once here (~25 s), not at the first visitor's request;
+# The solver's numba kernels compiled once here (about 100 s of one core), not at the first start;
 # from / so the installed package is imported (numba keys its cache by the source's path).
 
 # -- docs: the documentation built once (a lab's server is offline), served at /docs -------
