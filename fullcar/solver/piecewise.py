@@ -54,7 +54,7 @@ from .pieces import PIECE_CACHE_SIZE, PieceTables
 
 MODE_CACHE: LRUCache[tuple[np.ndarray, ...]] = LRUCache(max_items=PIECE_CACHE_SIZE)
 """(piece key, road's final height, guard count) → a coasting state's modes
-(:meth:`PiecewiseRun._store_modes`), ≈ 12 kB each."""
+(``PiecewiseRun._store_modes``), ≈ 12 kB each."""
 _SLOTS = 16    # contact states per scenario before its slot table grows
 _POOL_PER_SCENARIO = 6   # contact states per scenario the pool has room for before it grows
 
