@@ -21,8 +21,9 @@ from app.views.layout import DANGER_BUTTON_CSS
 from app.views.text import md_text
 from app.views.uploads import Uploads
 from fullcar.export import csv_safe, csv_writer
+from fullcar.recordings.entry_fields import METADATA_FIELDS
 from fullcar.recordings.recording import RecordingError
-from fullcar.recordings.store import METADATA_FIELDS, TRASH_DAYS, RecordingStore
+from fullcar.recordings.store import TRASH_DAYS, RecordingStore
 
 _log = logging.getLogger("fullcar.library")
 

@@ -10,7 +10,6 @@ only ever labels: nothing is written to disk under a name a user chose.
 
 from __future__ import annotations
 
-import dataclasses
 import datetime as _dt
 import hashlib
 import json
@@ -19,22 +18,16 @@ import os
 import sqlite3
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from ..errors import InputError
-from .events import find_events
+from .entry_fields import check_metadata, check_options, summarise
 from .recording import ReadOptions, Recording, RecordingError, read_with_options
 
 DATA_DIR_ENV = "FULLCAR_DATA_DIR"
 DB_NAME = "recordings.sqlite"
-METADATA_FIELDS = ("date", "vehicle", "pressure_FL", "pressure_FR", "pressure_RL",
-                   "pressure_RR", "speed_kmh", "bump", "case", "notes")
-"""What a user records about a test drive (all optional)."""
-IMPORT_OPTIONS = tuple(f.name for f in fields(ReadOptions) if f.name != "max_bytes")
-"""The import options a library entry keeps (:class:`fullcar.ReadOptions`' fields)."""
-
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS recordings (
     id          INTEGER PRIMARY KEY AUTOINCREMENT,
@@ -116,48 +109,6 @@ class Entry:
         if n_events:
             bits.append(f"{n_events} crossing{'s' if n_events > 1 else ''}")
         return " · ".join(bits)
-
-
-def _check_metadata(metadata: dict[str, Any] | None) -> dict[str, Any]:
-    meta = dict(metadata or {})
-    unknown = sorted(set(meta) - set(METADATA_FIELDS))
-    if unknown:
-        raise InputError(f"unknown metadata field(s) {', '.join(unknown)}; expected some of "
-                         f"{', '.join(METADATA_FIELDS)}")
-    for key in ("pressure_FL", "pressure_FR", "pressure_RL", "pressure_RR", "speed_kmh"):
-        if meta.get(key) not in (None, ""):
-            try:
-                meta[key] = float(meta[key])
-            except (TypeError, ValueError):
-                raise InputError(f"metadata {key} must be a number, got {meta[key]!r}") from None
-    for key in ("date", "vehicle", "bump", "case", "notes"):
-        if key in meta and meta[key] is not None:
-            meta[key] = str(meta[key])[:2000]
-    return meta
-
-
-def _check_options(options: ReadOptions | Mapping[str, Any] | None) -> ReadOptions:
-    """The options validated as one :class:`ReadOptions` (an unknown or bad one refused
-    naming the field); the store keeps what differs from the defaults."""
-    if isinstance(options, ReadOptions):
-        return options
-    if options and "max_bytes" in options:
-        raise InputError("max_bytes is not an import option a library entry keeps")
-    return ReadOptions.from_mapping(options)
-
-
-def summarise(rec: Recording) -> dict[str, Any]:
-    """What the library keeps and shows of a parsed recording, its bump crossings
-    (:func:`fullcar.find_events`, default settings) included."""
-    try:
-        events = [dataclasses.asdict(ev) for ev in find_events(rec)]
-    except InputError:   # a rate too low for the event band: a recording without events
-        events = []
-    return {"fs": rec.fs, "duration_s": rec.duration, "samples": int(rec.t.size),
-            "acc_column": rec.acc_column, "channels": list(rec.channels),
-            "warnings": list(rec.warnings),
-            "time_unit": rec.metadata.get("time_unit"), "acc_unit": rec.metadata.get("acc_unit"),
-            "events": json.loads(json.dumps(events, default=float))}
 
 
 class TrashedTable:
@@ -370,8 +321,8 @@ class RecordingStore(TrashedTable):
         options (nothing is stored), ValueError for bad metadata or when the library's
         quota has no room for the bytes.
         """
-        opts = _check_options(options)
-        meta = _check_metadata(metadata)
+        opts = check_options(options)
+        meta = check_metadata(metadata)
         sha = hashlib.sha256(data).hexdigest()
         existing = self.find(sha)
         if existing is not None:
@@ -411,7 +362,7 @@ class RecordingStore(TrashedTable):
     def update_metadata(self, entry_id: int, **metadata: Any) -> Entry:
         """Merge ``metadata`` into the entry's test metadata."""
         entry = self.get(entry_id)
-        merged = _check_metadata({**entry.metadata, **metadata})
+        merged = check_metadata({**entry.metadata, **metadata})
         with self._connect() as db:
             db.execute("UPDATE recordings SET metadata = ? WHERE id = ?",
                        (json.dumps(merged), entry_id))
@@ -419,7 +370,7 @@ class RecordingStore(TrashedTable):
 
     def reimport(self, entry_id: int, **options: Any) -> tuple[Entry, Recording]:
         """Parse the stored original again with other import options and keep them."""
-        opts = _check_options(options)
+        opts = check_options(options)
         rec = read_with_options(self.original(entry_id), opts, name=self.get(entry_id).name)
         with self._connect() as db:
             db.execute("UPDATE recordings SET options = ?, summary = ? WHERE id = ?",
@@ -497,7 +448,7 @@ class RecordingStore(TrashedTable):
     def open(self, entry_id: int) -> Recording:
         """The recording parsed with its stored import options."""
         entry = self.get(entry_id)
-        return read_with_options(self.original(entry_id), _check_options(entry.options),
+        return read_with_options(self.original(entry_id), check_options(entry.options),
                                  name=entry.name)
 
     def check(self) -> str:
