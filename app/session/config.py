@@ -18,22 +18,29 @@ UPLOAD_LIMIT_ENV = "FULLCAR_UPLOAD_LIMIT_MB"
 MAX_UPLOAD_LIMIT_MB = 2048.0
 
 
-def upload_limit_bytes() -> int:
-    """The upload limit in bytes: ``$FULLCAR_UPLOAD_LIMIT_MB`` (MiB, 1 … 2048) or 200 MiB.
+def mib_setting(env: str, default_bytes: int, low_mib: float, high_mib: float) -> int:
+    """A size in bytes from the environment variable ``env`` (MiB, ``low_mib`` … ``high_mib``),
+    or ``default_bytes`` where it is unset or blank.
 
-    Raises ValueError naming the variable for anything else (``inf``, ``0``, ``abc``): a
+    Raises InputError naming the variable for anything else (``inf``, ``0``, ``abc``): a
     limit that silently fell back, or that blanked every page, would hide the mistake."""
-    raw = os.environ.get(UPLOAD_LIMIT_ENV)
+    raw = os.environ.get(env)
     if raw is None or raw.strip() == "":
-        return UPLOAD_LIMIT_BYTES
+        return default_bytes
     try:
         mib = float(raw)
     except ValueError:
         mib = math.nan
-    if not (math.isfinite(mib) and 1.0 <= mib <= MAX_UPLOAD_LIMIT_MB):
-        raise InputError(f"{UPLOAD_LIMIT_ENV} must be a number of MiB from 1 to "
-                         f"{MAX_UPLOAD_LIMIT_MB:g}, got {raw!r}")
+    if not (math.isfinite(mib) and low_mib <= mib <= high_mib):
+        raise InputError(f"{env} must be a number of MiB from {low_mib:g} to {high_mib:g}, "
+                         f"got {raw!r}")
     return int(mib * 1024 * 1024)
+
+
+def upload_limit_bytes() -> int:
+    """The upload limit in bytes: ``$FULLCAR_UPLOAD_LIMIT_MB`` (MiB, 1 … 2048) or 200 MiB
+    (:func:`mib_setting`)."""
+    return mib_setting(UPLOAD_LIMIT_ENV, UPLOAD_LIMIT_BYTES, 1.0, MAX_UPLOAD_LIMIT_MB)
 
 
 UPLOAD_BUDGET_ENV = "FULLCAR_UPLOAD_BUDGET_MB"
@@ -44,18 +51,8 @@ recordings kept by sessions."""
 
 def upload_budget_bytes() -> int:
     """The server-wide upload memory budget in bytes: ``$FULLCAR_UPLOAD_BUDGET_MB`` (MiB,
-    16 … 65536) or 1 GiB. Raises InputError naming the variable for anything else."""
-    raw = os.environ.get(UPLOAD_BUDGET_ENV)
-    if raw is None or raw.strip() == "":
-        return UPLOAD_BUDGET_BYTES
-    try:
-        mib = float(raw)
-    except ValueError:
-        mib = math.nan
-    if not (math.isfinite(mib) and 16.0 <= mib <= 65536.0):
-        raise InputError(f"{UPLOAD_BUDGET_ENV} must be a number of MiB from 16 to 65536, got "
-                         f"{raw!r}")
-    return int(mib * 1024 * 1024)
+    16 … 65536) or 1 GiB (:func:`mib_setting`)."""
+    return mib_setting(UPLOAD_BUDGET_ENV, UPLOAD_BUDGET_BYTES, 16.0, 65536.0)
 
 
 class MemoryBudget:
