@@ -11,8 +11,7 @@ if ROOT not in sys.path:
 
 import panel as pn  # noqa: E402
 
-from app.dashboard import Dashboard  # noqa: E402
-from app.server import kernels, spare  # noqa: E402
+from app.server import kernels  # noqa: E402
 
 # Sliders send their value while dragged; the dashboard draws the latest setting as fast as it
 # can compute it (app/session/updater.py), so a pressure can be felt.
@@ -20,6 +19,10 @@ pn.extension("filedropper", throttled=False)
 
 
 def _serve_dashboard() -> None:
+    # Imported here: while the solver compiles, a session needs only the progress page.
+    from app.dashboard import Dashboard
+    from app.server import spare
+
     # The Dashboard and its page, built ahead where the server had a moment
     # (app/server/spare.py): this session's document has the page's models already, or they
     # are made now.
@@ -41,12 +44,13 @@ def _serve_first_start() -> None:
     # Right after an install the server compiles the solver (app/server/kernels.py): this
     # session sees the progress and a preview, then reloads into the Dashboard.
     from app.views.first_start import first_start_page
+    from app.views.layout import TITLE
 
     location = pn.state.location
     page, update = first_start_page(kernels.progress,
                                     lambda: setattr(location, "reload", True))
     pn.state.add_periodic_callback(update, period=1000)
-    page.servable(title=f"{spare.TITLE}: compiling the solver")
+    page.servable(title=f"{TITLE}: compiling the solver")
 
 
 if kernels.ready() or pn.state.curdoc is None or not kernels.started():

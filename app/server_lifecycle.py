@@ -41,8 +41,8 @@ def on_server_loaded(server_context: object) -> None:
     for a plain ``panel serve app/``), keep BLAS to :data:`BLAS_THREADS` per call, and start
     the solver (:mod:`app.server.kernels`): loaded now where numba's cache has it, else
     compiled in a child process while sessions get a page that shows the progress. Once it
-    is loaded, freeze what the start made (:func:`freeze_startup_objects`) and build the first
-    visitor's Dashboard ahead."""
+    is loaded, import the dashboard, freeze what the start made (:func:`freeze_startup_objects`)
+    and build the first visitor's Dashboard ahead."""
     # Bokeh put the app's folder on sys.path while it ran this file and has restored it since:
     # the repository root goes back on, or `app` cannot be imported here (issue 34).
     if ROOT not in sys.path:
@@ -51,16 +51,26 @@ def on_server_loaded(server_context: object) -> None:
 
     prepare_process()
     threadpoolctl.threadpool_limits(limits=BLAS_THREADS, user_api="blas")
-    from app.server import kernels, spare  # (imports the dashboard's modules)
-    from app.views.first_start import linear_preview
+    # Only what the server needs to answer is imported here: on a fresh install the page that
+    # shows the compile's progress must come at once (issue 34), and the dashboard's modules
+    # (~1 s of imports) are not needed for it. They come with on_ready.
+    from app.server import kernels
 
-    # Sessions of this app start in a Document whose page was made ahead (app/server/spare.py).
-    spare.serve_documents_made_ahead(getattr(server_context, "application_context", None))
+    context = getattr(server_context, "application_context", None)
 
     def when_ready() -> None:
+        from app.server import spare  # (imports the dashboard's modules)
+
+        # Sessions of this app start in a Document whose page was made ahead (spare.py).
+        spare.serve_documents_made_ahead(context)
         print(f"fullcar: {freeze_startup_objects()} objects of the start frozen", flush=True)
         # The first visitor's Dashboard and page, built after the freeze: a session's objects
         # must stay collectable once it ends.
         spare.build_next(wait=True)
+
+    def linear_preview() -> dict | None:
+        from app.views.first_start import linear_preview as preview
+
+        return preview()
 
     kernels.start(on_ready=when_ready, on_linear=linear_preview)

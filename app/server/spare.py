@@ -35,14 +35,12 @@ from panel.io.state import set_curdoc
 
 from app.dashboard import Dashboard
 from app.server import kernels
-from app.views.layout import page_shell
+from app.views.layout import TITLE, page_shell
 
 _log = logging.getLogger("fullcar.dashboard")
 _server_log = logging.getLogger("fullcar.server")   # (app/server/hardening.py writes it out)
 _lock = threading.Lock()
 _spare: Future[Prepared] | None = None
-TITLE = "FullCar"
-"""The page's title (the browser tab's)."""
 MADE_AHEAD = "a new session starts in a page made ahead"
 """Logged (``fullcar.server``, INFO) each time a session is given a Document made ahead."""
 

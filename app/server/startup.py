@@ -8,7 +8,7 @@ from __future__ import annotations
 import bokeh.resources
 
 from app.server.hardening import install
-from fullcar.cli.commands import WEBSOCKET_MAX_MESSAGE_BYTES
+from fullcar.cli.server_options import WEBSOCKET_MAX_MESSAGE_BYTES
 
 _prepared = False
 

@@ -9,6 +9,9 @@ from pathlib import Path
 
 import panel as pn
 
+TITLE = "FullCar"
+"""The page's title (the browser tab's)."""
+
 CSS = Path(__file__).resolve().parents[2] / "static" / "fullcar.css"
 """FullCar's own stylesheet, given to the page's root."""
 

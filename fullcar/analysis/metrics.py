@@ -21,7 +21,6 @@ from typing import Any
 
 import numpy as np
 import scipy.fft
-import scipy.signal
 
 from ..errors import InputError
 
@@ -81,6 +80,7 @@ def highpass(x: np.ndarray, fs: float, *, f_c: float = SEED_SENSOR_HIGHPASS_HZ) 
     Returns:
         The filtered signal(s), shape (..., T), in the unit of ``x``.
     """
+    import scipy.signal
     x = np.asarray(x, dtype=float)
     x = x - np.mean(x, axis=-1, keepdims=True)
     if f_c <= 0 or x.shape[-1] < 16:

@@ -10,7 +10,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.signal
 
 from ..errors import InputError
 
@@ -81,6 +80,8 @@ def spectrogram(x: np.ndarray, fs: float, *, window_s: float = DEFAULT_WINDOW_S,
         c_f = 2 except at DC and Nyquist and C = mean over n of Σ_k w²[n − k·hop] (constant for
         Hann at 75 % overlap). Then Σ over cells = Σ x² / fs (Parseval).
     """
+    import scipy.signal  # here, not at the top: it costs every start ~1 s (issue 34)
+
     fs = _check_fs(fs)
     xb, _ = _as_batch(x)
     if not 0 <= overlap < 1:

@@ -23,6 +23,7 @@ from .calibrate import add_calibrate_command, load_car, vehicle_option_help
 from .drive import add_drive_commands
 from .library import add_library_parser
 from .output import check_output
+from .server_options import WEBSOCKET_MAX_MESSAGE_BYTES
 
 APP_DIR = Path(__file__).resolve().parents[2] / "app"
 
@@ -162,8 +163,6 @@ def _check_exposure(address: str, login: bool, allowed: bool) -> None:
                      "login is set: set FULLCAR_BASIC_AUTH (or --basic-auth-file) and "
                      f"FULLCAR_COOKIE_SECRET, or say --allow-no-login ({ALLOW_NO_LOGIN_ENV}=1) "
                      "to serve without one")
-# uploads arrive in 1 MiB chunks (app/views/uploads.py)
-WEBSOCKET_MAX_MESSAGE_BYTES = 8 * 1024 * 1024
 
 
 def _secret(path: str | None, env_name: str, what: str) -> str:

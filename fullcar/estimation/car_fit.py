@@ -12,13 +12,16 @@ perturb only that crossing.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import scipy.optimize
 
 from ..model.vehicle import Vehicle
 from ..simulation import Scenario
 from .fit import Segment, sensor_signal
+
+if TYPE_CHECKING:   # imported where a fit is solved: scipy.optimize costs every start ~0.3 s
+    import scipy.optimize
 
 FACTOR_RANGE = (1 / 3, 3.0)
 """A fitted parameter stays within a third and three times the base car's value."""
@@ -161,6 +164,7 @@ class CarFitProblem:
         return jac
 
     def solve(self) -> scipy.optimize.OptimizeResult:
+        import scipy.optimize
         lo, hi, scale = self.limits()
         x0 = np.clip(self.x0(), lo, hi)
         return scipy.optimize.least_squares(self.residual, x0, jac=self.jacobian,

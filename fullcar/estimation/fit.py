@@ -11,17 +11,18 @@ the work a loop over finite differences would.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import cast
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
-import scipy.optimize
-import scipy.signal
 
 from ..errors import InputError
 from ..model.road import Bump
 from ..model.vehicle import CORNERS
 from ..recordings.compare import find_lag
 from ..simulation import Scenario, sample_count, simulate
+
+if TYPE_CHECKING:   # imported where a fit is solved: scipy.optimize costs every start ~0.3 s
+    import scipy.optimize
 
 PRESSURE_BOUNDS_BAR = (0.8, 3.5)
 SPEED_RANGE = 0.3
@@ -156,6 +157,7 @@ class FitProblem:
         return np.column_stack(cols)
 
     def solve(self) -> scipy.optimize.OptimizeResult:
+        import scipy.optimize
         lo, hi, scale = self.limits()
         x0 = np.clip(self.x0(), lo, hi)
         return scipy.optimize.least_squares(self.residual, x0, jac=self.jacobian,
@@ -173,6 +175,8 @@ def sensor_signal(scenarios: list[Scenario], fs: float, duration: float, signal:
     """(N, T) the simulated ``signal`` as a sensor sampling at ``fs`` records it, high-passed:
     simulated at an integer multiple k of ``fs`` of at least :data:`SIMULATION_MIN_RATE_HZ`,
     low-passed at 0.45 fs (8th-order Butterworth, zero phase) and every k-th sample kept."""
+    import scipy.signal
+
     from ..analysis.metrics import highpass
 
     k = max(1, int(np.ceil(SIMULATION_MIN_RATE_HZ / fs - 1e-9)))

@@ -21,7 +21,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.stats
 
 from ..errors import InputError
 
@@ -97,6 +96,7 @@ def misfit_test(residual: np.ndarray, noise: np.ndarray, fs: float, n_params: in
     Raises:
         InputError: fewer than ``n_params`` + 10 residual samples, or under 10 noise samples.
     """
+    import scipy.stats
     r, q = np.asarray(residual, dtype=float), np.asarray(noise, dtype=float)
     if r.size < n_params + 10 or q.size < 10 or not 0 < level < 1:
         raise InputError(f"misfit_test: needs ≥ {n_params + 10} residual and ≥ 10 noise "

@@ -19,7 +19,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from ..errors import InputError
 from .vehicle import CORNERS, Vehicle, vehicle_table
@@ -380,6 +379,7 @@ def _mode_pairs(lam: np.ndarray, energy: np.ndarray
 def _name_modes(shares: np.ndarray, vectors: np.ndarray | None) -> tuple[list[int], list[str]]:
     """Order and name 7 modes from their energy shares (7 modes × 7 coordinates); ``vectors``
     (7 modes × 7 coordinates) decide in phase / anti-phase where an axle's wheels share one."""
+    from scipy.optimize import linear_sum_assignment
     body = shares[:, :3].sum(1)
     body_modes = list(np.argsort(-body)[:3])
     rows, cols = linear_sum_assignment(-shares[body_modes][:, :3])

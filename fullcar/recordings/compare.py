@@ -5,7 +5,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.signal
 
 from ..analysis.metrics import SEED_SENSOR_HIGHPASS_HZ, highpass, to_db
 from ..analysis.spectral import DEFAULT_LOW_BAND_HZ, Spectrogram, signal_energy, spectrogram
@@ -48,6 +47,7 @@ class Comparison:
 def resample_to(x: np.ndarray, fs_from: float, fs_to: float) -> np.ndarray:
     """Resample ``x`` to ``fs_to``: a zero-phase low-pass at 0.45 fs_to when going down, then
     linear interpolation on the new grid (exact when the rates match)."""
+    import scipy.signal
     if abs(fs_from - fs_to) < 1e-9 * fs_to:
         return np.asarray(x, dtype=float)
     if fs_to < fs_from and x.size > 32:
@@ -62,6 +62,7 @@ def find_lag(measured: np.ndarray, simulated: np.ndarray, fs: float) -> float:
     """Lag (s) at which ``simulated`` best matches ``measured``: the peak of their
     cross-correlation, measured[k + lag·fs] ≈ simulated[k]. The bump events dominate both
     signals, so they set the peak."""
+    import scipy.signal
     c = scipy.signal.correlate(measured, simulated, mode="full", method="fft")
     lags = scipy.signal.correlation_lags(measured.size, simulated.size, mode="full")
     return float(lags[int(np.argmax(c))]) / fs

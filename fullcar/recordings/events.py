@@ -39,7 +39,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.signal
 
 from ..analysis.metrics import SEED_SENSOR_HIGHPASS_HZ, highpass, signal_energy
 from ..errors import InputError
@@ -140,6 +139,7 @@ def search_events(recording: Recording, vehicle: Vehicle | None = None, *,
                   threshold: float = 6.0, speed_kmh_range: tuple[float, float] = (3.0, 80.0)
                   ) -> EventSearch:
     """:func:`find_events` with the noise floor, threshold and quiet samples it used."""
+    import scipy.signal
     fs = float(recording.fs)
     if window_s is None:   # 0.1 s is under 2 samples below 20 Hz (e.g. a 16.7 Hz phone log)
         window_s = max(DEFAULT_WINDOW_S, 2.0 / fs) if fs > 0 else DEFAULT_WINDOW_S
@@ -207,6 +207,7 @@ def _hits(env: np.ndarray, level: float, limit: float, fs: float, window_s: floa
     and by half its own height over the level (a shoulder on a bigger hit's flank or a
     ripple of its ringing does not). Peak times refined by a parabola; onsets where the
     envelope last rose through half the peak."""
+    import scipy.signal
     margin = limit - level
     peaks, props = scipy.signal.find_peaks(env, height=limit, prominence=margin,
                                            distance=max(1, int(window_s * fs)))

@@ -8,6 +8,7 @@ import io
 import subprocess
 import sys
 import threading
+from pathlib import Path
 
 import pytest
 
@@ -15,6 +16,8 @@ import fullcar
 import fullcar.compiling as compiling
 from app.server import kernels
 from app.views.first_start import first_start_page, linear_preview, status_text
+
+ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture
@@ -155,3 +158,22 @@ def test_an_empty_numba_cache_reads_as_not_compiled(tmp_path):
     assert out.stdout.strip() == "False"
     fullcar.warm_up()   # this process's cache (beside the sources) is filled
     assert compiling.compiled_on_disk() is True
+
+
+def test_on_a_fresh_install_the_start_hook_leaves_the_dashboard_for_later():
+    # The server answers only once its start hook returns: on a fresh install it must not
+    # import the dashboard's modules (~1 s) before the progress page can be served.
+    probe = f"""
+import sys
+sys.path.insert(0, {str(ROOT)!r})
+import app.server.kernels as kernels
+kernels.compiled_on_disk = lambda: False
+kernels.COMPILE_COMMAND = [sys.executable, "-c", "import time; time.sleep(30)"]
+from app import server_lifecycle
+server_lifecycle.on_server_loaded(None)
+print(kernels.progress().stage, "app.dashboard" in sys.modules,
+      "fullcar.simulation" in sys.modules)
+"""
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                         check=True, timeout=60)
+    assert out.stdout.split() == ["compiling", "False", "False"]

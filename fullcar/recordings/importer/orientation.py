@@ -14,7 +14,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.signal
 
 GRAVITY_LOWPASS_HZ = 0.2
 """Corner of the low-pass that finds gravity's direction (Hz): below the body modes
@@ -65,6 +64,7 @@ def project_on_gravity(axes: Sequence[np.ndarray], fs: float,
     back to every sample; the dot product is summed axis by axis (memory: two (T,) arrays).
     Raises ValueError when the axes carry no gravity (a linear-acceleration export): there is
     then no direction to project on."""
+    import scipy.signal
     a = [np.asarray(x, dtype=float) for x in axes]
     n = a[0].size
     q = max(1, int(fs // DIRECTION_RATE_HZ))
