@@ -15,6 +15,7 @@ tyres are damped). Everything carries a leading scenario axis N.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -379,12 +380,16 @@ def _mode_pairs(lam: np.ndarray, energy: np.ndarray
 def _name_modes(shares: np.ndarray, vectors: np.ndarray | None) -> tuple[list[int], list[str]]:
     """Order and name 7 modes from their energy shares (7 modes × 7 coordinates); ``vectors``
     (7 modes × 7 coordinates) decide in phase / anti-phase where an axle's wheels share one."""
-    from scipy.optimize import linear_sum_assignment
     body = shares[:, :3].sum(1)
     body_modes = list(np.argsort(-body)[:3])
-    rows, cols = linear_sum_assignment(-shares[body_modes][:, :3])
+    # The three body modes matched to heave, pitch and roll so that their shares there sum
+    # highest: the assignment problem, solved over its 3! orders (not scipy.optimize, whose
+    # import costs every start ~0.3 s).
+    cost = shares[body_modes][:, :3]
+    best = max(itertools.permutations(range(3)),
+               key=lambda cols: sum(cost[r, c] for r, c in enumerate(cols)))
     order = [0] * 3
-    for r, c in zip(rows, cols):
+    for r, c in enumerate(best):
         order[c] = body_modes[r]
     names = ["heave", "pitch", "roll"]
     wheel_modes = [j for j in range(N_DOF) if j not in order]

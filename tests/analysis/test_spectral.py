@@ -117,3 +117,42 @@ def test_spectrogram_validation():
         fullcar.spectrogram(np.zeros(100), 100.0, window_s=0.01)
     with pytest.raises(ValueError, match="fs"):
         fullcar.signal_energy(np.zeros(10), 0.0)
+
+
+def _scipy_reference(x, fs, n_win, hop):
+    """|S|², f and t of scipy.signal.ShortTimeFFT (periodic Hann, one-sided, mfft = window):
+    the reference the spectrogram's own slicing must reproduce."""
+    import scipy.signal
+
+    win = scipy.signal.windows.hann(n_win, sym=False)
+    stft = scipy.signal.ShortTimeFFT(win, hop=hop, fs=fs, fft_mode="onesided", mfft=n_win)
+    s = stft.stft(x, axis=-1)
+    return np.abs(s) ** 2, stft.f, stft.t(x.shape[-1])
+
+
+@pytest.mark.parametrize("n_t", [37, 500, 1001, 4096, 7321])
+@pytest.mark.parametrize("window_s, overlap", [(0.5, 0.75), (0.064, 0.5), (0.031, 0.9),
+                                               (0.008, 0.0), (0.25, 0.6)])
+def test_the_slices_are_scipy_short_time_ffts(n_t, window_s, overlap):
+    # The spectrogram slices the signal itself (scipy.signal costs every start ~1 s): each
+    # slice's range, position, window and transform against scipy's ShortTimeFFT, through
+    # the energy's own scaling (one constant for all cells).
+    from fullcar.analysis.spectral import hann_periodic
+
+    rng = np.random.default_rng(n_t)
+    fs = 1000.0
+    x = rng.normal(size=(2, n_t))
+    spec = fullcar.spectrogram(x, fs, window_s=window_s, overlap=overlap, f_max=None)
+    n_win = int(round(spec.window_s * fs))
+    hop = int(round(n_win * (1 - spec.overlap)))
+    power, f, t = _scipy_reference(x, fs, n_win, hop)
+    np.testing.assert_allclose(spec.f, f, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(spec.t, t, rtol=0, atol=1e-12)
+    assert spec.energy.shape == power.shape
+    ratio = spec.energy / np.where(power > 0, power, np.nan)
+    inner = ratio[:, 1:-1] if ratio.shape[1] > 2 else ratio   # DC and Nyquist weigh 1, not 2
+    scale = np.nanmedian(inner)
+    np.testing.assert_allclose(inner, scale, rtol=1e-9)
+    import scipy.signal
+    np.testing.assert_allclose(hann_periodic(n_win),
+                               scipy.signal.windows.hann(n_win, sym=False), atol=1e-15)

@@ -115,3 +115,23 @@ def test_the_signal_registry_is_one_table():
     spec = SIGNAL_SPECS["tyre_force_RR"]
     assert (spec.kind, spec.corner, spec.unit) == ("tyre_force", "RR", "N")
     assert SIGNAL_SPECS["pitch_acc"].corner is None and SIGNAL_UNITS["pitch_acc"] == "rad/s²"
+
+
+def test_body_modes_are_matched_as_the_assignment_problem_solves_it():
+    # _name_modes solves the 3 × 3 assignment over its 3! orders (scipy.optimize's import
+    # costs every start): against scipy's linear_sum_assignment on random energy shares.
+    from scipy.optimize import linear_sum_assignment
+
+    from fullcar.model.equations import _name_modes
+
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        shares = rng.random((7, 7))
+        shares /= shares.sum(axis=1, keepdims=True)
+        order, names = _name_modes(shares, None)
+        body = list(np.argsort(-shares[:, :3].sum(1))[:3])
+        rows, cols = linear_sum_assignment(-shares[body][:, :3])
+        expected = [0] * 3
+        for r, c in zip(rows, cols):
+            expected[c] = body[r]
+        assert order[:3] == expected and names[:3] == ["heave", "pitch", "roll"]
