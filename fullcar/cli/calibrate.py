@@ -58,7 +58,7 @@ def add_calibrate_command(sub: Any) -> None:
     c.add_argument("--bump-shape", choices=BUMP_SHAPES, default="half-sine")
     c.add_argument("--bump-height", type=float, default=0.05, help="m")
     c.add_argument("--bump-length", type=float, default=0.45, help="m")
-    c.add_argument("--vehicle", help="the base car: " + VEHICLE_HELP + " (default Table 1)")
+    add_vehicle_option(c, "the base car")
     c.add_argument("--column", default=None, help="the vertical acceleration column")
     c.add_argument("--unit", default=None, help="m/s², g, mg, mV or V")
     c.add_argument("--fs", type=float, default=None, help="Hz, for files without a clock")
@@ -77,11 +77,13 @@ VEHICLE_HELP = ("a vehicle JSON file, or the name of a car in the library (fullc
                 "cars); where both exist, the file wins")
 
 
-def vehicle_option_help(parser: argparse.ArgumentParser) -> None:
-    """Say ``VEHICLE_HELP`` on a subcommand's existing ``--vehicle`` option."""
-    for action in parser._actions:
-        if action.dest == "vehicle":
-            action.help = VEHICLE_HELP + " (default Table 1)"
+def add_vehicle_option(parser: argparse.ArgumentParser, what: str = "the car") -> None:
+    """``--vehicle`` (a file or a library car's name: :data:`VEHICLE_HELP`) and ``--data-dir``
+    (the library it names cars from) on a subcommand."""
+    parser.add_argument("--vehicle", help=f"{what}: {VEHICLE_HELP} (default Table 1)")
+    parser.add_argument("--data-dir", default=None,
+                        help="the library's folder, for --vehicle NAME and --save-as "
+                        "(default $FULLCAR_DATA_DIR, else the user's data folder)")
 
 
 def load_car(spec: str, data_dir: str | None = None) -> tuple[Vehicle, str | None]:
@@ -127,7 +129,7 @@ def _calibrate(args: argparse.Namespace) -> int:
                                         "fs": args.fs})
     store = None
     if args.save_as is not None:   # a taken name is refused now, not after the fit
-        store, name = CarStore(), _check_name(args.save_as)
+        store, name = CarStore(args.data_dir), _check_name(args.save_as)
         taken = store.find(name)
         if taken is not None and not args.replace:
             raise InputError(f"--save-as: a car named '{taken.name}' is in the library "
@@ -140,7 +142,7 @@ def _calibrate(args: argparse.Namespace) -> int:
     if len(pressures) not in (1, len(recs)):
         raise InputError(f"--pressures: given {len(pressures)} times for {len(recs)} "
                          "recordings; give it once, or once per recording")
-    car = load_car(args.vehicle)[0] if args.vehicle else Vehicle()
+    car = load_car(args.vehicle, args.data_dir)[0] if args.vehicle else Vehicle()
     if args.mass is not None:
         car = car.replace(ms=args.mass)
     base = Scenario(vehicle=car, pressures=tuple(pressures[0]), speed_kmh=args.speed_kmh,

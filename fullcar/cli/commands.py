@@ -19,7 +19,7 @@ from ..model.road import BUMP_SHAPES, Bump
 from ..model.vehicle import Vehicle
 from ..simulation import DEFAULT_SPEED_KMH, Scenario, simulate
 from ..solver.contact import CONTACT_MODELS
-from .calibrate import add_calibrate_command, load_car, vehicle_option_help
+from .calibrate import add_calibrate_command, add_vehicle_option, load_car
 from .drive import add_drive_commands
 from .library import add_library_parser
 from .output import check_output
@@ -177,7 +177,7 @@ def _secret(path: str | None, env_name: str, what: str) -> str:
 
 
 def _simulate(args: argparse.Namespace) -> int:
-    vehicle = load_car(args.vehicle)[0] if args.vehicle else Vehicle()
+    vehicle = load_car(args.vehicle, args.data_dir)[0] if args.vehicle else Vehicle()
     bump = Bump(shape=args.bump_shape, height=args.bump_height, length=args.bump_length,
                 width=args.bump_width, offset=args.bump_offset)
     base = Scenario(vehicle=vehicle, speed_kmh=args.speed_kmh, road=bump, name="baseline",
@@ -287,7 +287,7 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--bump-length", type=float, default=0.45, help="m")
     m.add_argument("--bump-width", type=float, default=5.8, help="m")
     m.add_argument("--bump-offset", type=float, default=0.0, help="m, left positive")
-    m.add_argument("--vehicle", help="vehicle JSON (default Table 1)")
+    add_vehicle_option(m)
     m.add_argument("--contact", choices=CONTACT_MODELS, default="unilateral",
                    help="tyre contact: unilateral (a tyre only pushes; the wheel may leave the "
                    "road; default) or linear (the seed's tyre, which may pull)")
@@ -316,8 +316,6 @@ def build_parser() -> argparse.ArgumentParser:
     add_library_parser(sub)
     add_drive_commands(sub)
     add_calibrate_command(sub)
-    for name in ("estimate", "simulate"):   # a library car's name as well as a file
-        vehicle_option_help(sub.choices[name])
 
     sub.add_parser("reproduce", help="Table 3 cases A–D beside the seed's reported values "
                    "(fullcar reproduce --help)")

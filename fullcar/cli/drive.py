@@ -20,6 +20,7 @@ from ..model.vehicle import CORNERS, Vehicle
 from ..recordings.events import search_events
 from ..recordings.recording import ReadOptions, Recording, read_with_options
 from ..simulation import DEFAULT_SPEED_KMH, Scenario
+from .calibrate import add_vehicle_option
 
 EVENT_COLUMNS = ("t_s", "t_rear_s", "speed_kmh", "peak_ms2", "energy", "confidence")
 
@@ -50,8 +51,7 @@ def add_drive_commands(sub: Any) -> None:
     s.add_argument("--bump-shape", choices=BUMP_SHAPES, default="half-sine")
     s.add_argument("--bump-height", type=float, default=0.05, help="m")
     s.add_argument("--bump-length", type=float, default=0.45, help="m")
-    s.add_argument("--vehicle", help="vehicle JSON (default Table 1), e.g. one written by "
-                   "fullcar calibrate")
+    add_vehicle_option(s, "the car, e.g. one fullcar calibrate made")
     s.set_defaults(func=_estimate)
 
 
@@ -105,7 +105,7 @@ def _estimate(args: argparse.Namespace) -> int:
     from .calibrate import load_car
 
     rec = _read(args)
-    vehicle, car = load_car(args.vehicle) if args.vehicle else (Vehicle(), None)
+    vehicle, car = load_car(args.vehicle, args.data_dir) if args.vehicle else (Vehicle(), None)
     base = Scenario(vehicle=vehicle, pressures=tuple(args.pressures), speed_kmh=args.speed_kmh,
                     road=Bump(shape=args.bump_shape, height=args.bump_height,
                               length=args.bump_length))

@@ -87,3 +87,24 @@ def test_a_taken_name_is_refused_before_the_fit_and_a_file_can_be_kept(drives, t
     assert main(["library", "car-add", "bad", str(path)]) == 2
     assert "car 'bad'" in capsys.readouterr().err
     assert main(["simulate", "--vehicle", "lab Polo", "--duration", "0.5"]) == 0
+
+
+def test_data_dir_names_the_library_for_save_as_and_vehicle(drives, tmp_path, capsys):
+    # A second library (another lab's folder) beside $FULLCAR_DATA_DIR's: --data-dir on
+    # calibrate, estimate and simulate reads and writes that one, and says so in --help.
+    drive, later = drives
+    other = str(tmp_path / "other library")
+    assert main(["calibrate", drive, *CALIBRATE, "--save-as", "van", "--data-dir", other]) == 0
+    capsys.readouterr()
+    assert fullcar.CarStore(other).find("van") is not None
+    assert fullcar.CarStore().find("van") is None
+    assert main(["estimate", later, "--vehicle", "van", "--data-dir", other, *ESTIMATE]) == 0
+    assert "car: the library's car 'van'" in capsys.readouterr().out
+    assert main(["simulate", "--vehicle", "van", "--duration", "0.5", "--data-dir", other]) == 0
+    assert main(["estimate", later, "--vehicle", "van", *ESTIMATE]) == 2   # not in the default
+    capsys.readouterr()
+    for command in ("calibrate", "estimate", "simulate"):
+        with pytest.raises(SystemExit):
+            main([command, "--help"])
+        text = " ".join(capsys.readouterr().out.split())
+        assert "the name of a car in the library" in text and "--data-dir" in text, command
