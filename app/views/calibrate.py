@@ -135,6 +135,12 @@ class CalibrateView(pn.viewable.Viewer):
                                       css_classes=["calibrate-cars"])
         self.use_library = pn.widgets.Button(label="Use this car", disabled=True,
                                              css_classes=["calibrate-use-library"])
+        self.trash_library = pn.widgets.Button(label="Move to trash", disabled=True,
+                                               button_type="danger",
+                                               css_classes=["calibrate-trash-library"],
+                                               description="Move the chosen car to the "
+                                               "library's trash (fullcar library car-restore "
+                                               "NAME brings it back)")
         self.refresh_button = pn.widgets.Button(label="↻", width=40,
                                                 description="Read the library's cars again")
         self.library_note = pn.pane.Markdown("", sizing_mode="stretch_width",
@@ -144,9 +150,9 @@ class CalibrateView(pn.viewable.Viewer):
         self.use.on_click(lambda _event: self.use_car())
         self.keep.on_click(lambda _event: self.save_to_library())
         self.use_library.on_click(lambda _event: self.use_library_car())
+        self.trash_library.on_click(lambda _event: self.trash_library_car())
         self.refresh_button.on_click(lambda _event: self.refresh_cars())
-        self.cars.param.watch(lambda _e: setattr(self.use_library, "disabled",
-                                                 not self.cars.value), "value")
+        self.cars.param.watch(lambda _e: self._enable_library_buttons(), "value")
         self.recordings.param.watch(self._on_choice, "value")
         uploads.param.watch(self._on_uploads, ["revision"])
         self._on_uploads()
@@ -175,9 +181,9 @@ class CalibrateView(pn.viewable.Viewer):
         recs = [self.uploads.recordings()[n] for n in names]
         # The originals' SHA-256, as the recordings library keys them (Uploads keeps the
         # bytes as uploaded; a name without them is noted as unknown).
-        raw: dict[str, bytes] = getattr(self.uploads, "_raw", {})
-        self._pending_shas = [hashlib.sha256(raw[n]).hexdigest() if n in raw else None
-                              for n in names]
+        originals = [self.uploads.original(n) for n in names]
+        self._pending_shas = [hashlib.sha256(b).hexdigest() if b is not None else None
+                              for b in originals]
         pressures = [parse_pressures(self._pressures[n].value or "", n) for n in names]
         if self.mass.value is None:
             raise ValueError("the sprung mass is needed (the overall scale is not observable)")
@@ -267,7 +273,7 @@ class CalibrateView(pn.viewable.Viewer):
                 self.cars.value = select
             elif self.cars.value not in names:
                 self.cars.value = names[0] if names else None
-            self.use_library.disabled = not self.cars.value
+            self._enable_library_buttons()
         run_job(work, show, self._refused("The library's cars are not shown"),
                 disabling(self.refresh_button))
 
@@ -291,6 +297,32 @@ class CalibrateView(pn.viewable.Viewer):
             self._say(f"Using the library's car **{md_text(name)}**.")
         run_job(work, use, self._refused("Not used"), disabling(self.use_library))
 
+    def _enable_library_buttons(self) -> None:
+        self.use_library.disabled = self.trash_library.disabled = not self.cars.value
+
+    def trash_library_car(self) -> None:
+        """Move the chosen library car to the library's trash (off the event loop): kept there,
+        restorable (``fullcar library car-restore NAME``), logged with who did it."""
+        name, who = self.cars.value, session_user()
+        if not name:
+            self.session.fail("Choose a car from the library first")
+            return
+
+        def work() -> str:
+            try:
+                self._store().delete(name, who=who)
+            except KeyError as exc:   # deleted meanwhile, from another session or the shell
+                raise ValueError(exc.args[0]) from None
+            return name
+
+        def trashed(gone: str) -> None:
+            self._say(f"**{md_text(gone)}** is in the library's trash now (`fullcar library "
+                      "car-restore` brings it back).")
+            self.refresh_cars()
+        def busy(flag: bool) -> None:   # after the job: enabled only if a car is chosen
+            self.trash_library.disabled = flag or not self.cars.value
+        run_job(work, trashed, self._refused("Not moved to the trash"), busy)
+
     def _json(self) -> io.StringIO:
         return io.StringIO(vehicle_json(self.calibration) if self.calibration else "{}")
 
@@ -313,7 +345,8 @@ class CalibrateView(pn.viewable.Viewer):
         return [self.recordings, self.pressure_rows, self.mass, self.fit, self.button,
                 self.pane, pn.pane.Bokeh(self.plot(), sizing_mode="stretch_width"),
                 pn.Row(self.use, self.save), pn.Row(self.car_name, self.keep), self.replace,
-                pn.Row(self.cars, self.refresh_button), self.use_library, self.library_note]
+                pn.Row(self.cars, self.refresh_button),
+                pn.Row(self.use_library, self.trash_library), self.library_note]
 
     def __panel__(self) -> pn.Column:
         return pn.Column(*self.widgets())

@@ -208,6 +208,10 @@ class Uploads(param.Parameterized):
             return None, None
         return self.active, self._raw.get(self.active)
 
+    def original(self, name: str) -> bytes | None:
+        """Recording ``name``'s bytes exactly as uploaded (None: no such upload)."""
+        return self._raw.get(name)
+
     def recordings(self) -> dict[str, Recording]:
         """The session's imported recordings, name → Recording (a copy of the mapping)."""
         return dict(self._recordings)

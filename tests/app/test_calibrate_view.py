@@ -132,3 +132,24 @@ def test_save_to_library_then_use_the_library_car(small_fit):
     view.use_library_car()
     assert "no car named" in dash.session.error
     assert dash.session.vehicle_settings.vehicle() == car.vehicle
+
+
+def test_a_library_car_moved_to_the_trash_from_the_card_can_be_restored(small_fit):
+    dash, view, _sha = small_fit
+    view.car_name.value = "old <i>van</i>"
+    view.save_to_library()
+    assert view.cars.value == "old <i>van</i>" and not view.trash_library.disabled
+    view.trash_library_car()
+    assert not dash.session.error, dash.session.error
+    store = fullcar.CarStore()
+    assert store.find("old <i>van</i>") is None and view.cars.options == {}
+    assert view.trash_library.disabled and view.use_library.disabled
+    assert "&lt;i&gt;" in view.library_note.object and "car-restore" in view.library_note.object
+    (car, _when, who), = store.trash()
+    assert car.name == "old <i>van</i>" and who == "anonymous"
+    assert store.restore("old <i>van</i>").vehicle == view.calibration.vehicle
+    # Trashed meanwhile elsewhere: the card says so instead of failing.
+    view.refresh_cars()
+    store.delete("old <i>van</i>")
+    view.trash_library_car()
+    assert "no car named" in dash.session.error
