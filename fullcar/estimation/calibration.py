@@ -126,6 +126,18 @@ _CALIBRATED: weakref.WeakValueDictionary[int, Vehicle] = weakref.WeakValueDictio
 _WORDS: dict[int, str] = {}
 
 
+def name_car(vehicle: Vehicle, words: str, *, equal_too: bool = False) -> None:
+    """Estimates made with ``vehicle`` (while it lives) name it with ``words``
+    (:func:`calibrated_as`); ``equal_too``: so are the equal cars named before (a calibrated
+    car kept in the library goes by the library's name: :meth:`fullcar.CarStore.get`)."""
+    if equal_too:
+        for key, car in list(_CALIBRATED.items()):
+            if car == vehicle:
+                _WORDS[key] = words
+    _CALIBRATED[id(vehicle)] = vehicle
+    _WORDS[id(vehicle)] = words
+
+
 def calibrated_as(vehicle: Vehicle) -> str | None:
     """The words a calibration of this process left for ``vehicle`` (its name and drives), or
     None for a car no calibration made."""
@@ -332,8 +344,7 @@ def _report(problem: CarFitProblem, result, undetermined: list[str], warnings: l
     recordings = [g.name for g in problem.groups]
     label = name or (f"the car calibrated on {', '.join(recordings)} "
                      f"({len(problem.segments)} crossing{'s' * (len(problem.segments) > 1)})")
-    _CALIBRATED[id(vehicle)] = vehicle
-    _WORDS[id(vehicle)] = label
+    name_car(vehicle, label)
     first, fs = problem.segments[0][1], problem.groups[problem.segments[0][0]].fs
     x_start = np.clip(problem.x0(), lo, hi)
     return Calibration(vehicle, params, corr, undetermined, speeds, test, warnings, label,

@@ -324,8 +324,12 @@ class CarStore(TrashedTable):
 
         An estimate made with it (:func:`fullcar.estimate_pressures`) names it as the
         library's car while the returned Vehicle is alive."""
+        from ..estimation.calibration import name_car
+
         found = self.car(name)
-        _remember(found.vehicle, found.words)
+        # An equal car a calibration of this process named is named so too: it was kept,
+        # and the library's name is the one its users know it by.
+        name_car(found.vehicle, found.words, equal_too=True)
         return found.vehicle
 
     def trash(self) -> list[tuple[LibraryCar, str, str]]:
@@ -354,16 +358,3 @@ class CarStore(TrashedTable):
             rows = db.execute(f"SELECT {self._COLUMNS} FROM cars WHERE deleted_at IS NULL "
                               "ORDER BY name COLLATE NOCASE").fetchall()
         return [self._car(r) for r in rows]
-
-def _remember(vehicle: Vehicle, words: str) -> None:
-    """Estimates made with ``vehicle`` (while it lives) name it with ``words``: the registry
-    :func:`fullcar.calibrate` fills (:func:`fullcar.estimation.calibration.calibrated_as`).
-    An equal car a calibration of this process registered is named so too: it was kept, and
-    the library's name is the one its users know it by."""
-    from ..estimation import calibration
-
-    for key, car in list(calibration._CALIBRATED.items()):
-        if car == vehicle:
-            calibration._WORDS[key] = words
-    calibration._CALIBRATED[id(vehicle)] = vehicle
-    calibration._WORDS[id(vehicle)] = words
