@@ -26,8 +26,12 @@ def _library(args: argparse.Namespace) -> int:
         return 0 if result == "ok" else 1
     if args.action == "recover":
         recovered, lost = store.recover(args.file)
-        print(f"{args.file}: {recovered} recording(s) recovered into {store.path}, "
-              f"{lost} unreadable")
+        from ..recordings.cars import CarStore
+
+        cars, cars_lost = CarStore(args.data_dir).recover(args.file, who=shell_user())
+        print(terminal_safe(f"{args.file}: {recovered} recording(s) recovered into "
+                            f"{store.path}, {lost} unreadable; {cars} car(s) recovered, "
+                            f"{cars_lost} unreadable or named in this library already"))
         return 0
     if args.action == "list":
         for e in store.list(text=args.filter, case=args.case):

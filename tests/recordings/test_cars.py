@@ -121,3 +121,37 @@ def test_values_are_checked_and_the_size_bounded_on_the_way_in(tmp_path):
     car = store.add("from file", data, origin=file_origin("/tmp/dir/mycar.json", data))
     assert car.vehicle == CAR and car.words == "the library's car 'from file', loaded from " \
         "mycar.json"
+
+
+def test_recover_brings_a_set_aside_librarys_cars_back(tmp_path):
+    # `fullcar library recover` used to bring back the recordings only: a lab's calibrated
+    # cars in a damaged library were lost with it.
+    import shutil
+    import sqlite3
+
+    old = tmp_path / "old"
+    store = CarStore(old)
+    kept = store.add("lab Polo", fullcar.Vehicle(kf=31000.0), who="ana",
+                     origin={"kind": "calibrated",
+                             "recordings": [{"name": "drive 0.csv", "sha256": "ab" * 32}],
+                             "crossings": 2})
+    store.add("gone", fullcar.Vehicle(kf=29000.0))
+    store.delete("gone")                                   # the trash is not recovered
+    copy = tmp_path / "set-aside.sqlite"
+    shutil.copy(store.path, copy)
+    with sqlite3.connect(copy) as db:                      # one row unreadable as a car
+        db.execute("INSERT INTO cars (name, vehicle, origin, added_by, added_at) VALUES "
+                   "('broken', '{\"kf\": -1}', '{}', 'bob', '2026-01-01')")
+    new = CarStore(tmp_path / "new")
+    new.add("lab Polo", fullcar.Vehicle(kf=40000.0))       # a name this library has already
+    assert new.recover(copy, who="admin") == (0, 2)
+    new.delete("lab Polo")
+    assert new.recover(copy, who="admin") == (1, 1)
+    car = new.car("lab Polo")
+    assert car.vehicle == kept.vehicle and car.origin == kept.origin
+    assert car.added_by == "admin (recovered; added by ana)"
+    assert new.find("gone") is None and new.find("broken") is None
+    # A library file from before named cars has no such table: nothing to recover, no error.
+    bare = tmp_path / "bare.sqlite"
+    sqlite3.connect(bare).close()
+    assert new.recover(bare) == (0, 0)
