@@ -78,7 +78,7 @@ VEHICLE_HELP = ("a vehicle JSON file, or the name of a car in the library (fullc
 
 
 def add_vehicle_option(parser: argparse.ArgumentParser, what: str = "the car") -> None:
-    """``--vehicle`` (a file or a library car's name: :data:`VEHICLE_HELP`) and ``--data-dir``
+    """``--vehicle`` (a file or a library car's name: ``VEHICLE_HELP``) and ``--data-dir``
     (the library it names cars from) on a subcommand."""
     parser.add_argument("--vehicle", help=f"{what}: {VEHICLE_HELP} (default Table 1)")
     parser.add_argument("--data-dir", default=None,

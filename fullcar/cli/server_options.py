@@ -1,6 +1,6 @@
 """What ``fullcar serve`` and every FullCar server process share about the server, in a module
 that imports nothing heavy (the server's start hook reads it before it answers:
-:mod:`app.server.startup`)."""
+``app/server/startup.py``)."""
 
 WEBSOCKET_MAX_MESSAGE_BYTES = 8 * 1024 * 1024
 """The largest browser message a server takes (bytes); a bigger one closes its connection
