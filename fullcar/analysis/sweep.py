@@ -160,11 +160,13 @@ cache (measured 0.41–0.52 ms per row against 0.66–0.72 for blocks of 50)."""
 
 
 @njit(cache=True, nogil=True)
-def _row_sums(x: np.ndarray, out: np.ndarray) -> None:
+def _row_sums(x: np.ndarray, out: np.ndarray, copy: np.ndarray) -> None:
     """For each row of x (n, T): Σ x², max |x|, Σ x into out (n, 3), in one pass (four
     running sums each: independent chains the core overlaps, and the rounding of a pairwise
-    sum's order, ~1e-16 relative, not a long chain's)."""
+    sum's order, ~1e-16 relative, not a long chain's); and, where ``copy`` has rows (n, ≥ T),
+    the row written into copy[:, :T] in the same pass (``copy[:0]``: none)."""
     n_t = x.shape[1]
+    keep = copy.shape[0] > 0
     for i in range(x.shape[0]):
         q0 = q1 = q2 = q3 = 0.0
         s0 = s1 = s2 = s3 = 0.0
@@ -172,6 +174,8 @@ def _row_sums(x: np.ndarray, out: np.ndarray) -> None:
         j = 0
         while j + 4 <= n_t:
             a, b, c, d = x[i, j], x[i, j + 1], x[i, j + 2], x[i, j + 3]
+            if keep:
+                copy[i, j], copy[i, j + 1], copy[i, j + 2], copy[i, j + 3] = a, b, c, d
             q0 += a * a
             q1 += b * b
             q2 += c * c
@@ -184,6 +188,8 @@ def _row_sums(x: np.ndarray, out: np.ndarray) -> None:
             j += 4
         while j < n_t:
             a = x[i, j]
+            if keep:
+                copy[i, j] = a
             q0 += a * a
             s0 += a
             top = max(top, abs(a))
@@ -235,13 +241,18 @@ def _metrics(y: np.ndarray, fs: float, low_band_hz: float) -> dict[str, np.ndarr
     ones, wk = _ones_spectrum(n, n_fft), _wk_bins(n_fft, fs)
     sums, weighted = np.empty((n_rows, 3)), np.empty((n_rows, 3))
     band = np.empty(n_rows)
+    # The block's records, zero-padded, in one contiguous buffer made once (the tail stays
+    # zero), written by the pass that sums them: scipy.fft given the strided rows and n_fft
+    # pads a fresh copy per block, measured alone 0.39-0.43 against 0.11-0.12 ms per row.
+    padded = np.zeros((min(METRIC_ROWS, n_rows), n_fft))
     for lo in range(0, n_rows, METRIC_ROWS):
         rows = slice(lo, min(lo + METRIC_ROWS, n_rows))
-        b = y[rows]
-        _row_sums(b, sums[rows])
-        spec = scipy.fft.rfft(b, n_fft, axis=1, workers=1)
+        block = padded[:rows.stop - lo]
+        _row_sums(y[rows], sums[rows], block)
+        spec = scipy.fft.rfft(block, axis=1, workers=1)
         _weigh_spectra(spec, sums[rows, 2] / n, ones, wk, weights, band[rows])
-        _row_sums(scipy.fft.irfft(spec, n_fft, axis=1, workers=1)[:, :n], weighted[rows])
+        _row_sums(scipy.fft.irfft(spec, n_fft, axis=1, workers=1)[:, :n], weighted[rows],
+                  padded[:0])
     return {"energy": sums[:, 0] / fs, "energy_low": band, "peak": sums[:, 1],
             "rms": np.sqrt(sums[:, 0] / n), "iso_aw": np.sqrt(weighted[:, 0] / n)}
 

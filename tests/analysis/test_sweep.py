@@ -186,3 +186,24 @@ def test_metrics_at_the_sweep_s_length_equal_the_analysis_functions():
     assert m["iso_aw"] == pytest.approx(fullcar.ride_comfort(y, r.fs).a_w, rel=1e-13)
     low = fullcar.signal_energy(y, r.fs, band=(0.0, 5.0))
     assert m["energy_low"] == pytest.approx(low, rel=1e-13)
+
+
+def test_metrics_of_every_block_are_its_own_rows():
+    # The records go through one zero-padded buffer, block after block (METRIC_ROWS rows):
+    # every row of a full block and of the partial one after it is its own record's analysis,
+    # whether the rows are strided (a sub-chunk's outputs) or contiguous.
+    n_rows = sweep_module.METRIC_ROWS + 3
+    r = fullcar.simulate([fullcar.Scenario(pressures=(p, 3.3 - p, 2.3, 2.3))
+                          for p in np.linspace(1.2, 3.0, n_rows)], duration=3.0,
+                         outputs=["body_acc_FL", "body_acc_RL"])
+    y = np.stack([r["body_acc_FL"], r["body_acc_RL"]], axis=1)[:, 1]   # strided rows
+    m = sweep_module._metrics(y, r.fs, 5.0)
+    alone = sweep_module._metrics(np.ascontiguousarray(y[::-1]), r.fs, 5.0)
+    for key in m:
+        np.testing.assert_array_equal(m[key], alone[key][::-1])
+    np.testing.assert_allclose(m["iso_aw"], fullcar.ride_comfort(y, r.fs).a_w, rtol=1e-13)
+    np.testing.assert_allclose(m["energy_low"], fullcar.signal_energy(y, r.fs, band=(0.0, 5.0)),
+                               rtol=1e-13)
+    np.testing.assert_allclose(m["energy"], fullcar.signal_energy(y, r.fs), rtol=1e-13)
+    np.testing.assert_array_equal(m["peak"], np.abs(y).max(axis=1))
+    np.testing.assert_allclose(m["rms"], np.sqrt(np.mean(y ** 2, axis=1)), rtol=1e-14)
