@@ -103,8 +103,11 @@ def road_inputs_and_span(roads: list[RoadFeature], lateral: np.ndarray, speed: n
         u = wheel_inputs(roads, lateral, speed, t_start, wheelbase, t, contact_length)
         return u, change_span(u)
     key = (keys, which.tobytes(), t.size, float(t[0]), float(t[-1]))
-    if last is not None and last.get("key") == key:
-        return last["u"], last["span"]
+    # The memo is one (key, u, span) entry, read and replaced whole: simulate's threads share
+    # it, and a key read before another thread's update must not meet that thread's array.
+    entry = None if last is None else last.get("entry")
+    if entry is not None and entry[0] == key:
+        return entry[1], entry[2]
     u_d = wheel_inputs([roads[i] for i in first], lateral[first], speed[first],
                        t_start[first], wheelbase[first], t,
                        None if contact_length is None else contact_length[first])
@@ -115,5 +118,5 @@ def road_inputs_and_span(roads: list[RoadFeature], lateral: np.ndarray, speed: n
     else:
         u = u_d[which]
     if last is not None:
-        last.update(key=key, u=u, span=span)
+        last["entry"] = (key, u, span)
     return u, span

@@ -50,3 +50,33 @@ def test_a_run_s_next_chunk_with_the_same_inputs_gets_the_same_array():
     faster = _args([5.0] * 20, [fullcar.Bump()] * 20)
     u4, span4 = road_inputs_and_span(*faster, last=last)
     assert np.array_equal(u4, wheel_inputs(*faster)) and span4 == change_span(u4)
+
+
+class _Racing(dict):
+    """A memo another thread updates just after this one has read it (``race`` is called
+    once, right after the first read)."""
+
+    race = None
+
+    def get(self, key, default=None):
+        value = super().get(key, default)
+        race, self.race = self.race, None
+        if race is not None:
+            race()
+        return value
+
+    def __getitem__(self, key):
+        return self.get(key)
+
+
+def test_a_memo_updated_by_another_thread_between_reads_gives_this_chunk_s_inputs():
+    # simulate's threads share the memo: a chunk that found its key must get its own array,
+    # not the one another chunk put there a moment later.
+    mine = _args([4.0] * 20, [fullcar.Bump()] * 20)
+    theirs = _args([6.0] * 20, [fullcar.Bump()] * 20)
+    last = _Racing()
+    road_inputs_and_span(*mine, last=last)
+    last.race = lambda: road_inputs_and_span(*theirs, last=last)
+    u, span = road_inputs_and_span(*mine, last=last)
+    want = wheel_inputs(*mine)
+    assert np.array_equal(u, want) and span == change_span(want)
