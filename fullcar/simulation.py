@@ -372,6 +372,13 @@ def simulate_reduced(scenarios: Sequence[Scenario], reduce: Callable[[np.ndarray
     return parts, stats
 
 
+def default_chunk_size(n_t: int) -> int:
+    """Scenarios per chunk of a run of n_t samples when the caller names none: as many as
+    keep a working array of complex modal samples near :data:`_CHUNK_ELEMENTS` (~40 MB;
+    31 scenarios of 10 s at 1 kHz), at least one."""
+    return max(1, _CHUNK_ELEMENTS // (8 * n_t))
+
+
 def _run_chunks(items: list[Scenario], t: np.ndarray, fs: float, names: list[str],
                 take: Callable[[np.ndarray, slice], None], chunk_size: int | None,
                 workers: int | None) -> dict[str, np.ndarray]:
@@ -388,7 +395,7 @@ def _run_chunks_compiled(items: list[Scenario], t: np.ndarray, fs: float, names:
     stats = {key: np.zeros((n, 4), dtype=int if key in ("lift_offs", "stop_hits") else float)
              for key in ("min_tyre_load", "airborne_s", "lift_offs", "stop_hits")}
     if chunk_size is None:
-        chunk_size = max(1, _CHUNK_ELEMENTS // (8 * n_t))
+        chunk_size = default_chunk_size(n_t)
     # A small run's contact states are kept for the next (the dashboard re-runs its cases);
     # a large one's would only push those out of the cache.
     keep_pieces = n <= CACHED_RUNS

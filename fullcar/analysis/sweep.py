@@ -26,7 +26,14 @@ from ..errors import InputError
 from ..model.road import Bump
 from ..model.tyre import P_MAX_BAR
 from ..model.vehicle import CORNERS, Vehicle
-from ..simulation import DEFAULT_SPEED_KMH, Scenario, sample_count, simulate_reduced, warm_up
+from ..simulation import (
+    DEFAULT_SPEED_KMH,
+    Scenario,
+    default_chunk_size,
+    sample_count,
+    simulate_reduced,
+    warm_up,
+)
 from .metrics import DEFAULT_LOW_BAND_HZ
 
 # (METRIC_ROWS and metric_fft_length are also this module's names: the bench and tests')
@@ -132,13 +139,32 @@ def grid_points(grid: Mapping[str, Sequence[float] | np.ndarray], *, samples: in
     return [dict(zip(names, combo)) for combo in itertools.product(*values.values())]
 
 
+def sub_chunk_size(n: int, n_t: int) -> int:
+    """Scenarios per sub-chunk for a chunk of n scenarios of n_t samples: ⌈n / k⌉ with
+    k = round(n / m) (at least 1), m simulate's default sub-chunk
+    (:func:`fullcar.simulation.default_chunk_size`, 31 at 10 s and 1 kHz): at most k
+    sub-chunks, never more than simulate's ⌈n / m⌉, each at most m / (2k) + 1 over m.
+
+    Why: simulate's own split of a chunk of 250 is 8 of 31 and one of 2, and a sub-chunk
+    costs fixed Python and small calls whatever its size, most of it holding the GIL the
+    other core's chunk waits for: measured, the 2's took 3.2-3.7 ms to simulate and ~1 ms
+    for metrics, ~2 ms over its scenarios' own work, and their systems (built for blocks of
+    8 sub-chunks, fullcar.simulation) a second build, 0.54 ms: ~0.01 ms per scenario in
+    all. 7 of 32 and one of 26 need neither."""
+    m = default_chunk_size(n_t)
+    k = max(1, round(n / m))
+    return -(-n // k)
+
+
 def _run_chunk(scenarios: list[Scenario], signal: str, fs: float, duration: float,
                low_band_hz: float) -> dict[str, np.ndarray]:
     """The metrics of a chunk's scenarios, on this thread: each sub-chunk's records reduced
     as the solver makes them (:func:`fullcar.simulation.simulate_reduced`), in cache, never
-    gathered into an (N, T) array."""
+    gathered into an (N, T) array, in :func:`sub_chunk_size`'s sub-chunks."""
+    size = sub_chunk_size(len(scenarios), sample_count(duration, fs))
     parts, stats = simulate_reduced(scenarios, lambda y: _metrics(y[:, 0], fs, low_band_hz),
-                                    fs=fs, duration=duration, outputs=[signal])
+                                    fs=fs, duration=duration, outputs=[signal],
+                                    chunk_size=size)
     out = {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
     out["lift_off"] = np.asarray((stats["lift_offs"] > 0).any(axis=1))
     for j, corner in enumerate(CORNERS):

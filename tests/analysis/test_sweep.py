@@ -207,3 +207,29 @@ def test_metrics_of_every_block_are_its_own_rows():
     np.testing.assert_allclose(m["energy"], fullcar.signal_energy(y, r.fs), rtol=1e-13)
     np.testing.assert_array_equal(m["peak"], np.abs(y).max(axis=1))
     np.testing.assert_allclose(m["rms"], np.sqrt(np.mean(y ** 2, axis=1)), rtol=1e-14)
+
+
+@pytest.mark.parametrize("n, n_t", [(250, 10001), (260, 10001), (2, 10001), (250, 100001),
+                                    (1, 3), (40, 10001), (7, 10**7)])
+def test_sub_chunks_are_no_more_than_simulate_s_and_near_its_size(n, n_t):
+    size = sweep_module.sub_chunk_size(n, n_t)
+    m = fullcar.simulation.default_chunk_size(n_t)
+    k = max(1, round(n / m))
+    pieces = [min(size, n - lo) for lo in range(0, n, size)]
+    assert len(pieces) <= min(k, -(-n // m))           # never more than simulate's own split
+    assert size <= m + m / (2 * k) + 1                 # and near its size
+    assert sweep_module.sub_chunk_size(250, 10001) == 32      # 7 of 32 and 26, not 8 of 31 and 2
+
+
+def test_a_chunk_in_sub_chunks_gives_each_scenario_s_own_row(monkeypatch):
+    # Sub-chunks of 10, 10 and 9 (simulate's size lowered to 10; each more than
+    # road_inputs.CACHED_SCENARIOS): every row is still its own scenario's.
+    monkeypatch.setattr(sweep_module, "default_chunk_size", lambda n_t: 10)
+    base = fullcar.Scenario()
+    table = sweep(base, {"pressure_FL": np.linspace(1.2, 3.0, 29)}, duration=2.0)
+    r = fullcar.simulate([base.with_(pressures=(p, 2.3, 2.3, 2.3)) for p in table.pressure_FL],
+                         duration=2.0, outputs=["body_acc_FL"])
+    m = sweep_module._metrics(r["body_acc_FL"], r.fs, 5.0)
+    for key in ("energy", "energy_low", "peak", "rms", "iso_aw"):
+        np.testing.assert_allclose(table[key], m[key], rtol=1e-12)
+    np.testing.assert_array_equal(table.airborne_s_FL, r.airborne_s[:, 0])
