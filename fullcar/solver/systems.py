@@ -53,6 +53,28 @@ class CarSystems:
                           self.lam[sl], self.vec[sl], self.vinv[sl])
 
 
+def _take(systems: CarSystems, index: np.ndarray) -> CarSystems:
+    """Rows ``index`` (M,) of ``systems``, in that order, repeats allowed (copies)."""
+    g = systems.guards
+    return CarSystems(systems.a[index], systems.b[index], systems.b_rate[index],
+                      systems.c[index], systems.d[index], systems.d_rate[index],
+                      Guards(g.h[index], g.j[index], g.r[index], g.g0[index], g.enabled[index]),
+                      systems.lam[index], systems.vec[index], systems.vinv[index])
+
+
+def _shared(vehicles: list[Vehicle], kt: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """Where one car (the same object) and at most half as many distinct tyre-stiffness rows
+    as scenarios make the N systems: (the first scenario of each distinct row (D,), each
+    scenario's row among those (N,)); None otherwise. A speed or bump sweep's chunk has one
+    row, a pressure sweep's as many as scenarios (then this costs one np.unique of (N, 4))."""
+    if len(vehicles) < 2 or any(v is not vehicles[0] for v in vehicles):
+        return None
+    _, first, inverse = np.unique(kt, axis=0, return_index=True, return_inverse=True)
+    if first.size * 2 > len(vehicles):
+        return None
+    return first, inverse.reshape(-1)
+
+
 def _stack(parts: list[CarSystems]) -> CarSystems:
     """Scenarios' systems one after another (copies: the guards' ``enabled`` is set per run,
     and must not reach the cached rows)."""
@@ -87,11 +109,20 @@ def car_systems(vehicles: Sequence[Vehicle], kt: np.ndarray, names: Sequence[str
                 labels: Sequence[str] | None = None, keep: bool = False) -> CarSystems:
     """:func:`build`, taking the systems of scenarios seen before from the cache and, with
     ``keep``, keeping the new ones there (for small runs: a sweep's would only push the
-    dashboard's out)."""
+    dashboard's out); without ``keep``, scenarios that share their car and tyre stiffnesses
+    share one build (:func:`_shared`)."""
     vehicles = list(vehicles)
     kt = np.asarray(kt, dtype=float)
     if not keep:
-        return build(vehicles, kt, names, labels)
+        # Scenarios with the same car and tyres have the same system: built once (its eig
+        # ~50 µs), copied to each (the values are a batch row's, whatever else the batch holds).
+        shared = _shared(vehicles, kt)
+        if shared is None:
+            return build(vehicles, kt, names, labels)
+        first, which = shared
+        fresh = build([vehicles[i] for i in first], kt[first], names,
+                      None if labels is None else [labels[i] for i in first])
+        return _take(fresh, which)
     keys = [(v, kt[i].tobytes(), tuple(names)) for i, v in enumerate(vehicles)]
     found = SYSTEM_CACHE.get_many(keys)
     missing = [i for i, f in enumerate(found) if f is None]

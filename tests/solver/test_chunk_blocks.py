@@ -20,3 +20,24 @@ def test_systems_built_in_blocks_give_the_threads_outputs(monkeypatch, block):
         assert np.array_equal(one[name], two[name])
     assert np.array_equal(one.airborne_s, two.airborne_s)
     assert np.array_equal(one.lift_offs, two.lift_offs)
+
+
+def test_scenarios_sharing_car_and_tyres_share_one_build_with_each_its_own_rows():
+    # Three distinct tyre-stiffness rows among ten scenarios of one car, out of order: each
+    # scenario gets its own system, equal to a build of every scenario bit for bit.
+    from fullcar.solver import systems
+    car = fullcar.Vehicle()
+    pressures = [(1.5, 2.3, 2.3, 2.3), (2.8, 2.3, 2.3, 2.0), (2.3, 2.3, 2.3, 2.3)]
+    order = [2, 0, 1, 1, 2, 0, 0, 2, 1, 2]
+    kt = np.stack([fullcar.Scenario(pressures=pressures[i]).tyre_stiffness for i in order])
+    names = ["body_acc_FL", "tyre_force_RR"]
+    shared = systems.car_systems([car] * len(order), kt, names)
+    alone = systems.build([car] * len(order), kt, names)
+    for field in ("a", "b", "b_rate", "c", "d", "d_rate", "lam", "vec", "vinv"):
+        assert np.array_equal(getattr(shared, field), getattr(alone, field)), field
+    for field in ("h", "j", "r", "g0", "enabled"):
+        assert np.array_equal(getattr(shared.guards, field), getattr(alone.guards, field))
+    assert systems._shared([car] * len(order), kt) is not None     # it was shared
+    # Cars that are other objects, or rows mostly distinct: built as they are.
+    assert systems._shared([car, fullcar.Vehicle()] * 5, kt) is None
+    assert systems._shared([car] * 3, kt[[0, 1, 2]]) is None
