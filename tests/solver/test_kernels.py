@@ -1,6 +1,7 @@
 """The solver's compiled kernels (fullcar/solver/_kernels/) called directly, on small systems
 whose answers are known in closed form: the exact step of a defective system, a switch
-located inside a sample step, guards that cross together, and the guard rows' deferred tail.
+located inside a sample step, guards that cross together, and the guard rows' deferred tail;
+a contact state's one-step maps against one matrix exponential.
 The end-to-end checks against independent integrators are in tests/solver/test_contact.py."""
 
 from __future__ import annotations
@@ -13,8 +14,8 @@ from scipy.linalg import expm
 
 from fullcar.solver._kernels.bounds import SAFE_BLOCK, fill_guard_tail
 from fullcar.solver._kernels.coast import build_modes, coast
-from fullcar.solver._kernels.instant import hermite_root, locate, propagate
-from fullcar.solver._kernels.pieces import spectral_bound
+from fullcar.solver._kernels.instant import hermite_root, locate, propagate, state_terms
+from fullcar.solver._kernels.pieces import series_terms, spectral_bound, step_maps
 
 N_STATE = 14   # the model's state size: the kernels are compiled for it
 G = 9.81
@@ -195,3 +196,83 @@ def test_a_coast_stops_before_the_block_where_the_guard_changes_sign():
     np.testing.assert_allclose(out[1:reached + 1], exact[1:reached + 1], rtol=0, atol=1e-13)
     assert not out[reached + 1:].any()                 # nothing written past it
     np.testing.assert_allclose(x, x_exact, rtol=0, atol=1e-13)
+
+
+def _step_maps_reference(a: np.ndarray, dt: float) -> tuple[np.ndarray, ...]:
+    """Φ, G1, G2 from one matrix exponential of [[A, I, 0], [0, 0, I], [0, 0, 0]] dt, whose
+    top row of blocks is e^{A dt}, ∫₀^dt e^{Aσ} dσ, ∫₀^dt e^{Aσ} (dt − σ) dσ (independent of
+    the kernel's series, its term count and its squarings)."""
+    n = a.shape[0]
+    m = np.zeros((3 * n, 3 * n))
+    m[:n, :n], m[:n, n:2 * n], m[n:2 * n, 2 * n:] = a, np.eye(n), np.eye(n)
+    e = expm(m * dt)
+    return e[:n, :n], e[:n, n:2 * n], e[:n, 2 * n:]
+
+
+def _car_systems() -> list[np.ndarray]:
+    """A of the seed's car in three contact states: every tyre down; the front tyres in the
+    air (the body pivoting on the rear axle); a front bump stop engaged (k_stop = 1e8 N/m,
+    so stiff that the series takes 3 squarings at 1 kHz; the others none)."""
+    import fullcar
+    from fullcar.solver.contact import ALL_ON_ROAD, piece_system
+
+    vehicle = fullcar.Vehicle(k_stop_f=1e8)
+    kt = fullcar.Scenario().tyre_stiffness[None]
+    states = [ALL_ON_ROAD, ALL_ON_ROAD & ~0b0011, ALL_ON_ROAD | (1 << 4)]
+    return [piece_system([vehicle], kt, np.array([st]), ["body_acc_FL"]).a[0] for st in states]
+
+
+@pytest.mark.parametrize("which", [0, 1, 2])
+def test_step_maps_match_the_matrix_exponential(which):
+    # Φ to a few units of rounding of its largest entry, G1 and G2 likewise, each block
+    # row by row in the scale that makes the second-order system's powers bounded (rows of
+    # positions × √‖K̃‖ beside rows of velocities): the series' truncation and its
+    # Paterson–Stockmeyer sum leave nothing above rounding.
+    a = _car_systems()[which]
+    dt = 1e-3
+    got = step_maps(a, dt)
+    ref = _step_maps_reference(a, dt)
+    scale = np.ones(N_STATE)
+    scale[:N_STATE // 2] = math.sqrt(np.abs(a[N_STATE // 2:, :N_STATE // 2]).sum(1).max())
+    for g, r, unit in zip(got, ref, (1.0, dt, dt * dt / 2)):
+        d = scale[:, None] * r / scale[None, :]
+        err = np.abs(scale[:, None] * (g - r) / scale[None, :]).max() / np.abs(d).max()
+        assert err < 2e-15, err
+        assert np.abs(d).max() > 0.1 * unit
+
+
+def test_step_maps_of_a_defective_system_are_the_exact_polynomials():
+    # A nilpotent (a falling wheel): Φ = I + A dt, G1 = I dt + A dt²/2, G2 = I dt²/2 + A dt³/6.
+    a, _ = _falling_wheel()
+    dt = 0.004
+    phi, g1, g2 = step_maps(a, dt)
+    eye = np.eye(N_STATE)
+    np.testing.assert_allclose(phi, eye + a * dt, rtol=0, atol=1e-16)
+    np.testing.assert_allclose(g1, eye * dt + a * dt ** 2 / 2, rtol=0, atol=1e-19)
+    np.testing.assert_allclose(g2, eye * dt ** 2 / 2 + a * dt ** 3 / 6, rtol=0, atol=1e-22)
+
+
+def test_series_term_counts_leave_the_first_omitted_term_below_rounding():
+    # The closed-form rules, checked term by term: the first omitted term is ≤ 2⁻⁵⁶ / 1.1
+    # of the series' scale and the one before it is not (the count is the smallest).
+    for theta in (0.5, 0.31, 0.155, 0.05, 1e-3):
+        k = series_terms(theta)
+        assert 2 * theta ** (k + 1) / math.factorial(k + 3) <= 2.0 ** -56 / 1.1
+        assert k == 2 or 2 * theta ** k / math.factorial(k + 2) > 2.0 ** -56 / 1.1
+        k = state_terms(theta)
+        assert theta ** (k + 1) / math.factorial(k + 1) <= 2.0 ** -56 / 1.1
+        assert k == 2 or theta ** k / math.factorial(k) > 2.0 ** -56 / 1.1
+    assert series_terms(0.5) == 13 and state_terms(0.5) == 15
+
+
+def test_the_spectral_bound_covers_a_system_outside_the_mechanical_form():
+    # The propagate test's A has a stiff block among the positions, which the second-order
+    # bound ‖C̃‖ + √‖K̃‖ does not see: the bound then also covers ‖D A D⁻¹‖∞.
+    a, _ = _falling_wheel()
+    a[2:6, 2:6] = 30.0
+    assert spectral_bound(a) >= 120.0
+    car = _car_systems()[0]
+    n2 = N_STATE // 2
+    k_norm = np.abs(car[n2:, :n2]).sum(1).max()
+    c_norm = np.abs(car[n2:, n2:]).sum(1).max()
+    assert spectral_bound(car) == c_norm + math.sqrt(k_norm)

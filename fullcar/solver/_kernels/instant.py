@@ -15,8 +15,23 @@ import math
 import numpy as np
 from numba import njit
 
-SERIES_TERMS = 16   # Taylor terms at ρ dt ≤ 0.5 (ρ a bound on |λ|): 0.5¹⁶/16! ≈ 7e-19
+SERIES_TERMS = 16   # Taylor terms at most, at ρ dt ≤ 0.5 (ρ a bound on |λ|): 0.5¹⁶/16! ≈ 7e-19
 SERIES_RADIUS = 0.5
+
+
+@njit(cache=True, nogil=True)
+def state_terms(theta):
+    """The Taylor terms K (2 ≤ K ≤ SERIES_TERMS) :func:`propagate` takes over a sub-step with
+    θ = ρ τ ≤ 0.5 (ρ the spectral bound, τ the sub-step): the smallest K whose first omitted
+    term, θ^{K+1}/(K+1)! of the state's scale, times 1.1 for the rest of the tail, is
+    ≤ 2⁻⁵⁶ (in the norm where ρ bounds A, :func:`fullcar.solver._kernels.pieces.series_terms`).
+    θ = 0.5 takes 15, a full 1 kHz step (θ ≈ 0.31) 13, half of it 11."""
+    k = 2
+    term = 1.1 * theta ** 3 / 6.0            # 1.1 θ^{K+1}/(K+1)! at K = 2
+    while k < SERIES_TERMS and term > 2.0 ** -56:
+        k += 1
+        term *= theta / (k + 1)
+    return k
 
 @njit(cache=True, nogil=True, inline="always")
 def slot_of(slots, count, s, state):
@@ -77,7 +92,14 @@ def guard_values(gd, s, x, u_now, rate, out):
 @njit(cache=True, nogil=True, inline="always")
 def violated(gd, s, g_val, state, gi):
     """Guard gi has left its state's side: set and below −tol, or clear and above tol."""
-    enabled, tol = gd[4], gd[5]
+    return off_side(gd[4], gd[5], s, g_val, state, gi)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def off_side(enabled, tol, s, g_val, state, gi):
+    """:func:`violated` on the guards' ``enabled`` and ``tol`` (N, G) themselves: for loops
+    that run per sample, where taking them out of ``gd`` each time is an atomic reference
+    count up and down per array (numba's NRT_incref/decref)."""
     if not enabled[s, gi]:
         return False
     if (state >> gi) & 1:
@@ -114,13 +136,15 @@ def _add_product(at, v, out):
 def propagate(pool, sl, x, u0, rho, dt, out):
     """Exact solution of ẋ = A x + B (u0 + ρ t) + B_rate ρ + f at t = dt: its Taylor series
     over sub-steps with (spectral bound) × sub-step ≤ 0.5 (the bound of
-    :func:`fullcar.solver._kernels.pieces.spectral_bound`); valid for defective A. The
+    :func:`fullcar.solver._kernels.pieces.spectral_bound`), as many terms as that needs
+    (:func:`state_terms`); valid for defective A. The
     products with A run on its transpose (:func:`_add_product`): measured 8.2 → 3.7 µs per call
     for a 14-state system at one sub-step, the walk's main cost at each switch."""
     a, b, br, f, bound = pool[4], pool[5], pool[6], pool[7], pool[12]
     n = x.size
     subs = int(math.ceil(max(bound[sl] * dt / SERIES_RADIUS, 1.0)))
     tau = dt / subs
+    terms = state_terms(bound[sl] * tau)
     at = a[sl].T.copy()
     cur = x.copy()
     uu = u0.copy()
@@ -145,7 +169,7 @@ def propagate(pool, sl, x, u0, rho, dt, out):
         for r in range(n):
             term[r] = nxt[r] * (tau / 2)
             total[r] += term[r]
-        for kk in range(3, SERIES_TERMS + 1):
+        for kk in range(3, terms + 1):
             nxt[:] = 0.0
             _add_product(at, term, nxt)
             for r in range(n):
@@ -177,7 +201,13 @@ def hermite_root(g0, g1, s0, s1, dt):
 def write_outputs(y, n_out, u, fs, pool, sl, s, k, x):
     """Outputs at sample k: the current piece's C x + D u + D_rate u̇ + e, u̇ by central
     differences as the linear path's outputs."""
-    c, d, dr, e = pool[8], pool[9], pool[10], pool[11]
+    write_output_rows(y, n_out, u, fs, pool[8], pool[9], pool[10], pool[11], sl, s, k, x)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def write_output_rows(y, n_out, u, fs, c, d, dr, e, sl, s, k, x):
+    """:func:`write_outputs` on the pool's C, D, D_rate, e themselves (a per-sample loop's
+    form: no arrays taken out of ``pool`` per sample, see :func:`off_side`)."""
     n_t = u.shape[2]
     lo, hi = max(k - 1, 0), min(k + 1, n_t - 1)
     for p in range(n_out):

@@ -36,12 +36,13 @@ from .instant import (
     guard_values,
     linear_state,
     locate,
+    off_side,
     propagate,
     road_slope,
     set_state,
     slot_of,
     violated,
-    write_outputs,
+    write_output_rows,
     write_sample,
 )
 from .pieces import add_piece
@@ -170,7 +171,7 @@ def _all_on_limits(gd, s, n_g):
     return low, high
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _guard_hit(y, n_out, u, fs, damped, gr, s, j, whole, free, low, high):
     """Whether sample j leaves the all-on-road state: each guard row's value is the stored
     linear one plus its increment in ``free`` (or, ``whole``, the increment alone), with a
@@ -208,8 +209,10 @@ def _window_steps(ctx, run, stats, i, s, sl):
     y, n_out, u, fs, damped, gd = ctx[:6]
     pool = ctx[10]
     phi, p0, p1, q = pool[0], pool[1], pool[2], pool[3]
-    gh, gj, gr, g0 = gd[0], gd[1], gd[2], gd[3]
+    oc, od, odr, oe = pool[8], pool[9], pool[10], pool[11]
+    gh, gj, gr, g0, enabled, tol = gd
     k, x, state, phase = run[0], run[1], run[4], run[3]
+    modal_lin = ctx[6][0]
     n, n_t = x.shape[1], u.shape[2]
     xi, xn = x[i], run[9][i]     # the state; a scratch row (no allocation per step)
     phs, qs = phi[sl], q[sl]
@@ -221,7 +224,6 @@ def _window_steps(ctx, run, stats, i, s, sl):
     # A state entered just now may well leave again soon (a damper's velocity overshooting
     # zero): its modes are built only once it has lasted COAST_DELAY samples.
     next_try[i] = max(next_try[i], k[i] + COAST_DELAY)
-    enabled = gd[4]
     slope0, slope1 = np.zeros(4), np.zeros(4)
     while True:
         if coastable and k[i] >= out_from and k[i] >= next_try[i]:
@@ -258,8 +260,8 @@ def _window_steps(ctx, run, stats, i, s, sl):
                 for w in range(4):
                     left += gr[s, g, w] * slope0[w]
                     right += gr[s, g, w] * slope1[w]
-            left_hit = left_hit or violated(gd, s, left, state[i], g)
-            right_hit = right_hit or (damped and violated(gd, s, right, state[i], g))
+            left_hit = left_hit or off_side(enabled, tol, s, left, st, g)
+            right_hit = right_hit or (damped and off_side(enabled, tol, s, right, st, g))
         if left_hit:
             phase[i] = CROSS
             run[5][i] = 0.0
@@ -267,11 +269,13 @@ def _window_steps(ctx, run, stats, i, s, sl):
             return _cross(ctx, run, stats, i, s, sl, xn)
         xi[:] = xn
         k[i] = kk + 1
-        write_outputs(y, n_out, u, fs, pool, sl, s, k[i], xi)
+        write_output_rows(y, n_out, u, fs, oc, od, odr, oe, sl, s, k[i], xi)
         if right_hit:
             return _flip(ctx, run, stats, i, s)
-        _after_step(ctx, run, i, s)
-        if phase[i] != WINDOW or k[i] >= n_t - 1:
+        if st == 0b1111 and modal_lin[s]:      # _after_step, on the arrays taken out above
+            _enter_scan(run, ctx[6], ctx[9], i, s)
+            return OK
+        if k[i] >= n_t - 1:
             return OK
 
 
