@@ -88,7 +88,7 @@ def add_free_tail(y, n_out, u, fs, gd, scen, j_free, z, cm_re, cm_im, poles, saf
     fixed value + Re Σ_m c_m (start_m d_m^(j − k_last − 1) + the deviation) — for the output
     rows in the same pass as the deviation (one free response instead of two).
     ``valid`` (n,) gets the sample up to which each scenario's guard rows are final."""
-    tol = gd[5]
+    gr, g0, tol = gd[2], gd[3], gd[5]
     filled, fixed, start, k_last, out_from = tail
     n_t, n_p = u.shape[2], y.shape[1]
     n_g = n_p - n_out
@@ -102,7 +102,7 @@ def add_free_tail(y, n_out, u, fs, gd, scen, j_free, z, cm_re, cm_im, poles, saf
         low = np.full(4, np.inf)          # each tyre's smallest load up to the current sample
         for g in range(min(n_g, 4)):
             for j in range(j0 + 1):
-                low[g] = min(low[g], _load(y, n_out, u, fs, gd, s, g, j))
+                low[g] = min(low[g], _load(y, n_out, u, fs, gr, g0, s, g, j))
         for m in range(m_count):
             zr[m], zi[m] = z[i, m].real, z[i, m].imag
             lin = start[s, m] * poles[s, m] ** max(j0 - k_last - 1, 0)
@@ -146,7 +146,7 @@ def add_free_tail(y, n_out, u, fs, gd, scen, j_free, z, cm_re, cm_im, poles, saf
                     y[s, p, j] += acc
             if rows > n_out:
                 for g in range(min(n_g, 4)):
-                    low[g] = min(low[g], _load(y, n_out, u, fs, gd, s, g, j))
+                    low[g] = min(low[g], _load(y, n_out, u, fs, gr, g0, s, g, j))
 
 
 @njit(cache=True, nogil=True)
@@ -189,11 +189,13 @@ def _add_outputs_blocked(y, n_out, s, j0, cr, ci, poles, zr, zi, fixed, whole):
         start += block
 
 
-@njit(cache=True, nogil=True)
-def _load(y, n_out, u, fs, gd, s, g, j):
+@njit(cache=True, nogil=True, inline="always")
+def _load(y, n_out, u, fs, gr, g0, s, g, j):
     """Tyre g's total load at sample j as :meth:`fullcar.solver.piecewise.PiecewiseRun.tyre_loads`
-    reads it (road rate by central differences, one-sided at the ends)."""
-    gr, g0 = gd[2], gd[3]
+    reads it (road rate by central differences, one-sided at the ends); ``gr``, ``g0`` the
+    guards' R and g0. Inlined, on arrays taken out of ``gd`` once by the caller: it runs per
+    sample and guard, and each call and each taking is an atomic reference count up and down
+    per array (numba's NRT_incref/decref)."""
     n_t = u.shape[2]
     lo, hi = max(j - 1, 0), min(j + 1, n_t - 1)
     val = y[s, n_out + g, j] + g0[s, g]
@@ -220,7 +222,7 @@ def fill_guard_tail(y, n_out, u, fs, gd, k_last, cg, start, poles, fixed, tail_m
     :func:`triggers` walks from the first unfilled sample a scenario whose filled rows never
     leave the all-on-road state (the walk computes its guards there whole).
     ``cg`` (N, G, M) complex: the guards' C v_m; ``fixed`` (N, G) their final values."""
-    g0, enabled, tol = gd[3], gd[4], gd[5]
+    gr, g0, enabled, tol = gd[2], gd[3], gd[4], gd[5]
     n, n_g, m_count = y.shape[0], y.shape[1] - n_out, poles.shape[1]
     k_tail = k_last + 2
     n_tail = u.shape[2] - k_tail
@@ -234,7 +236,7 @@ def fill_guard_tail(y, n_out, u, fs, gd, k_last, cg, start, poles, fixed, tail_m
             if g < 4:
                 low = np.inf
                 for j in range(k_tail):
-                    low = min(low, _load(y, n_out, u, fs, gd, s, g, j))
+                    low = min(low, _load(y, n_out, u, fs, gr, g0, s, g, j))
                 room[s, g] = fixed[s, g] + g0[s, g] - max(low, 0.0)
             elif enabled[s, g] and g < FIRST_DAMPER:
                 room[s, g] = tol[s, g] - fixed[s, g] - g0[s, g]

@@ -124,7 +124,7 @@ def coast(y, n_out, u, fs, gd, modal, sl, s, state, x, k0):
     MAX_BLOCK (the far tail, where only the slow real modes are left, costs a few bounds per
     hundred samples); where a long block is not certified it is halved and tried again."""
     _, dpow, vec, vinv, xeq, rv, req = modal
-    g0, enabled, tol = gd[3], gd[4], gd[5]
+    gr, g0, enabled, tol = gd[2], gd[3], gd[4], gd[5]
     n, n_t = x.size, u.shape[2]
     n_g = y.shape[1] - n_out
     z = np.empty(n, dtype=np.complex128)
@@ -179,7 +179,7 @@ def coast(y, n_out, u, fs, gd, modal, sl, s, state, x, k0):
                 if k_low < kb:           # the loads' minimum so far, brought up to kb
                     for j in range(k_low + 1, kb + 1):
                         for w in range(tyres):
-                            low[w] = min(low[w], _load(y, n_out, u, fs, gd, s, w, j))
+                            low[w] = min(low[w], _load(y, n_out, u, fs, gr, g0, s, w, j))
                     k_low = kb
                 if future <= low[g] + SLACK * (bound + abs(future)):
                     settled = False
