@@ -1,4 +1,4 @@
-"""Benchmark: how soon `panel serve app/` (the README's command) answers, after an install and later.
+"""Benchmark: how soon `panel serve app/` (the README's command) answers, after an install, later.
 
 Run:  python bench/bench_start.py [--repeats 3] [--fresh-repeats 1] [--no-browser]
 
@@ -27,7 +27,6 @@ import subprocess
 import tempfile
 import time
 import urllib.request
-from pathlib import Path
 
 from serving import CHROMIUM, CHROMIUM_ARGS, READY_JS, ROOT, free_port
 
