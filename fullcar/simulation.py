@@ -374,7 +374,7 @@ def simulate_reduced(scenarios: Sequence[Scenario], reduce: Callable[[np.ndarray
 
 def default_chunk_size(n_t: int) -> int:
     """Scenarios per chunk of a run of n_t samples when the caller names none: as many as
-    keep a working array of complex modal samples near :data:`_CHUNK_ELEMENTS` (~40 MB;
+    keep a working array of complex modal samples near ``_CHUNK_ELEMENTS`` (~40 MB;
     31 scenarios of 10 s at 1 kHz), at least one."""
     return max(1, _CHUNK_ELEMENTS // (8 * n_t))
 

@@ -1,4 +1,4 @@
-"""A sweep's metrics of its records (:func:`_metrics`): energy (full, low band), peak, RMS and
+"""A sweep's metrics of its records (``_metrics``): energy (full, low band), peak, RMS and
 ISO 2631-1 a_w of each row, equal to the analysis functions' for the same record to
 rounding, made in two compiled passes around one transform each way per row, at the sweep's
 transform length (:func:`metric_fft_length`). :mod:`fullcar.analysis.sweep` reduces every

@@ -110,7 +110,7 @@ def car_systems(vehicles: Sequence[Vehicle], kt: np.ndarray, names: Sequence[str
     """:func:`build`, taking the systems of scenarios seen before from the cache and, with
     ``keep``, keeping the new ones there (for small runs: a sweep's would only push the
     dashboard's out); without ``keep``, scenarios that share their car and tyre stiffnesses
-    share one build (:func:`_shared`)."""
+    share one build (``_shared``)."""
     vehicles = list(vehicles)
     kt = np.asarray(kt, dtype=float)
     if not keep:

@@ -5,7 +5,7 @@ guard, and its exact one-step map at the sample rate.
 * :func:`step_maps` — Φ = e^{A dt}, G1 = ∫₀^dt e^{Aσ} dσ, G2 = ∫₀^dt e^{Aσ} (dt − σ) dσ by the
   Taylor series with scaling and squaring (valid for a defective A, e.g. a body pivoting about
   the rear axle with both front wheels in the air), as many terms as the sub-step needs
-  (:func:`series_terms`), summed by Paterson–Stockmeyer (:func:`_s2_series`).
+  (:func:`series_terms`), summed by Paterson–Stockmeyer (``_s2_series``).
 * :func:`spectral_bound` — a bound on |λ| and on A's powers that sets the series' sub-steps
   and terms, here and in :func:`fullcar.solver._kernels.instant.propagate`.
 * :func:`add_piece` — build one (scenario, state) pair into the next free slot of the pool.
@@ -130,7 +130,7 @@ def _s2_series(at, terms):
 def step_maps(a, dt):
     """Φ, G1, G2 (each (n, n)) of A (n, n) over dt (s).
 
-    S2 = Σ_{k≤K} A^k t^{k+2}/(k+2)! (:func:`_s2_series`, K by :func:`series_terms` at
+    S2 = Σ_{k≤K} A^k t^{k+2}/(k+2)! (``_s2_series``, K by :func:`series_terms` at
     θ = ρ t), then G1 = t I + A S2, Φ = I + A G1 (exact identities of the series), at the
     sub-step t = dt/2^s with s chosen so θ ≤ 0.5 (ρ the :func:`spectral_bound`), and doubled
     back: Φ(2t) = Φ(t)², G1(2t) = G1(t) + Φ(t) G1(t), G2(2t) = G2(t) + t G1(t) + Φ(t) G2(t)."""
