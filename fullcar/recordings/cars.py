@@ -274,36 +274,13 @@ class CarStore(TrashedTable):
         each checked as :meth:`add` checks it, with its origin and who first added it.
         A name this library has live already is kept as it is (counted lost). Returns
         (recovered, lost); a file with no cars table (older than named cars) gives (0, 0)."""
-        src = sqlite3.connect(f"file:{os.fspath(damaged)}?mode=ro", uri=True)
-        recovered = lost = 0
-        try:
-            try:
-                ids = [r[0] for r in src.execute("SELECT id FROM cars WHERE deleted_at IS "
-                                                 "NULL ORDER BY id")]
-            except sqlite3.OperationalError as exc:
-                if "no such table" in str(exc):
-                    return 0, 0
-                ids = list(range(1, MAX_CARS + 1))   # the index is gone: every plausible id
-            except sqlite3.DatabaseError:
-                ids = list(range(1, MAX_CARS + 1))
-            for car_id in ids:
-                try:
-                    row = src.execute("SELECT name, vehicle, origin, added_by FROM cars WHERE "
-                                      "id = ? AND deleted_at IS NULL", (car_id,)).fetchone()
-                except sqlite3.DatabaseError:
-                    lost += 1
-                    continue
-                if row is None:
-                    continue
-                try:
-                    self.add(row[0], row[1], origin=json.loads(row[2]),
-                             who=f"{who} (recovered; added by {row[3] or '?'})")
-                    recovered += 1
-                except (InputError, ValueError, TypeError):
-                    lost += 1
-        finally:
-            src.close()
-        return recovered, lost
+        def add(row: tuple) -> None:
+            self.add(row[0], row[1], origin=json.loads(row[2]),
+                     who=f"{who} (recovered; added by {row[3] or '?'})")
+
+        return self._salvage(damaged, "name, vehicle, origin, added_by", add,
+                             (InputError, ValueError, TypeError), most=MAX_CARS,
+                             live_only=True, missing_ok=True)
 
     def delete(self, name: str, *, who: str = "?") -> None:
         """Move the car ``name`` to the trash (restorable for

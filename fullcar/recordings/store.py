@@ -16,7 +16,7 @@ import json
 import logging
 import os
 import sqlite3
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -134,6 +134,44 @@ class TrashedTable:
             yield db
         finally:
             db.close()
+
+    def _salvage(self, damaged: str | os.PathLike[str], columns: str,
+                 add: Callable[[tuple], object], refused: tuple[type[Exception], ...], *,
+                 most: int, live_only: bool = False, missing_ok: bool = False
+                 ) -> tuple[int, int]:
+        """Hand every readable row of this table in a damaged copy of the database (opened
+        read-only) to ``add``, as ``columns``; ``live_only``: rows not in the trash. Where
+        the table's index is unreadable, ids 1 … ``most`` are tried. A row that cannot be read,
+        or that ``add`` refuses with one of ``refused``, is lost. ``missing_ok``: a file
+        without this table gives (0, 0). Returns (recovered, lost)."""
+        src = sqlite3.connect(f"file:{Path(damaged)}?mode=ro", uri=True)
+        live = " AND deleted_at IS NULL" if live_only else ""
+        recovered = lost = 0
+        try:
+            try:
+                ids = [r[0] for r in src.execute(
+                    f"SELECT id FROM {self._TABLE} WHERE 1{live} ORDER BY id")]
+            except sqlite3.DatabaseError as exc:
+                if missing_ok and "no such table" in str(exc):
+                    return 0, 0
+                ids = list(range(1, most + 1))   # the index is gone: try the plausible ids
+            for row_id in ids:
+                try:
+                    row = src.execute(f"SELECT {columns} FROM {self._TABLE} WHERE id = ?{live}",
+                                      (row_id,)).fetchone()
+                except sqlite3.DatabaseError:
+                    lost += 1
+                    continue
+                if row is None:
+                    continue
+                try:
+                    add(row)
+                    recovered += 1
+                except refused:
+                    lost += 1
+        finally:
+            src.close()
+        return recovered, lost
 
     def _record(self, db: sqlite3.Connection, who: str, action: str, entry_id: int,
                 name: str) -> None:
@@ -278,31 +316,12 @@ class RecordingStore(TrashedTable):
     def recover(self, damaged: str | os.PathLike[str]) -> tuple[int, int]:
         """Copy every readable row of a damaged library file into this one (originals,
         options and metadata; re-imported as on upload). Returns (recovered, lost)."""
-        src = sqlite3.connect(f"file:{Path(damaged)}?mode=ro", uri=True)
-        recovered = lost = 0
-        try:
-            try:
-                ids = [r[0] for r in src.execute("SELECT id FROM recordings ORDER BY id")]
-            except sqlite3.DatabaseError:
-                ids = list(range(1, 10_001))   # the index is gone: try the plausible ids
-            for entry_id in ids:
-                try:
-                    row = src.execute("SELECT name, original, options, metadata FROM recordings "
-                                      "WHERE id = ?", (entry_id,)).fetchone()
-                except sqlite3.DatabaseError:
-                    lost += 1
-                    continue
-                if row is None:
-                    continue
-                try:
-                    self.add(row[0], bytes(row[1]), options=json.loads(row[2]),
-                             metadata=json.loads(row[3]))
-                    recovered += 1
-                except (ValueError, RecordingError, TypeError):
-                    lost += 1
-        finally:
-            src.close()
-        return recovered, lost
+        def add(row: tuple) -> None:
+            self.add(row[0], bytes(row[1]), options=json.loads(row[2]),
+                     metadata=json.loads(row[3]))
+
+        return self._salvage(damaged, "name, original, options, metadata", add,
+                             (ValueError, RecordingError, TypeError), most=10_000)
 
     # -- writing ----------------------------------------------------------------------------
     def used_bytes(self) -> int:
