@@ -33,7 +33,9 @@ from .importer.timecolumn import (
     MEMORY_MULTIPLE,
     Samples,
     check_samples,
+    memory_limit,
     place_samples,
+    samples_estimate,
 )
 from .importer.units import SEED_SENSITIVITY_MV_PER_MS2
 from .importer.vertical import choose_vertical
@@ -127,9 +129,10 @@ def read_recording(source: str | os.PathLike[str] | bytes | IO[bytes] | IO[str],
     that (a file of one-number rows, "1\\n": 2 bytes a row, 16 or more of samples) is refused
     before any row is parsed, its line count against
     :func:`~fullcar.recordings.importer.timecolumn.check_samples`' estimate; a phone's CSV
-    (time + 3 axes, ~40 bytes a row) takes 2–3× its size. (A clock so irregular that the
-    samples are interpolated onto a grid up to 8× finer may take more: up to 16 M points a
-    column.)
+    (time + 3 axes, ~40 bytes a row) takes 2–3× its size. A clock so irregular that the
+    samples are interpolated onto a grid up to 8× finer gets what the bound leaves beside
+    that estimate for the grid: a finer grid than that is cut to fit, and the warnings say
+    so.
 
     Raises:
         RecordingError: the input cannot be read or an option is invalid; the message names
@@ -200,7 +203,9 @@ def _run_stages(source: Any, options: ReadOptions, name: str | None) -> Recordin
     fill_missing(raw.values, raw.names, warnings)
     # The rate given, or one the clock stage measured (rows per tick of a coarse clock).
     hint = (options.fs or raw.rate) if raw.time_column is not None else None
-    t_grid, values, rate = uniform_time(raw.t, raw.values, hint, warnings)
+    # An irregular clock's fine grid gets what the bound leaves beside the samples' estimate.
+    budget = memory_limit(n_bytes) - samples_estimate(rows, layout.n_cols)
+    t_grid, values, rate = uniform_time(raw.t, raw.values, hint, warnings, budget)
     check_rate(float(raw.rate or rate), warnings)
     samples = Samples(t_grid, values, raw.names, raw.units, raw.time_column, raw.time_unit,
                       raw.rate or rate)

@@ -26,7 +26,12 @@ K, ALLOWANCE = 8, 32 * 1024 * 1024   # read_recording's docstring
 def _peak(data: bytes, name: str):
     """(Recording or the RecordingError, tracemalloc's peak in bytes) of importing ``data``
     (the bytes themselves made before tracing, as the dashboard holds them)."""
-    read_recording(b"t,a\n0,1\n0.01,2\n0.02,3\n", name="warm.csv")   # lazy imports done
+    # Lazy imports done first (scipy.signal's, for an irregular clock, is ~10 MB of modules:
+    # a test run alone would count it): a small file with a jittery clock takes every path.
+    rng = np.random.default_rng(0)
+    warm = np.cumsum(0.01 * (1 + 0.3 * rng.uniform(-1, 1, 400)))
+    read_recording(("t,a\n" + "".join(f"{x:.5f},1\n" for x in warm)).encode(),
+                   name="warm.csv")
     tracemalloc.start()
     try:
         outcome: object = read_recording(data, name=name)
@@ -89,3 +94,44 @@ def test_line_ends_of_every_kind_are_counted(tmp_path):
     path = tmp_path / "big.csv"
     path.write_bytes(b"a\n" + b"1\n" * 600_000)     # read in 1 MiB blocks
     assert table_size(path) == (600_001, 1_200_002)
+
+
+def _irregular_csv(rows: int) -> bytes:
+    """Compact rows ("12.34567,3\n", ~11 bytes) on a clock whose intervals are 10 ms, and
+    1.25 ms for 15 % of them: the fast stretches ask for a grid 8× finer than 100 Hz."""
+    rng = np.random.default_rng(1)
+    t = np.cumsum(np.where(rng.uniform(size=rows) < 0.15, 0.00125, 0.01))
+    body = "".join(f"{x:.5f},{v}\n" for x, v in zip(t, rng.integers(0, 10, rows)))
+    return ("t,a\n" + body).encode()
+
+
+def test_an_irregular_clocks_fine_grid_stays_within_the_bound():
+    # 1 M compact rows (12.9 MB): an 800 Hz fine grid of 0.87 M output samples took 200 MB
+    # (the fine grid's times whole beside its interpolation) against the bound's 137 MB.
+    # Now the grid's factor fits what the bound leaves (7×: 700 Hz), and the warning says so.
+    data = _irregular_csv(1_000_000)
+    outcome, peak = _peak(data, "irregular.csv")
+    assert not isinstance(outcome, Exception), outcome
+    assert peak <= K * len(data) + ALLOWANCE
+    said = " ".join(outcome.warnings)
+    assert "interpolated onto a 700 Hz grid" in said
+    assert "needed a 800 Hz grid" in said and "may alias" in said
+
+
+def test_a_small_irregular_file_gets_its_full_fine_grid():
+    data = _irregular_csv(20_000)   # within the allowance: nothing cut
+    outcome, _ = _peak(data, "small-irregular.csv")
+    said = " ".join(outcome.warnings)
+    assert "interpolated onto a 800 Hz grid" in said and "may alias" not in said
+
+
+def test_the_blocked_interpolation_equals_the_whole_one():
+    from fullcar.recordings.importer import timebase
+    rng = np.random.default_rng(0)
+    t0 = np.cumsum(rng.uniform(0.001, 0.01, 30_000))
+    t0 -= t0[0]
+    c = rng.normal(size=t0.size)
+    n_fine = int(t0[-1] * 800) + 1
+    whole = np.interp(np.arange(n_fine) / 800.0, t0, c)
+    assert n_fine > 2 * timebase.INTERP_BLOCK   # several blocks and a partial one
+    np.testing.assert_array_equal(timebase._interp_fine(n_fine, 800.0, t0, c), whole)

@@ -58,38 +58,77 @@ OVERSAMPLED_MAX = 16_000_000
 """Irregular samples are interpolated onto a grid up to 8× finer than the output (at most
 16 M points per column: 128 MB), then low-passed and decimated, so content above the output's
 Nyquist frequency, present where the samples came faster, is filtered instead of aliased."""
+OVERSAMPLE_BYTES_PER_POINT = 10
+"""Peak memory of the fine grid per point (bytes): its interpolated column (8; the grid's
+times are made a block at a time, :data:`INTERP_BLOCK`) and resample_poly's working copy
+(measured 1.0 per point, tracemalloc, 8 M points; 2026-12-22)."""
+INTERP_BLOCK = 1 << 16
+"""Fine-grid points interpolated at a time: the block's times (two 512 kB arrays) are all the
+interpolation holds beside its output."""
+
+
+def oversample_factor(n: int, fs: float, steps: np.ndarray, budget: int | None) -> int:
+    """The fine grid's factor k for an output of ``n`` samples at ``fs`` Hz from sampling
+    intervals ``steps`` (s): k covers the fastest tenth of the intervals, k ≤
+    :data:`MAX_OVERSAMPLE`, n·k ≤ :data:`OVERSAMPLED_MAX`, and n·k ·
+    :data:`OVERSAMPLE_BYTES_PER_POINT` ≤ ``budget`` (bytes; None: no budget). At least 1."""
+    fast = 1.0 / float(np.percentile(steps, 10))
+    k = min(MAX_OVERSAMPLE, int(np.ceil(fast / fs - 1e-9)), OVERSAMPLED_MAX // max(n, 1))
+    if budget is not None:
+        k = min(k, int(budget // (OVERSAMPLE_BYTES_PER_POINT * max(n, 1))))
+    return max(1, k)
+
+
+def _interp_fine(n_fine: int, fs_fine: float, t0: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """np.interp(np.arange(n_fine) / fs_fine, t0, c) without the fine grid's times held whole:
+    made and interpolated :data:`INTERP_BLOCK` points at a time (the same values: each time
+    is the same product)."""
+    out = np.empty(n_fine)
+    for lo in range(0, n_fine, INTERP_BLOCK):
+        hi = min(lo + INTERP_BLOCK, n_fine)
+        out[lo:hi] = np.interp(np.arange(lo, hi) / fs_fine, t0, c)
+    return out
 
 
 def _resample_irregular(grid: np.ndarray, fs: float, t0: np.ndarray, data: list[np.ndarray],
-                        steps: np.ndarray, warnings: list[str]) -> list[np.ndarray]:
+                        steps: np.ndarray, warnings: list[str],
+                        budget: int | None = None) -> list[np.ndarray]:
     """Every column of samples at times ``t0`` (s from the first) on the uniform ``grid``
     at ``fs``: linear interpolation onto a grid k× finer, where k covers the fastest tenth of
-    the sampling intervals (≤ :data:`MAX_OVERSAMPLE`), then scipy.signal.resample_poly
-    (a Kaiser-windowed FIR anti-alias low-pass at fs/2, edges extended along a line)
-    down to ``fs``. k = 1: linear interpolation alone, said."""
+    the sampling intervals (:func:`oversample_factor`, within ``budget`` bytes), then
+    scipy.signal.resample_poly (a Kaiser-windowed FIR anti-alias low-pass at fs/2, edges
+    extended along a line) down to ``fs``. k = 1: linear interpolation alone, said; a k
+    the budget cut below what the fast stretches need, said."""
     from scipy.signal import resample_poly
 
     n = grid.size
-    fast = 1.0 / float(np.percentile(steps, 10))
-    k = int(min(MAX_OVERSAMPLE, np.ceil(fast / fs - 1e-9), OVERSAMPLED_MAX // max(n, 1)))
+    k = oversample_factor(n, fs, steps, budget)
+    wanted = oversample_factor(n, fs, steps, None)
     lo, hi = (float(v) * 1e3 for v in np.percentile(steps, [1, 99]))
     jitter = float(np.std(steps) / np.median(steps) * 100)
     where = (f"intervals {lo:.3g}–{hi:.3g} ms (1st–99th percentile), median "
              f"{float(np.median(steps)) * 1e3:.4g} ms, jitter {jitter:.0f} % rms")
+    cut = (f" The faster stretches needed a {wanted * fs:g} Hz grid; the import's memory "
+           f"bound (the file's size) allowed {k * fs:g} Hz, so content of those stretches "
+           f"between {k * fs / 2:g} and {wanted * fs / 2:g} Hz may alias."
+           if k < wanted else "")
     if k <= 1:
         warnings.append(f"Irregular sampling ({where}): interpolated linearly onto a uniform "
-                        f"{fs:g} Hz grid.")
+                        f"{fs:g} Hz grid.{cut}")
         return [np.interp(grid, t0, c) for c in data]
-    fine = np.arange(n * k) / (k * fs)
     warnings.append(f"Irregular sampling ({where}): interpolated onto a {k * fs:g} Hz grid, "
                     f"then low-passed at {fs / 2:g} Hz and decimated to a uniform {fs:g} Hz "
-                    "(no aliasing from the faster stretches).")
-    return [resample_poly(np.interp(fine, t0, c), 1, k, padtype="line")[:n] for c in data]
+                    + (cut.lstrip() if cut else "(no aliasing from the faster stretches)."))
+    return [resample_poly(_interp_fine(n * k, k * fs, t0, c), 1, k,
+                          padtype="line")[:n] for c in data]
 
 
 def uniform_time(t: np.ndarray, data: list[np.ndarray], fs_hint: float | None,
-                  warnings: list[str]) -> tuple[np.ndarray, list[np.ndarray], float]:
-    """Drop duplicated and backward timestamps, then put every column on a uniform grid."""
+                 warnings: list[str], memory_budget: int | None = None
+                 ) -> tuple[np.ndarray, list[np.ndarray], float]:
+    """Drop duplicated and backward timestamps, then put every column on a uniform grid;
+    an irregular clock's fine grid takes at most ``memory_budget`` bytes (None: no budget
+    beyond :data:`OVERSAMPLED_MAX`)."""
     steps = np.diff(t)
     if not np.all(steps > 0):
         running = np.maximum.accumulate(t)
@@ -137,7 +176,8 @@ def uniform_time(t: np.ndarray, data: list[np.ndarray], fs_hint: float | None,
         if irregular:
             warnings.append(f"{irregular} of {t.size - 1} sample intervals differ from the "
                             f"median {step * 1e3:.4g} ms by more than 5 %.")
-        return grid, _resample_irregular(grid, fs, t - t[0], data, steps, warnings), fs
+        return grid, _resample_irregular(grid, fs, t - t[0], data, steps, warnings,
+                                          memory_budget), fs
     if fs_hint or drift:
         t0 = t - t[0]
         return grid, [np.interp(grid, t0, c) for c in data], fs

@@ -40,8 +40,9 @@ BYTES_PER_SAMPLE = 24
 """Peak import memory per sample (bytes): three float64 copies. Measured (2026-12-22,
 tracemalloc, samples counted as :func:`samples_estimate` does) 16.6 for a file of one-number
 rows, 19 for a phone's time + 3 axes, 24 for the same with a jittery clock (resampled onto a
-2× finer grid). Not covered: a clock so irregular that its samples are interpolated onto a
-grid up to 8× finer (at most 16 M points a column, ``timebase.OVERSAMPLED_MAX``)."""
+2× finer grid). A clock so irregular that its samples are interpolated onto a grid up to 8×
+finer gets the rest of the bound for that grid
+(``timebase.oversample_factor``: its factor is cut to fit, and said)."""
 
 
 def samples_estimate(rows: int, n_cols: int) -> int:
