@@ -190,11 +190,12 @@ def simulate_lti(a: np.ndarray, b: np.ndarray, b_rate: np.ndarray, c: np.ndarray
     # The modal path starts from z0 = −Λ⁻¹ V⁻¹ B u0: it needs every λ ≠ 0.
     good = np.isfinite(cond) & (cond < _COND_LIMIT) & np.all(lam != 0, axis=1)
     if np.all(good):
+        span = change_span(u) if span is None else span
         y, unwritten = _modal(a, b, b_rate, c, u, fs, lam, vec, vinv, trajectory,
                               np.arange(n_s), tail_rows, span)
         # Rows from unwritten[0] on, samples from unwritten[1] on: D u alone, in the pass
-        # that adds D u everywhere else (no zeroing pass first).
-        direct_terms(y, d, u, *unwritten)
+        # that adds D u everywhere else (no zeroing pass first; u read once where level).
+        direct_terms(y, d, u, *unwritten, *span)
     else:
         y = np.empty((n_s, c.shape[1], n_t))
         bad = ~good
