@@ -6,6 +6,8 @@ sub-chunk's records with it as the solver makes them."""
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 import scipy.fft
 from numba import njit
@@ -24,10 +26,13 @@ def metric_fft_length(n_samples: int, fs: float) -> int:
     30,720 (15 · 2^11) suffice, and pocketfft does a length with a large power of two about as
     fast per point as a pure one (measured on this project's 2-core machine, 8 rows forward
     and back, 40 runs interleaved: median 0.72 against 0.90 ms per row, best 0.32 against
-    0.37); scipy's next_fast_len (30,375 = 3^5 · 5^3) was slower than either. The metrics
-    equal those at 32,768 to rounding (measured ≤ 4e-15 relative): past 20 s the high-pass's
-    impulse response has decayed by e^−35, and the band energy is exact at any length
-    ≥ 2T − 1."""
+    0.37); scipy's next_fast_len (30,375 = 3^5 · 5^3) was slower than either. For the sweep's
+    records (simulated responses) the metrics equal those at 32,768 to rounding (measured
+    ≤ 4e-15 relative): past 20 s the high-pass's impulse response has decayed by e^−35, and
+    the band energy is exact at any length ≥ 2T − 1. A broadband record differs more (white
+    noise, 3,990 samples at 1 kHz: a_w by 2.6e-10 relative, measured 2026-12-22): the
+    weighting is cut at the Nyquist frequency, where it is not zero, and that cut's ringing
+    decays slowly, so a little of it wraps around at either length."""
     need = max(n_samples + int(20 * fs) + 1, 2 * n_samples - 1)
     lengths = []
     for m in (1, 3, 5, 9, 15):
@@ -109,6 +114,20 @@ def _weigh_spectra(spec: np.ndarray, mean: np.ndarray, ones: np.ndarray, wk: np.
         band[i] = e0 + e1
 
 
+_BUFFERS = threading.local()
+
+
+def _padded_buffer(rows: int, n: int, n_fft: int) -> np.ndarray:
+    """This thread's (rows, n_fft) buffer of records zero-padded past sample n, made once per
+    shape: the passes write its first n columns only, so its tail stays zero between calls.
+    Why: made per call it was 2 MB zeroed and faulted in per sub-chunk (4 µs a scenario),
+    memory traffic the other core's chunk shares."""
+    key = (rows, n, n_fft)
+    if getattr(_BUFFERS, "key", None) != key:
+        _BUFFERS.key, _BUFFERS.array = key, np.zeros((rows, n_fft))
+    return _BUFFERS.array
+
+
 def _metrics(y: np.ndarray, fs: float, low_band_hz: float) -> dict[str, np.ndarray]:
     """Energy (full, low band), peak, RMS and ISO 2631-1 a_w for each row of y (N, T): the
     quantities of :func:`fullcar.signal_energy`, :func:`fullcar.peak`, :func:`fullcar.rms` and
@@ -125,10 +144,11 @@ def _metrics(y: np.ndarray, fs: float, low_band_hz: float) -> dict[str, np.ndarr
     ones, wk = _ones_spectrum(n, n_fft), _wk_bins(n_fft, fs)
     sums, weighted = np.empty((n_rows, 3)), np.empty((n_rows, 3))
     band = np.empty(n_rows)
-    # The block's records, zero-padded, in one contiguous buffer made once (the tail stays
-    # zero), written by the pass that sums them: scipy.fft given the strided rows and n_fft
-    # pads a fresh copy per block, measured alone 0.39-0.43 against 0.11-0.12 ms per row.
-    padded = np.zeros((min(METRIC_ROWS, n_rows), n_fft))
+    # The block's records, zero-padded, in one contiguous buffer made once per thread (the
+    # tail stays zero), written by the pass that sums them: scipy.fft given the strided rows
+    # and n_fft pads a fresh copy per block, measured alone 0.39-0.43 against 0.11-0.12 ms
+    # per row.
+    padded = _padded_buffer(min(METRIC_ROWS, n_rows), n, n_fft)
     for lo in range(0, n_rows, METRIC_ROWS):
         rows = slice(lo, min(lo + METRIC_ROWS, n_rows))
         block = padded[:rows.stop - lo]

@@ -209,6 +209,27 @@ def test_metrics_of_every_block_are_its_own_rows():
     np.testing.assert_allclose(m["rms"], np.sqrt(np.mean(y ** 2, axis=1)), rtol=1e-14)
 
 
+def test_the_thread_s_padded_buffer_carries_nothing_from_one_call_to_the_next():
+    # Each thread keeps its zero-padded buffer between calls (its tail is never written):
+    # records of another length at the same transform length, of larger values, before, leave
+    # nothing in it: the metrics equal, bit for bit, those of a thread with a new buffer.
+    # 4001 and 3990 samples at 1 kHz share the transform length.
+    import threading
+    assert sweep_module.metric_fft_length(4001, 1000.0) == \
+        sweep_module.metric_fft_length(3990, 1000.0)
+    rng = np.random.default_rng(5)
+    big = 1e3 * rng.standard_normal((sweep_module.METRIC_ROWS, 4001))
+    y = rng.standard_normal((sweep_module.METRIC_ROWS, 3990))
+    fresh: dict = {}
+    worker = threading.Thread(target=lambda: fresh.update(sweep_module._metrics(y, 1e3, 5.0)))
+    worker.start()
+    worker.join()
+    sweep_module._metrics(big, 1000.0, 5.0)
+    m = sweep_module._metrics(y, 1000.0, 5.0)
+    for key in m:
+        np.testing.assert_array_equal(m[key], fresh[key])
+
+
 @pytest.mark.parametrize("n, n_t", [(250, 10001), (260, 10001), (2, 10001), (250, 100001),
                                     (1, 3), (40, 10001), (7, 10**7)])
 def test_sub_chunks_are_no_more_than_simulate_s_and_near_its_size(n, n_t):
