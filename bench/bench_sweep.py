@@ -116,6 +116,49 @@ def floor_per_scenario(n_t: int, fs: float, walked: float) -> dict[str, float]:
     return {"transforms": fft, "modal rows": modal, "walk steps": per_step * walked}
 
 
+STAGES = (("walk", ("_kernels/walk.py", "_kernels/coast.py", "_kernels/instant.py",
+                     "_kernels/pieces.py")),
+          ("walk's bounds and tails", ("_kernels/bounds.py",)),
+          ("linear solution", ("_kernels/linear.py", "_kernels/direct.py")),
+          ("eigendecompositions", ("eig", "inv")),
+          ("transforms", ("r2c", "c2r")),
+          ("metric passes", ("_row_sums", "_weigh_spectra")))
+"""The sweep's stages by the functions whose own time they are: a compiled kernel's module,
+or a function's name (LAPACK's and pocketfft's calls, the metrics' compiled passes)."""
+
+
+def stage_times(base, points: list, chunk: int = 250) -> tuple[dict[str, float], float]:
+    """CPU seconds per scenario of each of :data:`STAGES`, and of the rest (Python and the
+    numpy calls between the kernels), over ``points`` run on this thread in chunks as the
+    sweep runs them, under cProfile (whose overhead lands on the Python rest: an upper
+    bound); and the process CPU per scenario of the same run unprofiled."""
+    import cProfile
+    import pstats
+
+    from fullcar.analysis.sweep import _run_points
+
+    run = dict(base=base, signal="body_acc_FL", fs=1000.0, duration=10.0, low_band_hz=5.0)
+
+    def all_chunks():
+        for i in range(0, len(points), chunk):
+            _run_points(points[i:i + chunk], **run)
+
+    all_chunks()                                 # loaded and warm
+    _, _, cpu = _timed(all_chunks)
+    profile = cProfile.Profile()
+    profile.runcall(all_chunks)
+    times = dict.fromkeys([name for name, _ in STAGES] + ["Python and numpy between"], 0.0)
+    for (path, _line, func), (_cc, _nc, own, _cum, _callers) in \
+            pstats.Stats(profile).stats.items():  # type: ignore[attr-defined]
+        # (a builtin's name is "<built-in method scipy.fft._pocketfft.pypocketfft.r2c>")
+        stage = next((name for name, keys in STAGES
+                      if any(path.endswith(k) or func in (k, f"{k}>") or
+                             func.endswith(f".{k}>") for k in keys)),
+                     "Python and numpy between")
+        times[stage] += own
+    return {k: v / len(points) for k, v in times.items()}, cpu / len(points)
+
+
 def _timed(f):
     t0, c0 = time.perf_counter(), time.process_time()
     out = f()
@@ -130,6 +173,8 @@ def main(argv=None) -> int:
     ap.add_argument("--gain-scenarios", type=int, default=2000,
                     help="scenarios of the sweeps on one thread and on every core")
     ap.add_argument("--gain-repeats", type=int, default=3)
+    ap.add_argument("--stage-scenarios", type=int, default=1000,
+                    help="scenarios of the profiled run that splits the CPU by stage (0: none)")
     ap.add_argument("--contact", choices=("unilateral", "linear"), default="unilateral",
                     help="tyre contact of the sweep (the default is the library's)")
     args = ap.parse_args(argv)
@@ -171,6 +216,11 @@ def main(argv=None) -> int:
     parts = floor_per_scenario(10001, 1000.0, walked * 1000.0)
     floor = sum(parts.values()) * n / cores
     floor_load = os.getloadavg()[0]
+
+    stages, stage_cpu = ({}, 0.0) if not args.stage_scenarios else stage_times(
+        base, [{"pressure_FL": float(a), "pressure_FR": float(b)}
+               for a, b in zip(table.pressure_FL[::max(1, n // args.stage_scenarios)],
+                               table.pressure_FR[::max(1, n // args.stage_scenarios)])])
 
     t = np.arange(10001) / 1000.0
     pick = np.linspace(0, n - 1, args.subset).astype(int)
@@ -218,6 +268,11 @@ def main(argv=None) -> int:
           + ", ".join(f"{k} {v * 1e3:.3f} ms" for k, v in parts.items())
           + f" per scenario; {walked * 1e3:.0f} ms walked on average; load {floor_load:.2f}); "
           f"the sweep's best is {wall / floor:.1f}× the floor")
+    if stages:
+        print(f"CPU by stage, one thread, {args.stage_scenarios:,} scenarios under cProfile "
+              f"(unprofiled {stage_cpu * 1e3:.3f} ms per scenario; the profile's overhead "
+              "lands on the Python between): "
+              + ", ".join(f"{k} {v * 1e3:.3f} ms" for k, v in stages.items()))
     return 0
 
 
