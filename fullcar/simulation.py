@@ -347,7 +347,8 @@ def simulate(scenarios: Scenario | Sequence[Scenario], *, fs: float = 1000.0,
 
 def simulate_reduced(scenarios: Sequence[Scenario], reduce: Callable[[np.ndarray], R], *,
                      fs: float, duration: float, outputs: Sequence[str],
-                     chunk_size: int | None = None) -> tuple[list[R], dict[str, np.ndarray]]:
+                     chunk_size: int | None = None, road_memo: dict | None = None
+                     ) -> tuple[list[R], dict[str, np.ndarray]]:
     """:func:`simulate`'s work on this thread, each chunk's outputs handed to ``reduce`` as
     they are made (while in cache) instead of kept: nothing of size N × T is built.
 
@@ -358,6 +359,10 @@ def simulate_reduced(scenarios: Sequence[Scenario], reduce: Callable[[np.ndarray
             results are returned in that order.
         fs: sampling rate (Hz). duration: s. outputs: signal names. chunk_size: as
             :func:`simulate`'s.
+        road_memo: a dict the caller keeps over several calls (one sweep's chunks): the
+            road inputs of one call's last chunk, reused by the next call's where they are
+            the same (:func:`fullcar.solver.road_inputs.road_inputs_and_span`); None: one
+            per call.
 
     Returns:
         (reduce's results, one per chunk; the contact statistics of :class:`Response`:
@@ -368,7 +373,8 @@ def simulate_reduced(scenarios: Sequence[Scenario], reduce: Callable[[np.ndarray
     n_t, names = _check_run(items, fs, duration, outputs)
     parts: list[R] = []
     stats = _run_chunks(items, np.arange(n_t) / fs, fs, names,
-                        lambda y, rows: parts.append(reduce(y)), chunk_size, workers=1)
+                        lambda y, rows: parts.append(reduce(y)), chunk_size, workers=1,
+                        road_memo=road_memo)
     return parts, stats
 
 
@@ -381,16 +387,19 @@ def default_chunk_size(n_t: int) -> int:
 
 def _run_chunks(items: list[Scenario], t: np.ndarray, fs: float, names: list[str],
                 take: Callable[[np.ndarray, slice], None], chunk_size: int | None,
-                workers: int | None) -> dict[str, np.ndarray]:
+                workers: int | None, road_memo: dict | None = None) -> dict[str, np.ndarray]:
     """Simulate ``items`` chunk by chunk on ``workers`` threads, handing each chunk's outputs
-    (n, P, T) and its rows to ``take``; returns the contact statistics, each (N, 4)."""
+    (n, P, T) and its rows to ``take``; returns the contact statistics, each (N, 4).
+    ``road_memo``: as :func:`simulate_reduced`'s."""
     with first_use_notice():   # a fresh install's first run compiles: said on stderr
-        return _run_chunks_compiled(items, t, fs, names, take, chunk_size, workers)
+        return _run_chunks_compiled(items, t, fs, names, take, chunk_size, workers,
+                                    road_memo)
 
 
 def _run_chunks_compiled(items: list[Scenario], t: np.ndarray, fs: float, names: list[str],
                          take: Callable[[np.ndarray, slice], None], chunk_size: int | None,
-                         workers: int | None) -> dict[str, np.ndarray]:
+                         workers: int | None, road_memo: dict | None = None
+                         ) -> dict[str, np.ndarray]:
     n, n_t = len(items), t.size
     stats = {key: np.zeros((n, 4), dtype=int if key in ("lift_offs", "stop_hits") else float)
              for key in ("min_tyre_load", "airborne_s", "lift_offs", "stop_hits")}
@@ -401,7 +410,7 @@ def _run_chunks_compiled(items: list[Scenario], t: np.ndarray, fs: float, names:
     keep_pieces = n <= CACHED_RUNS
     # The road inputs of the chunk before, handed to the next where they are the same (a
     # pressure sweep's): read only, shared by the threads (road_inputs_and_span).
-    last_road: dict = {}
+    last_road: dict = {} if road_memo is None else road_memo
     starts = range(0, n, chunk_size)
     if workers is None:
         workers = min(_DEFAULT_WORKERS, len(starts))

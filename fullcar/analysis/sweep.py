@@ -157,14 +157,15 @@ def sub_chunk_size(n: int, n_t: int) -> int:
 
 
 def _run_chunk(scenarios: list[Scenario], signal: str, fs: float, duration: float,
-               low_band_hz: float) -> dict[str, np.ndarray]:
+               low_band_hz: float, road_memo: dict | None = None) -> dict[str, np.ndarray]:
     """The metrics of a chunk's scenarios, on this thread: each sub-chunk's records reduced
     as the solver makes them (:func:`fullcar.simulation.simulate_reduced`), in cache, never
-    gathered into an (N, T) array, in :func:`sub_chunk_size`'s sub-chunks."""
+    gathered into an (N, T) array, in :func:`sub_chunk_size`'s sub-chunks. ``road_memo``:
+    the sweep's memo of road inputs, kept over its chunks (simulate_reduced's)."""
     size = sub_chunk_size(len(scenarios), sample_count(duration, fs))
     parts, stats = simulate_reduced(scenarios, lambda y: _metrics(y[:, 0], fs, low_band_hz),
                                     fs=fs, duration=duration, outputs=[signal],
-                                    chunk_size=size)
+                                    chunk_size=size, road_memo=road_memo)
     out = {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
     out["lift_off"] = np.asarray((stats["lift_offs"] > 0).any(axis=1))
     for j, corner in enumerate(CORNERS):
@@ -173,15 +174,15 @@ def _run_chunk(scenarios: list[Scenario], signal: str, fs: float, duration: floa
 
 
 def _run_points(points: list[dict[str, float]], base: Scenario, signal: str, fs: float,
-                duration: float, low_band_hz: float, prepare: bool = False
-                ) -> dict[str, np.ndarray]:
+                duration: float, low_band_hz: float, prepare: bool = False,
+                road_memo: dict | None = None) -> dict[str, np.ndarray]:
     """:func:`_run_chunk` of the scenarios of ``points`` made from ``base`` here (on the
     chunk's thread, or on the Dask worker: grid points travel, not scenarios); ``prepare``:
     ready this process first if it is not (:func:`_prepare_worker`: a worker that joined
-    after the sweep started)."""
+    after the sweep started); ``road_memo``: as :func:`_run_chunk`'s."""
     if prepare:
         _prepare_worker(fs, sample_count(duration, fs), low_band_hz)
-    return _run_chunk(_scenarios(base, points), signal, fs, duration, low_band_hz)
+    return _run_chunk(_scenarios(base, points), signal, fs, duration, low_band_hz, road_memo)
 
 
 _WARM: set[tuple[float, int, float]] = set()
@@ -287,8 +288,13 @@ def sweep(base_scenario: Scenario, grid: Mapping[str, Sequence[float] | np.ndarr
         # which then overlaps the other thread's compiled work instead of running before
         # any). Results are taken in order, so progress and rows stay in order.
         threads = _CORES if workers is None else max(1, int(workers))
+        # One memo of road inputs for every chunk and thread (read only, replaced whole): a
+        # pressure grid's one road input is written once for the sweep, not per chunk
+        # (~10 MB each, memory traffic the two cores share).
+        memo: dict = {}
         with ThreadPoolExecutor(max_workers=min(threads, len(chunks))) as pool:
-            for i, part in enumerate(pool.map(lambda c: _run_points(c, **args), chunks)):
+            for i, part in enumerate(pool.map(lambda c: _run_points(c, **args, road_memo=memo),
+                                              chunks)):
                 parts.append(part)
                 if progress:
                     progress(min((i + 1) * chunk_size, n), n)

@@ -91,7 +91,9 @@ def road_inputs_and_span(roads: list[RoadFeature], lateral: np.ndarray, speed: n
     ``last``: a dict the caller keeps over one run's chunks, holding the previous call's
     result: a chunk whose scenarios have the same road inputs, in the same pattern, as the
     one before (a pressure sweep's next sub-chunk) gets that same array back, neither
-    evaluated nor written again (callers only read it, as the module says). Why: writing
+    evaluated nor written again (callers only read it, as the module says); where every
+    scenario has the same input, a chunk of as many scenarios or fewer gets its leading rows
+    (:func:`fullcar.analysis.sweep.sweep` keeps one memo over all its chunks). Why: writing
     (N, 4, T) is ~10 MB per sub-chunk of 31 scenarios of 10 s at 1 kHz, memory traffic the
     two cores share.
     """
@@ -102,12 +104,17 @@ def road_inputs_and_span(roads: list[RoadFeature], lateral: np.ndarray, speed: n
     if first.size * 2 > len(roads):       # mostly distinct: nothing to share
         u = wheel_inputs(roads, lateral, speed, t_start, wheelbase, t, contact_length)
         return u, change_span(u)
-    key = (keys, which.tobytes(), t.size, float(t[0]), float(t[-1]))
+    # One distinct input (a pressure sweep's): the memo's array serves any call of as many
+    # scenarios or fewer, as its leading rows (a chunk's shorter last sub-chunk, the next
+    # chunk's first), so a run writes it once, not once per change of sub-chunk size.
+    one = first.size == 1
+    key = (keys, b"" if one else which.tobytes(), t.size, float(t[0]), float(t[-1]))
     # The memo is one (key, u, span) entry, read and replaced whole: simulate's threads share
     # it, and a key read before another thread's update must not meet that thread's array.
     entry = None if last is None else last.get("entry")
-    if entry is not None and entry[0] == key:
-        return entry[1], entry[2]
+    if entry is not None and entry[0] == key and (not one or entry[1].shape[0] >= len(roads)):
+        u = entry[1]
+        return (u if u.shape[0] == len(roads) else u[:len(roads)]), entry[2]
     u_d = wheel_inputs([roads[i] for i in first], lateral[first], speed[first],
                        t_start[first], wheelbase[first], t,
                        None if contact_length is None else contact_length[first])

@@ -254,3 +254,29 @@ def test_a_chunk_in_sub_chunks_gives_each_scenario_s_own_row(monkeypatch):
     for key in ("energy", "energy_low", "peak", "rms", "iso_aw"):
         np.testing.assert_allclose(table[key], m[key], rtol=1e-12)
     np.testing.assert_array_equal(table.airborne_s_FL, r.airborne_s[:, 0])
+
+
+def test_a_pressure_grid_s_road_inputs_are_evaluated_once_for_the_whole_sweep(monkeypatch):
+    # Every scenario of a pressure grid has the same road input: the sweep's one memo serves
+    # all its chunks (3 of 50 here, each in sub-chunks of 20, 20 and 10). Before, each chunk
+    # evaluated it again, and each change of sub-chunk size: 6 times.
+    from fullcar.solver import road_inputs
+    base = fullcar.Scenario()
+    fullcar.simulate(base, duration=2.0, outputs=["body_acc_FL"])   # the base run's, cached
+    calls = []
+    real = road_inputs.wheel_inputs
+
+    def counted(roads, *args):
+        calls.append(len(roads))
+        return real(roads, *args)
+
+    monkeypatch.setattr(road_inputs, "wheel_inputs", counted)
+    monkeypatch.setattr(sweep_module, "default_chunk_size", lambda n_t: 20)
+    grid = {"pressure_FL": np.linspace(1.2, 3.0, 15), "pressure_FR": np.linspace(1.2, 3.0, 10)}
+    table = sweep(base, grid, duration=2.0, chunk_size=50, workers=1)
+    assert calls == [1]   # the one distinct input, once
+    r = fullcar.simulate([base.with_(pressures=(a, b, 2.3, 2.3))
+                          for a, b in zip(table.pressure_FL, table.pressure_FR)],
+                         duration=2.0, outputs=["body_acc_FL"])
+    np.testing.assert_allclose(table.energy, sweep_module._metrics(r["body_acc_FL"], r.fs,
+                                                                   5.0)["energy"], rtol=1e-12)

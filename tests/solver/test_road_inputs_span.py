@@ -44,9 +44,17 @@ def test_a_run_s_next_chunk_with_the_same_inputs_gets_the_same_array():
     u1, span1 = road_inputs_and_span(*args, last=last)
     u2, span2 = road_inputs_and_span(*args, last=last)
     assert u2 is u1 and span2 == span1
-    other = _args([4.0] * 19, [fullcar.Bump()] * 19)       # a shorter last chunk
+    other = _args([4.0] * 19, [fullcar.Bump()] * 19)       # a shorter last chunk: its rows
     u3, _ = road_inputs_and_span(*other, last=last)
-    assert u3 is not u1 and np.array_equal(u3, wheel_inputs(*other))
+    assert np.shares_memory(u3, u1) and u3.flags.c_contiguous
+    assert np.array_equal(u3, wheel_inputs(*other))
+    longer = _args([4.0] * 25, [fullcar.Bump()] * 25)      # more scenarios: made anew
+    u5, _ = road_inputs_and_span(*longer, last=last)
+    assert not np.shares_memory(u5, u1) and np.array_equal(u5, wheel_inputs(*longer))
+    assert road_inputs_and_span(*args, last=last)[0].base is u5    # then the 20 are its rows
+    two = _args([4.0, 6.0] * 5, [fullcar.Bump()] * 10)     # two inputs: the pattern must match
+    u6, _ = road_inputs_and_span(*two, last=last)
+    assert np.array_equal(u6, wheel_inputs(*two))
     faster = _args([5.0] * 20, [fullcar.Bump()] * 20)
     u4, span4 = road_inputs_and_span(*faster, last=last)
     assert np.array_equal(u4, wheel_inputs(*faster)) and span4 == change_span(u4)
