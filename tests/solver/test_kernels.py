@@ -13,7 +13,7 @@ import pytest
 from scipy.linalg import expm
 
 from fullcar.solver._kernels.bounds import SAFE_BLOCK, fill_guard_tail
-from fullcar.solver._kernels.coast import build_modes, coast
+from fullcar.solver._kernels.coast import COAST_BLOCK, MAX_BLOCK, build_modes, coast
 from fullcar.solver._kernels.instant import hermite_root, locate, propagate, state_terms
 from fullcar.solver._kernels.pieces import series_terms, spectral_bound, step_maps
 
@@ -196,6 +196,64 @@ def test_a_coast_stops_before_the_block_where_the_guard_changes_sign():
     np.testing.assert_allclose(out[1:reached + 1], exact[1:reached + 1], rtol=0, atol=1e-13)
     assert not out[reached + 1:].any()                 # nothing written past it
     np.testing.assert_allclose(x, x_exact, rtol=0, atol=1e-13)
+
+
+def _block_starts(k0: int, n_t: int) -> list[int]:
+    """The samples a coast's certified blocks start at (COAST_BLOCK, doubling to MAX_BLOCK)."""
+    starts, kb, block = [], k0, COAST_BLOCK
+    while kb < n_t - 1:
+        starts.append(kb)
+        kb += min(block, n_t - 1 - kb)
+        block = min(2 * block, MAX_BLOCK)
+    return starts
+
+
+@pytest.mark.parametrize("dips", [((0, 200.0), (200, 200.0)), ((0, 200.0), None),
+                                  ((0, 100.0), (200, 200.0)), ((150, 100.0), (3, 150.0))])
+def test_a_coast_stops_the_tyre_rows_where_each_load_stays_above_its_minimum_so_far(dips):
+    # Two tyres (static load 1000 N) whose load deviations, 100 e^{−3t} − 50 e^{−10t} and
+    # 100 e^{−3t} − 20 e^{−10t}, stay positive from the coast's start (sample 200) on; before
+    # it each load was 1000 N but for one dip (sample, depth) or none. The tyre rows stop at
+    # the first block start kb where, for both tyres, the bound from below
+    # 1000 − Σ_m |a_m(kb)| |d_m| (the coordinates are the modes) is above the smallest load
+    # over samples 0 … kb — a full scan here, whatever the coast scans (it stops early).
+    n_t, k0, fs, g0 = 1000, 200, 1000.0, 1000.0
+    rates = -np.array([3.0, 10.0, *(20.0 * np.arange(1, N_STATE - 1))])
+    rows = np.zeros((2, N_STATE))
+    rows[0, :2], rows[1, :2] = (100.0, 100.0), (100.0, 40.0)
+    pool = list(_pool(np.diag(rates)))
+    pool[8] = np.ascontiguousarray(rows[:1][None])             # C: tyre 0's row
+    gd = _guards(list(rows), tol=1e-9)
+    gd = (gd[0], gd[1], gd[2], np.full((1, 2), g0), gd[4], gd[5])
+    modal = (np.zeros(1, dtype=np.int64), np.empty((1, N_STATE), complex),
+             np.empty((1, N_STATE, N_STATE), complex), np.empty((1, N_STATE, N_STATE), complex),
+             np.empty((1, N_STATE)), np.empty((1, 3, N_STATE), complex), np.empty((1, 3)))
+    assert build_modes(tuple(pool), 0, gd, 0, 1, np.zeros(4), 1.0 / fs, modal) == 1
+    y = np.zeros((1, 3, n_t))
+    for g, dip in enumerate(dips):
+        if dip is not None:
+            y[0, 1 + g, dip[0]] = -dip[1]
+    history = y[0, 1:, :k0 + 1].copy()
+    x0 = np.zeros(N_STATE)
+    x0[:2] = 1.0, -0.5
+    reached, valid = coast(y, 1, np.zeros((1, 4, n_t)), fs, gd, modal, 0, 0, 0b11, x0.copy(),
+                           k0)
+    assert reached == n_t - 1
+    lag = (np.arange(n_t) - k0) / fs
+    exact = rows @ (x0[:, None] * np.exp(rates[:, None] * lag[None, :]))     # (2, n_t)
+    loads = g0 + np.concatenate([history, exact[:, k0 + 1:]], axis=1)
+    expected = n_t
+    for kb in _block_starts(k0, n_t):
+        z_abs = np.abs(x0) * np.exp(rates * (kb - k0) / fs)
+        future = g0 - np.abs(rows) @ (z_abs * np.exp(rates / fs))
+        if np.all(future > np.maximum(loads[:, :kb + 1].min(axis=1), 0.0)):
+            expected = kb + 1
+            break
+    assert valid == expected
+    np.testing.assert_allclose(y[0, 1:, k0 + 1:valid], exact[:, k0 + 1:valid], rtol=0,
+                               atol=1e-10)
+    assert not y[0, 1:, valid:].any()                  # past it the tyre rows are left
+    np.testing.assert_allclose(y[0, 0, k0 + 1:], exact[0, k0 + 1:], rtol=0, atol=1e-10)
 
 
 def _step_maps_reference(a: np.ndarray, dt: float) -> tuple[np.ndarray, ...]:

@@ -116,26 +116,22 @@ def coast(y, n_out, u, fs, gd, modal, sl, s, state, x, k0):
     the sample from which the tyre rows were left unwritten (the run's length: none).
 
     The tyre rows matter only to the tyre loads' minimum and their count below zero: where
-    each tyre's load is bounded for good (|Re a d^q| ≤ |a| ρ) above both its smallest load so
-    far and zero, they stop (as :func:`fullcar.solver._kernels.bounds.add_free_tail` does);
-    where the coast then ends before the run does, they are written up to its end after all.
+    each tyre's load is bounded for good above both its smallest load so far and zero
+    (``_tyres_settled``), they stop (as :func:`fullcar.solver._kernels.bounds.add_free_tail`
+    does); where the coast then ends before the run does, they are written up to its end
+    after all (``_rows_on``).
 
     A block starts at COAST_BLOCK samples and doubles after each certified one up to
     MAX_BLOCK (the far tail, where only the slow real modes are left, costs a few bounds per
     hundred samples); where a long block is not certified it is halved and tried again."""
     _, dpow, vec, vinv, xeq, rv, req = modal
-    gr, g0, enabled, tol = gd[2], gd[3], gd[4], gd[5]
+    g0, enabled, tol = gd[3], gd[4], gd[5]
     n, n_t = x.size, u.shape[2]
     n_g = y.shape[1] - n_out
-    z = np.empty(n, dtype=np.complex128)
-    for m in range(n):
-        acc = 0j
-        for r in range(n):
-            acc += vinv[sl, m, r] * (x[r] - xeq[sl, r])
-        z[m] = acc
-    # d^q for q = 1 … MAX_BLOCK, sample-major (the rows' sums run along contiguous modes)
+    z = _modes_of(vinv, xeq, sl, x)
+    # d^q for q = 1 … MAX_BLOCK, mode-major (a row's samples run along contiguous powers)
     # (filled as far as the blocks reach: a coast that fails at once needs only COAST_BLOCK)
-    pw_re, pw_im = np.empty((MAX_BLOCK, n)), np.empty((MAX_BLOCK, n))
+    pw_re, pw_im = np.empty((n, MAX_BLOCK)), np.empty((n, MAX_BLOCK))
     have = _powers(dpow, sl, pw_re, pw_im, 0, COAST_BLOCK)
     rho, theta, curv = np.empty(n), np.empty(n), np.empty(n)
     for m in range(n):
@@ -148,11 +144,12 @@ def coast(y, n_out, u, fs, gd, modal, sl, s, state, x, k0):
             rv_abs[g, m] = abs(rv[sl, n_out + g, m])
     tyres = min(n_g, 4)
     rows = n_out + tyres            # outputs and tyre loads: what the run's results read
-    coef_re, coef_im = np.empty(n), np.empty(n)
+    acc = np.empty(MAX_BLOCK)
     z_abs, r_end = np.empty(n), np.empty(n)
     z_stop = np.empty(n, dtype=np.complex128)
-    k_stop, k_low = -1, -1          # tyre rows left from k_stop + 1; loads' minimum up to k_low
-    low = np.full(4, np.inf)
+    k_stop = -1                     # tyre rows left from k_stop + 1
+    # each tyre's smallest load over samples 0 … k_low (scanned only as far as needed)
+    low, k_low = np.full(4, np.inf), np.full(4, -1, dtype=np.int64)
     kb, block = k0, COAST_BLOCK
     while kb < n_t - 1:
         length = min(block, n_t - 1 - kb)
@@ -166,73 +163,112 @@ def coast(y, n_out, u, fs, gd, modal, sl, s, state, x, k0):
                 block //= 2
                 continue
             break
-        if k_stop < 0 and tyres > 0:
-            settled = True
-            for g in range(tyres):
-                bound = 0.0
-                for m in range(n):
-                    bound += rv_abs[g, m] * z_abs[m] * rho[m]
-                future = g0[s, g] + req[sl, n_out + g] - bound
-                if future <= 0:
-                    settled = False
-                    break
-                if k_low < kb:           # the loads' minimum so far, brought up to kb
-                    for j in range(k_low + 1, kb + 1):
-                        for w in range(tyres):
-                            low[w] = min(low[w], _load(y, n_out, u, fs, gr, g0, s, w, j))
-                    k_low = kb
-                if future <= low[g] + SLACK * (bound + abs(future)):
-                    settled = False
-                    break
-            if settled:
-                k_stop = kb
-                z_stop[:] = z
+        if k_stop < 0 and tyres > 0 and _tyres_settled(y, n_out, u, fs, gd, s, sl, rv_abs,
+                                                       req, z_abs, rho, tyres, low, k_low,
+                                                       kb):
+            k_stop = kb
+            z_stop[:] = z
         _write_rows(y, s, sl, rv, req, z, pw_re, pw_im, kb, length, 0,
-                    n_out if k_stop >= 0 else rows, coef_re, coef_im)
+                    n_out if k_stop >= 0 else rows, acc)
         for m in range(n):
-            z[m] *= complex(pw_re[length - 1, m], pw_im[length - 1, m])
+            z[m] *= complex(pw_re[m, length - 1], pw_im[m, length - 1])
         kb += length
         block = min(2 * block, MAX_BLOCK)
     if k_stop >= 0 and kb < n_t - 1:     # the walk goes on from kb: the tyre rows up to kb
-        kq = k_stop
-        while kq < kb:
-            length = min(MAX_BLOCK, kb - kq)
-            have = _powers(dpow, sl, pw_re, pw_im, have, length)
-            _write_rows(y, s, sl, rv, req, z_stop, pw_re, pw_im, kq, length, n_out, rows,
-                        coef_re, coef_im)
-            for m in range(n):
-                z_stop[m] *= complex(pw_re[length - 1, m], pw_im[length - 1, m])
-            kq += length
+        _rows_on(y, s, sl, dpow, rv, req, z_stop, pw_re, pw_im, have, k_stop, kb, n_out,
+                 rows, acc)
         k_stop = -1
     return _finish(vec, xeq, sl, z, x, kb, k0), (n_t if k_stop < 0 else k_stop + 1)
 
 
 @njit(cache=True, nogil=True)
+def _modes_of(vinv, xeq, sl, x):
+    """The modal coordinates z = V⁻¹ (x − x_eq) (14,) complex of state x in slot sl."""
+    n = x.size
+    z = np.empty(n, dtype=np.complex128)
+    for m in range(n):
+        acc = 0j
+        for r in range(n):
+            acc += vinv[sl, m, r] * (x[r] - xeq[sl, r])
+        z[m] = acc
+    return z
+
+
+@njit(cache=True, nogil=True)
+def _tyres_settled(y, n_out, u, fs, gd, s, sl, rv_abs, req, z_abs, rho, tyres, low, k_low,
+                   kb):
+    """Whether every tyre's load from sample kb on, at least g0 + g_eq − Σ_m |a_m| ρ_m
+    (|Re a d^q| ≤ |a| ρ), stays above zero and above its smallest load so far (samples
+    0 … kb), with SLACK for rounding. That smallest load is scanned lazily: ``low[g]`` holds
+    tyre g's minimum over samples 0 … ``k_low[g]``, and the scan stops at the first sample
+    that already puts the minimum below the bound (a full scan could only lower it further,
+    so the answer is the same), or at kb — so a tyre that left the road is settled after a
+    scan to its first flight, not over the whole run, on every coast (measured: 27,000 load
+    reads per Table 3 scenario with two-slope dampers before)."""
+    gr, g0 = gd[2], gd[3]
+    for g in range(tyres):
+        bound = 0.0
+        for m in range(z_abs.size):
+            bound += rv_abs[g, m] * z_abs[m] * rho[m]
+        future = g0[s, g] + req[sl, n_out + g] - bound
+        if future <= 0:
+            return False
+        allow = SLACK * (bound + abs(future))
+        j = k_low[g]
+        while future <= low[g] + allow and j < kb:
+            j += 1
+            low[g] = min(low[g], _load(y, n_out, u, fs, gr, g0, s, g, j))
+        k_low[g] = j
+        if future <= low[g] + allow:
+            return False
+    return True
+
+
+@njit(cache=True, nogil=True)
+def _rows_on(y, s, sl, dpow, rv, req, z, pw_re, pw_im, have, k_from, k_to, p_from, p_to,
+             acc):
+    """Rows p_from … p_to − 1 at samples k_from + 1 … k_to from the modes z (at k_from,
+    overwritten), in blocks of up to MAX_BLOCK samples."""
+    kq = k_from
+    while kq < k_to:
+        length = min(MAX_BLOCK, k_to - kq)
+        have = _powers(dpow, sl, pw_re, pw_im, have, length)
+        _write_rows(y, s, sl, rv, req, z, pw_re, pw_im, kq, length, p_from, p_to, acc)
+        for m in range(z.size):
+            z[m] *= complex(pw_re[m, length - 1], pw_im[m, length - 1])
+        kq += length
+
+
+@njit(cache=True, nogil=True)
 def _powers(dpow, sl, pw_re, pw_im, have, upto):
-    """d^q for q = have + 1 … upto into rows have … upto − 1 of the tables; returns how far
-    they are filled."""
-    for q in range(have, upto):
-        for m in range(dpow.shape[1]):
+    """d^q for q = have + 1 … upto into columns have … upto − 1 of the tables (M, MAX_BLOCK);
+    returns how far they are filled."""
+    for m in range(dpow.shape[1]):
+        for q in range(have, upto):
             power = dpow[sl, m] if q == 0 else \
-                complex(pw_re[q - 1, m], pw_im[q - 1, m]) * dpow[sl, m]
-            pw_re[q, m], pw_im[q, m] = power.real, power.imag
+                complex(pw_re[m, q - 1], pw_im[m, q - 1]) * dpow[sl, m]
+            pw_re[m, q], pw_im[m, q] = power.real, power.imag
     return max(have, upto)
 
 
 @njit(cache=True, nogil=True)
-def _write_rows(y, s, sl, rv, req, z, pw_re, pw_im, kb, length, p_from, p_to, coef_re,
-                coef_im):
-    """Rows p_from … p_to − 1 at samples kb + 1 … kb + length from the modes z (at kb)."""
-    n = z.size
+def _write_rows(y, s, sl, rv, req, z, pw_re, pw_im, kb, length, p_from, p_to, acc):
+    """Rows p_from … p_to − 1 at samples kb + 1 … kb + length from the modes z (at kb):
+    g_eq + Σ_m Re(a_m d_m^q), a_m = (row · v_m) z_m, summed mode by mode over the block's
+    samples at once (``acc`` (≥ length,) scratch) — independent sums along contiguous powers,
+    which the compiler vectorises, instead of one chain of M dependent additions per sample;
+    each sample's sum is still taken in mode order (the same rounding)."""
     for p in range(p_from, p_to):
-        for m in range(n):
-            cz = rv[sl, p, m] * z[m]
-            coef_re[m], coef_im[m] = cz.real, cz.imag
+        base = req[sl, p]
         for q in range(length):
-            acc = req[sl, p]
-            for m in range(n):
-                acc += coef_re[m] * pw_re[q, m] - coef_im[m] * pw_im[q, m]
-            y[s, p, kb + 1 + q] = acc
+            acc[q] = base
+        for m in range(z.size):
+            cz = rv[sl, p, m] * z[m]
+            a, b = cz.real, cz.imag
+            for q in range(length):
+                acc[q] += a * pw_re[m, q] - b * pw_im[m, q]
+        for q in range(length):
+            y[s, p, kb + 1 + q] = acc[q]
 
 
 @njit(cache=True, nogil=True)
@@ -257,8 +293,8 @@ def _block_safe(n_out, g0, enabled, tol, rv, rv_abs, req, sl, s, state, z, z_abs
             c_lo, c_hi = max(a.real - spread, -mag), min(a.real + spread, mag)
             lo += c_lo * r_end[m] if c_lo >= 0 else c_lo * rho[m]
             hi += c_hi * rho[m] if c_hi >= 0 else c_hi * r_end[m]
-            first += a.real * pw_re[0, m] - a.imag * pw_im[0, m]
-            last += a.real * pw_re[length - 1, m] - a.imag * pw_im[length - 1, m]
+            first += a.real * pw_re[m, 0] - a.imag * pw_im[m, 0]
+            last += a.real * pw_re[m, length - 1] - a.imag * pw_im[m, length - 1]
             bend += mag * curv[m]
         lo = max(lo, min(first, last) - span * bend)
         hi = min(hi, max(first, last) + span * bend)

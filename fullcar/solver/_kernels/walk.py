@@ -205,7 +205,10 @@ def _window_steps(ctx, run, stats, i, s, sl):
     :func:`_cross` (given the step's end state). The arrays are taken out of their tuples
     once for all the steps, not once per step: each taking is an atomic reference count up
     and down per array, measured ~9 % of a sweep's CPU (numba's NRT_incref/decref) when
-    this ran one step per call."""
+    this ran one step per call. The guards' H and J and the map's P0 and P1 are copied
+    transposed once per call, so that each step's products advance all rows together
+    (``_add_product``) instead of one chain of dependent additions per row, each row's sum
+    in the same order as before (the same rounding)."""
     y, n_out, u, fs, damped, gd = ctx[:6]
     pool = ctx[10]
     phi, p0, p1, q = pool[0], pool[1], pool[2], pool[3]
@@ -216,6 +219,9 @@ def _window_steps(ctx, run, stats, i, s, sl):
     n, n_t = x.shape[1], u.shape[2]
     xi, xn = x[i], run[9][i]     # the state; a scratch row (no allocation per step)
     phs, qs = phi[sl], q[sl]
+    p0t, p1t = p0[sl].T.copy(), p1[sl].T.copy()          # (4, 14)
+    ght, gjt = gh[s].T.copy(), gj[s].T.copy()            # (14, G), (4, G)
+    rows = np.empty(gh.shape[1])
     # Every tyre down, no stop, a damper on its rebound slope: on the level road after the
     # road's last change, the state may coast (closed form, certified blocks) instead.
     st = state[i]
@@ -233,26 +239,29 @@ def _window_steps(ctx, run, stats, i, s, sl):
         xn[:] = qs                 # Φ x + P0 u[k] + P1 u[k+1] + q (Φ kept as Φᵀ)
         _add_product(phs, xi, xn)
         for w in range(4):
+            u0, u1 = u[s, w, kk], u[s, w, kk + 1]
             for r in range(n):
-                xn[r] += p0[sl, r, w] * u[s, w, kk] + p1[sl, r, w] * u[s, w, kk + 1]
+                xn[r] += p0t[w, r] * u0 + p1t[w, r] * u1
         if damped:               # the hold's slopes either side of the step's end, once
             for w in range(4):
                 slope0[w] = road_slope(u, fs, s, w, kk)
                 slope1[w] = road_slope(u, fs, s, w, kk + 1)
+        # The guard rows at the step's end, H x + J u, written now (a crossing's own pass
+        # rewrites them); each guard adds g0 and, for a damped tyre, the road rate on each
+        # side (only a tyre's guard has a road-rate term).
+        rows[:] = 0.0
+        _add_product(ght, xn, rows)
+        for w in range(4):
+            u1 = u[s, w, kk + 1]
+            for g in range(rows.size):
+                rows[g] += gjt[w, g] * u1
         left_hit, right_hit = False, False
-        for g in range(gh.shape[1]):
+        for g in range(rows.size):
             # A disabled stop's or damper's row is read by nothing: skipped (a tyre's row
             # gives the tyre loads even where its guard is off, the linear tyre).
             if g >= 4 and not enabled[s, g]:
                 continue
-            # The guard row at the step's end, H x + J u, written now (a crossing's own
-            # pass rewrites it); the guard adds g0 and, for a damped tyre, the road rate on
-            # each side (only a tyre's guard has a road-rate term).
-            row = 0.0
-            for c in range(n):
-                row += gh[s, g, c] * xn[c]
-            for w in range(4):
-                row += gj[s, g, w] * u[s, w, kk + 1]
+            row = rows[g]
             y[s, n_out + g, kk + 1] = row
             left = g0[s, g] + row
             right = left
