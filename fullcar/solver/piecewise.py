@@ -57,6 +57,11 @@ MODE_CACHE: LRUCache[tuple[np.ndarray, ...]] = LRUCache(max_items=PIECE_CACHE_SI
 (``PiecewiseRun._store_modes``), ≈ 12 kB each."""
 _SLOTS = 16    # contact states per scenario before its slot table grows
 _POOL_PER_SCENARIO = 6   # contact states per scenario the pool has room for before it grows
+# With two-slope dampers a scenario reaches ~22 states (measured: median 22, 90th percentile
+# 24 over 300 random scenarios; 5 with symmetric dampers): room for 24 from the start saves
+# the pool's two doublings (each a copy of every built state, 0.12 ms per scenario measured)
+# and the walk's restarts after them; the pool ends as large either way.
+_SLOTS_TWO_SLOPE, _POOL_TWO_SLOPE = 32, 24
 
 
 class PiecewiseRun:
@@ -239,11 +244,14 @@ class PiecewiseRun:
         these scenarios (``cache``: runs small enough to keep theirs)."""
         rows, states, flat = self.pieces.cached(scen) if cache else (
             np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), None)
-        cap = rows.size + _POOL_PER_SCENARIO * scen.size
+        two_slope = self.n_g > bounds.FIRST_DAMPER     # the dampers' guards are there
+        per = _POOL_TWO_SLOPE if two_slope else _POOL_PER_SCENARIO
+        cap = rows.size + per * scen.size
         self._pool = tuple(np.empty((cap, *shape)) for _, shape in self.pieces.layout())
         self._owner = np.full((cap, 2), -1, dtype=np.int64)
         self._pool_n = np.array([rows.size], dtype=np.int64)
-        self._slots = np.zeros((self.y.shape[0], _SLOTS, 2), dtype=np.int64)
+        self._slots = np.zeros((self.y.shape[0], _SLOTS_TWO_SLOPE if two_slope else _SLOTS, 2),
+                               dtype=np.int64)
         self._count = np.zeros(self.y.shape[0], dtype=np.int64)
         self._modal = self._modal_pool(cap)
         self._modes_loaded = np.zeros(cap, dtype=bool)
