@@ -231,13 +231,17 @@ def test_a_rerun_from_cached_systems_and_contact_states_equals_a_fresh_run():
     np.testing.assert_allclose(mixed["body_acc_FL"], fresh["body_acc_FL"], rtol=0, atol=1e-12)
 
 
-def test_a_pool_or_slot_table_that_fills_up_grows_and_the_walk_resumes(monkeypatch):
+@pytest.mark.parametrize("rebound", [None, 2.5])
+def test_a_pool_or_slot_table_that_fills_up_grows_and_the_walk_resumes(monkeypatch, rebound):
     # The walk builds contact states into a pool sized for a few per scenario and stops when
     # it is full; the driver grows it and resumes. Room for one state only (and slot tables
-    # of one) forces a stop at nearly every new state: the result must not change.
+    # of one) forces a stop at nearly every new state: the result must not change. With
+    # two-slope dampers (rebound 2.5× compression) the pool holds each state's modes too.
     from fullcar.solver import piecewise as switching
+    slopes = {} if rebound is None else {"cf_rebound": rebound * 3924.0,
+                                         "cr_rebound": rebound * 2943.0}
     v = fullcar.Vehicle(ctf=300.0, k_stop_f=2e5, k_stop_r=2e5, bump_travel_f=0.02,
-                        bump_travel_r=0.02)
+                        bump_travel_r=0.02, **slopes)
     scen = [fullcar.Scenario(vehicle=v, pressures=p, road=fullcar.Bump(height=0.08),
                              speed_kmh=20.0) for p in TABLE3]
     roomy = fullcar.simulate(scen, fs=500.0, duration=3.0)
@@ -245,8 +249,8 @@ def test_a_pool_or_slot_table_that_fills_up_grows_and_the_walk_resumes(monkeypat
     from fullcar.solver import pieces
     pieces.PIECE_CACHE.clear()      # nothing from the first run's cache: all built again
     pieces.SEEN_STATES.clear()
-    monkeypatch.setattr(switching, "_POOL_PER_SCENARIO", 1)
-    monkeypatch.setattr(switching, "_SLOTS", 1)
+    for name in ("_POOL_PER_SCENARIO", "_SLOTS", "_POOL_TWO_SLOPE", "_SLOTS_TWO_SLOPE"):
+        monkeypatch.setattr(switching, name, 1)
     grown = []
     grow = switching.PiecewiseRun._grow
     monkeypatch.setattr(switching.PiecewiseRun, "_grow",
