@@ -21,12 +21,14 @@ from ..model.vehicle import Vehicle
 from ._kernels.pieces import system_of
 from .contact import ALL_ON_ROAD, PieceSystem, piece_system
 
-PIECE_CACHE_SIZE = 2048
-"""(scenario, contact state) pieces kept across runs, ≈ 12 kB each (one flat vector per
-piece)."""
-PIECE_CACHE: LRUCache[np.ndarray] = LRUCache(max_items=PIECE_CACHE_SIZE)
-SEEN_STATES: LRUCache[frozenset[int]] = LRUCache(max_items=PIECE_CACHE_SIZE)
-"""Scenario key → the contact states cached for it (so a run asks only for those)."""
+PIECE_CACHE_BYTES = 24 * 2 ** 20
+"""Bytes of contact-state pieces kept across runs (≈ 2,000 pieces of ≈ 12 kB: one flat vector
+per piece)."""
+PIECE_CACHE: LRUCache[tuple[np.ndarray, ...]] = LRUCache(
+    max_bytes=PIECE_CACHE_BYTES, nbytes=lambda v: sum(part.nbytes for part in v))
+"""Scenario key → (its contact states (n,), their pieces (n, size) flat): one entry per
+scenario, so a run takes each scenario's ~5 (two-slope dampers: ~22) pieces with one lookup —
+one hash of the key, whose Vehicle alone takes ~1.3 µs, instead of one per piece."""
 CACHED_RUNS = 64
 """Runs of up to this many scenarios keep their pieces for the next run (a sweep's chunks would
 only push the dashboard's out of the cache)."""
@@ -91,26 +93,22 @@ class PieceTables:
 
     def cached(self, scen: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
         """The pieces earlier runs built for chunk rows ``scen``: (rows, states, flat pieces
-        (n, size) or None where there are none)."""
-        rows, states, found = [], [], []
-        for i in scen:
-            key = self._key(int(i), 0)[:-1]
-            for st in sorted(SEEN_STATES.get(key) or ()):
-                piece = PIECE_CACHE.get((*key, st))
-                if piece is not None:   # (evicted since: built again)
-                    rows.append(int(i))
-                    states.append(st)
-                    found.append(piece)
-        return (np.array(rows, dtype=np.int64), np.array(states, dtype=np.int64),
-                np.stack(found) if found else None)
+        (n, size) or None where there are none), each row's pieces together."""
+        found = PIECE_CACHE.get_many([self._key(int(i)) for i in scen])
+        hits = [(int(i), entry) for i, entry in zip(scen, found) if entry is not None]
+        if not hits:
+            return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), None
+        rows = np.concatenate([np.full(entry[0].size, i, dtype=np.int64) for i, entry in hits])
+        states = np.concatenate([entry[0] for _, entry in hits])
+        return rows, states, np.concatenate([entry[1] for _, entry in hits])
 
     def store(self, owner: np.ndarray, pool: tuple[np.ndarray, ...]) -> None:
-        """Keep the pieces ``pool[·][j]`` built for pairs ``owner[j]`` = (row, state)."""
+        """Keep the pieces ``pool[·][j]`` built for pairs ``owner[j]`` = (row, state), each
+        row's beside those kept for it before."""
         flat = np.concatenate([part.reshape(owner.shape[0], -1) for part in pool], axis=1)
-        keys = [self._key(row, state) for row, state in owner.tolist()]
-        PIECE_CACHE.put_many((key, flat[j].copy()) for j, key in enumerate(keys))
-        for key in keys:
-            SEEN_STATES.update(key[:-1], _with_state(key[-1]))
+        for row in np.unique(owner[:, 0]).tolist():
+            mine = owner[:, 0] == row
+            PIECE_CACHE.update(self._key(row), _merged(owner[mine, 1].copy(), flat[mine]))
 
     def unpack(self, flat: np.ndarray) -> list[np.ndarray]:
         """Flat pieces (n, size) → the arrays of :data:`PIECE_KEYS`, each (n, …)."""
@@ -121,11 +119,22 @@ class PieceTables:
             start += size
         return out
 
-    def _key(self, i: int, state: int) -> tuple:
-        return (self.vehicles[i], self.kt[i].tobytes(), self.fs, tuple(self.names), state)
+    def _key(self, i: int) -> tuple:
+        """Chunk row i's scenario key: what its pieces depend on."""
+        return (self.vehicles[i], self.kt[i].tobytes(), self.fs, tuple(self.names))
 
 
-def _with_state(state: int) -> Callable[[frozenset[int] | None], frozenset[int]]:
-    def add(seen: frozenset[int] | None) -> frozenset[int]:
-        return (seen or frozenset()) | {state}
-    return add
+Bundle = tuple[np.ndarray, ...]
+"""A scenario's cached entries: its states (n,), then arrays (n, …) of theirs."""
+
+
+def _merged(states: np.ndarray, *values: np.ndarray) -> Callable[[Bundle | None], Bundle]:
+    """The change that adds ``states`` with their ``values`` to a scenario's bundle (states
+    it has already, e.g. built by another thread meanwhile, stay as they are)."""
+    def merge(old: Bundle | None) -> Bundle:
+        if old is None:
+            return (states, *values)
+        new = ~np.isin(states, old[0])
+        return (np.concatenate([old[0], states[new]]),
+                *(np.concatenate([o, v[new]]) for o, v in zip(old[1:], values)))
+    return merge

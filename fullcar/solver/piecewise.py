@@ -50,11 +50,13 @@ from ._kernels import walk as kernel
 from ._kernels.instant import linear_states
 from .contact import ALL_ON_ROAD, Guards
 from .linear import LinearTrajectory, linear_tail
-from .pieces import PIECE_CACHE_SIZE, PieceTables
+from .pieces import PIECE_CACHE_BYTES, Bundle, PieceTables, _merged
 
-MODE_CACHE: LRUCache[tuple[np.ndarray, ...]] = LRUCache(max_items=PIECE_CACHE_SIZE)
-"""(piece key, road's final height, guard count) → a coasting state's modes
-(``PiecewiseRun._store_modes``), ≈ 12 kB each."""
+MODE_CACHE: LRUCache[Bundle] = LRUCache(
+    max_bytes=PIECE_CACHE_BYTES, nbytes=lambda v: sum(part.nbytes for part in v))
+"""(scenario key, road's final height, guard count) → its coasting states' modes
+(``PiecewiseRun._store_modes``, ≈ 12 kB each): the states (n,), then each part of
+``PiecewiseRun._modal_pool`` for them (n, …); one entry per scenario, as the pieces'."""
 _SLOTS = 16    # contact states per scenario before its slot table grows
 _POOL_PER_SCENARIO = 6   # contact states per scenario the pool has room for before it grows
 # With two-slope dampers a scenario reaches ~22 states (measured: median 22, 90th percentile
@@ -260,23 +262,42 @@ class PiecewiseRun:
         for part, value in zip(self._pool, self.pieces.unpack(flat)):
             part[:rows.size] = value
         self._owner[:rows.size] = np.stack([rows, states], axis=1)
-        for slot, (row, state) in enumerate(zip(rows.tolist(), states.tolist())):
-            if self._count[row] == self._slots.shape[1]:
-                self._slots = np.concatenate([self._slots, np.zeros_like(self._slots)], axis=1)
-            self._slots[row, self._count[row]] = (state, slot)
-            self._count[row] += 1
+        # Each row's pieces come together (pieces.cached): its slots are their places in
+        # the pool, its table's entries their order within the row's run of pieces.
+        first = np.flatnonzero(np.r_[True, rows[1:] != rows[:-1]])
+        sizes = np.diff(np.r_[first, rows.size])
+        while sizes.max() > self._slots.shape[1]:
+            self._slots = np.concatenate([self._slots, np.zeros_like(self._slots)], axis=1)
+        within = np.arange(rows.size) - np.repeat(first, sizes)
+        self._slots[rows, within, 0] = states
+        self._slots[rows, within, 1] = np.arange(rows.size)
+        self._count[rows[first]] = sizes
         if self._modal[0].size:
-            for slot, (row, state) in enumerate(zip(rows.tolist(), states.tolist())):
-                modes = MODE_CACHE.get(self._mode_key(row, state))
-                if modes is not None:
-                    for part, value in zip(self._modal, modes):
-                        part[slot] = value
-                    self._modes_loaded[slot] = True
+            self._load_modes(rows[first], first, sizes, states)
 
-    def _mode_key(self, row: int, state: int) -> tuple:
-        """A cached piece's key, with the road's final height (the modes' x_eq depends on
+    def _load_modes(self, rows: np.ndarray, first: np.ndarray, sizes: np.ndarray,
+                    states: np.ndarray) -> None:
+        """The modes kept for the cached pieces of chunk rows ``rows`` (their pieces at pool
+        slots first[i] … first[i] + sizes[i] − 1, states ``states`` there)."""
+        found = MODE_CACHE.get_many([self._mode_key(int(row)) for row in rows])
+        for start, size, modes in zip(first.tolist(), sizes.tolist(), found):
+            if modes is None:
+                continue
+            # (a dict, not np.isin: ~20 states a row, where isin's sorting took 50 µs)
+            slot_of = {st: start + j for j, st in enumerate(states[start:start + size].tolist())}
+            pairs = [(w, slot_of[st]) for w, st in enumerate(modes[0].tolist())
+                     if st in slot_of]                              # its piece may be evicted
+            if not pairs:
+                continue
+            where, slots = np.array(pairs, dtype=np.int64).T
+            for part, value in zip(self._modal, modes[1:]):
+                part[slots] = value[where]
+            self._modes_loaded[slots] = True
+
+    def _mode_key(self, row: int) -> tuple:
+        """A cached scenario's key, with the road's final height (the modes' x_eq depends on
         it) and the guard count (their rows do)."""
-        return (*self.pieces._key(row, state), self.u[row, :, -1].tobytes(), self.n_g)
+        return (*self.pieces._key(row), self.u[row, :, -1].tobytes(), self.n_g)
 
     def _store_modes(self) -> None:
         """Keep the coast's modes built in this run (fullcar.solver._kernels.coast) beside the
@@ -287,9 +308,12 @@ class PiecewiseRun:
         n_built = int(self._pool_n[0])
         new = np.flatnonzero((self._modal[0][:n_built] != 0)
                              & ~self._modes_loaded[:n_built])
-        MODE_CACHE.put_many(
-            (self._mode_key(int(self._owner[slot, 0]), int(self._owner[slot, 1])),
-             tuple(part[slot].copy() for part in self._modal)) for slot in new.tolist())
+        owner = self._owner[new]
+        for row in np.unique(owner[:, 0]).tolist():
+            slots = new[owner[:, 0] == row]
+            MODE_CACHE.update(self._mode_key(row),
+                              _merged(self._owner[slots, 1].copy(),
+                                      *(part[slots].copy() for part in self._modal)))
 
     def _modal_pool(self, cap: int) -> tuple[np.ndarray, ...]:
         """Room for ``cap`` slots' modes (:mod:`fullcar.solver._kernels.coast`): flag (0: not

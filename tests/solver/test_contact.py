@@ -211,10 +211,12 @@ def test_a_rerun_from_cached_systems_and_contact_states_equals_a_fresh_run():
     v = fullcar.Vehicle(ctf=300.0)
     scen = [fullcar.Scenario(vehicle=v, pressures=p) for p in TABLE3]
     pieces.PIECE_CACHE.clear()
-    pieces.SEEN_STATES.clear()
     systems.SYSTEM_CACHE.clear()
     fresh = fullcar.simulate(scen, fs=500.0, duration=3.0)
-    assert len(pieces.PIECE_CACHE) >= 2 * len(scen)   # all-on-road and a flight each
+    # One entry per scenario, each with the all-on-road state and a flight at least.
+    assert len(pieces.PIECE_CACHE) == len(scen)
+    kept = pieces.PIECE_CACHE._entries.values()     # (the cache has no listing of its own)
+    assert all(states.size >= 2 and flat.shape[0] == states.size for states, flat in kept)
     again = fullcar.simulate(scen[::-1], fs=500.0, duration=3.0)
     assert fresh.lift_off.any()
     for name in ("body_acc_FL", "wheel_acc_FR", "tyre_force_RL"):
@@ -224,7 +226,6 @@ def test_a_rerun_from_cached_systems_and_contact_states_equals_a_fresh_run():
     np.testing.assert_allclose(again.airborne_s[::-1], fresh.airborne_s, atol=1e-15)
     # Some seen, some not: the two middle cases from the cache, the outer ones built.
     pieces.PIECE_CACHE.clear()
-    pieces.SEEN_STATES.clear()
     systems.SYSTEM_CACHE.clear()
     fullcar.simulate(scen[1:3], fs=500.0, duration=3.0)
     mixed = fullcar.simulate(scen, fs=500.0, duration=3.0)
@@ -248,7 +249,6 @@ def test_a_pool_or_slot_table_that_fills_up_grows_and_the_walk_resumes(monkeypat
     assert (roomy.stop_hits > 0).any() and roomy.lift_off.any()
     from fullcar.solver import pieces
     pieces.PIECE_CACHE.clear()      # nothing from the first run's cache: all built again
-    pieces.SEEN_STATES.clear()
     for name in ("_POOL_PER_SCENARIO", "_SLOTS", "_POOL_TWO_SLOPE", "_SLOTS_TWO_SLOPE"):
         monkeypatch.setattr(switching, name, 1)
     grown = []

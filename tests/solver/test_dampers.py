@@ -73,3 +73,40 @@ def test_rebound_coefficients_are_validated_and_kept_in_json():
     assert fullcar.Vehicle.from_json(fullcar.Vehicle().to_json()).cf_rebound is None
     np.testing.assert_array_equal(TWO_AND_A_HALF.damper_rebound,
                                   [9810.0, 9810.0, 7357.5, 7357.5])
+
+
+def test_a_rerun_takes_the_coasts_modes_from_the_cache_and_equals_a_fresh_run(monkeypatch):
+    # A small run keeps each coasting state's modes beside its pieces, one entry per scenario
+    # (fullcar.solver.piecewise.MODE_CACHE); a re-run in another order loads them into the
+    # slots its cached pieces take, instead of an eigendecomposition each — the results as
+    # a fresh run's. Some kept, some not: the middle two cases first, then all four.
+    from fullcar.solver import pieces, piecewise, systems
+    table3 = [(2.3, 2.3, 2.3, 2.3), (1.5, 2.3, 2.3, 2.3), (2.3, 1.5, 2.3, 2.3),
+              (1.5, 1.5, 2.3, 2.3)]
+    scen = [fullcar.Scenario(vehicle=TWO_AND_A_HALF, pressures=p) for p in table3]
+    loaded = []
+    start = piecewise.PiecewiseRun._start_pool
+
+    def counting(self, *args):
+        start(self, *args)
+        loaded.append(int(self._modes_loaded.sum()))
+    monkeypatch.setattr(piecewise.PiecewiseRun, "_start_pool", counting)
+
+    def clear():
+        pieces.PIECE_CACHE.clear()
+        piecewise.MODE_CACHE.clear()
+        systems.SYSTEM_CACHE.clear()
+    clear()
+    fresh = fullcar.simulate(scen, duration=4.0)
+    assert len(piecewise.MODE_CACHE) == len(scen)
+    again = fullcar.simulate(scen[::-1], duration=4.0)
+    clear()
+    fullcar.simulate(scen[1:3], duration=4.0)
+    mixed = fullcar.simulate(scen, duration=4.0)
+    assert loaded[0] == 0 and loaded[1] >= len(scen) and 2 <= loaded[3] < loaded[1]
+    for name in ("body_acc_FL", "wheel_acc_FR", "tyre_force_RL"):
+        np.testing.assert_allclose(again[name][::-1], fresh[name], rtol=0, atol=1e-12,
+                                   err_msg=name)
+        np.testing.assert_allclose(mixed[name], fresh[name], rtol=0, atol=1e-12,
+                                   err_msg=name)
+    np.testing.assert_array_equal(again.lift_offs[::-1], fresh.lift_offs)
