@@ -1,5 +1,7 @@
 """Entry point of ``panel serve app/``: one Dashboard per browser session."""
 
+from __future__ import annotations
+
 import sys
 from pathlib import Path
 
@@ -9,24 +11,24 @@ ROOT = str(Path(__file__).resolve().parent.parent)
 if ROOT not in sys.path:
     sys.path.insert(0, ROOT)
 
+from typing import TYPE_CHECKING  # noqa: E402
+
 import panel as pn  # noqa: E402
+from tornado.ioloop import IOLoop  # noqa: E402
 
 from app.server import kernels  # noqa: E402
+
+if TYPE_CHECKING:
+    from app.dashboard import Dashboard
 
 # Sliders send their value while dragged; the dashboard draws the latest setting as fast as it
 # can compute it (app/session/updater.py), so a pressure can be felt.
 pn.extension("filedropper", throttled=False)
 
 
-def _serve_dashboard() -> None:
-    # Imported here: while the solver compiles, a session needs only the progress page.
-    from app.dashboard import Dashboard
-    from app.server import spare
-
-    # The Dashboard and its page, built ahead where the server had a moment
-    # (app/server/spare.py): this session's document has the page's models already, or they
-    # are made now.
-    dashboard = spare.session_page(pn.state.curdoc).dashboard
+def _attach(dashboard: Dashboard) -> None:
+    """What a session's Dashboard needs of its session: the scenario in the URL, its uploads
+    freed when the browser tab goes."""
     dashboard.sync_url()
 
     # Free the session's uploads when its browser tab goes (bound now: module globals are
@@ -35,9 +37,44 @@ def _serve_dashboard() -> None:
         d.uploads.clear()
 
     pn.state.on_session_destroyed(_free_uploads)
+
+
+def _serve_dashboard() -> None:
+    # Imported here: while the solver compiles, a session needs only the progress page.
+    from app.server import spare
+
+    # The Dashboard and its page, built ahead where the server had a moment
+    # (app/server/spare.py): this session's document has the page's models already, or they
+    # are made now.
+    _attach(spare.session_page(pn.state.curdoc).dashboard)
     # Once this page has loaded (after its late part), the next session's Dashboard and page
     # are built ahead (app/server/spare.py).
     pn.state.onload(spare.build_next)
+
+
+def _serve_while_loading() -> None:
+    # The solver is being loaded from numba's cache (app/server/kernels.py, on a thread: the
+    # server answered at once). The page comes now with a line that says so, and the browser
+    # fetches the page's scripts meanwhile; the dashboard fills it once the solver is ready.
+    from app.views.layout import TITLE, loading_page
+
+    doc = pn.state.curdoc
+    assert doc is not None   # (a session's: see the test below)
+    location = pn.state.location
+    loop = IOLoop.current()
+    page = loading_page()
+    page.servable(title=TITLE)
+
+    def served() -> None:   # (on the loading thread)
+        from app.server.spare import fill_waiting_page, in_session, when_connected
+
+        if kernels.ready():
+            fill_waiting_page(doc, page, _attach, loop)
+        else:   # it failed: reloaded, the page says so (_serve_first_start, below)
+            in_session(doc, lambda: when_connected(
+                lambda: setattr(location, "reload", True)), loop=loop)
+
+    kernels.when_served(served)
 
 
 def _serve_first_start() -> None:
@@ -53,7 +90,9 @@ def _serve_first_start() -> None:
     page.servable(title=f"{TITLE}: compiling the solver")
 
 
-if kernels.ready() or pn.state.curdoc is None or not kernels.started():
+if pn.state.curdoc is None or not kernels.started() or (kernels.served() and kernels.ready()):
     _serve_dashboard()
+elif kernels.loading():
+    _serve_while_loading()
 else:
     _serve_first_start()

@@ -9,6 +9,7 @@ if ROOT not in sys.path:
     sys.path.insert(0, ROOT)
 
 import gc  # noqa: E402
+import threading  # noqa: E402
 
 import threadpoolctl  # noqa: E402
 
@@ -36,13 +37,22 @@ def freeze_startup_objects() -> int:
     return gc.get_freeze_count()
 
 
+SPARE_AFTER_WAITING_S = 3.0
+"""Where sessions waited for the solver's load, the next session's page is built ahead once
+the first of them has loaded in its browser (Panel's ``onload``) — or this many seconds after
+they were filled, if none does (a client that never runs the page's scripts): not at once,
+when the browsers of those sessions need both cores to build their pages."""
+
+
 def on_server_loaded(server_context: object) -> None:
     """Prepare the process (:func:`app.server.startup.prepare_process`: the hardening, also
     for a plain ``panel serve app/``), keep BLAS to :data:`BLAS_THREADS` per call, and start
-    the solver (:mod:`app.server.kernels`): loaded now where numba's cache has it, else
-    compiled in a child process while sessions get a page that shows the progress. Once it
-    is loaded, import the dashboard, freeze what the start made (:func:`freeze_startup_objects`)
-    and build the first visitor's Dashboard ahead."""
+    the solver (:mod:`app.server.kernels`) on a thread, so the server answers as soon as
+    Bokeh listens: loaded where numba's cache has it, else compiled in a child process while
+    sessions get a page that shows the progress. Once it is loaded, import the dashboard,
+    freeze what the start made (:func:`freeze_startup_objects`), fill the pages of the
+    sessions that arrived meanwhile (app/main.py) and build the next visitor's Dashboard and
+    page ahead."""
     # Bokeh put the app's folder on sys.path while it ran this file and has restored it since:
     # the repository root goes back on, or `app` cannot be imported here (issue 34).
     if ROOT not in sys.path:
@@ -51,9 +61,10 @@ def on_server_loaded(server_context: object) -> None:
 
     prepare_process()
     threadpoolctl.threadpool_limits(limits=BLAS_THREADS, user_api="blas")
-    # Only what the server needs to answer is imported here: on a fresh install the page that
-    # shows the compile's progress must come at once (issue 34), and the dashboard's modules
-    # (~1 s of imports) are not needed for it. They come with on_ready.
+    # Only what the server needs to answer is imported here: the page that says the solver
+    # is loading (or compiling, on a fresh install) must come at once (issue 34), and the
+    # dashboard's modules (~0.4 s of imports) and numba (~0.6 s) are not needed for it. They
+    # come on the loading thread.
     from app.server import kernels
 
     context = getattr(server_context, "application_context", None)
@@ -64,13 +75,19 @@ def on_server_loaded(server_context: object) -> None:
         # Sessions of this app start in a Document whose page was made ahead (spare.py).
         spare.serve_documents_made_ahead(context)
         print(f"fullcar: {freeze_startup_objects()} objects of the start frozen", flush=True)
-        # The first visitor's Dashboard and page, built after the freeze: a session's objects
-        # must stay collectable once it ends.
-        spare.build_next(wait=True)
+        # The pages of the sessions that waited for the solver are filled, each Dashboard
+        # built here (after the freeze: a session's objects must stay collectable once it
+        # ends); then the next visitor's Dashboard and page.
+        if kernels.release_waiting():
+            timer = threading.Timer(SPARE_AFTER_WAITING_S, spare.build_next)
+            timer.daemon = True
+            timer.start()
+        else:
+            spare.build_next(wait=True)
 
     def linear_preview() -> dict | None:
         from app.views.first_start import linear_preview as preview
 
         return preview()
 
-    kernels.start(on_ready=when_ready, on_linear=linear_preview)
+    kernels.start(on_ready=when_ready, on_linear=linear_preview, background=True)

@@ -12,7 +12,11 @@ its stage is done (the child has cached it: loading takes a moment), and, when t
 ends, loads everything from the cache and runs ``on_ready`` (the first Dashboard built ahead).
 
 Where the kernels are compiled already (every start but the first), :func:`start` loads them
-in the start hook as before (~1 s) and the server is ready when it answers.
+(~1 s with numba's own import) and runs ``on_ready`` — in the start hook itself, or, given
+``background=True`` (the server's hook, :mod:`app.server_lifecycle`), on a thread, so the
+server answers as soon as Bokeh listens: a session that arrives meanwhile is given a page
+that says the solver is loading and registers with :func:`when_served`, which fills it once
+``on_ready`` has run (:func:`release_waiting`).
 """
 
 from __future__ import annotations
@@ -66,6 +70,9 @@ COMPILE_COMMAND = [sys.executable, "-m", "fullcar.compiling"]
 _progress = Progress()
 _lock = threading.Lock()
 _started = False
+_waiting_lock = threading.Lock()
+_waiting: list[Callable[[], None]] = []
+_served = False
 
 
 def progress() -> Progress:
@@ -79,15 +86,55 @@ def started() -> bool:
 
 
 def ready() -> bool:
-    """Whether the kernels are loaded in this process (sessions get the Dashboard)."""
+    """Whether the kernels are loaded in this process."""
     return _progress.stage == "ready"
 
 
+def loading() -> bool:
+    """Whether the kernels are being loaded from numba's cache in the background (or loaded,
+    ``on_ready`` still running): a session then waits for :func:`when_served`."""
+    return _started and not _served and _progress.stage in ("loading", "ready")
+
+
+def served() -> bool:
+    """Whether sessions get the Dashboard: ``on_ready`` has run (:func:`release_waiting`)."""
+    return _served
+
+
+def when_served(callback: Callable[[], None]) -> None:
+    """Call ``callback`` (on the loading thread) once the start is over — ``on_ready`` has
+    run, or the load failed (then :func:`ready` is False) — or now, if it is."""
+    with _waiting_lock:
+        if not _served:
+            _waiting.append(callback)
+            return
+    callback()
+
+
+def release_waiting() -> int:
+    """From now on sessions get the Dashboard (:func:`served`); the callbacks of the sessions
+    that waited (:func:`when_served`) run here. Returns how many waited."""
+    global _served
+    with _waiting_lock:
+        _served = True
+        waiting = list(_waiting)
+        _waiting.clear()
+    for callback in waiting:
+        try:
+            callback()
+        except Exception:   # one session's page: the others still get theirs
+            LOG.exception("filling a page that waited for the solver failed")
+    return len(waiting)
+
+
 def start(on_ready: Callable[[], None],
-          on_linear: Callable[[], dict | None] | None = None) -> None:
-    """Load the kernels now if numba's cache has them (then call ``on_ready`` here); else
-    compile them in a child process and return at once: ``on_linear()`` (its result kept as
-    the preview) runs on a thread when the linear stage is done, ``on_ready()`` when all is."""
+          on_linear: Callable[[], dict | None] | None = None, background: bool = False
+          ) -> None:
+    """Load the kernels if numba's cache has them, then call ``on_ready``: here, or with
+    ``background`` on a thread (start returns at once); else compile them in a child process
+    and return at once: ``on_linear()`` (its result kept as the preview) runs on a thread when
+    the linear stage is done, ``on_ready()`` when all is. Sessions are served the Dashboard
+    (:func:`served`) once ``on_ready`` has returned."""
     global _started
     import fullcar.compiling
 
@@ -95,7 +142,11 @@ def start(on_ready: Callable[[], None],
     fullcar.compiling._noticed = True   # the server says it itself, below
     cached = compiled_on_disk()
     if cached is not False:   # compiled already, or not knowable: load (or compile) here
-        _load_here(on_ready)
+        if background:
+            threading.Thread(target=_load_in_background, args=(on_ready,), daemon=True,
+                             name="fullcar-load").start()
+        else:
+            _load_here(on_ready)
         return
     _progress.stage = "compiling"
     print(f"fullcar: compiling the solver's kernels once for this machine (about "
@@ -111,6 +162,17 @@ def _load_here(on_ready: Callable[[], None]) -> None:
     _progress.finished_s = _progress.elapsed_s
     _progress.stage = "ready"
     on_ready()
+    release_waiting()   # (if on_ready has not)
+
+
+def _load_in_background(on_ready: Callable[[], None]) -> None:
+    try:
+        with _lock:
+            _load_here(on_ready)
+    except Exception as exc:
+        LOG.exception("loading the solver's kernels failed")
+        _progress.stage, _progress.message = "failed", f"the solver could not load: {exc}"
+        release_waiting()   # (a waiting session is sent to the page that says so)
 
 
 def _compile_in_child(on_ready: Callable[[], None],
@@ -150,6 +212,7 @@ def _compile_in_child(on_ready: Callable[[], None],
     except Exception as exc:
         LOG.exception("loading the solver's kernels failed")
         _progress.stage, _progress.message = "failed", f"the solver could not load: {exc}"
+        release_waiting()   # (a waiting session is sent to the page that says so)
 
 
 def _preview(on_linear: Callable[[], dict | None]) -> None:

@@ -22,6 +22,20 @@ def page_shell() -> pn.Row:
                   stylesheets=[CSS.read_text()] if CSS.is_file() else [])
 
 
+LOADING_TEXT = ("**FullCar is loading its solver** (machine code kept from its first start, "
+                "about two seconds): the dashboard appears here by itself.")
+"""What a page says while the server loads the solver (a start after the first)."""
+
+
+def loading_page() -> pn.Row:
+    """A page that arrived while the server loads the solver (:func:`app.main`): the page's
+    root (:func:`page_shell`) with a line that says so, until
+    :func:`app.server.spare.fill_waiting_page` fills it with the dashboard."""
+    page = page_shell()
+    page.objects = [pn.pane.Markdown(LOADING_TEXT, margin=20, css_classes=["fullcar-loading"])]
+    return page
+
+
 ACCESSIBLE_NAMES_JS = """
 (() => {
   // Accessible names the widgets lack (issue 33): Bokeh's sliders are noUiSlider handles

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import pytest
 
+from app.server.spare import FILLED_AFTER_LOAD, MADE_AHEAD, NEXT_MADE_AHEAD
 from tests.ui.conftest import ARTIFACTS, ROOT, DashboardPage, _free_port
 
 pytestmark = pytest.mark.ui
@@ -123,7 +124,21 @@ def test_the_readme_command_gives_the_hardened_offline_page_without_a_traceback(
     log = log_path.read_text()
     assert not [w for w in TRACEBACK_WORDS if w in log], log[-3000:]
     assert "hardening installed" in log
-    assert "a new session starts in a page made ahead" in log, log[-3000:]
+    # The first visitor came while the solver loaded (the page filled once it was ready), or
+    # after (the page made ahead at the start); the next visitor's page is made ahead.
+    assert MADE_AHEAD in log or FILLED_AFTER_LOAD in log, log[-3000:]
+    deadline = time.monotonic() + 60
+    while NEXT_MADE_AHEAD not in log_path.read_text():
+        assert time.monotonic() < deadline, log_path.read_text()[-3000:]
+        time.sleep(0.1)
+    context = browser.new_context(viewport={"width": 1500, "height": 1100})
+    try:
+        DashboardPage(context.new_page(), url)
+    finally:
+        context.close()
+    log = log_path.read_text()
+    assert MADE_AHEAD in log, log[-3000:]
+    assert not [w for w in TRACEBACK_WORDS if w in log], log[-3000:]
 
 
 def _processes_with(marker: str) -> list[int]:

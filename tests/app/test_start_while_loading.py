@@ -1,0 +1,138 @@
+"""A later start (issue 34, item 1): the server answers while the solver's kernels load from
+numba's cache on a thread; a session that arrives meanwhile gets a page that says so, filled
+with the dashboard once the solver is ready (app/main.py, app/server/spare.py)."""
+
+from __future__ import annotations
+
+import asyncio
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from app.server import kernels, spare
+from app.views.layout import LOADING_TEXT
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture
+def loading(monkeypatch):
+    """The server's state while the kernels load in the background (app/server/kernels.py)."""
+    monkeypatch.setattr(kernels, "_progress", kernels.Progress(stage="loading"))
+    monkeypatch.setattr(kernels, "_started", True)
+    monkeypatch.setattr(kernels, "_served", False)
+    monkeypatch.setattr(kernels, "_waiting", [])
+    monkeypatch.setattr(spare, "_spare", None)
+    monkeypatch.setattr(spare, "LATE_PART_MS", 50)
+    return kernels
+
+
+CONTEXTS: list = []
+"""The test's ApplicationContexts, kept alive (a Document holds its session weakly)."""
+
+
+def _app_main_session(session_id: str):
+    """A coroutine that makes a session of app/main.py (in an ApplicationContext, as `panel
+    serve app/` runs it) and returns its Document."""
+    from bokeh.server import contexts
+    from panel.io.application import build_single_handler_application
+    from tornado.httputil import HTTPHeaders, HTTPServerRequest, RequestStartLine
+    from tornado.ioloop import IOLoop
+
+    ctx = contexts.ApplicationContext(
+        build_single_handler_application(str(ROOT / "app" / "main.py")), url="/app")
+    CONTEXTS.append(ctx)
+
+    async def create():
+        ctx._loop = IOLoop.current()
+        request = HTTPServerRequest(start_line=RequestStartLine("GET", "/app", "HTTP/1.1"),
+                                    headers=HTTPHeaders({"Host": "127.0.0.1"}))
+        return (await ctx.create_session_if_needed(session_id, request)).document
+    return create
+
+
+def _browser_has_the_page(doc) -> None:
+    """What Panel does when the browser says the page is ready (its "document ready" event,
+    handled with the document's lock, as a session's callbacks are)."""
+    from panel.io.state import state
+    doc.add_next_tick_callback(lambda: state._schedule_on_load(doc, None))
+
+
+def _texts(doc) -> str:
+    return " ".join(str(getattr(m, "text", "")) for m in doc.models)
+
+
+async def _until(condition, timeout_s: float = 20.0) -> None:
+    """Run the event loop until ``condition()`` holds (the session's callbacks run on it)."""
+    deadline = time.monotonic() + timeout_s
+    while not condition():
+        assert time.monotonic() < deadline, "timed out"
+        await asyncio.sleep(0.02)
+
+
+def test_a_session_arriving_while_the_solver_loads_is_filled_when_it_is_ready(loading):
+    async def run():
+        doc = await _app_main_session("s1")()
+        # At once: the page, saying that the solver loads; no dashboard yet.
+        assert LOADING_TEXT.split("**")[1] in _texts(doc)
+        assert doc.get_model_by_name("trace_current") is None
+        assert len(doc.models) < 20
+        # The solver is ready (on the loading thread, as the server's hook runs it) before
+        # the browser has the page: the page is filled once it has (Panel would hold the
+        # change back as one the page's pull carries, and the browser has pulled it).
+        kernels._progress.stage = "ready"
+        thread = threading.Thread(target=kernels.release_waiting)
+        thread.start()
+        thread.join()
+        await asyncio.sleep(0.3)   # (the session's loop runs what the thread scheduled)
+        assert doc.get_model_by_name("trace_current") is None
+        _browser_has_the_page(doc)
+
+        def drawn():
+            trace = doc.get_model_by_name("trace_current")
+            return trace is not None and len(trace.data["y"]) > 0
+        await _until(drawn)
+        assert LOADING_TEXT.split("**")[1] not in _texts(doc)   # the line has gone
+        assert kernels.served()
+        # The late part (the recordings' drop zone) follows the first screen.
+        await _until(lambda: any(type(m).__name__ == "FileDropper" for m in doc.models))
+    asyncio.run(run())
+
+
+def test_a_session_waiting_for_a_failed_load_is_sent_to_the_page_that_says_so(loading):
+    async def run():
+        doc = await _app_main_session("s2")()
+        from panel.io.state import state
+        location = state._locations[doc]
+        _browser_has_the_page(doc)
+        kernels._progress.stage = "failed"
+        threading.Thread(target=kernels.release_waiting).start()
+        await _until(lambda: location.reload)
+        assert doc.get_model_by_name("trace_current") is None
+    asyncio.run(run())
+
+
+def test_a_later_start_hook_returns_before_the_kernels_load():
+    # Bokeh listens once the start hook returns: with compiled kernels (a later start), the
+    # hook leaves numba, the kernels and the dashboard to a thread.
+    probe = f"""
+import sys, time
+sys.path.insert(0, {str(ROOT)!r})
+import fullcar
+import app.server.kernels as kernels
+kernels.compiled_on_disk = lambda: True
+fullcar.warm_up = lambda: time.sleep(30) or 30.0
+from app import server_lifecycle
+t = time.perf_counter()
+server_lifecycle.on_server_loaded(None)
+print(round(time.perf_counter() - t, 2), kernels.progress().stage, kernels.loading(),
+      "app.dashboard" in sys.modules)
+"""
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                         check=True, timeout=60)
+    took, stage, loading, dashboard = out.stdout.split()
+    assert float(took) < 10 and (stage, loading, dashboard) == ("loading", "True", "False")
