@@ -38,7 +38,7 @@ def add_calibrate_command(sub: Any) -> None:
     c = sub.add_parser("calibrate", help="fit the car to drives made at known pressures",
                        description="Fit the car's springs, dampers, tyres, inertias and "
                        "unsprung masses to recordings made at gauged pressures "
-                       "(fullcar.calibrate); print each parameter with its 95 %% interval "
+                       "(fullcar.calibrate); print each parameter with its 95 % interval "
                        "and what the drives cannot determine; save the car as vehicle JSON.")
     c.add_argument("recordings", nargs="+", help="CSV/TXT recordings")
     c.add_argument("--pressures", type=float, nargs=4, action="append",

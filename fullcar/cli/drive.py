@@ -36,7 +36,7 @@ def add_drive_commands(sub: Any) -> None:
     s = sub.add_parser("estimate", help="fit tyre pressures (and the drive) to a recording",
                        description="Fit the chosen wheels' pressures and the drive's speed "
                        "(and, with --fit, the bump) so the simulated body_acc_FL matches the "
-                       "recording; print the estimates with 95 %% intervals, the noise floor, "
+                       "recording; print the estimates with 95 % intervals, the noise floor, "
                        "and how small a drop such a drive reveals.")
     _import_options(s)
     s.add_argument("--wheels", nargs="+", choices=CORNERS, default=["FL"])
