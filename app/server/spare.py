@@ -147,7 +147,8 @@ def fill_waiting_page(doc: Document, page: pn.Row, attach: Callable[[Dashboard],
     (:func:`app.views.layout.loading_page`): its Dashboard built here (the loading thread),
     then, on the session's event ``loop``, the page filled with it (its models made there,
     ~0.3 s) and ``attach(dashboard)`` run in the session."""
-    dashboard = Dashboard()
+    with set_curdoc(doc):   # (the reason: _fill's)
+        dashboard = Dashboard()
 
     def fill() -> None:
         with hold(doc):
@@ -171,11 +172,18 @@ FILLED_AFTER_LOAD = "a page that waited for the solver is filled"
 """Logged (``fullcar.server``, INFO) each time a page served while the solver loaded is filled."""
 
 
+# A Dashboard built on a thread is built with its Document as Panel's current one: a widget
+# being made reads it (its theme, from the session's arguments), and a thread without one of
+# its own falls back to Bokeh's global document, which the event loop changes meanwhile.
+# Seen in a test run: Panel's `curdoc and curdoc.session_context` read a document, then None
+# (AttributeError: the next visitor's page was not made ahead).
 def _fill(future: Future[Prepared]) -> None:
     try:
-        prepared = Prepared(Dashboard())
+        doc = Document()
+        with set_curdoc(doc):   # (why: above)
+            prepared = Prepared(Dashboard())
         if _make_pages:
-            prepared.document = Document()
+            prepared.document = doc
             make_page(prepared.dashboard, prepared.document, prepared.loaded.append)
             _server_log.info(NEXT_MADE_AHEAD)
         future.set_result(prepared)

@@ -49,6 +49,33 @@ def test_a_failed_build_leaves_the_session_to_build_its_own(monkeypatch):
     assert spare.take() == "its own"
 
 
+def test_a_dashboard_built_on_a_thread_sees_its_own_document_not_bokehs_global(monkeypatch):
+    # On a thread Panel's current document falls back to Bokeh's global one, which the event
+    # loop swaps meanwhile (seen: a widget's theme read a document, then None, and the next
+    # page was not made ahead). The spare is built with its own Document as the current one.
+    import panel as pn
+    from bokeh.document import Document
+    from bokeh.io.doc import curdoc, set_curdoc
+
+    seen = []
+
+    def recording_dashboard():
+        seen.append(pn.state.curdoc)
+        return Dashboard.__new__(Dashboard)
+    monkeypatch.setattr(spare, "Dashboard", recording_dashboard)
+    monkeypatch.setattr(spare, "_make_pages", False)
+    other = Document()
+    previous = curdoc()
+    set_curdoc(other)   # (what Bokeh's global holds while another session is served)
+    try:
+        thread = threading.Thread(target=spare.build_next, kwargs={"wait": True})
+        thread.start()
+        thread.join(30)
+    finally:
+        set_curdoc(previous)
+    assert len(seen) == 1 and isinstance(seen[0], Document) and seen[0] is not other
+
+
 # -- the page's Document made ahead and handed to the next session ----------------------------
 @pytest.fixture
 def documents_made_ahead(monkeypatch):
@@ -71,6 +98,9 @@ def documents_made_ahead(monkeypatch):
     monkeypatch.setattr(spare, "_ours", [])
     monkeypatch.setattr(spare, "_handed", {})
     monkeypatch.setattr(spare, "_make_pages", False)
+    # The server's state once the solver is loaded (pages are handed over only then): this
+    # file run alone would otherwise see the state of a process that never started it.
+    monkeypatch.setattr(spare.kernels, "_progress", spare.kernels.Progress(stage="ready"))
     got: dict = {}
 
     def main_py(doc):   # what app/main.py does with its session's document
