@@ -56,10 +56,30 @@ IMPORT_BYTES_PER_ROW = 48
 +850 MB (2026-12-22)."""
 
 
+FINE_GRID_MAX_BYTES = 64 * 2**20
+"""The most an upload's import gives an irregular clock's fine grid (bytes)."""
+
+
+def fine_grid_bytes(data: bytes) -> int:
+    """What an import of ``data`` may give an irregular clock's fine grid (bytes): the file's
+    size, at most :data:`FINE_GRID_MAX_BYTES`. A phone's 100 Hz clock with 12 % jitter needs a
+    2× grid, 20 bytes a row, within it; a clock with bursts 8× faster is cut, and the import's
+    warning says which band may alias. Without this bound the importer's own (K × the bytes)
+    let such a file peak at 1.33× what :func:`import_estimate` reserved (measured: 1 M rows,
+    12.9 MB, 98 MB against 74 MB; now 55.5 MB of 86.6 MB)."""
+    return min(len(data), FINE_GRID_MAX_BYTES)
+
+
 def import_estimate(data: bytes) -> int:
     """Memory (bytes) an import of ``data`` may take at its peak: the bytes twice (decoded
-    text) and :data:`IMPORT_BYTES_PER_ROW` per row."""
-    return 2 * len(data) + IMPORT_BYTES_PER_ROW * data.count(b"\n")
+    text), :data:`IMPORT_BYTES_PER_ROW` per row and an irregular clock's fine grid
+    (:func:`fine_grid_bytes`, to which :func:`read_upload` holds the importer)."""
+    return 2 * len(data) + IMPORT_BYTES_PER_ROW * data.count(b"\n") + fine_grid_bytes(data)
+
+
+def read_upload(data: bytes, options: ReadOptions, name: str) -> Recording:
+    """An upload's import, within what :func:`import_estimate` reserved for it."""
+    return read_with_options(data, options, name=name, fine_grid_bytes=fine_grid_bytes(data))
 
 
 def too_dense(data: bytes) -> str | None:
@@ -325,7 +345,7 @@ class Uploads(param.Parameterized):
                 self._internal_error(name, exc)
                 rec = None
             then(rec)
-        off_loop(lambda: read_with_options(data, opts, name=name), finish, served_document())
+        off_loop(lambda: read_upload(data, opts, name), finish, served_document())
 
     def _keep(self, name: str, data: bytes, rec: Recording) -> None:
         """Hold ``rec`` and its bytes in this session, counted in the upload budget."""

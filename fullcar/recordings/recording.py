@@ -151,7 +151,8 @@ def read_recording(source: str | os.PathLike[str] | bytes | IO[bytes] | IO[str],
 
 
 def read_with_options(source: str | os.PathLike[str] | bytes | IO[bytes] | IO[str],
-                      options: ReadOptions, *, name: str | None = None) -> Recording:
+                      options: ReadOptions, *, name: str | None = None,
+                      fine_grid_bytes: int | None = None) -> Recording:
     """:func:`read_recording` with the options as one validated :class:`ReadOptions` (what
     the recordings store and the dashboard's upload form keep).
 
@@ -161,6 +162,10 @@ def read_with_options(source: str | os.PathLike[str] | bytes | IO[bytes] | IO[st
         options: how to read it (time column, units, rate, delimiter, …; see
             :func:`read_recording`'s keywords).
         name: a label for the recording and its messages (default the file's name).
+        fine_grid_bytes: the most an irregular clock's fine grid may take (bytes; what a
+            server reserved for it beside the rest of the import). Its factor is cut to fit,
+            and the warning says which band may then alias. None: what the importer's bound
+            (K × the bytes + the allowance) leaves beside the samples' estimate.
 
     Returns:
         The :class:`Recording` on a uniform time base, in SI units (m/s², s, Hz).
@@ -171,7 +176,7 @@ def read_with_options(source: str | os.PathLike[str] | bytes | IO[bytes] | IO[st
     """
     label = source_label(source, name)
     try:
-        return _run_stages(source, options, name)
+        return _run_stages(source, options, name, fine_grid_bytes)
     except RecordingError as exc:
         msg = str(exc)
         raise RecordingError(msg if msg.startswith(label) or ":" in msg.split(" ")[0]
@@ -182,7 +187,8 @@ def read_with_options(source: str | os.PathLike[str] | bytes | IO[bytes] | IO[st
     # with its type and traceback (the dashboard reports it as an internal error).
 
 
-def _run_stages(source: Any, options: ReadOptions, name: str | None) -> Recording:
+def _run_stages(source: Any, options: ReadOptions, name: str | None,
+                fine_grid_bytes: int | None = None) -> Recording:
     """source → layout → table (an LVM file's channels by their Delta_X) → time base →
     repairs → uniform grid → vertical → SI."""
     warnings: list[str] = []
@@ -205,6 +211,8 @@ def _run_stages(source: Any, options: ReadOptions, name: str | None) -> Recordin
     hint = (options.fs or raw.rate) if raw.time_column is not None else None
     # An irregular clock's fine grid gets what the bound leaves beside the samples' estimate.
     budget = memory_limit(n_bytes) - samples_estimate(rows, layout.n_cols)
+    if fine_grid_bytes is not None:   # (the caller's, where smaller)
+        budget = min(budget, fine_grid_bytes)
     t_grid, values, rate = uniform_time(raw.t, raw.values, hint, warnings, budget)
     check_rate(float(raw.rate or rate), warnings)
     samples = Samples(t_grid, values, raw.names, raw.units, raw.time_column, raw.time_unit,
