@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..model.vehicle import CORNERS, vehicle_table
-from .contact import DAMPERS, STOPS
+from .contact import kinds_in_use
 from .linear import LinearTrajectory, simulate_lti
 from .piecewise import PiecewiseRun
 from .road_inputs import road_inputs_and_span
@@ -53,9 +53,10 @@ def simulate_chunk(chunk: list[Scenario], t: np.ndarray, fs: float, names: list[
     g = systems.guards
     unilateral = np.array([s.contact == "unilateral" for s in chunk])
     g.enabled[:, :4] = unilateral[:, None]
-    # Stop guards only where a car has stops, damper guards only where one has two slopes.
-    n_g = 16 if g.enabled[:, DAMPERS].any() else 12 if g.enabled[:, STOPS].any() else 4
-    g = g.rows(n_g)
+    # Stop guards only where a car has stops, damper guards only where one has two slopes:
+    # the rows carried through the linear run and the walk (4, 8, 12 or 16), each row's
+    # guard index (its bit in a contact state) in g.index.
+    g = g.select(kinds_in_use(g.enabled))
     c_all = np.concatenate([c, g.h], axis=1)
     d_all = np.concatenate([d, g.j], axis=1)
     r_all = np.concatenate([d_rate, np.zeros_like(g.j)], axis=1)

@@ -23,7 +23,9 @@ is positive: bits 0–3 the tyres FL…RR on the road, bits 4–7 the bump stops
 the rebound stops engaged, bits 12–15 the dampers on their rebound slope (guard −v_i, m/s).
 :data:`ALL_ON_ROAD` (every tyre down, no stop, every damper on its compression slope) is the
 seed's linear model. Guards of stops whose stiffness is zero, and of dampers whose two slopes
-are equal, are disabled (never switch).
+are equal, are disabled (never switch). A chunk carries only the kinds some car of it uses
+(:func:`kinds_in_use`: e.g. 8 rows, the tyres and the dampers, for two-slope dampers without
+stops); each row knows its guard (:attr:`Guards.index`), and the states keep this bit layout.
 """
 
 from __future__ import annotations
@@ -63,11 +65,13 @@ def _params(vehicles: Sequence[Vehicle]) -> dict[str, np.ndarray]:
 
 @dataclass(frozen=True)
 class Guards:
-    """The sixteen guards of N scenarios: g = H x + J u + R u̇ + g0.
+    """Guards of N scenarios: g = H x + J u + R u̇ + g0, one row each.
 
-    h (N, 16, 14), j and r (N, 16, 4), g0 (N, 16); ``enabled`` (N, 16) False for the stops of
-    an axle without stops and the dampers of an axle whose two slopes are equal. Units: N for
-    the tyre guards, m for the stop guards, m/s for the damper guards.
+    h (N, G, 14), j and r (N, G, 4), g0 (N, G); ``enabled`` (N, G) False for the stops of
+    an axle without stops and the dampers of an axle whose two slopes are equal; ``index``
+    (G,) each row's guard, the bit it sets in a contact state (:func:`guards` gives all
+    sixteen in order, index = 0 … 15; :meth:`select` fewer). Units: N for the tyre guards, m
+    for the stop guards, m/s for the damper guards.
     """
 
     h: np.ndarray
@@ -75,12 +79,25 @@ class Guards:
     r: np.ndarray
     g0: np.ndarray
     enabled: np.ndarray
+    index: np.ndarray
 
-    def rows(self, count: int) -> Guards:
-        """The first ``count`` guards (4: the tyres only, for cars without stops or two-slope
-        dampers; 12: tyres and stops)."""
-        return Guards(self.h[:, :count], self.j[:, :count], self.r[:, :count],
-                      self.g0[:, :count], self.enabled[:, :count])
+    def select(self, index: np.ndarray) -> Guards:
+        """Rows ``index`` (guards in ascending order; copies), e.g. the tyres and the dampers
+        alone for cars with two-slope dampers but no stops (:func:`kinds_in_use`)."""
+        index = np.asarray(index, dtype=np.int64)
+        return Guards(self.h[:, index], self.j[:, index], self.r[:, index],
+                      self.g0[:, index], self.enabled[:, index], self.index[index])
+
+
+def kinds_in_use(enabled: np.ndarray) -> np.ndarray:
+    """The guards a chunk's runs need, given ``enabled`` (N, 16): the tyres always (their rows
+    give the tyre loads even where their guards are off, the linear tyre), the stops where any
+    car has them, the dampers where any has two slopes; ascending guard indices."""
+    use = np.zeros(N_GUARDS, dtype=bool)
+    use[TYRES] = True
+    use[STOPS] = enabled[:, STOPS].any()
+    use[DAMPERS] = enabled[:, DAMPERS].any()
+    return np.flatnonzero(use)
 
 
 def guards(vehicles: Sequence[Vehicle], kt: np.ndarray) -> Guards:
@@ -114,7 +131,7 @@ def guards(vehicles: Sequence[Vehicle], kt: np.ndarray) -> Guards:
     enabled = np.ones((n, N_GUARDS), dtype=bool)
     enabled[:, STOPS] = np.tile(p["k_stop"] > 0, 2)
     enabled[:, DAMPERS] = p["two_slope"]
-    return Guards(h, j, r, g0, enabled)
+    return Guards(h, j, r, g0, enabled, np.arange(N_GUARDS))
 
 
 def state_bits(state: np.ndarray) -> np.ndarray:

@@ -50,8 +50,13 @@ class PieceTables:
     kt: np.ndarray
     names: list[str]
     fs: float
-    n_guards: int = 4
+    guard_index: np.ndarray = field(default_factory=lambda: np.arange(4))
     _parts: tuple[np.ndarray, ...] | None = field(default=None, repr=False)
+
+    @property
+    def bits(self) -> np.ndarray:
+        """(G,) int64: the contact-state bit of each guard row, 1 << ``guard_index``."""
+        return np.left_shift(1, np.asarray(self.guard_index, dtype=np.int64))
 
     def layout(self) -> list[tuple[str, tuple[int, ...]]]:
         """Each key's shape within a piece: (14, 14) for Φ and A, (14, 4) for P0, P1, B,
@@ -64,15 +69,16 @@ class PieceTables:
 
     def parts(self, empty: bool = False) -> tuple[np.ndarray, ...]:
         """A, B, B_rate, f, C, D, D_rate, e, each (G + 1, N, …): index 0 the all-on-road system
-        of every scenario of the chunk, 1 + j guard j's difference from it (G = ``n_guards``:
-        the tyres, and the stops where a car has them). Built once per chunk, in one batched
+        of every scenario of the chunk, 1 + j guard row j's difference from it (the guard
+        ``guard_index[j]``: the tyres, then the stops and the dampers where a car of the chunk
+        has them, :func:`fullcar.solver.contact.kinds_in_use`). Built once per chunk, in one batched
         :func:`fullcar.solver.contact.piece_system` call. ``empty``: arrays of the same kinds with
         no scenarios (N = 0), unless they are built already."""
         if self._parts is None and empty:
-            return tuple(np.zeros((self.n_guards + 1, 0, *shape))
+            return tuple(np.zeros((len(self.guard_index) + 1, 0, *shape))
                          for _, shape in self.layout()[4:12])     # A … e
         if self._parts is None:
-            states = [ALL_ON_ROAD, *(ALL_ON_ROAD ^ (1 << j) for j in range(self.n_guards))]
+            states = [ALL_ON_ROAD, *(ALL_ON_ROAD ^ int(bit) for bit in self.bits)]
             n = len(self.vehicles)
             sys = piece_system(self.vehicles * len(states), np.tile(self.kt, (len(states), 1)),
                                np.repeat(np.array(states), n), self.names)
@@ -88,7 +94,8 @@ class PieceTables:
         """The systems of contact states ``states[i]`` for chunk rows ``rows[i]``, as the
         compiled builder sums them (:func:`fullcar.solver._kernels.pieces.system_of`)."""
         parts = self.parts()
-        built = [system_of(parts, int(r), int(st)) for r, st in zip(rows, states)]
+        bits = self.bits
+        built = [system_of(parts, bits, int(r), int(st)) for r, st in zip(rows, states)]
         return PieceSystem(*(np.stack([b[k] for b in built]) for k in range(8)))
 
     def cached(self, scen: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:

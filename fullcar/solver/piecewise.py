@@ -54,7 +54,7 @@ from .pieces import PIECE_CACHE_BYTES, Bundle, PieceTables, _merged
 
 MODE_CACHE: LRUCache[Bundle] = LRUCache(
     max_bytes=PIECE_CACHE_BYTES, nbytes=lambda v: sum(part.nbytes for part in v))
-"""(scenario key, road's final height, guard count) → its coasting states' modes
+"""(scenario key, road's final height, guard rows) → its coasting states' modes
 (``PiecewiseRun._store_modes``, ≈ 12 kB each): the states (n,), then each part of
 ``PiecewiseRun._modal_pool`` for them (n, …); one entry per scenario, as the pieces'."""
 _SLOTS = 16    # contact states per scenario before its slot table grows
@@ -82,17 +82,21 @@ class PiecewiseRun:
         # None only where no guard is enabled: then run() finds nothing to correct and the
         # trajectory is never read.
         self.g, self.traj = guards, cast(LinearTrajectory, trajectory)
+        # The guard rows are the kinds the chunk's cars use (contact.kinds_in_use): row g is
+        # guard guards.index[g], the bit 1 << index[g] of a contact state (gd[6]).
         self.n_g = guards.h.shape[1]
+        self.two_slope = bool((guards.index >= bounds.FIRST_DAMPER).any())  # dampers' rows
         self.c_all = np.concatenate([c_base, guards.h], axis=1)        # (N, P, 14)
-        self.pieces = PieceTables(vehicles, kt, names, fs, guards.h.shape[1])
+        self.pieces = PieceTables(vehicles, kt, names, fs, guards.index)
         self.keep_pieces = keep_pieces   # take and keep contact states in the cross-run cache
         self.damped = bool(np.any(guards.r))
         static = vehicle_table(vehicles)["static_wheel_loads"]
         # Tyres to 1e-9 of their static load (N), stops to 1e-12 m, dampers to 1e-12 m/s.
         self.tol = np.concatenate([1e-9 * static, np.full((len(vehicles), 12), 1e-12)],
-                                  axis=1)[:, :self.n_g]
+                                  axis=1)[:, guards.index]
         self._gd = tuple(np.ascontiguousarray(a) for a in
-                         (guards.h, guards.j, guards.r, guards.g0, guards.enabled, self.tol))
+                         (guards.h, guards.j, guards.r, guards.g0, guards.enabled, self.tol,
+                          self.pieces.bits))
         n = len(vehicles)
         # Guard rows hold their final values at samples < valid_until (beyond: certified not
         # to matter, see _fill_guard_tail); the linear tail is in them below `filled`.
@@ -246,7 +250,7 @@ class PiecewiseRun:
         these scenarios (``cache``: runs small enough to keep theirs)."""
         rows, states, flat = self.pieces.cached(scen) if cache else (
             np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), None)
-        two_slope = self.n_g > bounds.FIRST_DAMPER     # the dampers' guards are there
+        two_slope = self.two_slope
         per = _POOL_TWO_SLOPE if two_slope else _POOL_PER_SCENARIO
         cap = rows.size + per * scen.size
         self._pool = tuple(np.empty((cap, *shape)) for _, shape in self.pieces.layout())
@@ -296,8 +300,9 @@ class PiecewiseRun:
 
     def _mode_key(self, row: int) -> tuple:
         """A cached scenario's key, with the road's final height (the modes' x_eq depends on
-        it) and the guard count (their rows do)."""
-        return (*self.pieces._key(row), self.u[row, :, -1].tobytes(), self.n_g)
+        it) and the guard rows (their rows are those guards')."""
+        return (*self.pieces._key(row), self.u[row, :, -1].tobytes(),
+                self.g.index.tobytes())
 
     def _store_modes(self) -> None:
         """Keep the coast's modes built in this run (fullcar.solver._kernels.coast) beside the
@@ -319,7 +324,7 @@ class PiecewiseRun:
         """Room for ``cap`` slots' modes (:mod:`fullcar.solver._kernels.coast`): flag (0: not
         built), d, V, V⁻¹, x_eq, [C; H] V, the rows at x_eq. Only cars with two-slope dampers
         coast (the only states it serves are a damper's); others get no slots."""
-        cap = cap if self.n_g > 12 else 0
+        cap = cap if self.two_slope else 0
         n, p = self.traj.n_state, self.y.shape[1]
         return (np.zeros(cap, dtype=np.int64), np.empty((cap, n), complex),
                 np.empty((cap, n, n), complex), np.empty((cap, n, n), complex),

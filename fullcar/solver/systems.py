@@ -26,7 +26,7 @@ SYSTEM_CACHE_SIZE = 256
 @dataclass(frozen=True)
 class CarSystems:
     """N scenarios' linear systems ẋ = A x + B u + B_rate u̇, y = C x + D u + D_rate u̇: A
-    (N, 14, 14), B and B_rate (N, 14, 4), C (N, p, 14), D and D_rate (N, p, 4); the twelve
+    (N, 14, 14), B and B_rate (N, 14, 4), C (N, p, 14), D and D_rate (N, p, 4); the sixteen
     guards; A = V Λ V⁻¹: ``lam`` (N, 14), ``vec`` and ``vinv`` (N, 14, 14), complex."""
 
     a: np.ndarray
@@ -49,7 +49,7 @@ class CarSystems:
         g = self.guards
         return CarSystems(self.a[sl], self.b[sl], self.b_rate[sl], self.c[sl], self.d[sl],
                           self.d_rate[sl],
-                          Guards(g.h[sl], g.j[sl], g.r[sl], g.g0[sl], g.enabled[sl]),
+                          Guards(g.h[sl], g.j[sl], g.r[sl], g.g0[sl], g.enabled[sl], g.index),
                           self.lam[sl], self.vec[sl], self.vinv[sl])
 
 
@@ -58,7 +58,8 @@ def _take(systems: CarSystems, index: np.ndarray) -> CarSystems:
     g = systems.guards
     return CarSystems(systems.a[index], systems.b[index], systems.b_rate[index],
                       systems.c[index], systems.d[index], systems.d_rate[index],
-                      Guards(g.h[index], g.j[index], g.r[index], g.g0[index], g.enabled[index]),
+                      Guards(g.h[index], g.j[index], g.r[index], g.g0[index], g.enabled[index],
+                             g.index),
                       systems.lam[index], systems.vec[index], systems.vinv[index])
 
 
@@ -81,7 +82,7 @@ def _stack(parts: list[CarSystems]) -> CarSystems:
     def cat(get) -> np.ndarray:
         return np.concatenate([get(p) for p in parts])
     g = Guards(cat(lambda p: p.guards.h), cat(lambda p: p.guards.j), cat(lambda p: p.guards.r),
-               cat(lambda p: p.guards.g0), cat(lambda p: p.guards.enabled))
+               cat(lambda p: p.guards.g0), cat(lambda p: p.guards.enabled), parts[0].guards.index)
     return CarSystems(cat(lambda p: p.a), cat(lambda p: p.b), cat(lambda p: p.b_rate),
                       cat(lambda p: p.c), cat(lambda p: p.d), cat(lambda p: p.d_rate), g,
                       cat(lambda p: p.lam), cat(lambda p: p.vec), cat(lambda p: p.vinv))

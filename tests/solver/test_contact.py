@@ -130,17 +130,28 @@ def test_contact_setting_is_validated():
         fullcar.Vehicle(bump_travel_r=0.0)
 
 
-def test_contact_state_systems_are_the_base_plus_one_difference_per_guard():
+@pytest.mark.parametrize("cars, guard_index, states", [
+    # tyres and stops (guard rows 0–11 = guards 0–11)
+    ({"k_stop_f": 1e5, "k_stop_r": 2e5}, list(range(12)),
+     [0b0000_0000_0110, 0b0001_0010_0011, 0b1000_0100_1110, 0]),
+    # two-slope dampers without stops: rows 4–7 are guards 12–15, the dampers' bits
+    ({"cf_rebound": 9000.0, "cr_rebound": 7000.0}, [0, 1, 2, 3, 12, 13, 14, 15],
+     [0b0110_0000_0000_1111, 0b1001_0000_0000_0101, 0b1111_0000_0000_0011,
+      0b0001_0000_0000_1110]),
+])
+def test_contact_state_systems_are_the_base_plus_one_difference_per_guard(cars, guard_index,
+                                                                          states):
     # The solver builds any contact state from the all-on-road system and one difference per
-    # flipped guard; here against piece_system of that state directly.
+    # flipped guard (each guard row's by its state bit); here against piece_system of that
+    # state directly.
     from fullcar.solver.contact import piece_system
     from fullcar.solver.pieces import PieceTables
-    v = fullcar.Vehicle(ctf=300.0, k_stop_f=1e5, k_stop_r=2e5)
+    v = fullcar.Vehicle(ctf=300.0, **cars)
     scen = [fullcar.Scenario(vehicle=v, pressures=p) for p in TABLE3]
     kt = np.stack([s.tyre_stiffness for s in scen])
     names = ["body_acc_FL", "wheel_acc_RR", "tyre_force_FR", "susp_defl_RL"]
-    pieces = PieceTables([v] * 4, kt, names, 1000.0, n_guards=12)
-    states = np.array([0b0000_0000_0110, 0b0001_0010_0011, 0b1000_0100_1110, 0])
+    pieces = PieceTables([v] * 4, kt, names, 1000.0, guard_index=np.array(guard_index))
+    states = np.array(states)
     for shift in range(4):   # every scenario in every state, states mixed in one batch
         mixed = np.roll(states, shift)
         direct = piece_system([v] * 4, kt, mixed, names)

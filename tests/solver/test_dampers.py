@@ -110,3 +110,49 @@ def test_a_rerun_takes_the_coasts_modes_from_the_cache_and_equals_a_fresh_run(mo
         np.testing.assert_allclose(mixed[name], fresh[name], rtol=0, atol=1e-12,
                                    err_msg=name)
     np.testing.assert_array_equal(again.lift_offs[::-1], fresh.lift_offs)
+
+
+@pytest.mark.parametrize("rebound", [
+    {"cf_rebound": 2.5 * 3924.0, "cr_rebound": 2.5 * 2943.0},
+    {"cf_rebound": 2.5 * 3924.0},                      # the rear dampers' rows disabled
+])
+def test_two_slope_dampers_without_stops_carry_eight_guard_rows_with_sixteens_results(
+        monkeypatch, rebound):
+    # Without stops a chunk carries the tyres' and the dampers' guards alone, rows 4–7 the
+    # dampers' (contact.kinds_in_use), each with its state bit 12–15. The same cars with stops
+    # whose travel is never reached carry all sixteen, and a chunk with such a car beside them
+    # does too: every run the same. Asymmetric pressures, so a left damper's row taken for
+    # the right's (or for a stop's bit) would show.
+    from fullcar.solver import piecewise
+    rows = []
+    init = piecewise.PiecewiseRun.__init__
+
+    def spying(self, *args, **kwargs):
+        init(self, *args, **kwargs)
+        rows.append(self.g.index.tolist())
+    monkeypatch.setattr(piecewise.PiecewiseRun, "__init__", spying)
+    far = {f"{kind}_travel_{axle}": 1.0 for kind in ("bump", "rebound") for axle in "fr"}
+    bare = fullcar.Vehicle(**rebound)
+    stops = fullcar.Vehicle(**rebound, k_stop_f=1e5, k_stop_r=2e5, **far)
+    table3 = [(2.3, 2.3, 2.3, 2.3), (1.5, 2.3, 2.3, 2.3), (2.3, 1.5, 2.3, 2.3),
+              (1.5, 1.5, 2.3, 2.3)]
+
+    def run(cars):
+        return fullcar.simulate([fullcar.Scenario(vehicle=v, pressures=p, speed_kmh=12.0)
+                                 for v, p in zip(cars, table3 * 2)], duration=4.0)
+    compact = run([bare] * 4)
+    full = run([stops] * 4)
+    mixed = run([bare] * 4 + [stops])
+    assert rows == [[0, 1, 2, 3, 12, 13, 14, 15], list(range(16)), list(range(16))]
+    assert compact.lift_offs.sum() > 0 and full.stop_hits.sum() == 0
+    for name in ("body_acc_FL", "pitch_acc", "roll_acc", "wheel_acc_FR", "tyre_force_RL",
+                 "susp_defl_RR"):
+        scale = np.abs(compact[name]).max()
+        for other in (full[name], mixed[name][:4]):
+            np.testing.assert_allclose(other, compact[name], rtol=0, atol=1e-12 * scale,
+                                       err_msg=name)
+    for other in (full, mixed):
+        np.testing.assert_array_equal(other.lift_offs[:4], compact.lift_offs)
+        np.testing.assert_allclose(other.airborne_s[:4], compact.airborne_s, atol=1e-12)
+        np.testing.assert_allclose(other.min_tyre_load[:4], compact.min_tyre_load,
+                                   rtol=1e-12)

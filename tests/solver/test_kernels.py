@@ -45,12 +45,13 @@ def _falling_wheel() -> tuple[np.ndarray, np.ndarray]:
 
 
 def _guards(h_rows: list[np.ndarray], tol: float = 1e-12) -> tuple:
-    """Guards g_j = H_j x (no road terms, no offset), one scenario, in the kernels' layout."""
+    """Guards g_j = H_j x (no road terms, no offset), one scenario, in the kernels' layout
+    (row j guard j, state bit 1 << j)."""
     n_g = len(h_rows)
     h = np.ascontiguousarray(np.stack(h_rows)[None])
     zeros = np.zeros((1, n_g, 4))
     return (h, zeros, zeros.copy(), np.zeros((1, n_g)), np.ones((1, n_g), dtype=bool),
-            np.full((1, n_g), tol))
+            np.full((1, n_g), tol), np.left_shift(1, np.arange(n_g, dtype=np.int64)))
 
 
 def test_propagate_is_the_exact_step_of_a_defective_system_with_a_ramp_input():
@@ -115,7 +116,7 @@ def test_guards_that_cross_together_switch_together_and_a_later_one_waits():
     z = np.zeros(N_STATE)
     z[0] = 1.0
     later = _guards([z, 2 * z, z])
-    later = (later[0], later[1], later[2], np.array([[0.0, 0.0, 0.05]]), later[4], later[5])
+    later = (*later[:3], np.array([[0.0, 0.0, 0.05]]), *later[4:])
     theta, flips, _ = _step_across_the_road(1.0, 0.5, later)
     assert theta == pytest.approx(math.sqrt(2 / G), abs=1e-9)
     assert flips == 0b011
@@ -132,7 +133,7 @@ def test_the_guard_rows_deferred_tail_stops_where_no_guard_can_switch():
     y[0, 0, :k_last + 2] = low_dev
     u = np.zeros((1, 4, n_t))
     gd = _guards([np.zeros(N_STATE)], tol=1e-6)
-    gd = (gd[0], gd[1], gd[2], np.array([[g0]]), gd[4], gd[5])
+    gd = (*gd[:3], np.array([[g0]]), *gd[4:])
     cg = np.full((1, 1, 1), -size, dtype=complex)
     start = np.ones((1, 1), dtype=complex)
     poles = np.full((1, 1), d, dtype=complex)
@@ -224,7 +225,7 @@ def test_a_coast_stops_the_tyre_rows_where_each_load_stays_above_its_minimum_so_
     pool = list(_pool(np.diag(rates)))
     pool[8] = np.ascontiguousarray(rows[:1][None])             # C: tyre 0's row
     gd = _guards(list(rows), tol=1e-9)
-    gd = (gd[0], gd[1], gd[2], np.full((1, 2), g0), gd[4], gd[5])
+    gd = (*gd[:3], np.full((1, 2), g0), *gd[4:])
     modal = (np.zeros(1, dtype=np.int64), np.empty((1, N_STATE), complex),
              np.empty((1, N_STATE, N_STATE), complex), np.empty((1, N_STATE, N_STATE), complex),
              np.empty((1, N_STATE)), np.empty((1, 3, N_STATE), complex), np.empty((1, 3)))

@@ -13,6 +13,7 @@ from .instant import road_slope
 
 SAFE_BLOCK = 64   # samples between checks that a deviation can no longer reach a guard
 FIRST_DAMPER = 12   # guards 12–15 are the dampers' (fullcar.solver.contact.DAMPERS)
+DAMPER_BITS = 1 << FIRST_DAMPER   # a guard row with a state bit (gd[6]) ≥ this: a damper's
 
 @njit(cache=True, nogil=True)
 def stays_safe(safe, cm_abs, i, s, block, n_out, n_g, zr, zi):
@@ -38,7 +39,7 @@ def triggers(y, n_out, u, fs, gd, damped, safe, filled, tail_margin):
     guard's margin is at least ``tail_margin`` (N, G). A scenario with a damper's guard whose
     margin there is unknown (−inf, :func:`fill_guard_tail`) and no switch in the rows starts
     at the first unfilled sample: whether its linear solution switches there is not known."""
-    gr, g0, enabled, tol = gd[2], gd[3], gd[4], gd[5]
+    gr, g0, enabled, tol, bit = gd[2], gd[3], gd[4], gd[5], gd[6]
     n, n_g = y.shape[0], y.shape[1] - n_out
     n_b = safe.shape[2]
     first = np.full(n, -1, dtype=np.int64)
@@ -70,8 +71,8 @@ def triggers(y, n_out, u, fs, gd, damped, safe, filled, tail_margin):
                 running = min(running, low)
                 safe[s, g, b] = running
         if first[s] < 0 and filled < n_t:   # a damper's guard unresolved past the rows
-            for g in range(FIRST_DAMPER, n_g):
-                if enabled[s, g] and tail_margin[s, g] < 0:
+            for g in range(n_g):
+                if bit[g] >= DAMPER_BITS and enabled[s, g] and tail_margin[s, g] < 0:
                     first[s] = filled
     return first
 
@@ -222,7 +223,7 @@ def fill_guard_tail(y, n_out, u, fs, gd, k_last, cg, start, poles, fixed, tail_m
     :func:`triggers` walks from the first unfilled sample a scenario whose filled rows never
     leave the all-on-road state (the walk computes its guards there whole).
     ``cg`` (N, G, M) complex: the guards' C v_m; ``fixed`` (N, G) their final values."""
-    gr, g0, enabled, tol = gd[2], gd[3], gd[4], gd[5]
+    gr, g0, enabled, tol, bit = gd[2], gd[3], gd[4], gd[5], gd[6]
     n, n_g, m_count = y.shape[0], y.shape[1] - n_out, poles.shape[1]
     k_tail = k_last + 2
     n_tail = u.shape[2] - k_tail
@@ -238,7 +239,7 @@ def fill_guard_tail(y, n_out, u, fs, gd, k_last, cg, start, poles, fixed, tail_m
                 for j in range(k_tail):
                     low = min(low, _load(y, n_out, u, fs, gr, g0, s, g, j))
                 room[s, g] = fixed[s, g] + g0[s, g] - max(low, 0.0)
-            elif enabled[s, g] and g < FIRST_DAMPER:
+            elif enabled[s, g] and bit[g] < DAMPER_BITS:
                 room[s, g] = tol[s, g] - fixed[s, g] - g0[s, g]
         first = n_tail                       # certified from l = first + 1 on
         for l0 in range(1, n_tail + 1, SAFE_BLOCK):
@@ -263,7 +264,7 @@ def fill_guard_tail(y, n_out, u, fs, gd, k_last, cg, start, poles, fixed, tail_m
                     bound += size[s, g, m] * abs(poles[s, m]) ** (length + 1)
                 if not enabled[s, g]:
                     tail_margin[s, g] = np.inf
-                elif g >= FIRST_DAMPER:
+                elif bit[g] >= DAMPER_BITS:
                     tail_margin[s, g] = -np.inf
                 elif g < 4:
                     tail_margin[s, g] = fixed[s, g] + g0[s, g] + tol[s, g] - bound

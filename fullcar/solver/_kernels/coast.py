@@ -125,7 +125,7 @@ def coast(y, n_out, u, fs, gd, modal, sl, s, state, x, k0):
     MAX_BLOCK (the far tail, where only the slow real modes are left, costs a few bounds per
     hundred samples); where a long block is not certified it is halved and tried again."""
     _, dpow, vec, vinv, xeq, rv, req = modal
-    g0, enabled, tol = gd[3], gd[4], gd[5]
+    g0, enabled, tol, bit = gd[3], gd[4], gd[5], gd[6]
     n, n_t = x.size, u.shape[2]
     n_g = y.shape[1] - n_out
     z = _modes_of(vinv, xeq, sl, x)
@@ -157,8 +157,8 @@ def coast(y, n_out, u, fs, gd, modal, sl, s, state, x, k0):
         for m in range(n):
             z_abs[m] = math.sqrt(z[m].real * z[m].real + z[m].imag * z[m].imag)
             r_end[m] = rho[m] ** length
-        if not _block_safe(n_out, g0, enabled, tol, rv, rv_abs, req, sl, s, state, z, z_abs,
-                           rho, r_end, theta, curv, pw_re, pw_im, length):
+        if not _block_safe(n_out, g0, enabled, tol, bit, rv, rv_abs, req, sl, s, state, z,
+                           z_abs, rho, r_end, theta, curv, pw_re, pw_im, length):
             if block > COAST_BLOCK:
                 block //= 2
                 continue
@@ -272,7 +272,7 @@ def _write_rows(y, s, sl, rv, req, z, pw_re, pw_im, kb, length, p_from, p_to, ac
 
 
 @njit(cache=True, nogil=True)
-def _block_safe(n_out, g0, enabled, tol, rv, rv_abs, req, sl, s, state, z, z_abs, rho,
+def _block_safe(n_out, g0, enabled, tol, bit, rv, rv_abs, req, sl, s, state, z, z_abs, rho,
                 r_end, theta, curv, pw_re, pw_im, length):
     """Whether no enabled guard can leave the state's side at samples 1 … length on (z the
     modes now): each guard's value bounded below and above by the larger of two bounds —
@@ -300,7 +300,7 @@ def _block_safe(n_out, g0, enabled, tol, rv, rv_abs, req, sl, s, state, z, z_abs
         hi = min(hi, max(first, last) + span * bend)
         base = g0[s, g] + req[sl, n_out + g]
         allow = SLACK * (size + abs(base))
-        if (state >> g) & 1:
+        if state & bit[g]:
             if base + lo - allow < -tol[s, g]:
                 return False
         elif base + hi + allow > tol[s, g]:

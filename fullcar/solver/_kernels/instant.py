@@ -3,9 +3,11 @@ guard values, the exact solution inside a step, a crossing's location, writing a
 contact-state change. Used by :mod:`fullcar.solver._kernels.walk`, which walks the stretches.
 
 Arrays come grouped in tuples: ``gd`` the guards (H (N, G, 14), J and R (N, G, 4), g0, enabled,
-tol (N, G)); ``pool`` the built contact states' matrices, one slot each (Φ, P0, P1, q, A, B,
-B_rate, f, C, D, D_rate, e, spectral bound); ``lin`` the linear solution
-(:meth:`fullcar.solver.linear.LinearTrajectory.kernel_view`).
+tol (N, G), and ``bit`` (G,) int64, the contact-state bit of each row's guard: a chunk carries
+only the guard kinds its cars use, :func:`fullcar.solver.contact.kinds_in_use`, so row g is
+guard g only where it carries all sixteen); ``pool`` the built contact states' matrices, one
+slot each (Φ, P0, P1, q, A, B, B_rate, f, C, D, D_rate, e, spectral bound); ``lin`` the linear
+solution (:meth:`fullcar.solver.linear.LinearTrajectory.kernel_view`).
 """
 
 from __future__ import annotations
@@ -91,18 +93,18 @@ def guard_values(gd, s, x, u_now, rate, out):
 
 @njit(cache=True, nogil=True, inline="always")
 def violated(gd, s, g_val, state, gi):
-    """Guard gi has left its state's side: set and below −tol, or clear and above tol."""
-    return off_side(gd[4], gd[5], s, g_val, state, gi)
+    """Guard row gi has left its state's side: set and below −tol, or clear and above tol."""
+    return off_side(gd[4], gd[5], gd[6], s, g_val, state, gi)
 
 
 @njit(cache=True, nogil=True, inline="always")
-def off_side(enabled, tol, s, g_val, state, gi):
-    """:func:`violated` on the guards' ``enabled`` and ``tol`` (N, G) themselves: for loops
+def off_side(enabled, tol, bit, s, g_val, state, gi):
+    """:func:`violated` on the guards' ``enabled``, ``tol`` (N, G) and ``bit`` (G,): for loops
     that run per sample, where taking them out of ``gd`` each time is an atomic reference
     count up and down per array (numba's NRT_incref/decref)."""
     if not enabled[s, gi]:
         return False
-    if (state >> gi) & 1:
+    if state & bit[gi]:
         return g_val < -tol[s, gi]
     return g_val > tol[s, gi]
 
@@ -261,8 +263,8 @@ def set_state(i, new, t, state, stats):
 def locate(gd, pool, sl, s, state, h, x0, u0, rho, theta0, x1, g1, u1):
     """Earliest guard crossing in (θ0, h]: Hermite cubic on the guards' end values and
     slopes, then Newton on the exact solution until within 1e3 tol. Returns (θ*, flips),
-    x(θ*) in x1 (overwritten)."""
-    gh, gj, tol = gd[0], gd[1], gd[5]
+    x(θ*) in x1 (overwritten); ``flips`` holds the state bits of the guards that switch."""
+    gh, gj, tol, bit = gd[0], gd[1], gd[5], gd[6]
     n_g = g1.size
     dt = h - theta0
     g0 = np.empty(n_g)
@@ -290,7 +292,7 @@ def locate(gd, pool, sl, s, state, h, x0, u0, rho, theta0, x1, g1, u1):
     flips = 0
     for g in range(n_g):
         if roots[g] <= th + 1e-9 * h:   # guards crossing together switch together
-            flips |= 1 << g
+            flips |= bit[g]
     x_star = x1
     propagate(pool, sl, x0, u0, rho, th - theta0, x_star)
     u_star = np.empty(4)

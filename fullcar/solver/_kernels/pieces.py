@@ -11,8 +11,10 @@ guard, and its exact one-step map at the sample rate.
 * :func:`add_piece` — build one (scenario, state) pair into the next free slot of the pool.
 
 ``parts`` holds, for every scenario of the chunk, the all-on-road system (index 0) and each
-guard's difference from it (index 1 + j, zeros where guard j cannot switch), as eight arrays
-(G + 1, N, …): A, B, B_rate, f, C, D, D_rate, e (:meth:`fullcar.solver.pieces.PieceTables.parts`).
+guard row's difference from it (index 1 + j, zeros where its guard cannot switch), as eight
+arrays (G + 1, N, …): A, B, B_rate, f, C, D, D_rate, e
+(:meth:`fullcar.solver.pieces.PieceTables.parts`); ``bits`` (G,) the contact-state bit of each
+row's guard (the rows are the guard kinds the chunk uses, not always all sixteen).
 Each guard's terms (a tyre's k_t, c_t and −F0; a stop's k_stop and preload) enter the equations
 additively and apart from the others', so the sum is exactly the system of that state.
 """
@@ -151,14 +153,14 @@ def step_maps(a, dt):
 
 
 @njit(cache=True, nogil=True)
-def _system(parts, s, state):
+def _system(parts, bits, s, state):
     """A, B, B_rate, f, C, D, D_rate, e of contact ``state`` for chunk row s."""
     pa, pb, pbr, pf, pc, pd, pdr, pe = parts
     a, b, b_rate, f = pa[0, s].copy(), pb[0, s].copy(), pbr[0, s].copy(), pf[0, s].copy()
     c, d, d_rate, e = pc[0, s].copy(), pd[0, s].copy(), pdr[0, s].copy(), pe[0, s].copy()
     flipped = state ^ ALL_ON_ROAD
     for j in range(pa.shape[0] - 1):
-        if (flipped >> j) & 1:
+        if flipped & bits[j]:
             a += pa[1 + j, s]
             b += pb[1 + j, s]
             b_rate += pbr[1 + j, s]
@@ -171,7 +173,7 @@ def _system(parts, s, state):
 
 
 @njit(cache=True, nogil=True)
-def add_piece(parts, pool, owner, pool_n, slots, count, s, state, h):
+def add_piece(parts, bits, pool, owner, pool_n, slots, count, s, state, h):
     """Build contact ``state`` of chunk row s into the pool's next slot and enter it in the
     row's slot table; returns the slot, or −1 where the pool or the table is full or the parts
     are not made yet (empty: a re-run may find every state it reaches built; the caller makes
@@ -179,7 +181,7 @@ def add_piece(parts, pool, owner, pool_n, slots, count, s, state, h):
     slot = pool_n[0]
     if slot >= pool[0].shape[0] or count[s] >= slots.shape[1] or parts[0].shape[1] == 0:
         return -1
-    a, b, b_rate, f, c, d, d_rate, e = _system(parts, s, state)
+    a, b, b_rate, f, c, d, d_rate, e = _system(parts, bits, s, state)
     phi, g1, g2 = step_maps(a, h)
     g1b = g1 @ b
     g2b = (g2 @ b) / h
@@ -199,7 +201,7 @@ def add_piece(parts, pool, owner, pool_n, slots, count, s, state, h):
 
 
 @njit(cache=True, nogil=True)
-def system_of(parts, s, state):
+def system_of(parts, bits, s, state):
     """The system of contact ``state`` for chunk row s as the builder sums it (A, B, B_rate,
     f, C, D, D_rate, e), for a check against :func:`fullcar.solver.contact.piece_system`."""
-    return _system(parts, s, state)
+    return _system(parts, bits, s, state)

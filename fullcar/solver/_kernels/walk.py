@@ -14,7 +14,8 @@ contact ``state``, the switch time inside the step ``theta`` and the switches ta
 row, the sample from which a coast (:mod:`fullcar.solver._kernels.coast`) is tried next and
 the sample from which a coast left the tyre rows unwritten (``valid``).
 
-The chunk's data come as one tuple ``ctx``: y, n_out, u, fs, damped, the guards ``gd``, the
+The chunk's data come as one tuple ``ctx``: y, n_out, u, fs, damped, the guards ``gd`` (their
+rows the guard kinds the chunk uses, each row's state bit in ``gd[6]``), the
 linear solution ``lin``, the projected modal coefficients C v_m (real and imaginary parts),
 V⁻¹, the built states' matrices ``pool``, each scenario's slot table and its fill count, the
 guards' block margins ``safe`` and |C v_m| (:mod:`fullcar.solver._kernels.bounds`), the linear
@@ -61,7 +62,8 @@ def _piece(ctx, s, state):
     slots, count = ctx[11], ctx[12]
     sl = slot_of(slots, count, s, state)
     if sl < 0:
-        sl = add_piece(ctx[16], ctx[10], ctx[17], ctx[18], slots, count, s, state, 1.0 / ctx[3])
+        sl = add_piece(ctx[16], ctx[5][6], ctx[10], ctx[17], ctx[18], slots, count, s, state,
+                       1.0 / ctx[3])
     return sl
 
 
@@ -213,7 +215,7 @@ def _window_steps(ctx, run, stats, i, s, sl):
     pool = ctx[10]
     phi, p0, p1, q = pool[0], pool[1], pool[2], pool[3]
     oc, od, odr, oe = pool[8], pool[9], pool[10], pool[11]
-    gh, gj, gr, g0, enabled, tol = gd
+    gh, gj, gr, g0, enabled, tol, bit = gd
     k, x, state, phase = run[0], run[1], run[4], run[3]
     modal_lin = ctx[6][0]
     n, n_t = x.shape[1], u.shape[2]
@@ -269,8 +271,8 @@ def _window_steps(ctx, run, stats, i, s, sl):
                 for w in range(4):
                     left += gr[s, g, w] * slope0[w]
                     right += gr[s, g, w] * slope1[w]
-            left_hit = left_hit or off_side(enabled, tol, s, left, st, g)
-            right_hit = right_hit or (damped and off_side(enabled, tol, s, right, st, g))
+            left_hit = left_hit or off_side(enabled, tol, bit, s, left, st, g)
+            right_hit = right_hit or (damped and off_side(enabled, tol, bit, s, right, st, g))
         if left_hit:
             phase[i] = CROSS
             run[5][i] = 0.0
@@ -374,7 +376,7 @@ def _flip(ctx, run, stats, i, s):
     pool = ctx[10]
     k, x, state, need = run[0], run[1], run[4], run[7]
     kk = k[i]
-    n_g = gd[0].shape[1]
+    n_g, bit = gd[0].shape[1], gd[6]
     u_now, rate = np.empty(4), np.empty(4)
     for w in range(4):
         u_now[w] = u[s, w, kk]
@@ -384,7 +386,7 @@ def _flip(ctx, run, stats, i, s):
     flips = 0
     for gi in range(n_g):
         if violated(gd, s, g[gi], state[i], gi):
-            flips |= 1 << gi
+            flips |= bit[gi]
     if flips == 0:
         _after_step(ctx, run, i, s)
         return OK
