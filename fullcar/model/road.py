@@ -53,12 +53,27 @@ def wheels_met(road: RoadFeature, wheel_y: np.ndarray, points: int = 2001) -> np
     return np.array(out)
 
 
-def _lateral_cover(width: float, offset: float, y: float) -> bool:
-    return abs(y - offset) <= width / 2
+class _Across:
+    """A feature ``width`` m wide across the road, centred ``offset`` m left of the road's
+    centre line (the fields of :class:`Bump` and :class:`Profile`)."""
+
+    width: float
+    offset: float
+
+    def lateral_class(self, y: float) -> bool:
+        """Lateral positions of one class see the same heights: here, under it or not.
+
+        Args:
+            y: lateral position (m, left positive, ISO 8855).
+
+        Returns:
+            True where ``y`` lies within ``width``/2 of ``offset`` (the feature is under it).
+        """
+        return abs(y - self.offset) <= self.width / 2
 
 
 @dataclass(frozen=True)
-class Bump:
+class Bump(_Across):
     """A discrete bump across the road; defaults are the seed's: 0.050 m high, 0.45 m long,
     5.80 m wide, centred on the car's path (``offset`` 0 m, left positive).
 
@@ -106,17 +121,6 @@ class Bump:
         """The trapezoid's ramp (m): ``ramp`` or, by default, a quarter of the length."""
         return self.ramp if self.ramp is not None else self.length / 4
 
-    def lateral_class(self, y: float) -> bool:
-        """Lateral positions of one class see the same heights: here, under it or not.
-
-        Args:
-            y: lateral position (m, left positive, ISO 8855).
-
-        Returns:
-            True where ``y`` lies within ``width``/2 of ``offset`` (the feature is under it).
-        """
-        return _lateral_cover(self.width, self.offset, y)
-
     def elevation(self, x: np.ndarray, y: float) -> np.ndarray:
         """Road height (m) over the bump.
 
@@ -129,7 +133,7 @@ class Bump:
             before and after it and everywhere when ``y`` is not under the bump.
         """
         x = np.asarray(x, dtype=float)
-        if not _lateral_cover(self.width, self.offset, y):
+        if not self.lateral_class(y):
             return np.zeros_like(x)
         h, length = self.height, self.length
         inside = (x >= 0) & (x <= length)
@@ -146,7 +150,7 @@ class Bump:
 
 
 @dataclass(frozen=True)
-class Profile:
+class Profile(_Across):
     """A user road profile from (distance m, height m) pairs, linearly interpolated.
 
     Before the first point the height is the first height, after the last it is the last, so
@@ -182,17 +186,6 @@ class Profile:
     def support(self) -> tuple[float, float]:
         return (self.distance[0], self.distance[-1])
 
-    def lateral_class(self, y: float) -> bool:
-        """Lateral positions of one class see the same heights: here, under it or not.
-
-        Args:
-            y: lateral position (m, left positive, ISO 8855).
-
-        Returns:
-            True where ``y`` lies within ``width``/2 of ``offset`` (the feature is under it).
-        """
-        return _lateral_cover(self.width, self.offset, y)
-
     def elevation(self, x: np.ndarray, y: float) -> np.ndarray:
         """Road height (m) along the profile.
 
@@ -205,7 +198,7 @@ class Profile:
             height outside the profile; 0 everywhere when ``y`` is not under it.
         """
         x = np.asarray(x, dtype=float)
-        if not _lateral_cover(self.width, self.offset, y):
+        if not self.lateral_class(y):
             return np.zeros_like(x)
         return np.interp(x, self.distance, self.height)
 
