@@ -157,8 +157,10 @@ def _random_scenarios(n, seed=0):
 TWO_SLOPE = fullcar.Vehicle(cf_rebound=2.5 * 3924.0, cr_rebound=2.5 * 2943.0)
 
 
-def _two_slope_rows(scen_a, scen_b, t_sym_a, per_sym_b, reps, args) -> list[tuple]:
-    """(d): the Table 3 cases and the random scenarios with rebound 2.5× compression."""
+def _two_slope_rows(scen_a, scen_b, t_sym_a, per_sym_b, reps, lsim_a, lsim_b) -> list[tuple]:
+    """(d): the Table 3 cases and the random scenarios with rebound 2.5× compression, against
+    solve_ivp with the two slopes and against (a)'s and (b)'s lsim times (``lsim_a`` s for the
+    four, ``lsim_b`` s per scenario: lsim cannot switch slopes, the goals are set on them)."""
     two_a = [s.with_(vehicle=TWO_SLOPE) for s in scen_a]
     run_fullcar(two_a)
     t_two_a, y_two_a = _median_time(lambda: run_fullcar(two_a), reps)
@@ -173,11 +175,15 @@ def _two_slope_rows(scen_a, scen_b, t_sym_a, per_sym_b, reps, args) -> list[tupl
           f"{t_sym_a * 1e3:.2f} ms, {t_two_a / t_sym_a:.1f}×); {len(two_b):,} random scenarios "
           f"{per_two_b * 1e3:.3f} ms each (symmetric {per_sym_b * 1e3:.3f} ms, "
           f"{per_two_b / per_sym_b:.1f}×); vs solve_ivp: max error {err:.1e} of the peak")
-    return [("(d) 4 Table 3 scenarios, two-slope dampers",
-             "solve_ivp loop, unilateral tyre, two-slope dampers (1 timed, ×4)", 4 * t_ivp,
-             t_two_a),
-            (f"(d) {len(two_b):,} random scenarios, two-slope dampers",
-             "solve_ivp loop, unilateral tyre, two-slope dampers (1 timed)", t_ivp, per_two_b)]
+    case_a, case_b = ("(d) 4 Table 3 scenarios, two-slope dampers",
+                      f"(d) {len(two_b):,} random scenarios, two-slope dampers")
+    return [(case_a, "scipy.signal.lsim loop, (a)'s (linear tyre, one slope)", lsim_a, t_two_a),
+            (case_a, "solve_ivp loop, unilateral tyre, two-slope dampers (1 timed, ×4)",
+             4 * t_ivp, t_two_a),
+            (case_b, "scipy.signal.lsim loop, (b)'s (per scenario, linear tyre, one slope)",
+             lsim_b, per_two_b),
+            (case_b, "solve_ivp loop, unilateral tyre, two-slope dampers (1 timed)", t_ivp,
+             per_two_b)]
 
 
 def main(argv=None) -> None:
@@ -265,7 +271,8 @@ def main(argv=None) -> None:
     rows.append(("(c) 1 new scenario (no cache)", "scipy.signal.lsim (linear tyre)",
                  t_one_lsim, t_new))
 
-    rows += _two_slope_rows(scen_a, scen_b, t_full, per_full, reps, args)
+    rows += _two_slope_rows(scen_a, scen_b, t_full, per_full, reps, t_lsim,
+                            t_lsim_b / len(sub))
 
     print()
     print("| case | baseline | baseline | fullcar.simulate (unilateral) | speed-up |")
