@@ -53,27 +53,20 @@ def wheels_met(road: RoadFeature, wheel_y: np.ndarray, points: int = 2001) -> np
     return np.array(out)
 
 
-class _Across:
-    """A feature ``width`` m wide across the road, centred ``offset`` m left of the road's
-    centre line (the fields of :class:`Bump` and :class:`Profile`)."""
+def _lateral_class_across(self: Bump | Profile, y: float) -> bool:
+    """Lateral positions of one class see the same heights: here, under it or not.
 
-    width: float
-    offset: float
+    Args:
+        y: lateral position (m, left positive, ISO 8855).
 
-    def lateral_class(self, y: float) -> bool:
-        """Lateral positions of one class see the same heights: here, under it or not.
-
-        Args:
-            y: lateral position (m, left positive, ISO 8855).
-
-        Returns:
-            True where ``y`` lies within ``width``/2 of ``offset`` (the feature is under it).
-        """
-        return abs(y - self.offset) <= self.width / 2
+    Returns:
+        True where ``y`` lies within ``width``/2 of ``offset`` (the feature is under it).
+    """
+    return abs(y - self.offset) <= self.width / 2
 
 
 @dataclass(frozen=True)
-class Bump(_Across):
+class Bump:
     """A discrete bump across the road; defaults are the seed's: 0.050 m high, 0.45 m long,
     5.80 m wide, centred on the car's path (``offset`` 0 m, left positive).
 
@@ -116,6 +109,8 @@ class Bump(_Across):
     def support(self) -> tuple[float, float]:
         return (0.0, float(self.length))
 
+    lateral_class = _lateral_class_across
+
     @property
     def ramp_length(self) -> float:
         """The trapezoid's ramp (m): ``ramp`` or, by default, a quarter of the length."""
@@ -150,7 +145,7 @@ class Bump(_Across):
 
 
 @dataclass(frozen=True)
-class Profile(_Across):
+class Profile:
     """A user road profile from (distance m, height m) pairs, linearly interpolated.
 
     Before the first point the height is the first height, after the last it is the last, so
@@ -185,6 +180,8 @@ class Profile(_Across):
     @property
     def support(self) -> tuple[float, float]:
         return (self.distance[0], self.distance[-1])
+
+    lateral_class = _lateral_class_across
 
     def elevation(self, x: np.ndarray, y: float) -> np.ndarray:
         """Road height (m) along the profile.

@@ -54,6 +54,7 @@ def check_rate(fs: float, warnings: list[str]) -> None:
 
 
 MAX_OVERSAMPLE = 8
+"""The most an irregular clock's fine grid is finer than the output (:data:`OVERSAMPLED_MAX`)."""
 OVERSAMPLED_MAX = 16_000_000
 """Irregular samples are interpolated onto a grid up to 8× finer than the output (at most
 16 M points per column: 128 MB), then low-passed and decimated, so content above the output's
