@@ -156,7 +156,7 @@ def _processes_with(marker: str) -> list[int]:
 @pytest.mark.skipif(not Path("/proc/self/environ").exists(), reason="needs Linux /proc")
 def test_a_fresh_install_answers_at_once_with_the_compiles_progress(tmp_path):
     # An empty numba cache is a fresh install: the solver compiles in a child process while
-    # the page says so (about 100 s of one core; the test stops the server well before).
+    # the page says so (about 2 minutes of one core; the test stops the server well before).
     cache = tmp_path / "numba-cache-fresh-install"
     cache.mkdir()
     proc, url, log_path = _serve_as_the_readme_says(
