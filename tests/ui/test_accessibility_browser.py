@@ -112,7 +112,9 @@ def test_every_slider_handle_and_card_header_has_an_accessible_name(dashboard):
     assert not dashboard.errors   # the naming script runs without an error
 
 
-def test_reset_delete_and_the_warning_text_reach_4_5_to_1(dashboard):
+def test_reset_the_presets_delete_and_the_warning_text_reach_4_5_to_1(dashboard):
+    # Measured: Reset 14.4, the chosen preset (A, filled) 5.15, the others 17.6, Delete 6.5,
+    # the warnings 7.2 (to 1).
     page = dashboard.page
     _open_card(page, "Recordings library")
     page.locator(".library-delete button").wait_for(state="visible", timeout=30000)
@@ -124,6 +126,7 @@ def test_reset_delete_and_the_warning_text_reach_4_5_to_1(dashboard):
     page.locator(".model-warnings").first.wait_for(state="visible", timeout=30000)
     measured = {}
     for what, host, inner in [("Reset", ".preset-reset", "button"),
+                              *((f"preset {c}", f".preset-{c}", "button") for c in "ABCD"),
                               ("Delete", ".library-delete", "button"),
                               ("model warning", ".model-warnings", "li"),
                               ("library warning", ".library-message", "p")]:
