@@ -1,4 +1,4 @@
-"""An upload's import stays within what the server reserved for it (app/views/uploads.py):
+"""An upload's import stays within what the server reserved for it (app/session/upload_memory.py):
 the reservation (:func:`import_estimate`) is measured against the import's peak, traced,
 for a phone's jittery clock and for a compact file whose clock bursts 8× faster."""
 
@@ -8,7 +8,7 @@ import tracemalloc
 
 import pytest
 
-from app.views.uploads import fine_grid_bytes, import_estimate, read_upload
+from app.session.upload_memory import fine_grid_bytes, import_estimate, read_upload
 from fullcar.recordings.recording import ReadOptions
 from tests.recordings.test_memory_bound import _irregular_csv, _peak, _phone_csv
 
