@@ -171,13 +171,22 @@ def test_the_servers_start_freezes_its_objects_but_not_the_first_visitors_dashbo
     # The first visitor's Dashboard is built after the freeze: frozen, it would never be
     # collected once its session ends.
     import gc
+    import threading
     import weakref
 
     from app import server_lifecycle
-    from app.server import spare
+    from app.server import kernels, spare
     monkeypatch.setattr(spare, "_spare", None)
+    # A start of its own: the hook loads the solver on a thread (app/server/kernels.py) and
+    # freezes once it is loaded, so the test waits for that, not for the hook's return.
+    for name, value in (("_progress", kernels.Progress()), ("_started", False),
+                        ("_served", False), ("_waiting", [])):
+        monkeypatch.setattr(kernels, name, value)
     try:
         server_lifecycle.on_server_loaded(None)
+        served = threading.Event()
+        kernels.when_served(served.set)
+        assert served.wait(120) and kernels.ready()
         assert gc.get_freeze_count() > 100_000
         first = weakref.ref(spare.take())
         gc.collect()
