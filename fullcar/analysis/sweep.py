@@ -14,7 +14,7 @@ import itertools
 import math
 import os
 import sys
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import replace
 from pathlib import Path
@@ -229,6 +229,18 @@ def _prepare_worker(fs: float, n_t: int, low_band_hz: float) -> None:
         _WARM.add(key)
 
 
+def _collect(results: Iterable[dict[str, np.ndarray]],
+             progress: Callable[[int, int], None] | None, chunk_size: int,
+             n: int) -> list[dict[str, np.ndarray]]:
+    """The chunks' results in their order, ``progress(done, n)`` called after each."""
+    parts = []
+    for i, part in enumerate(results):
+        parts.append(part)
+        if progress:
+            progress(min((i + 1) * chunk_size, n), n)
+    return parts
+
+
 def sweep(base_scenario: Scenario, grid: Mapping[str, Sequence[float] | np.ndarray], *,
           signal: str = "body_acc_FL", fs: float = 1000.0, duration: float | None = None,
           client: Any = None, samples: int | None = None, seed: int = 0,
@@ -271,16 +283,12 @@ def sweep(base_scenario: Scenario, grid: Mapping[str, Sequence[float] | np.ndarr
     base = _run_chunk([base_scenario], signal, fs, duration, low_band_hz)
     args: dict[str, Any] = dict(base=base_scenario, signal=signal, fs=fs, duration=duration,
                                 low_band_hz=low_band_hz)
-    parts: list[dict[str, np.ndarray]] = []
     if client is not None:
         # Each worker is readied once, before the chunks come (:func:`_prepare_worker`); a
         # chunk runs on the worker's thread (simulate starts none: one-thread workers).
         client.run(_prepare_worker, fs, sample_count(duration, fs), low_band_hz)
         futures = client.map(_run_points, chunks, pure=False, prepare=True, **args)
-        for i, fut in enumerate(futures):
-            parts.append(fut.result())
-            if progress:
-                progress(min((i + 1) * chunk_size, n), n)
+        parts = _collect((f.result() for f in futures), progress, chunk_size, n)
     else:
         # A chunk per core at a time, each simulated and reduced on its own thread (threads
         # within threads thrash: measured 1.65 against 1.22 ms per scenario on two cores),
@@ -293,11 +301,8 @@ def sweep(base_scenario: Scenario, grid: Mapping[str, Sequence[float] | np.ndarr
         # (~10 MB each, memory traffic the two cores share).
         memo: dict = {}
         with ThreadPoolExecutor(max_workers=min(threads, len(chunks))) as pool:
-            for i, part in enumerate(pool.map(lambda c: _run_points(c, **args, road_memo=memo),
-                                              chunks)):
-                parts.append(part)
-                if progress:
-                    progress(min((i + 1) * chunk_size, n), n)
+            parts = _collect(pool.map(lambda c: _run_points(c, **args, road_memo=memo),
+                                      chunks), progress, chunk_size, n)
     table = pd.DataFrame(points)
     for key in ("energy", "energy_low", "peak", "rms", "iso_aw", "lift_off",
                 *(f"airborne_s_{c}" for c in CORNERS)):
