@@ -74,7 +74,14 @@ def on_server_loaded(server_context: object) -> None:
 
         # Sessions of this app start in a Document whose page was made ahead (spare.py).
         spare.serve_documents_made_ahead(context)
-        print(f"fullcar: {freeze_startup_objects()} objects of the start frozen", flush=True)
+        # A session that arrived while the solver loaded has its Document and page from
+        # before the freeze: frozen, they would keep its Dashboard (filled in below) alive
+        # once it ends. Then nothing is frozen (full collections walk the start's objects).
+        sessions = len(getattr(server_context, "sessions", None) or [])
+        frozen = None if sessions else kernels.unless_waiting(freeze_startup_objects)
+        print(f"fullcar: {frozen} objects of the start frozen" if frozen is not None else
+              "fullcar: the start's objects are not frozen: sessions arrived while the "
+              "solver loaded", flush=True)
         # The pages of the sessions that waited for the solver are filled, each Dashboard
         # built here (after the freeze: a session's objects must stay collectable once it
         # ends); then the next visitor's Dashboard and page.

@@ -171,7 +171,7 @@ def test_the_servers_start_freezes_its_objects_but_not_the_first_visitors_dashbo
     # The first visitor's Dashboard is built after the freeze: frozen, it would never be
     # collected once its session ends.
     import gc
-    import threading
+    import time
     import weakref
 
     from app import server_lifecycle
@@ -184,13 +184,40 @@ def test_the_servers_start_freezes_its_objects_but_not_the_first_visitors_dashbo
         monkeypatch.setattr(kernels, name, value)
     try:
         server_lifecycle.on_server_loaded(None)
-        served = threading.Event()
-        kernels.when_served(served.set)
-        assert served.wait(120) and kernels.ready()
-        assert gc.get_freeze_count() > 100_000
+        # (polled: a thread an earlier test started may release the waiting list meanwhile)
+        deadline = time.monotonic() + 120
+        while not (kernels.ready() and kernels.served() and gc.get_freeze_count() > 100_000):
+            assert time.monotonic() < deadline, (kernels.progress(), gc.get_freeze_count())
+            time.sleep(0.05)
         first = weakref.ref(spare.take())
         gc.collect()
         assert first() is None, "the first visitor's Dashboard outlived its session"
+    finally:
+        gc.unfreeze()
+
+
+def test_a_start_that_sessions_waited_for_freezes_nothing(monkeypatch):
+    # A session that arrived while the solver loaded has its Document and page from before
+    # the freeze: frozen, they would keep its Dashboard alive after it ends. Its page is
+    # filled, and nothing is frozen.
+    import gc
+    import time
+
+    from app import server_lifecycle
+    from app.server import kernels, spare
+    monkeypatch.setattr(spare, "_spare", None)
+    monkeypatch.setattr(server_lifecycle, "SPARE_AFTER_WAITING_S", 3600.0)   # (no spare)
+    filled = []
+    for name, value in (("_progress", kernels.Progress()), ("_started", False),
+                        ("_served", False), ("_waiting", [lambda: filled.append(1)])):
+        monkeypatch.setattr(kernels, name, value)
+    try:
+        server_lifecycle.on_server_loaded(None)
+        deadline = time.monotonic() + 120
+        while not filled:
+            assert time.monotonic() < deadline, kernels.progress()
+            time.sleep(0.05)
+        assert kernels.ready() and gc.get_freeze_count() == 0
     finally:
         gc.unfreeze()
 
