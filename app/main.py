@@ -66,11 +66,14 @@ def _serve_while_loading() -> None:
     page.servable(title=TITLE)
 
     def served() -> None:   # (on the loading thread)
-        from app.server.spare import fill_waiting_page, in_session, when_connected
+        from app.server.sessions import in_session, when_connected
 
         if kernels.ready():
+            # (with the dashboard's modules)
+            from app.server.spare import fill_waiting_page
+
             fill_waiting_page(doc, page, _attach, loop)
-        else:   # it failed: reloaded, the page says so (_serve_first_start, below)
+        else:   # it failed (perhaps importing those): reloaded, the page says so (below)
             in_session(doc, lambda: when_connected(
                 lambda: setattr(location, "reload", True)), loop=loop)
 

@@ -37,6 +37,7 @@ from tornado.ioloop import IOLoop
 
 from app.dashboard import Dashboard
 from app.server import kernels
+from app.server.sessions import in_session, when_connected
 from app.views.layout import TITLE, page_shell
 
 _log = logging.getLogger("fullcar.dashboard")
@@ -109,32 +110,6 @@ def make_page(dashboard: Dashboard, doc: Document,
         page.server_doc(doc, title=TITLE)
 
 
-def in_session(doc: Document, callback: Callable[[], None], delay_ms: int = 0,
-               loop: IOLoop | None = None) -> None:
-    """Run ``callback`` on ``doc``'s event loop, with ``doc`` as Panel's current document (a
-    session's models are changed there), at its next tick or after ``delay_ms``. From another
-    thread, ``loop`` is the session's event loop: the document is touched on it only (Bokeh's
-    documents are not for threads). Nothing if the session has ended."""
-    def run() -> None:
-        with set_curdoc(doc):
-            callback()
-
-    def schedule() -> None:
-        if doc.session_context is None or getattr(
-                doc.session_context, "destroyed", False):
-            _log.info("a page that waited for the solver has gone before it was filled")
-            return
-        if delay_ms:
-            doc.add_timeout_callback(run, delay_ms)
-        else:
-            doc.add_next_tick_callback(run)
-
-    if loop is None:
-        schedule()
-    else:
-        loop.add_callback(schedule)   # (Tornado's one call that may come from any thread)
-
-
 LATE_PART_MS = 1000
 """A page filled once the solver loaded (:func:`fill_waiting_page`) gets its late part (the
 measured recordings' drop zone) this long after the rest, as a page made ahead gets it once
@@ -147,7 +122,9 @@ def fill_waiting_page(doc: Document, page: pn.Row, attach: Callable[[Dashboard],
     (:func:`app.views.layout.loading_page`): its Dashboard built here (the loading thread),
     then, on the session's event ``loop``, the page filled with it (its models made there,
     ~0.3 s) and ``attach(dashboard)`` run in the session."""
-    with set_curdoc(doc):   # (the reason: _fill's)
+    # Built on a Document of its own (the reason: _fill's), not the session's: this thread
+    # must not touch a live session's Document (the Dashboard's first update holds one).
+    with set_curdoc(Document()):
         dashboard = Dashboard()
 
     def fill() -> None:
@@ -157,15 +134,6 @@ def fill_waiting_page(doc: Document, page: pn.Row, attach: Callable[[Dashboard],
         _server_log.info(FILLED_AFTER_LOAD)
 
     in_session(doc, lambda: when_connected(fill), loop=loop)
-
-
-def when_connected(callback: Callable[[], None]) -> None:
-    """Run ``callback`` in the current session once its browser has the page (Panel's
-    ``onload``: now, if it has). Not before: Panel (1.9) holds back a change made between the
-    browser's pull of the document and its "document ready" as one the document's
-    serialization will carry, and the browser has pulled it already — the change never
-    arrives (seen: the dashboard's page, filled then, stayed the loading line)."""
-    pn.state.onload(callback)
 
 
 FILLED_AFTER_LOAD = "a page that waited for the solver is filled"

@@ -116,6 +116,24 @@ def test_a_session_waiting_for_a_failed_load_is_sent_to_the_page_that_says_so(lo
     asyncio.run(run())
 
 
+def test_a_waiting_page_is_sent_on_when_the_dashboard_cannot_even_be_imported(
+        loading, monkeypatch):
+    # A broken deploy: the load fails importing the dashboard's modules; the waiting page
+    # must still reload into the page that says so, not stay on its loading line.
+    import sys
+
+    async def run():
+        doc = await _app_main_session("s3")()
+        from panel.io.state import state
+        location = state._locations[doc]
+        _browser_has_the_page(doc)
+        monkeypatch.setitem(sys.modules, "app.server.spare", None)   # (its import fails)
+        kernels._progress.stage = "failed"
+        threading.Thread(target=kernels.release_waiting).start()
+        await _until(lambda: location.reload)
+    asyncio.run(run())
+
+
 def test_a_later_start_hook_returns_before_the_kernels_load():
     # Bokeh listens once the start hook returns: with compiled kernels (a later start), the
     # hook leaves numba, the kernels and the dashboard to a thread.
