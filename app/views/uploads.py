@@ -287,8 +287,13 @@ class Uploads(param.Parameterized):
         self._importing.add(name)
         self._say(f"Importing {md_text(name)} ({len(data) / 1e6:.1f} MB)…", "light")
 
+        def work() -> Recording:
+            try:
+                return read_upload(data, opts, name)
+            finally:   # here, not in finish: a session that ends meanwhile never runs it
+                budget.release(need)
+
         def finish(outcome: Callable[[], Recording]) -> None:
-            budget.release(need)
             self._importing.discard(name)
             try:
                 rec: Recording | None = outcome()
@@ -299,7 +304,7 @@ class Uploads(param.Parameterized):
                 self._internal_error(name, exc)
                 rec = None
             then(rec)
-        off_loop(lambda: read_upload(data, opts, name), finish, served_document())
+        off_loop(work, finish, served_document())
 
     def _keep(self, name: str, data: bytes, rec: Recording) -> None:
         """Hold ``rec`` and its bytes in this session, counted in the upload budget."""

@@ -45,3 +45,22 @@ def test_a_phone_clock_keeps_its_fine_grid_and_a_bursty_one_is_cut_and_says_so()
     rec, _ = _traced_upload(data)
     said = " ".join(rec.warnings)
     assert "needed a 800 Hz grid" in said and "may alias" in said
+
+
+def test_an_imports_reservation_is_released_when_its_session_ends_before_it_finishes(
+        monkeypatch):
+    # Served, the import's result comes back on the session's loop; a session destroyed
+    # meanwhile never runs that part. The reservation is returned by the worker itself.
+    from app.session.config import upload_memory
+    from app.views import uploads as uploads_view
+
+    ran = []
+
+    def session_gone(work, then, doc):   # the worker runs; the session's part never does
+        ran.append(work())
+    monkeypatch.setattr(uploads_view, "off_loop", session_gone)
+    budget = upload_memory()
+    before = budget.held_bytes
+    uploads_view.Uploads().add("drive.csv", _phone_csv(2_000))
+    assert len(ran) == 1 and ran[0] is not None    # imported, never handed back
+    assert budget.held_bytes == before
