@@ -93,9 +93,14 @@ def _serve_first_start() -> None:
     page.servable(title=f"{TITLE}: compiling the solver")
 
 
-if pn.state.curdoc is None or not kernels.started() or (kernels.served() and kernels.ready()):
+# The start's state read once: read twice, it could change between the reads (the loading
+# thread serves sessions the Dashboard from one moment on), and a session would get the
+# first-start page with the solver ready. Not served yet, a session waits
+# (kernels.when_served, atomic with that moment: it fills the page at once if it has passed).
+_served, _stage = kernels.served(), kernels.progress().stage
+if pn.state.curdoc is None or not kernels.started() or (_served and _stage == "ready"):
     _serve_dashboard()
-elif kernels.loading():
+elif not _served and _stage in ("loading", "ready"):
     _serve_while_loading()
 else:
     _serve_first_start()
