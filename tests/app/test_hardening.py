@@ -201,7 +201,6 @@ def test_a_start_that_sessions_waited_for_freezes_nothing(monkeypatch):
     # the freeze: frozen, they would keep its Dashboard alive after it ends. Its page is
     # filled, and nothing is frozen.
     import gc
-    import time
 
     from app import server_lifecycle
     from app.server import kernels, spare
@@ -211,13 +210,16 @@ def test_a_start_that_sessions_waited_for_freezes_nothing(monkeypatch):
     for name, value in (("_progress", kernels.Progress()), ("_started", False),
                         ("_served", False), ("_waiting", [lambda: filled.append(1)])):
         monkeypatch.setattr(kernels, name, value)
+
+    def loaded_here(on_ready, on_linear=None, background=False):
+        # The load itself, on this thread (a thread an earlier test started could release
+        # the waiting list while a background load ran).
+        kernels._progress.stage = "ready"
+        on_ready()
+    monkeypatch.setattr(kernels, "start", loaded_here)
     try:
         server_lifecycle.on_server_loaded(None)
-        deadline = time.monotonic() + 120
-        while not filled:
-            assert time.monotonic() < deadline, kernels.progress()
-            time.sleep(0.05)
-        assert kernels.ready() and gc.get_freeze_count() == 0
+        assert filled == [1] and gc.get_freeze_count() == 0
     finally:
         gc.unfreeze()
 
