@@ -89,14 +89,23 @@ def _serve_first_start() -> None:
     location = pn.state.location
     page, update = first_start_page(kernels.progress,
                                     lambda: setattr(location, "reload", True))
-    pn.state.add_periodic_callback(update, period=1000)
     page.servable(title=f"{TITLE}: compiling the solver")
+
+    # Updated from when the browser has the page on: a reload sent before would be lost
+    # (the solver may be ready by then: the browser takes seconds to load the page).
+    def connected() -> None:
+        update()
+        pn.state.add_periodic_callback(update, period=1000)
+
+    pn.state.onload(connected)
 
 
 # The start's state read once: read twice, it could change between the reads (the loading
 # thread serves sessions the Dashboard from one moment on), and a session would get the
 # first-start page with the solver ready. Not served yet, a session waits
 # (kernels.when_served, atomic with that moment: it fills the page at once if it has passed).
+# (The first branch's condition is kernels.dashboard_served(), which app/server/spare.py
+# reads to hand out pages made ahead.)
 _served, _stage = kernels.served(), kernels.progress().stage
 if pn.state.curdoc is None or not kernels.started() or (_served and _stage == "ready"):
     _serve_dashboard()

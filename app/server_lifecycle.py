@@ -38,10 +38,10 @@ def freeze_startup_objects() -> int:
 
 
 SPARE_AFTER_WAITING_S = 3.0
-"""Where sessions waited for the solver's load, the next session's page is built ahead once
-the first of them has loaded in its browser (Panel's ``onload``) — or this many seconds after
-they were filled, if none does (a client that never runs the page's scripts): not at once,
-when the browsers of those sessions need both cores to build their pages."""
+"""Where sessions waited for the solver's load, the next session's page is built ahead this
+many seconds after they were sent on, not at once: their pages are filled once their
+browsers have them (which may take seconds), and those browsers then need both cores to
+build the Dashboard's models, with no event that says when they are done."""
 
 
 def on_server_loaded(server_context: object) -> None:

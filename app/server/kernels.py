@@ -16,7 +16,9 @@ Where the kernels are compiled already (every start but the first), :func:`start
 ``background=True`` (the server's hook, :mod:`app.server_lifecycle`), on a thread, so the
 server answers as soon as Bokeh listens: a session that arrives meanwhile is given a page
 that says the solver is loading and registers with :func:`when_served`, which fills it once
-``on_ready`` has run (:func:`release_waiting`).
+``on_ready`` has run (:func:`release_waiting`). With ``background=True`` even the look into
+numba's cache (which imports numba) is on that thread: until it has found the kernels
+missing, sessions wait as for a load, and are then sent to the compile's progress page.
 """
 
 from __future__ import annotations
@@ -90,6 +92,12 @@ def ready() -> bool:
     return _progress.stage == "ready"
 
 
+def dashboard_served() -> bool:
+    """Whether a new session is served the Dashboard: ``on_ready`` has run and the solver is
+    ready (else it waits for :func:`when_served`, or sees the first-start page)."""
+    return _served and _progress.stage == "ready"
+
+
 def loading() -> bool:
     """Whether the kernels are being loaded from numba's cache in the background (or loaded,
     ``on_ready`` still running): a session then waits for :func:`when_served`."""
@@ -103,9 +111,13 @@ def served() -> bool:
 
 def when_served(callback: Callable[[], None]) -> None:
     """Call ``callback`` (on the loading thread) once the start is over — ``on_ready`` has
-    run, or the load failed (then :func:`ready` is False) — or now, if it is."""
+    run, or the load failed (then :func:`ready` is False) — or now, if it is; also (with
+    :func:`ready` False) once the start has found it must compile instead
+    (:func:`_begin_compile`)."""
     with _waiting_lock:
-        if not _served:
+        # (compiling: a session that decided to wait just before the start found no cache
+        # is sent on at once, to the page that shows the compile's progress)
+        if not _served and _progress.stage != "compiling":
             _waiting.append(callback)
             return
     callback()
@@ -128,41 +140,74 @@ def release_waiting() -> int:
         _served = True
         waiting = list(_waiting)
         _waiting.clear()
-    for callback in waiting:
+    _run_each(waiting)
+    return len(waiting)
+
+
+def _run_each(callbacks: list[Callable[[], None]]) -> None:
+    for callback in callbacks:
         try:
             callback()
         except Exception:   # one session's page: the others still get theirs
-            LOG.exception("filling a page that waited for the solver failed")
-    return len(waiting)
+            LOG.exception("sending on a page that waited for the solver failed")
 
 
 def start(on_ready: Callable[[], None],
           on_linear: Callable[[], dict | None] | None = None, background: bool = False
           ) -> None:
-    """Load the kernels if numba's cache has them, then call ``on_ready``: here, or with
-    ``background`` on a thread (start returns at once); else compile them in a child process
-    and return at once: ``on_linear()`` (its result kept as the preview) runs on a thread when
-    the linear stage is done, ``on_ready()`` when all is. Sessions are served the Dashboard
-    (:func:`served`) once ``on_ready`` has returned."""
+    """Load the kernels if numba's cache has them, then call ``on_ready``; else compile them
+    in a child process: ``on_linear()`` (its result kept as the preview) runs on a thread when
+    the linear stage is done, ``on_ready()`` when all is. Without ``background`` the cache is
+    read and the kernels loaded here (a compile runs on a thread: start returns at once);
+    with it, all of that happens on a thread and start returns at once (the server's hook:
+    reading numba's cache imports numba and the kernels' modules, ~0.6 s before Bokeh would
+    listen). Sessions are served the Dashboard (:func:`served`) once ``on_ready`` has
+    returned."""
     global _started
     import fullcar.compiling
 
     _started = True
     fullcar.compiling._noticed = True   # the server says it itself, below
-    cached = compiled_on_disk()
-    if cached is not False:   # compiled already, or not knowable: load (or compile) here
-        if background:
-            threading.Thread(target=_load_in_background, args=(on_ready,), daemon=True,
-                             name="fullcar-load").start()
-        else:
-            _load_here(on_ready)
+    if background:
+        threading.Thread(target=_start_in_background, args=(on_ready, on_linear),
+                         daemon=True, name="fullcar-start").start()
         return
-    _progress.stage = "compiling"
+    if compiled_on_disk() is not False:   # compiled already, or not knowable: load here
+        _load_here(on_ready)
+        return
+    _begin_compile()
+    threading.Thread(target=_compile_in_child, args=(on_ready, on_linear), daemon=True,
+                     name="fullcar-compile").start()
+
+
+def _start_in_background(on_ready: Callable[[], None],
+                         on_linear: Callable[[], dict | None] | None) -> None:
+    """:func:`start`'s work on its thread: the cache read, then the load, or the compile in a
+    child process (on this thread, too)."""
+    try:
+        cached = compiled_on_disk()   # (numba's import, and the kernels' modules)
+    except Exception as exc:   # (numba itself cannot be imported: a broken install)
+        _fail(exc)
+        return
+    if cached is not False:   # compiled already, or not knowable: load (or compile) here
+        _load_in_background(on_ready)
+    else:
+        _begin_compile()
+        _compile_in_child(on_ready, on_linear)
+
+
+def _begin_compile() -> None:
+    """The stage is "compiling" from now on; sessions that waited for a load meanwhile
+    (:func:`when_served`) are sent on: their callbacks run with the solver not ready (their
+    pages reload into the first-start page, which shows the compile's progress)."""
+    with _waiting_lock:
+        _progress.stage = "compiling"
+        waiting = list(_waiting)
+        _waiting.clear()
+    _run_each(waiting)
     print(f"fullcar: compiling the solver's kernels once for this machine (about "
           f"{EXPECTED_COMPILE_S:.0f} s on 2 cores); the page shows the progress meanwhile",
           file=sys.stderr, flush=True)
-    threading.Thread(target=_compile_in_child, args=(on_ready, on_linear), daemon=True,
-                     name="fullcar-compile").start()
 
 
 def _load_here(on_ready: Callable[[], None]) -> None:
@@ -179,9 +224,13 @@ def _load_in_background(on_ready: Callable[[], None]) -> None:
         with _lock:
             _load_here(on_ready)
     except Exception as exc:
-        LOG.exception("loading the solver's kernels failed")
-        _progress.stage, _progress.message = "failed", f"the solver could not load: {exc}"
-        release_waiting()   # (a waiting session is sent to the page that says so)
+        _fail(exc)
+
+
+def _fail(exc: Exception) -> None:
+    LOG.error("loading the solver's kernels failed", exc_info=exc)
+    _progress.stage, _progress.message = "failed", f"the solver could not load: {exc}"
+    release_waiting()   # (a waiting session is sent to the page that says so)
 
 
 def _compile_in_child(on_ready: Callable[[], None],
@@ -219,9 +268,7 @@ def _compile_in_child(on_ready: Callable[[], None],
         print(f"fullcar: the solver's kernels compiled in {_progress.elapsed_s:.0f} s; later "
               "starts load them in about 1 s", file=sys.stderr, flush=True)
     except Exception as exc:
-        LOG.exception("loading the solver's kernels failed")
-        _progress.stage, _progress.message = "failed", f"the solver could not load: {exc}"
-        release_waiting()   # (a waiting session is sent to the page that says so)
+        _fail(exc)
 
 
 def _preview(on_linear: Callable[[], dict | None]) -> None:

@@ -16,6 +16,12 @@ from tornado.ioloop import IOLoop
 _log = logging.getLogger("fullcar.dashboard")
 
 
+def session_gone(doc: Document) -> bool:
+    """Whether ``doc``'s session has ended (or it never had one)."""
+    return doc.session_context is None or bool(getattr(doc.session_context, "destroyed",
+                                                       False))
+
+
 def in_session(doc: Document, callback: Callable[[], None], delay_ms: int = 0,
                loop: IOLoop | None = None) -> None:
     """Run ``callback`` on ``doc``'s event loop, with ``doc`` as Panel's current document (a
@@ -27,8 +33,7 @@ def in_session(doc: Document, callback: Callable[[], None], delay_ms: int = 0,
             callback()
 
     def schedule() -> None:
-        if doc.session_context is None or getattr(
-                doc.session_context, "destroyed", False):
+        if session_gone(doc):
             _log.info("a page that waited for the solver has gone before it was filled")
             return
         if delay_ms:

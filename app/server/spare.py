@@ -24,6 +24,7 @@ from __future__ import annotations
 import contextvars
 import logging
 import threading
+import weakref
 from collections.abc import Callable
 from concurrent.futures import Future
 from dataclasses import dataclass, field
@@ -37,7 +38,7 @@ from tornado.ioloop import IOLoop
 
 from app.dashboard import Dashboard
 from app.server import kernels
-from app.server.sessions import in_session, when_connected
+from app.server.sessions import in_session, session_gone, when_connected
 from app.views.layout import TITLE, page_shell
 
 _log = logging.getLogger("fullcar.dashboard")
@@ -122,6 +123,9 @@ def fill_waiting_page(doc: Document, page: pn.Row, attach: Callable[[Dashboard],
     (:func:`app.views.layout.loading_page`): its Dashboard built here (the loading thread),
     then, on the session's event ``loop``, the page filled with it (its models made there,
     ~0.3 s) and ``attach(dashboard)`` run in the session."""
+    if session_gone(doc):   # (its browser left while the solver loaded: nothing to build)
+        _server_log.info("a page that waited for the solver has gone before it was filled")
+        return
     # Built on a Document of its own (the reason: _fill's), not the session's: this thread
     # must not touch a live session's Document (the Dashboard's first update holds one).
     with set_curdoc(Document()):
@@ -206,10 +210,21 @@ def serve_documents_made_ahead(application_context: object) -> None:
     contexts.Document = _new_document   # type: ignore[assignment,misc]
 
 
+_plain: weakref.WeakSet[Document] = weakref.WeakSet()
+"""Documents made plain for this app's sessions before the Dashboard was served: such a
+session builds its own page if app/main.py finds the Dashboard served by then."""
+
+
 def _new_document() -> Document:
-    """A new session's Document: the spare's, with its page, for this app; else a new one."""
-    if _creating.get() not in _ours or not kernels.ready():
-        return Document()   # (while the solver compiles, app/main.py shows its progress)
+    """A new session's Document: the spare's, with its page, for this app once the Dashboard
+    is served (:func:`app.server.kernels.dashboard_served`, app/main.py's condition: before,
+    its session waits for the solver or sees the compile's progress); else a new one."""
+    if _creating.get() not in _ours:
+        return Document()
+    if not kernels.dashboard_served():
+        doc = Document()
+        _plain.add(doc)
+        return doc
     prepared = take_prepared()
     if prepared.document is None:   # its build failed, or it was built before pages were
         doc = Document()
@@ -227,7 +242,12 @@ def session_page(doc: Document | None) -> Prepared:
     if doc is None:
         raise RuntimeError("app/main.py runs in a session: `panel serve app/`")
     prepared = _handed.pop(doc, None)
-    if prepared is None:
+    if prepared is None and doc in _plain:
+        # Made just before the Dashboard was served, and served by the time app/main.py ran:
+        # not a Bokeh that makes Documents another way (_let_go), a page of its own.
+        _plain.discard(doc)
+        prepared = Prepared(Dashboard())
+    elif prepared is None:
         prepared = take_prepared()
         if prepared.document is not None:
             prepared = _let_go(prepared)

@@ -83,8 +83,12 @@ def preview_pane(preview: dict[str, Any]) -> pn.Column:
 
 def first_start_page(progress: Callable[[], Progress], reload: Callable[[], None]
                      ) -> tuple[pn.Column, Callable[[], None]]:
-    """The page and its update (to run once a second: it reads ``progress()``); the update
-    calls ``reload()`` once the solver is ready (the browser then loads the Dashboard)."""
+    """The page, drawn from ``progress()`` now, and its update (to run once the browser has
+    the page, then once a second: it reads ``progress()``); the update calls ``reload()``
+    once the solver is ready (the browser then loads the Dashboard). Only the update does:
+    a reload set while the page is made, or before the browser has it, never reaches the
+    browser (:func:`app.server.sessions.when_connected`), and the page would stay on
+    "Ready"."""
     bar = pn.indicators.Progress(value=0, max=100, width=420, bar_color="primary")
     words = pn.pane.Markdown(status_text(progress()), sizing_mode="stretch_width")
     preview = pn.Column(sizing_mode="stretch_width")
@@ -97,16 +101,19 @@ def first_start_page(progress: Callable[[], Progress], reload: Callable[[], None
         bar, words, preview, sizing_mode="stretch_width", max_width=1100, margin=20)
     shown = {"preview": False, "reloaded": False}
 
-    def update() -> None:
-        p = progress()
+    def draw(p: Progress) -> None:
         bar.value = int(round(100 * p.fraction))
         words.object = status_text(p)
         if p.preview is not None and not shown["preview"]:
             shown["preview"] = True
             preview.objects = [preview_pane(p.preview)]
+
+    def update() -> None:
+        p = progress()
+        draw(p)
         if p.stage == "ready" and not shown["reloaded"]:
             shown["reloaded"] = True
             reload()
 
-    update()
+    draw(progress())
     return page, update

@@ -162,18 +162,23 @@ def test_an_empty_numba_cache_reads_as_not_compiled(tmp_path):
 
 def test_on_a_fresh_install_the_start_hook_leaves_the_dashboard_for_later():
     # The server answers only once its start hook returns: on a fresh install it must not
-    # import the dashboard's modules (~1 s) before the progress page can be served.
+    # import the dashboard's modules (~1 s) before the progress page can be served, nor look
+    # into numba's cache there (numba's import, ~0.6 s): that is the start's thread's work.
     probe = f"""
-import sys
+import sys, threading, time
 sys.path.insert(0, {str(ROOT)!r})
 import app.server.kernels as kernels
-kernels.compiled_on_disk = lambda: False
+looked = []
+kernels.compiled_on_disk = lambda: looked.append(threading.current_thread().name) or False
 kernels.COMPILE_COMMAND = [sys.executable, "-c", "import time; time.sleep(30)"]
 from app import server_lifecycle
 server_lifecycle.on_server_loaded(None)
-print(kernels.progress().stage, "app.dashboard" in sys.modules,
+deadline = time.monotonic() + 30
+while kernels.progress().stage != "compiling" and time.monotonic() < deadline:
+    time.sleep(0.01)
+print(kernels.progress().stage, looked, "app.dashboard" in sys.modules,
       "fullcar.simulation" in sys.modules)
 """
     out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
                          check=True, timeout=60)
-    assert out.stdout.split() == ["compiling", "False", "False"]
+    assert out.stdout.split() == ["compiling", "['fullcar-start']", "False", "False"]

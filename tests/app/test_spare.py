@@ -101,6 +101,7 @@ def documents_made_ahead(monkeypatch):
     # The server's state once the solver is loaded (pages are handed over only then): this
     # file run alone would otherwise see the state of a process that never started it.
     monkeypatch.setattr(spare.kernels, "_progress", spare.kernels.Progress(stage="ready"))
+    monkeypatch.setattr(spare.kernels, "_served", True)
     got: dict = {}
 
     def main_py(doc):   # what app/main.py does with its session's document
@@ -170,3 +171,36 @@ def test_a_session_not_given_its_page_makes_its_own_and_pages_stop(documents_mad
     assert not any(view_doc is ahead.document for _v, _r, view_doc, _c in state._views.values())
     spare.build_next(wait=True)
     assert spare._spare.result().document is None          # no more pages made ahead
+
+
+def test_a_session_made_before_the_dashboard_is_served_takes_no_page_made_ahead(
+        documents_made_ahead, monkeypatch):
+    # Between the solver's load and the moment sessions are served the Dashboard (the
+    # start's freeze runs then), app/main.py has a new session wait: its Document is a plain
+    # one, nothing of it kept in _handed, the spare left for a later session. If the
+    # Dashboard is served by the time app/main.py runs, the session makes its own page, and
+    # pages made ahead go on (not let go as if Bokeh made Documents another way).
+    from panel.io.state import set_curdoc
+    spare.build_next(wait=True)
+    ahead = spare._spare.result()
+    monkeypatch.setattr(spare.kernels, "_served", False)
+    token = spare._creating.set(spare._ours[0])   # (what Bokeh's session creation says)
+    try:
+        doc = spare._new_document()
+    finally:
+        spare._creating.reset(token)
+    assert doc is not ahead.document and doc not in spare._handed
+    assert spare._spare is not None and spare._spare.result() is ahead
+    monkeypatch.setattr(spare.kernels, "_served", True)
+    with set_curdoc(doc):
+        mine = spare.session_page(doc)
+    assert mine.document is doc and doc.roots and mine.dashboard is not ahead.dashboard
+    assert spare._make_pages and spare._spare.result() is ahead
+
+
+def test_a_waiting_session_that_has_gone_gets_no_dashboard_built(monkeypatch):
+    from bokeh.document import Document
+    built = []
+    monkeypatch.setattr(spare, "Dashboard", lambda: built.append(1))
+    spare.fill_waiting_page(Document(), None, lambda _d: None, None)   # (no session: gone)
+    assert built == []

@@ -134,6 +134,60 @@ def test_a_waiting_page_is_sent_on_when_the_dashboard_cannot_even_be_imported(
     asyncio.run(run())
 
 
+def test_the_first_start_page_reloads_only_once_the_browser_has_it(loading, monkeypatch):
+    # On a fresh install the compile may end while a session's first-start page is being
+    # made, or before its browser has it (seconds, right after a start): a reload sent then
+    # never reaches the browser, which would stay on "Ready" (Panel holds the change back as
+    # one the page's pull carries). Here app/main.py reads "compiling", and the solver is
+    # ready by the time the page is drawn.
+    from panel.io.state import state
+    progress, reads = kernels._progress, []
+    progress.stage = "compiling"
+
+    def later_ready():
+        reads.append(1)
+        if len(reads) > 1:
+            progress.stage = "ready"
+        return progress
+    monkeypatch.setattr(kernels, "progress", later_ready)
+
+    async def run():
+        doc = await _app_main_session("f1")()
+        location = state._locations[doc]
+        assert doc.title.endswith("compiling the solver") and progress.stage == "ready"
+        assert not location.reload
+        # The page's updates run once a second: none may reload before the browser has it.
+        # (A window of time, not a condition: the assertion is that nothing happens in it.)
+        await asyncio.sleep(1.5)
+        assert not location.reload
+        _browser_has_the_page(doc)
+        await _until(lambda: location.reload)
+    asyncio.run(run())
+
+
+def test_a_session_waiting_when_the_start_finds_no_cache_goes_to_the_compiles_page(loading):
+    # The server's hook looks into numba's cache on its thread; a session that arrives
+    # before it has found the kernels missing waits as for a load, and is then sent on (its
+    # page reloads into the first-start page, which shows the compile's progress).
+    from panel.io.state import state
+
+    async def run():
+        doc = await _app_main_session("c1")()
+        location = state._locations[doc]
+        assert LOADING_TEXT.split("**")[1] in _texts(doc)
+        _browser_has_the_page(doc)
+        thread = threading.Thread(target=kernels._begin_compile)
+        thread.start()
+        thread.join()
+        await _until(lambda: location.reload)
+        assert kernels.progress().stage == "compiling" and not kernels.served()
+        # One that decided to wait just before is sent on at once, not kept for the compile.
+        sent = []
+        kernels.when_served(lambda: sent.append(1))
+        assert sent == [1] and not kernels._waiting
+    asyncio.run(run())
+
+
 def test_a_later_start_hook_returns_before_the_kernels_load():
     # Bokeh listens once the start hook returns: with compiled kernels (a later start), the
     # hook leaves numba, the kernels and the dashboard to a thread.

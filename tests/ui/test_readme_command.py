@@ -164,9 +164,17 @@ def test_a_fresh_install_answers_at_once_with_the_compiles_progress(tmp_path):
                                   "FULLCAR_DATA_DIR": str(tmp_path / "data")})
     try:
         _wait_answering(proc, url, log_path, timeout_s=60)
-        with urllib.request.urlopen(url + "/app", timeout=10) as r:
-            html = r.read().decode()
-        assert "compiling the solver" in html   # the page's title while it compiles
+        # The page's title while it compiles; the first moment after the server listens, the
+        # start may still be looking into numba's cache (a page then says the solver loads,
+        # and is sent on to this one).
+        deadline = time.monotonic() + 30
+        while True:
+            with urllib.request.urlopen(url + "/app", timeout=10) as r:
+                html = r.read().decode()
+            if "compiling the solver" in html:
+                break
+            assert time.monotonic() < deadline, html[-2000:]
+            time.sleep(0.2)
         deadline = time.monotonic() + 30
         while "fullcar.compiling" not in _cmdlines(_processes_with(str(cache))):
             assert time.monotonic() < deadline, "no compiling child process started"
