@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture
-def fresh_progress(monkeypatch):
+def fresh_progress(monkeypatch, start_threads_joined):
     monkeypatch.setattr(kernels, "_progress", kernels.Progress())
     monkeypatch.setattr(kernels, "_started", False)
     monkeypatch.setattr(compiling, "_noticed", False)

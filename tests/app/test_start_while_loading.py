@@ -20,7 +20,7 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture
-def loading(monkeypatch):
+def loading(monkeypatch, start_threads_joined):
     """The server's state while the kernels load in the background (app/server/kernels.py)."""
     monkeypatch.setattr(kernels, "_progress", kernels.Progress(stage="loading"))
     monkeypatch.setattr(kernels, "_started", True)
@@ -85,7 +85,7 @@ def test_a_session_arriving_while_the_solver_loads_is_filled_when_it_is_ready(lo
         # the browser has the page: the page is filled once it has (Panel would hold the
         # change back as one the page's pull carries, and the browser has pulled it).
         kernels._progress.stage = "ready"
-        thread = threading.Thread(target=kernels.release_waiting)
+        thread = threading.Thread(target=kernels.release_waiting, name="fullcar-test-release")
         thread.start()
         thread.join()
         await asyncio.sleep(0.3)   # (the session's loop runs what the thread scheduled)
@@ -110,7 +110,7 @@ def test_a_session_waiting_for_a_failed_load_is_sent_to_the_page_that_says_so(lo
         location = state._locations[doc]
         _browser_has_the_page(doc)
         kernels._progress.stage = "failed"
-        threading.Thread(target=kernels.release_waiting).start()
+        threading.Thread(target=kernels.release_waiting, name="fullcar-test-release").start()
         await _until(lambda: location.reload)
         assert doc.get_model_by_name("trace_current") is None
     asyncio.run(run())
@@ -129,7 +129,7 @@ def test_a_waiting_page_is_sent_on_when_the_dashboard_cannot_even_be_imported(
         _browser_has_the_page(doc)
         monkeypatch.setitem(sys.modules, "app.server.spare", None)   # (its import fails)
         kernels._progress.stage = "failed"
-        threading.Thread(target=kernels.release_waiting).start()
+        threading.Thread(target=kernels.release_waiting, name="fullcar-test-release").start()
         await _until(lambda: location.reload)
     asyncio.run(run())
 
@@ -176,7 +176,7 @@ def test_a_session_waiting_when_the_start_finds_no_cache_goes_to_the_compiles_pa
         location = state._locations[doc]
         assert LOADING_TEXT.split("**")[1] in _texts(doc)
         _browser_has_the_page(doc)
-        thread = threading.Thread(target=kernels._begin_compile)
+        thread = threading.Thread(target=kernels._begin_compile, name="fullcar-test-compile")
         thread.start()
         thread.join()
         await _until(lambda: location.reload)
