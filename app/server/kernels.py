@@ -183,17 +183,26 @@ def start(on_ready: Callable[[], None],
 def _start_in_background(on_ready: Callable[[], None],
                          on_linear: Callable[[], dict | None] | None) -> None:
     """:func:`start`'s work on its thread: the cache read, then the load, or the compile in a
-    child process (on this thread, too)."""
+    child process (supervised from this thread) where the cache has not the kernels or
+    cannot be read (:func:`fullcar.compiling.compiled_on_disk` None)."""
     try:
         cached = compiled_on_disk()   # (numba's import, and the kernels' modules)
     except Exception as exc:   # (numba itself cannot be imported: a broken install)
         _fail(exc)
         return
-    if cached is not False:   # compiled already, or not knowable: load (or compile) here
+    if cached:   # compiled already: load
         _load_in_background(on_ready)
-    else:
+    else:   # (None, numba's cache not readable this way: the child loads it if it is there,
+        # and the server never compiles on its own thread, against every session's updates)
+        if cached is None:
+            _progress.message = UNREADABLE_CACHE
         _begin_compile()
         _compile_in_child(on_ready, on_linear)
+
+
+UNREADABLE_CACHE = ("this numba's cache cannot be read ahead, so the kernels are loaded, or "
+                    "compiled where missing, in a child process")
+"""The progress's message where :func:`fullcar.compiling.compiled_on_disk` cannot tell."""
 
 
 def _begin_compile() -> None:

@@ -75,6 +75,20 @@ def test_a_failed_child_falls_back_to_loading_in_the_server_and_says_so(
     assert "child process failed" in kernels.progress().message
 
 
+def test_a_cache_that_cannot_be_read_goes_to_the_child_and_says_so(fresh_progress,
+                                                                  monkeypatch):
+    # compiled_on_disk() None: a numba whose cache layout moved. The server's thread must not
+    # compile (it would hold the interpreter's lock against every session for minutes): the
+    # child does, or loads what is there.
+    monkeypatch.setattr(kernels, "compiled_on_disk", lambda: None)
+    monkeypatch.setattr(kernels, "COMPILE_COMMAND", [sys.executable, "-c", FAKE_CHILD, "0"])
+    ready = threading.Event()
+    kernels.start(on_ready=ready.set, background=True)
+    assert ready.wait(60), "on_ready never ran"
+    p = kernels.progress()
+    assert (p.stage, p.functions) == ("ready", 3) and p.message == kernels.UNREADABLE_CACHE
+
+
 def test_compiled_kernels_load_in_the_start_hook(fresh_progress, monkeypatch):
     calls = []
     monkeypatch.setattr(kernels, "compiled_on_disk", lambda: True)
