@@ -65,7 +65,7 @@ def _serve_while_loading() -> None:
     page = loading_page()
     page.servable(title=TITLE)
 
-    def served() -> None:   # (on the loading thread)
+    def served() -> None:   # (on the releasing thread, or here if released meanwhile)
         from app.server.sessions import in_session, when_connected
 
         if kernels.ready():

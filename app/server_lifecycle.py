@@ -65,9 +65,12 @@ def on_server_loaded(server_context: object) -> None:
     # is loading (or compiling, on a fresh install) must come at once (issue 34), and the
     # dashboard's modules (~0.4 s of imports) and numba (~0.6 s) are not needed for it. They
     # come on the loading thread.
-    from app.server import kernels
+    from app.server import documents, kernels
 
     context = getattr(server_context, "application_context", None)
+    # Every session of this app gets its Document from app/server/documents.py from now on,
+    # before Bokeh listens: plain ones until the Dashboard is served, then pages made ahead.
+    documents.install(context)
 
     def when_ready() -> None:
         from app.server import spare  # (imports the dashboard's modules)
@@ -77,14 +80,16 @@ def on_server_loaded(server_context: object) -> None:
         # A session that arrived while the solver loaded has its Document and page from
         # before the freeze: frozen, they would keep its Dashboard (filled in below) alive
         # once it ends. Then nothing is frozen (full collections walk the start's objects).
-        sessions = len(getattr(server_context, "sessions", None) or [])
+        # Such a session may not be in Bokeh's list yet (it is added once app/main.py has
+        # run), nor waiting: its Document is among documents.plain from its creation on.
+        sessions = len(getattr(server_context, "sessions", None) or []) + len(documents.plain)
         frozen = None if sessions else kernels.unless_waiting(freeze_startup_objects)
-        print(f"fullcar: {frozen} objects of the start frozen" if frozen is not None else
-              "fullcar: the start's objects are not frozen: sessions arrived while the "
-              "solver loaded", flush=True)
+        kernels.say(f"fullcar: {frozen} objects of the start frozen" if frozen is not None
+                    else "fullcar: the start's objects are not frozen: sessions arrived while "
+                    "the solver loaded")
         # The pages of the sessions that waited for the solver are filled, each Dashboard
-        # built here (after the freeze: a session's objects must stay collectable once it
-        # ends); then the next visitor's Dashboard and page.
+        # built once its browser has the page (after the freeze: a session's objects must
+        # stay collectable once it ends); then the next visitor's Dashboard and page.
         if kernels.release_waiting():
             timer = threading.Timer(SPARE_AFTER_WAITING_S, spare.build_next)
             timer.daemon = True

@@ -99,19 +99,22 @@ def dashboard_served() -> bool:
 
 
 def loading() -> bool:
-    """Whether the kernels are being loaded from numba's cache in the background (or loaded,
-    ``on_ready`` still running): a session then waits for :func:`when_served`."""
+    """Whether the start is looking into numba's cache or loading the kernels from it in the
+    background (or has loaded them, the sessions not yet released): a session then waits for
+    :func:`when_served`."""
     return _started and not _served and _progress.stage in ("loading", "ready")
 
 
 def served() -> bool:
-    """Whether sessions get the Dashboard: ``on_ready`` has run (:func:`release_waiting`)."""
+    """Whether the sessions have been released (:func:`release_waiting`, which ``on_ready``
+    calls part-way, or the start once ``on_ready`` returned; also after a failed start)."""
     return _served
 
 
 def when_served(callback: Callable[[], None]) -> None:
-    """Call ``callback`` (on the loading thread) once the start is over — ``on_ready`` has
-    run, or the load failed (then :func:`ready` is False) — or now, if it is; also (with
+    """Call ``callback`` once the sessions are released (on the releasing thread) — the
+    solver loaded, or the load failed (then :func:`ready` is False) — or now (on this thread:
+    app/main.py's, the event loop) if they are; also (with
     :func:`ready` False) once the start has found it must compile instead
     (:func:`_begin_compile`)."""
     with _waiting_lock:
@@ -161,8 +164,8 @@ def start(on_ready: Callable[[], None],
     read and the kernels loaded here (a compile runs on a thread: start returns at once);
     with it, all of that happens on a thread and start returns at once (the server's hook:
     reading numba's cache imports numba and the kernels' modules, ~0.6 s before Bokeh would
-    listen). Sessions are served the Dashboard (:func:`served`) once ``on_ready`` has
-    returned."""
+    listen). Sessions are served the Dashboard once the sessions are released
+    (:func:`release_waiting`: by ``on_ready``, or after it)."""
     global _started
     import fullcar.compiling
 
@@ -214,14 +217,14 @@ def _begin_compile() -> None:
         waiting = list(_waiting)
         _waiting.clear()
     _run_each(waiting)
-    print(f"fullcar: compiling the solver's kernels once for this machine (about "
-          f"{EXPECTED_COMPILE_S:.0f} s on 2 cores); the page shows the progress meanwhile",
-          file=sys.stderr, flush=True)
+    say(f"fullcar: compiling the solver's kernels once for this machine (about "
+         f"{EXPECTED_COMPILE_S:.0f} s on 2 cores); the page shows the progress meanwhile",
+         sys.stderr)
 
 
 def _load_here(on_ready: Callable[[], None]) -> None:
     seconds = fullcar.warm_up()
-    print(f"fullcar: solver kernels ready in {seconds:.1f} s", flush=True)
+    say(f"fullcar: solver kernels ready in {seconds:.1f} s")
     _progress.finished_s = _progress.elapsed_s
     _progress.stage = "ready"
     on_ready()
@@ -237,9 +240,24 @@ def _load_in_background(on_ready: Callable[[], None]) -> None:
 
 
 def _fail(exc: Exception) -> None:
-    LOG.error("loading the solver's kernels failed", exc_info=exc)
-    _progress.stage, _progress.message = "failed", f"the solver could not load: {exc}"
+    """The start failed: sessions are sent to the page that says so (stage "failed") — unless
+    they are served the Dashboard already (a failure after the release: logged only)."""
+    LOG.error("starting the solver failed", exc_info=exc)
+    if _served:
+        return
+    what = ("the dashboard could not start" if _progress.stage == "ready"
+            else "the solver could not load")
+    _progress.stage, _progress.message = "failed", f"{what}: {exc}"
     release_waiting()   # (a waiting session is sent to the page that says so)
+
+
+def say(text: str, stream=None) -> None:
+    """A line on the server's terminal, best effort: a closed pipe (``| tee`` gone) must not
+    fail the start."""
+    try:
+        print(text, file=stream if stream is not None else sys.stdout, flush=True)
+    except (OSError, ValueError):
+        pass
 
 
 def _compile_in_child(on_ready: Callable[[], None],
@@ -274,8 +292,8 @@ def _compile_in_child(on_ready: Callable[[], None],
     try:
         with _lock:
             _load_here(on_ready)
-        print(f"fullcar: the solver's kernels compiled in {_progress.elapsed_s:.0f} s; later "
-              "starts load them in about 1 s", file=sys.stderr, flush=True)
+        say(f"fullcar: the solver's kernels compiled in {_progress.elapsed_s:.0f} s; later "
+             "starts load them in about 1 s", sys.stderr)
     except Exception as exc:
         _fail(exc)
 

@@ -21,10 +21,8 @@ One spare at most.
 
 from __future__ import annotations
 
-import contextvars
 import logging
 import threading
-import weakref
 from collections.abc import Callable
 from concurrent.futures import Future
 from dataclasses import dataclass, field
@@ -37,7 +35,7 @@ from panel.io.state import set_curdoc
 from tornado.ioloop import IOLoop
 
 from app.dashboard import Dashboard
-from app.server import kernels
+from app.server import documents
 from app.server.sessions import in_session, session_gone, when_connected
 from app.views.layout import TITLE, page_shell
 
@@ -120,24 +118,38 @@ it has loaded: the browser builds the first screen first."""
 def fill_waiting_page(doc: Document, page: pn.Row, attach: Callable[[Dashboard], None],
                       loop: IOLoop) -> None:
     """For a session that arrived while the server loaded the solver
-    (:func:`app.views.layout.loading_page`): its Dashboard built here (the loading thread),
-    then, on the session's event ``loop``, the page filled with it (its models made there,
-    ~0.3 s) and ``attach(dashboard)`` run in the session."""
+    (:func:`app.views.layout.loading_page`), once its browser has the page: its Dashboard
+    built on a thread of its own, then, on the session's event ``loop``, the page filled with
+    it (its models made there, ~0.3 s) and ``attach(dashboard)`` run in the session. Called
+    from the thread that released the waiting sessions, or from the event loop itself (a
+    session that registered after the release).
+
+    Why only once its browser has the page: a tab reloaded while the solver loaded leaves a
+    session that Bokeh keeps for ~15–30 s and whose browser never connects; built at the
+    release, each such Dashboard would come before the live tab's."""
     if session_gone(doc):   # (its browser left while the solver loaded: nothing to build)
         _server_log.info("a page that waited for the solver has gone before it was filled")
         return
-    # Built on a Document of its own (the reason: _fill's), not the session's: this thread
-    # must not touch a live session's Document (the Dashboard's first update holds one).
-    with set_curdoc(Document()):
-        dashboard = Dashboard()
 
-    def fill() -> None:
-        with hold(doc):
-            dashboard.fill(page, later=lambda late: in_session(doc, late, LATE_PART_MS))
-            attach(dashboard)
-        _server_log.info(FILLED_AFTER_LOAD)
+    def build() -> None:   # (on its own thread)
+        # Built on a Document of its own (the reason: _fill's), not the session's: this
+        # thread must not touch a live session's Document (the Dashboard's first update holds
+        # one).
+        with set_curdoc(Document()):
+            dashboard = Dashboard()
 
-    in_session(doc, lambda: when_connected(fill), loop=loop)
+        def fill() -> None:
+            with hold(doc):
+                dashboard.fill(page, later=lambda late: in_session(doc, late, LATE_PART_MS))
+                attach(dashboard)
+            _server_log.info(FILLED_AFTER_LOAD)
+
+        in_session(doc, fill, loop=loop)
+
+    def connected() -> None:
+        threading.Thread(target=build, daemon=True, name="fullcar-waiting-dashboard").start()
+
+    in_session(doc, lambda: when_connected(connected), loop=loop)
 
 
 FILLED_AFTER_LOAD = "a page that waited for the solver is filled"
@@ -165,66 +177,23 @@ def _fill(future: Future[Prepared]) -> None:
 
 
 # -- handing the Document made ahead to the next session ---------------------------------------
-_creating: contextvars.ContextVar[object | None] = contextvars.ContextVar(
-    "fullcar_creating_session_for", default=None)
-"""The Bokeh ApplicationContext whose ``create_session_if_needed`` is running (in this task)."""
-_ours: list[object] = []
-"""The ApplicationContexts of this app (one per ``panel serve``): only theirs get pages."""
 _handed: dict[Document, Prepared] = {}
 """Documents made ahead and given to a session, until its ``app/main.py`` claims them."""
 
 
 def serve_documents_made_ahead(application_context: object) -> None:
     """From now on, spares come with their page's Document, and the sessions of
-    ``application_context`` (this app's, from ``on_server_loaded``) start in it.
-
-    Bokeh's ``ApplicationContext.create_session_if_needed`` makes a new session's Document
-    with the module-level name ``Document()`` (bokeh/server/contexts.py) before it runs the
-    app's code; that name is pointed at :func:`_new_document`, and the method is wrapped to
-    say, for the call, which application the Document is for: other apps served by the same
-    process get a new ``Document()`` as before. If a later Bokeh no longer makes its Documents
-    that way, nothing is handed over and every session builds its page itself, as before
-    (tests/app/test_spare.py fails to say so)."""
+    ``application_context`` (this app's, from ``on_server_loaded``) start in it
+    (:func:`app.server.documents.install`, done already by the server's start hook)."""
     global _make_pages
-    from bokeh.server import contexts
-
-    if application_context is None:   # not a server's (a test's stand-in): nothing to serve
-        return
-    _make_pages = True
-    if application_context not in _ours:
-        _ours.append(application_context)
-    if getattr(contexts.ApplicationContext, "_fullcar_wrapped", False):
-        return
-    original = contexts.ApplicationContext.create_session_if_needed
-
-    async def create_session_if_needed(self, *args, **kwargs):
-        token = _creating.set(self)
-        try:
-            return await original(self, *args, **kwargs)
-        finally:
-            _creating.reset(token)
-
-    contexts.ApplicationContext.create_session_if_needed = (   # type: ignore[method-assign]
-        create_session_if_needed)
-    contexts.ApplicationContext._fullcar_wrapped = True   # type: ignore[attr-defined]
-    contexts.Document = _new_document   # type: ignore[assignment,misc]
+    if documents.install(application_context):
+        _make_pages = True
 
 
-_plain: weakref.WeakSet[Document] = weakref.WeakSet()
-"""Documents made plain for this app's sessions before the Dashboard was served: such a
-session builds its own page if app/main.py finds the Dashboard served by then."""
-
-
-def _new_document() -> Document:
-    """A new session's Document: the spare's, with its page, for this app once the Dashboard
-    is served (:func:`app.server.kernels.dashboard_served`, app/main.py's condition: before,
-    its session waits for the solver or sees the compile's progress); else a new one."""
-    if _creating.get() not in _ours:
-        return Document()
-    if not kernels.dashboard_served():
-        doc = Document()
-        _plain.add(doc)
-        return doc
+def hand_over() -> Document:
+    """A new session's Document once the Dashboard is served
+    (:func:`app.server.documents.new_document`): the spare's, with its page, else a new one;
+    kept in ``_handed`` for the session's :func:`session_page`."""
     prepared = take_prepared()
     if prepared.document is None:   # its build failed, or it was built before pages were
         doc = Document()
@@ -237,15 +206,16 @@ def _new_document() -> Document:
 
 def session_page(doc: Document | None) -> Prepared:
     """This session's Dashboard with its page in ``doc`` (the session's): the one made ahead
-    where the session was given it, else one made now (its Dashboard the spare's, if any).
-    The page's late part is given to ``pn.state.onload``."""
+    where the session was given it (:func:`hand_over`), else one made now: its Dashboard the
+    spare's where that has no page, else a new one. The page's late part is given to
+    ``pn.state.onload``."""
     if doc is None:
         raise RuntimeError("app/main.py runs in a session: `panel serve app/`")
     prepared = _handed.pop(doc, None)
-    if prepared is None and doc in _plain:
+    if prepared is None and doc in documents.plain:
         # Made just before the Dashboard was served, and served by the time app/main.py ran:
         # not a Bokeh that makes Documents another way (_let_go), a page of its own.
-        _plain.discard(doc)
+        documents.plain.discard(doc)
         prepared = Prepared(Dashboard())
     elif prepared is None:
         prepared = take_prepared()

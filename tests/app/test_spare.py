@@ -5,7 +5,7 @@ import threading
 import pytest
 
 from app.dashboard import Dashboard
-from app.server import spare
+from app.server import kernels, spare
 
 
 @pytest.fixture(autouse=True)
@@ -95,13 +95,13 @@ def documents_made_ahead(monkeypatch):
     monkeypatch.setattr(contexts.ApplicationContext, "create_session_if_needed",
                         contexts.ApplicationContext.create_session_if_needed)
     monkeypatch.setattr(contexts.ApplicationContext, "_fullcar_wrapped", False, raising=False)
-    monkeypatch.setattr(spare, "_ours", [])
+    monkeypatch.setattr(spare.documents, "_ours", [])
     monkeypatch.setattr(spare, "_handed", {})
     monkeypatch.setattr(spare, "_make_pages", False)
     # The server's state once the solver is loaded (pages are handed over only then): this
     # file run alone would otherwise see the state of a process that never started it.
-    monkeypatch.setattr(spare.kernels, "_progress", spare.kernels.Progress(stage="ready"))
-    monkeypatch.setattr(spare.kernels, "_served", True)
+    monkeypatch.setattr(kernels, "_progress", kernels.Progress(stage="ready"))
+    monkeypatch.setattr(kernels, "_served", True)
     got: dict = {}
 
     def main_py(doc):   # what app/main.py does with its session's document
@@ -183,15 +183,16 @@ def test_a_session_made_before_the_dashboard_is_served_takes_no_page_made_ahead(
     from panel.io.state import set_curdoc
     spare.build_next(wait=True)
     ahead = spare._spare.result()
-    monkeypatch.setattr(spare.kernels, "_served", False)
-    token = spare._creating.set(spare._ours[0])   # (what Bokeh's session creation says)
+    monkeypatch.setattr(kernels, "_served", False)
+    documents = spare.documents
+    token = documents._creating.set(documents._ours[0])   # (what Bokeh's creation says)
     try:
-        doc = spare._new_document()
+        doc = documents.new_document()
     finally:
-        spare._creating.reset(token)
+        documents._creating.reset(token)
     assert doc is not ahead.document and doc not in spare._handed
     assert spare._spare is not None and spare._spare.result() is ahead
-    monkeypatch.setattr(spare.kernels, "_served", True)
+    monkeypatch.setattr(kernels, "_served", True)
     with set_curdoc(doc):
         mine = spare.session_page(doc)
     assert mine.document is doc and doc.roots and mine.dashboard is not ahead.dashboard

@@ -74,7 +74,19 @@ async def _until(condition, timeout_s: float = 20.0) -> None:
         await asyncio.sleep(0.02)
 
 
-def test_a_session_arriving_while_the_solver_loads_is_filled_when_it_is_ready(loading):
+def test_a_session_arriving_while_the_solver_loads_is_filled_when_it_is_ready(loading,
+                                                                           monkeypatch):
+    # Its Dashboard is built only once its browser has the page: a tab reloaded during the
+    # load leaves a session whose browser never connects, and its Dashboard would be built
+    # before the live tab's.
+    from app.dashboard import Dashboard
+    built = []
+
+    def counted():
+        built.append(1)
+        return Dashboard()
+    monkeypatch.setattr(spare, "Dashboard", counted)
+
     async def run():
         doc = await _app_main_session("s1")()
         # At once: the page, saying that the solver loads; no dashboard yet.
@@ -89,7 +101,7 @@ def test_a_session_arriving_while_the_solver_loads_is_filled_when_it_is_ready(lo
         thread.start()
         thread.join()
         await asyncio.sleep(0.3)   # (the session's loop runs what the thread scheduled)
-        assert doc.get_model_by_name("trace_current") is None
+        assert doc.get_model_by_name("trace_current") is None and built == []
         _browser_has_the_page(doc)
 
         def drawn():
@@ -97,7 +109,7 @@ def test_a_session_arriving_while_the_solver_loads_is_filled_when_it_is_ready(lo
             return trace is not None and len(trace.data["y"]) > 0
         await _until(drawn)
         assert LOADING_TEXT.split("**")[1] not in _texts(doc)   # the line has gone
-        assert kernels.served()
+        assert kernels.served() and built == [1]
         # The late part (the recordings' drop zone) follows the first screen.
         await _until(lambda: any(type(m).__name__ == "FileDropper" for m in doc.models))
     asyncio.run(run())
@@ -208,3 +220,55 @@ print(round(time.perf_counter() - t, 2), kernels.progress().stage, kernels.loadi
                          check=True, timeout=60)
     took, stage, loading, dashboard = out.stdout.split()
     assert float(took) < 10 and (stage, loading, dashboard) == ("loading", "True", "False")
+
+
+def test_the_start_hook_gives_sessions_their_documents_before_bokeh_listens():
+    # A session whose Document was made before the hook took over Bokeh's would be taken
+    # for a Bokeh that makes Documents another way: pages made ahead would stop for good.
+    probe = f"""
+import sys, threading
+sys.path.insert(0, {str(ROOT)!r})
+import app.server.kernels as kernels
+held = threading.Event()
+kernels.compiled_on_disk = lambda: held.wait(30) or True
+from bokeh.server import contexts
+from app import server_lifecycle
+from app.server import documents
+
+class Server:
+    application_context = object()
+
+server_lifecycle.on_server_loaded(Server())
+token = documents._creating.set(Server.application_context)
+doc = contexts.Document()
+print(contexts.Document is documents.new_document, doc in documents.plain,
+      kernels.progress().stage, "app.dashboard" in sys.modules)
+"""
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                         check=True, timeout=60)
+    assert out.stdout.split() == ["True", "True", "loading", "False"]
+
+
+def test_a_failure_after_the_load_says_what_failed_and_after_the_release_fails_nothing(
+        loading, monkeypatch):
+    import fullcar
+
+    monkeypatch.setattr(fullcar, "warm_up", lambda: 0.0)
+
+    def broken_dashboard():
+        raise ImportError("no module named app.dashboard")
+    kernels._load_in_background(broken_dashboard)
+    p = kernels.progress()
+    assert p.stage == "failed" and p.message.startswith("the dashboard could not start")
+    # Once sessions are served the Dashboard, a failure is logged, not turned into "failed".
+    monkeypatch.setattr(kernels, "_progress", kernels.Progress(stage="ready"))
+    kernels._fail(RuntimeError("can't start new thread"))
+    assert kernels.progress().stage == "ready" and kernels.served()
+
+
+def test_the_start_says_its_lines_best_effort(monkeypatch):
+    import io
+    closed = io.StringIO()
+    closed.close()
+    monkeypatch.setattr(sys, "stdout", closed)
+    kernels.say("fullcar: solver kernels ready in 0.4 s")   # (a pipe gone: no error)
