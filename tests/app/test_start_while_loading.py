@@ -272,3 +272,49 @@ def test_the_start_says_its_lines_best_effort(monkeypatch):
     closed.close()
     monkeypatch.setattr(sys, "stdout", closed)
     kernels.say("fullcar: solver kernels ready in 0.4 s")   # (a pipe gone: no error)
+
+
+WHEN_READY_PROBE = """
+import sys, threading, time
+sys.path.insert(0, {root!r})
+import gc
+import app.server.kernels as kernels
+import fullcar
+held = threading.Event()
+fullcar.warm_up = lambda: held.wait(30) and 0.0   # (the load, held until the session came)
+from app import server_lifecycle
+server_lifecycle.SPARE_AFTER_WAITING_S = 0.1
+
+class Server:
+    application_context = object()
+    sessions = []
+
+server_lifecycle.on_server_loaded(Server())
+deadline = time.monotonic() + 30
+while "fullcar-start" not in [t.name for t in threading.enumerate()]:
+    time.sleep(0.01)
+sent = []
+if {waiting!r}:
+    kernels.when_served(lambda: sent.append(kernels.ready()))
+held.set()
+from app.server import spare   # (waits for the start's own import of it)
+while (spare._spare is None or not spare._spare.done()) and time.monotonic() < deadline:
+    time.sleep(0.05)
+print(kernels.served(), sent, gc.get_freeze_count() > 0, spare._make_pages,
+      spare._spare.result().document is not None)
+"""
+
+
+@pytest.mark.parametrize("waiting", [False, True])
+def test_once_loaded_the_start_serves_freezes_unless_sessions_waited_and_makes_a_page(
+        waiting):
+    # The start hook's own when_ready, run as the server runs it (in a process of its own:
+    # it freezes that process's objects): the waiting session is sent on with the solver
+    # ready, the start's objects are frozen only where no session waited, and the next
+    # visitor's page is made ahead either way (at once, or on the timer).
+    probe = WHEN_READY_PROBE.format(root=str(ROOT), waiting=waiting)
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                         check=True, timeout=90)
+    words = out.stdout.strip().splitlines()[-1]
+    expected = (f"True {[True] if waiting else []} {not waiting} True True")
+    assert words == expected, out.stdout[-2000:] + out.stderr[-2000:]
