@@ -154,7 +154,7 @@ def _processes_with(marker: str) -> list[int]:
 
 
 @pytest.mark.skipif(not Path("/proc/self/environ").exists(), reason="needs Linux /proc")
-def test_a_fresh_install_answers_at_once_with_the_compiles_progress(tmp_path):
+def test_a_fresh_install_answers_at_once_with_the_compiles_progress(browser, tmp_path):
     # An empty numba cache is a fresh install: the solver compiles in a child process while
     # the page says so (about 2 minutes of one core; the test stops the server well before).
     cache = tmp_path / "numba-cache-fresh-install"
@@ -162,8 +162,17 @@ def test_a_fresh_install_answers_at_once_with_the_compiles_progress(tmp_path):
     proc, url, log_path = _serve_as_the_readme_says(
         "panel-serve-fresh.log", {"NUMBA_CACHE_DIR": str(cache),
                                   "FULLCAR_DATA_DIR": str(tmp_path / "data")})
+    context = browser.new_context()
     try:
         _wait_answering(proc, url, log_path, timeout_s=60)
+        # A browser at once, as a user's: whatever page it gets first (the start may still
+        # be looking into numba's cache: a page that says the solver loads), it ends on the
+        # compile's progress bar.
+        page = context.new_page()
+        page.goto(url + "/app")
+        page.wait_for_function(
+            "() => window.Bokeh && Bokeh.documents.length > 0 && [...Bokeh.documents[0]"
+            ".all_models].some(m => m.constructor.__name__ === 'Progress')", timeout=30000)
         # The page's title while it compiles; the first moment after the server listens, the
         # start may still be looking into numba's cache (a page then says the solver loads,
         # and is sent on to this one).
@@ -180,6 +189,7 @@ def test_a_fresh_install_answers_at_once_with_the_compiles_progress(tmp_path):
             assert time.monotonic() < deadline, "no compiling child process started"
             time.sleep(0.2)
     finally:
+        context.close()
         _stop(proc)
     # The child ends with its server (no compiler left running).
     deadline = time.monotonic() + 15
