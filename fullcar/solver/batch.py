@@ -72,9 +72,8 @@ def simulate_chunk(chunk: list[Scenario], t: np.ndarray, fs: float, names: list[
                              keep_pieces)
     if trajectory is not None:
         piecewise.run()
-    load = piecewise.tyre_loads()                         # (n, 4, T) total tyre load, N
-    stats = {"min_tyre_load": np.where(unilateral[:, None], np.maximum(load.min(axis=2), 0.0),
-                                       load.min(axis=2)),
+    low, pulled, rises = piecewise.tyre_load_stats()   # (n, 4): N; samples, runs below 0
+    stats = {"min_tyre_load": np.where(unilateral[:, None], np.maximum(low, 0.0), low),
              "airborne_s": piecewise.airborne, "lift_offs": piecewise.lift_offs,
              "stop_hits": piecewise.stop_hits}
     # The outputs take the road rate by central differences (as the linear model's do), the
@@ -87,9 +86,7 @@ def simulate_chunk(chunk: list[Scenario], t: np.ndarray, fs: float, names: list[
             floor = np.where(unilateral, -f0, -np.inf)[:, None]
             np.maximum(y[:, j], floor, out=y[:, j])
     linear = np.flatnonzero(~unilateral)
-    if linear.size:
-        pulls = load[linear] < 0
-        stats["airborne_s"][linear] = pulls.sum(axis=2) / fs
-        stats["lift_offs"][linear] = (pulls[:, :, 1:] & ~pulls[:, :, :-1]).sum(axis=2) \
-            + pulls[:, :, 0]
+    if linear.size:      # a linear tyre's "airborne" time and lift-offs: it pulls
+        stats["airborne_s"][linear] = pulled[linear] / fs
+        stats["lift_offs"][linear] = rises[linear]
     return y[:, :n_out], stats

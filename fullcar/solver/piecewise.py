@@ -108,22 +108,21 @@ class PiecewiseRun:
         self.lift_offs = np.zeros((n, 4), dtype=np.int64)
         self.stop_hits = np.zeros((n, 4), dtype=np.int64)
 
-    def tyre_loads(self) -> np.ndarray:
-        """Total tyre loads s = F0 + k_t (z_r − z_u) + c_t (ż_r − ż_u), (N, 4, L) in N, at
-        the samples (road rate by central differences, as the outputs), +inf past each
-        scenario's ``valid_until``: there no load is below the smallest before it, nor below
-        zero unless one before it was (certified by :meth:`_fill_guard_tail` and
-        :func:`fullcar.solver._kernels.bounds.add_free_tail`), so minima and counts of negative
-        loads read from it are those of the whole run."""
-        length = int(self.valid_until.max())
-        load = self.y[:, self.n_out:self.n_out + 4, :length] + self.g.g0[:, :4, None]
-        if self.damped and self.n_t > 1:
-            ct = np.einsum("nii->ni", self.g.r[:, :4])
-            rate = np.gradient(self.u[:, :, :min(length + 1, self.n_t)], self.h, axis=2)
-            load += ct[:, :, None] * rate[:, :, :length]
-        load[np.arange(length)[None, None, :] >= self.valid_until[:, None, None]
-             + np.zeros((1, 4, 1), dtype=np.int64)] = np.inf
-        return load
+    def tyre_load_stats(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Each tyre's smallest total load over the run, s = F0 + k_t (z_r − z_u) + c_t (ż_r −
+        ż_u) at the samples (N, 4) N, with the road rate by central differences, as the
+        outputs'; and the samples where it is negative and the runs of them (N, 4) int64, the
+        linear tyre's pulls (:func:`fullcar.solver._kernels.bounds.tyre_load_stats`). Each
+        scenario's rows are read up to its ``valid_until``: beyond, no load is below the
+        smallest before it, nor below zero unless one before it was."""
+        n = self.y.shape[0]
+        low = np.empty((n, 4))
+        pulled, rises = np.empty((n, 4), dtype=np.int64), np.empty((n, 4), dtype=np.int64)
+        # One pass in compiled code: the (N, 4, T) loads, their rate and an inf mask past
+        # valid_until, built to take a minimum, cost ~15 µs per scenario of numpy.
+        bounds.tyre_load_stats(self.y, self.n_out, self.u, float(self.h), self.g.r,
+                               self.damped, self.g.g0, self.valid_until, low, pulled, rises)
+        return low, pulled, rises
 
     def _fill_guard_tail(self) -> None:
         """Fill the guard rows after the road's last change only as far as they can matter

@@ -1,7 +1,8 @@
 """The solver's compiled kernels (fullcar/solver/_kernels/) called directly, on small systems
 whose answers are known in closed form: the exact step of a defective system, a switch
 located inside a sample step, guards that cross together, and the guard rows' deferred tail;
-a contact state's one-step maps against one matrix exponential.
+a contact state's one-step maps against one matrix exponential; the tyre loads' statistics
+against numpy.
 The end-to-end checks against independent integrators are in tests/solver/test_contact.py."""
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from fullcar.solver._kernels.bounds import SAFE_BLOCK, fill_guard_tail
+from fullcar.solver._kernels.bounds import SAFE_BLOCK, fill_guard_tail, tyre_load_stats
 from fullcar.solver._kernels.coast import COAST_BLOCK, MAX_BLOCK, build_modes, coast
 from fullcar.solver._kernels.instant import hermite_root, locate, propagate, state_terms
 from fullcar.solver._kernels.pieces import series_terms, spectral_bound, step_maps
@@ -172,6 +173,48 @@ def _coasting(x0: np.ndarray, state: int, n_t: int = 1000, fs: float = 1000.0):
     t = np.arange(n_t) / fs
     exact = x0[0] * np.exp(rates[0] * t) + x0[1] * np.exp(rates[1] * t)
     return reached, y[0, 0], exact, x, x0 * np.exp(rates * reached / fs)
+
+
+
+def _numpy_tyre_load_stats(y, n_out, u, h, gr, damped, g0, valid_until):
+    """The tyre loads' statistics as numpy takes them (the solver's way before the kernel):
+    the (N, 4, L) loads, their road rate by np.gradient, +inf past each valid_until."""
+    length = int(valid_until.max())
+    load = y[:, n_out:n_out + 4, :length] + g0[:, :4, None]
+    if damped and u.shape[2] > 1:
+        rate = np.gradient(u[:, :, :min(length + 1, u.shape[2])], h, axis=2)
+        load += np.einsum("nii->ni", gr[:, :4])[:, :, None] * rate[:, :, :length]
+    load[np.arange(length)[None, None, :] >= valid_until[:, None, None]
+         + np.zeros((1, 4, 1), dtype=np.int64)] = np.inf
+    pulls = load < 0
+    return (load.min(axis=2), pulls.sum(axis=2),
+            (pulls[:, :, 1:] & ~pulls[:, :, :-1]).sum(axis=2) + pulls[:, :, 0])
+
+
+@pytest.mark.parametrize("n_t", [1, 2, 3, 50])
+@pytest.mark.parametrize("damped", [False, True])
+def test_tyre_load_stats_are_numpys_to_the_bit_up_to_each_valid_length(n_t, damped):
+    # Loads that cross zero often; past each scenario's valid length the rows hold far lower
+    # values, which must not count. Valid lengths at both ends of the run and between, and
+    # the run's last sample (one-sided road rate) inside and outside them.
+    rng = np.random.default_rng(n_t)
+    n, n_out = 7, 2
+    valid = np.minimum(np.array([1, 2, n_t - 1, n_t, n_t, max(n_t // 2, 1), 3]), n_t)
+    valid = np.maximum(valid, 1).astype(np.int64)
+    y = rng.uniform(-400.0, 400.0, (n, n_out + 6, n_t))
+    for s in range(n):
+        y[s, :, valid[s]:] = -1e6
+    u = rng.uniform(-0.05, 0.05, (n, 4, n_t))
+    gr = np.zeros((n, 6, 4))
+    gr[:, np.arange(4), np.arange(4)] = rng.uniform(0.0, 300.0, (n, 4)) if damped else 0.0
+    g0 = rng.uniform(100.0, 300.0, (n, 6))
+    low, pulled, rises = np.empty((n, 4)), np.empty((n, 4), np.int64), np.empty((n, 4), np.int64)
+    tyre_load_stats(y, n_out, u, 1e-3, gr, damped, g0, valid, low, pulled, rises)
+    want = _numpy_tyre_load_stats(y, n_out, u, 1e-3, gr, damped, g0, valid)
+    np.testing.assert_array_equal(low, want[0])
+    np.testing.assert_array_equal(pulled, want[1])
+    np.testing.assert_array_equal(rises, want[2])
+    assert (pulled > 0).any() and (low > -1e5).all()
 
 
 def test_a_coast_keeps_a_velocity_that_decays_to_zero_from_one_side_to_the_end():

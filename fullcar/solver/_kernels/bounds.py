@@ -192,8 +192,8 @@ def _add_outputs_blocked(y, n_out, s, j0, cr, ci, poles, zr, zi, fixed, whole):
 
 @njit(cache=True, nogil=True, inline="always")
 def _load(y, n_out, u, fs, gr, g0, s, g, j):
-    """Tyre g's total load at sample j as :meth:`fullcar.solver.piecewise.PiecewiseRun.tyre_loads`
-    reads it (road rate by central differences, one-sided at the ends); ``gr``, ``g0`` the
+    """Tyre g's total load at sample j, as :func:`tyre_load_stats` reads it up to rounding (road
+    rate by central differences, one-sided at the ends); ``gr``, ``g0`` the
     guards' R and g0. Inlined, on arrays taken out of ``gd`` once by the caller: it runs per
     sample and guard, and each call and each taking is an atomic reference count up and down
     per array (numba's NRT_incref/decref)."""
@@ -204,6 +204,45 @@ def _load(y, n_out, u, fs, gr, g0, s, g, j):
         for w in range(4):
             val += gr[s, g, w] * (u[s, w, hi] - u[s, w, lo]) * fs / (hi - lo)
     return val
+
+
+
+@njit(cache=True, nogil=True)
+def tyre_load_stats(y, n_out, u, h, gr, damped, g0, valid_until, low, pulled, rises):
+    """Each tyre's smallest total load s = F0 + k_t (z_r − z_u) + c_t (ż_r − ż_u) (N) into
+    ``low`` (N, 4), and for a linear tyre's statistics the samples where it is negative into
+    ``pulled`` and the runs of them into ``rises`` (N, 4, int64), over samples
+    j < ``valid_until`` (N,) of the tyre rows ``y[:, n_out:n_out + 4]`` ((N, P, T), without
+    g0). Beyond valid_until no load is below the smallest before it, nor below zero unless
+    one before it was (:meth:`fullcar.solver.piecewise.PiecewiseRun._fill_guard_tail`,
+    :func:`add_free_tail`), so these are the whole run's. ``damped``: add c_t ż_r, c_t =
+    ``gr[:, g, g]`` (N·s/m), the road rate (u (N, 4, T) m, sample step ``h`` s) taken as
+    np.gradient takes it, central inside and one-sided at the run's two ends, in the same
+    operations, so the values are the outputs' to the last bit. A NaN load makes ``low``
+    NaN, as a minimum taken by numpy would be."""
+    n_t = u.shape[2]
+    rated = damped and n_t > 1
+    for s in range(y.shape[0]):
+        for g in range(4):
+            smallest, count, runs, before = np.inf, 0, 0, False
+            ct = gr[s, g, g]
+            for j in range(valid_until[s]):
+                val = y[s, n_out + g, j] + g0[s, g]
+                if rated:
+                    if j == 0:
+                        rate = (u[s, g, 1] - u[s, g, 0]) / h
+                    elif j == n_t - 1:
+                        rate = (u[s, g, j] - u[s, g, j - 1]) / h
+                    else:
+                        rate = (u[s, g, j + 1] - u[s, g, j - 1]) / (2.0 * h)
+                    val += ct * rate
+                if val < smallest or val != val:     # (once NaN, it stays: NaN < x is false)
+                    smallest = val
+                pulls = val < 0.0
+                count += pulls
+                runs += pulls and not before
+                before = pulls
+            low[s, g], pulled[s, g], rises[s, g] = smallest, count, runs
 
 
 @njit(cache=True, nogil=True)
