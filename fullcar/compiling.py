@@ -7,7 +7,8 @@ install and keeps the machine code in its cache (beside the sources, or in
 2-core build machine (2026-12-22, numba 0.68): the compile takes about
 :data:`EXPECTED_COMPILE_S` seconds of one core, ~165 compile events, 90 % of it in the contact
 solver's walk (:mod:`fullcar.solver._kernels.walk`, whose functions take the chunk's data as
-one large tuple); the linear solver's kernels alone take ~10 s. Nothing here changes a result.
+one large tuple); the linear solver's kernels alone (with the bounds that fill the tyre rows'
+tails, :mod:`fullcar.solver._kernels.bounds`) take ~15 s. Nothing here changes a result.
 """
 
 from __future__ import annotations

@@ -60,18 +60,19 @@ def simulate_chunk(chunk: list[Scenario], t: np.ndarray, fs: float, names: list[
     c_all = np.concatenate([c, g.h], axis=1)
     d_all = np.concatenate([d, g.j], axis=1)
     r_all = np.concatenate([d_rate, np.zeros_like(g.j)], axis=1)
-    trajectory = LinearTrajectory(len(chunk), a.shape[1]) if g.enabled.any() else None
-    # With guards to follow, the rows' linear tails are left to the piecewise run: the
-    # guards' filled only as far as they matter, the outputs' where the walk does not write
-    # them whole (a walked scenario's in the pass that adds its deviation's free response).
-    y = simulate_lti(a, b, b_rate, c_all, d_all, r_all, u, fs, trajectory,
-                     tail_rows=0 if trajectory is not None else None,
+    trajectory = LinearTrajectory(len(chunk), a.shape[1])
+    # The rows' linear tails are left to the piecewise run: the guards' filled only as far
+    # as they matter, the outputs' where the walk does not write them whole (a walked
+    # scenario's in the pass that adds its deviation's free response). So also where no
+    # guard is enabled (linear tyres, no stops, no two-slope dampers): the tyre rows are
+    # filled only as far as their minimum and pulls can change, not to the run's end for
+    # tyre_load_stats to read (their free response to the end was ~0.1 ms a scenario of 10 s).
+    y = simulate_lti(a, b, b_rate, c_all, d_all, r_all, u, fs, trajectory, tail_rows=0,
                      modes=(systems.lam, systems.vec, systems.vinv), span=span)
     n_out = len(names)
     piecewise = PiecewiseRun(y, n_out, names, c, g, trajectory, u, fs, vehicles, kt,
                              keep_pieces)
-    if trajectory is not None:
-        piecewise.run()
+    piecewise.run()
     low, pulled, rises = piecewise.tyre_load_stats()   # (n, 4): N; samples, runs below 0
     stats = {"min_tyre_load": np.where(unilateral[:, None], np.maximum(low, 0.0), low),
              "airborne_s": piecewise.airborne, "lift_offs": piecewise.lift_offs,

@@ -79,8 +79,8 @@ class PiecewiseRun:
                  vehicles: list[Vehicle], kt: np.ndarray, keep_pieces: bool = False) -> None:
         self.y, self.n_out, self.u, self.fs, self.h = y, n_out, u, fs, 1.0 / fs
         self.n_t = u.shape[2]
-        # None only where no guard is enabled: then run() finds nothing to correct and the
-        # trajectory is never read.
+        # None only for a run never run (simulate_chunk always keeps the trajectory, also
+        # where no guard is enabled: then run() fills the tails and finds nothing to correct).
         self.g, self.traj = guards, cast(LinearTrajectory, trajectory)
         # The guard rows are the kinds the chunk's cars use (contact.kinds_in_use): row g is
         # guard guards.index[g], the bit 1 << index[g] of a contact state (gd[6]).
