@@ -170,6 +170,8 @@ def test_contact_state_systems_are_the_base_plus_one_difference_per_guard(cars, 
     (0.05, 0.45, 0.0, "unilateral"),    # the seed's bump: every wheel flies
     (0.08, 0.45, 500.0, "unilateral"),
     (0.05, 0.45, 0.0, "linear"),        # the tyre pulls: its time below zero and the count
+    (0.01, 0.10, 0.0, "linear"),        # linear tyres' rows are filled only as far as the
+                                        # bound says too: the rear minimum in the free decay
 ])
 def test_contact_statistics_equal_those_read_off_the_whole_tyre_forces(height, length, ct,
                                                                       contact):
