@@ -240,7 +240,10 @@ class PiecewiseRun:
         short = until[rows] < k0 + length
         if short.any():      # walked rows: the walk writes theirs from k + 1 on
             part[short] *= (np.arange(length) < (until[rows][short] - k0)[:, None])[:, None]
-        self.y[rows, :n_out, k0:k0 + length] += part
+        if rows.size == self.y.shape[0]:   # every row (none walked): in place, as a view
+            self.y[:, :n_out, k0:k0 + length] += part
+        else:     # (a fancy index gathers the rows, adds, and scatters them back)
+            self.y[rows, :n_out, k0:k0 + length] += part
         return out_fixed
 
     def _start_pool(self, scen: np.ndarray, cache: bool) -> None:
