@@ -79,8 +79,8 @@ class PiecewiseRun:
                  vehicles: list[Vehicle], kt: np.ndarray, keep_pieces: bool = False) -> None:
         self.y, self.n_out, self.u, self.fs, self.h = y, n_out, u, fs, 1.0 / fs
         self.n_t = u.shape[2]
-        # None only where no guard is enabled: then run() finds nothing to correct and the
-        # trajectory is never read.
+        # None only for a run never run (simulate_chunk always keeps the trajectory, also
+        # where no guard is enabled: then run() fills the tails and finds nothing to correct).
         self.g, self.traj = guards, cast(LinearTrajectory, trajectory)
         # The guard rows are the kinds the chunk's cars use (contact.kinds_in_use): row g is
         # guard guards.index[g], the bit 1 << index[g] of a contact state (gd[6]).
@@ -108,22 +108,21 @@ class PiecewiseRun:
         self.lift_offs = np.zeros((n, 4), dtype=np.int64)
         self.stop_hits = np.zeros((n, 4), dtype=np.int64)
 
-    def tyre_loads(self) -> np.ndarray:
-        """Total tyre loads s = F0 + k_t (z_r − z_u) + c_t (ż_r − ż_u), (N, 4, L) in N, at
-        the samples (road rate by central differences, as the outputs), +inf past each
-        scenario's ``valid_until``: there no load is below the smallest before it, nor below
-        zero unless one before it was (certified by :meth:`_fill_guard_tail` and
-        :func:`fullcar.solver._kernels.bounds.add_free_tail`), so minima and counts of negative
-        loads read from it are those of the whole run."""
-        length = int(self.valid_until.max())
-        load = self.y[:, self.n_out:self.n_out + 4, :length] + self.g.g0[:, :4, None]
-        if self.damped and self.n_t > 1:
-            ct = np.einsum("nii->ni", self.g.r[:, :4])
-            rate = np.gradient(self.u[:, :, :min(length + 1, self.n_t)], self.h, axis=2)
-            load += ct[:, :, None] * rate[:, :, :length]
-        load[np.arange(length)[None, None, :] >= self.valid_until[:, None, None]
-             + np.zeros((1, 4, 1), dtype=np.int64)] = np.inf
-        return load
+    def tyre_load_stats(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Each tyre's smallest total load over the run, s = F0 + k_t (z_r − z_u) + c_t (ż_r −
+        ż_u) at the samples (N, 4) N, with the road rate by central differences, as the
+        outputs'; and the samples where it is negative and the runs of them (N, 4) int64, the
+        linear tyre's pulls (:func:`fullcar.solver._kernels.bounds.tyre_load_stats`). Each
+        scenario's rows are read up to its ``valid_until``: beyond, no load is below the
+        smallest before it, nor below zero unless one before it was."""
+        n = self.y.shape[0]
+        low = np.empty((n, 4))
+        pulled, rises = np.empty((n, 4), dtype=np.int64), np.empty((n, 4), dtype=np.int64)
+        # One pass in compiled code: the (N, 4, T) loads, their rate and an inf mask past
+        # valid_until, built to take a minimum, cost ~15 µs per scenario of numpy.
+        bounds.tyre_load_stats(self.y, self.n_out, self.u, float(self.h), self.g.r,
+                               self.damped, self.g.g0, self.valid_until, low, pulled, rises)
+        return low, pulled, rises
 
     def _fill_guard_tail(self) -> None:
         """Fill the guard rows after the road's last change only as far as they can matter
@@ -241,7 +240,10 @@ class PiecewiseRun:
         short = until[rows] < k0 + length
         if short.any():      # walked rows: the walk writes theirs from k + 1 on
             part[short] *= (np.arange(length) < (until[rows][short] - k0)[:, None])[:, None]
-        self.y[rows, :n_out, k0:k0 + length] += part
+        if rows.size == self.y.shape[0]:   # every row (none walked): in place, as a view
+            self.y[:, :n_out, k0:k0 + length] += part
+        else:     # (a fancy index gathers the rows, adds, and scatters them back)
+            self.y[rows, :n_out, k0:k0 + length] += part
         return out_fixed
 
     def _start_pool(self, scen: np.ndarray, cache: bool) -> None:
