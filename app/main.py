@@ -65,14 +65,16 @@ def _serve_while_loading() -> None:
     page = loading_page()
     page.servable(title=TITLE)
 
-    def served() -> None:   # (on the releasing thread, or here if released meanwhile)
+    # (on the releasing thread, or here if released meanwhile). What it uses is bound now:
+    # if the session ends first, Bokeh empties this module's globals.
+    def served(ready=kernels.ready, attach=_attach) -> None:
         from app.server.sessions import in_session, when_connected
 
-        if kernels.ready():
+        if ready():
             # (with the dashboard's modules)
             from app.server.spare import fill_waiting_page
 
-            fill_waiting_page(doc, page, _attach, loop)
+            fill_waiting_page(doc, page, attach, loop)
         else:   # it failed (perhaps importing those): reloaded, the page says so (below)
             in_session(doc, lambda: when_connected(
                 lambda: setattr(location, "reload", True)), loop=loop)

@@ -78,15 +78,9 @@ def on_server_loaded(server_context: object) -> None:
         # Sessions of this app start in a Document whose page was made ahead (spare.py).
         spare.serve_documents_made_ahead(context)
         # A session that arrived while the solver loaded has its Document and page from
-        # before the freeze: frozen, they would keep its Dashboard (filled in below) alive
-        # once it ends. Then nothing is frozen (full collections walk the start's objects).
-        # Such a session may not be in Bokeh's list yet (it is added once app/main.py has
-        # run), nor waiting: its Document is among documents.plain from its creation on.
-        sessions = len(getattr(server_context, "sessions", None) or []) + len(documents.plain)
-        frozen = None if sessions else kernels.unless_waiting(freeze_startup_objects)
-        kernels.say(f"fullcar: {frozen} objects of the start frozen" if frozen is not None
-                    else "fullcar: the start's objects are not frozen: sessions arrived while "
-                    "the solver loaded")
+        # before the freeze; its Dashboard is built after it, and the page lets go of it at
+        # the session's end (spare.fill_waiting_page): frozen objects are never collected.
+        kernels.say(f"fullcar: {freeze_startup_objects()} objects of the start frozen")
         # The pages of the sessions that waited for the solver are filled, each Dashboard
         # built once its browser has the page (after the freeze: a session's objects must
         # stay collectable once it ends); then the next visitor's Dashboard and page.

@@ -30,8 +30,7 @@ _ours: list[object] = []
 """The ApplicationContexts of this app (one per ``panel serve``)."""
 plain: weakref.WeakSet[Document] = weakref.WeakSet()
 """Documents made plain for this app's sessions before the Dashboard was served (while they
-live): the start does not freeze its objects while there are any (:mod:`app.server_lifecycle`),
-and such a session builds its own page if app/main.py finds the Dashboard served by then."""
+live): such a session builds its own page if app/main.py finds the Dashboard served by then."""
 
 
 def install(application_context: object) -> bool:

@@ -126,15 +126,6 @@ def when_served(callback: Callable[[], None]) -> None:
     callback()
 
 
-def unless_waiting(action: Callable[[], int]) -> int | None:
-    """``action()``, unless a session waits for the solver (:func:`when_served`): then None.
-    Atomic with the sessions' registration."""
-    with _waiting_lock:
-        if _waiting:
-            return None
-        return action()
-
-
 def release_waiting() -> int:
     """From now on sessions get the Dashboard (:func:`served`); the callbacks of the sessions
     that waited (:func:`when_served`) run here. Returns how many waited."""

@@ -142,6 +142,10 @@ def fill_waiting_page(doc: Document, page: pn.Row, attach: Callable[[Dashboard],
             with hold(doc):
                 dashboard.fill(page, later=lambda late: in_session(doc, late, LATE_PART_MS))
                 attach(dashboard)
+            # The page came before the start froze its objects (app/server_lifecycle.py):
+            # frozen, it is never collected, and it would keep this Dashboard alive once the
+            # session ends (measured in a server: one Dashboard more per such session).
+            doc.on_session_destroyed(lambda _context: _let_go_of_dashboard(page))
             _server_log.info(FILLED_AFTER_LOAD)
 
         in_session(doc, fill, loop=loop)
@@ -150,6 +154,14 @@ def fill_waiting_page(doc: Document, page: pn.Row, attach: Callable[[Dashboard],
         threading.Thread(target=build, daemon=True, name="fullcar-waiting-dashboard").start()
 
     in_session(doc, lambda: when_connected(connected), loop=loop)
+
+
+def _let_go_of_dashboard(page: pn.Row) -> None:
+    """At its session's end, a waiting page's hold on its Dashboard (its views) is dropped."""
+    try:
+        page.objects = []
+    except Exception:   # (the session is over: nothing to show, only the memory to free)
+        _log.exception("emptying a page that waited for the solver failed")
 
 
 FILLED_AFTER_LOAD = "a page that waited for the solver is filled"

@@ -143,12 +143,16 @@ def test_uploads_share_one_server_wide_memory_budget():
     assert budget.held_bytes == 0
 
 
-def test_the_servers_start_keeps_blas_to_one_thread_per_call():
+def test_the_servers_start_keeps_blas_to_one_thread_per_call(monkeypatch):
     # The server's threads share the cores already; a BLAS product spread over them too
     # waited for a busy core (92 ms instead of 2.3 ms under load): app/server_lifecycle.py.
     import threadpoolctl
 
     from app import server_lifecycle
+    from app.server import kernels
+    # (only the hook's own work: a real start would load, freeze this process and release
+    # the waiting list from its thread while later tests run)
+    monkeypatch.setattr(kernels, "start", lambda **_options: None)
     controller = threadpoolctl.ThreadpoolController()
     blas = controller.select(user_api="blas")
     assert blas.lib_controllers, "no BLAS found to limit"
@@ -165,7 +169,7 @@ def test_the_servers_start_keeps_blas_to_one_thread_per_call():
 
 
 def test_the_servers_start_freezes_its_objects_but_not_the_first_visitors_dashboard(
-        monkeypatch):
+        monkeypatch, start_threads_joined):
     # A full collection walks every tracked object; the start's (~260,000, numba's above all)
     # live as long as the server and are frozen out of those passes (app/server_lifecycle.py).
     # The first visitor's Dashboard is built after the freeze: frozen, it would never be
@@ -196,11 +200,13 @@ def test_the_servers_start_freezes_its_objects_but_not_the_first_visitors_dashbo
         gc.unfreeze()
 
 
-def test_a_start_that_sessions_waited_for_freezes_nothing(monkeypatch):
+def test_a_start_that_sessions_waited_for_still_freezes_and_fills_their_pages(
+        monkeypatch, start_threads_joined):
     # A session that arrived while the solver loaded has its Document and page from before
-    # the freeze: frozen, they would keep its Dashboard alive after it ends. Its page is
-    # filled, and nothing is frozen.
+    # the freeze; its page is filled after it (and lets go of its Dashboard at the session's
+    # end: tests/ui/test_session_memory.py measures that in a server).
     import gc
+    import time
 
     from app import server_lifecycle
     from app.server import kernels, spare
@@ -210,16 +216,13 @@ def test_a_start_that_sessions_waited_for_freezes_nothing(monkeypatch):
     for name, value in (("_progress", kernels.Progress()), ("_started", False),
                         ("_served", False), ("_waiting", [lambda: filled.append(1)])):
         monkeypatch.setattr(kernels, name, value)
-
-    def loaded_here(on_ready, on_linear=None, background=False):
-        # The load itself, on this thread (a thread an earlier test started could release
-        # the waiting list while a background load ran).
-        kernels._progress.stage = "ready"
-        on_ready()
-    monkeypatch.setattr(kernels, "start", loaded_here)
     try:
         server_lifecycle.on_server_loaded(None)
-        assert filled == [1] and gc.get_freeze_count() == 0
+        deadline = time.monotonic() + 120
+        while not filled:
+            assert time.monotonic() < deadline, kernels.progress()
+            time.sleep(0.05)
+        assert kernels.ready() and gc.get_freeze_count() > 100_000
     finally:
         gc.unfreeze()
 

@@ -200,6 +200,37 @@ def test_a_session_waiting_when_the_start_finds_no_cache_goes_to_the_compiles_pa
     asyncio.run(run())
 
 
+def test_a_waiting_session_that_ended_before_the_load_is_left_alone(loading, caplog):
+    # Bokeh empties a session's app/main.py globals when the session ends (a tab closed, or
+    # never connected, during a load): its waiting callback must not need them (seen: a
+    # NameError logged with its traceback at the release).
+    async def run():
+        doc = await _app_main_session("e1")()
+        ctx = CONTEXTS[-1]
+        await ctx._discard_session(ctx.get_session("e1"), lambda _session: True)
+        kernels._progress.stage = "ready"
+        thread = threading.Thread(target=kernels.release_waiting, name="fullcar-test-release")
+        thread.start()
+        thread.join()
+        await asyncio.sleep(0.3)   # (what the release scheduled on the loop runs)
+        assert doc.session_context is None   # (ended: nothing was filled)
+    import logging
+    # (the server's loggers may not propagate: app/server/hardening.py writes them out)
+    loggers = [logging.getLogger(name) for name in ("fullcar.server", "fullcar.dashboard")]
+    levels = [logger.level for logger in loggers]
+    for logger in loggers:
+        logger.addHandler(caplog.handler)
+        logger.setLevel("INFO")
+    try:
+        asyncio.run(run())
+    finally:
+        for logger, level in zip(loggers, levels):
+            logger.removeHandler(caplog.handler)
+            logger.setLevel(level)
+    assert not [r for r in caplog.records if r.levelname == "ERROR"], caplog.text
+    assert "has gone before it was filled" in caplog.text
+
+
 def test_a_later_start_hook_returns_before_the_kernels_load():
     # Bokeh listens once the start hook returns: with compiled kernels (a later start), the
     # hook leaves numba, the kernels and the dashboard to a thread.
@@ -306,15 +337,14 @@ print(kernels.served(), sent, gc.get_freeze_count() > 0, spare._make_pages,
 
 
 @pytest.mark.parametrize("waiting", [False, True])
-def test_once_loaded_the_start_serves_freezes_unless_sessions_waited_and_makes_a_page(
-        waiting):
+def test_once_loaded_the_start_serves_freezes_and_makes_a_page(waiting):
     # The start hook's own when_ready, run as the server runs it (in a process of its own:
     # it freezes that process's objects): the waiting session is sent on with the solver
-    # ready, the start's objects are frozen only where no session waited, and the next
-    # visitor's page is made ahead either way (at once, or on the timer).
+    # ready, the start's objects are frozen, and the next visitor's page is made ahead
+    # either way (at once, or on the timer).
     probe = WHEN_READY_PROBE.format(root=str(ROOT), waiting=waiting)
     out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
                          check=True, timeout=90)
     words = out.stdout.strip().splitlines()[-1]
-    expected = (f"True {[True] if waiting else []} {not waiting} True True")
+    expected = f"True {[True] if waiting else []} True True True"
     assert words == expected, out.stdout[-2000:] + out.stderr[-2000:]
