@@ -214,7 +214,7 @@ def tyre_load_stats(y, n_out, u, h, gr, damped, g0, valid_until, low, pulled, ri
     ``pulled`` and the runs of them into ``rises`` (N, 4, int64), over samples
     j < ``valid_until`` (N,) of the tyre rows ``y[:, n_out:n_out + 4]`` ((N, P, T), without
     g0). Beyond valid_until no load is below the smallest before it, nor below zero unless
-    one before it was (:meth:`fullcar.solver.piecewise.PiecewiseRun._fill_guard_tail`,
+    one before it was (``PiecewiseRun._fill_guard_tail`` (fullcar.solver.piecewise),
     :func:`add_free_tail`), so these are the whole run's. ``damped``: add c_t ż_r, c_t =
     ``gr[:, g, g]`` (N·s/m), the road rate (u (N, 4, T) m, sample step ``h`` s) taken as
     np.gradient takes it, central inside and one-sided at the run's two ends, in the same
