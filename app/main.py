@@ -66,7 +66,7 @@ def _serve_while_loading() -> None:
     page.servable(title=TITLE)
 
     # (on the releasing thread, or here if released meanwhile). What it uses is bound now:
-    # if the session ends first, Bokeh empties this module's globals.
+    # if the session ends first, Panel's end of it empties this module's globals.
     def served(ready=kernels.ready, attach=_attach) -> None:
         from app.server.sessions import in_session, when_connected
 
@@ -89,8 +89,9 @@ def _serve_first_start() -> None:
     from app.views.layout import TITLE
 
     location = pn.state.location
-    page, update = first_start_page(kernels.progress,
-                                    lambda: setattr(location, "reload", True))
+    page, update = first_start_page(
+        kernels.progress, lambda: setattr(location, "reload", True),
+        on_end=lambda let_go: pn.state.on_session_destroyed(lambda _context: let_go()))
     page.servable(title=f"{TITLE}: compiling the solver")
 
     # Updated from when the browser has the page on: a reload sent before would be lost

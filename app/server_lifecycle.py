@@ -30,8 +30,12 @@ def freeze_startup_objects() -> int:
     this 2-core machine (2026-12-17): a full pass over those alone took 158 ms; with five
     sessions' dashboards alive 229 ms, and 72 ms once the start's objects were frozen. Full
     passes come every few new sessions and stop every session's updates while they run
-    (seen: 240–310 ms inside one new session's page). Objects made later (sessions) are
-    collected as before."""
+    (seen: 240–310 ms inside one new session's page). Objects made later are collected as
+    before. A session whose Document came before the freeze (one that arrived during the
+    load, or the compile) keeps that Document and its first page alive after it ends (frozen
+    objects are freed by their references' count only, never as a cycle); what it got after
+    the freeze — its Dashboard, its pending callbacks — is let go at its end
+    (:func:`app.server.spare.fill_waiting_page`, :mod:`app.server.documents`)."""
     gc.collect()
     gc.freeze()
     return gc.get_freeze_count()
@@ -78,8 +82,8 @@ def on_server_loaded(server_context: object) -> None:
         # Sessions of this app start in a Document whose page was made ahead (spare.py).
         spare.serve_documents_made_ahead(context)
         # A session that arrived while the solver loaded has its Document and page from
-        # before the freeze; its Dashboard is built after it, and the page lets go of it at
-        # the session's end (spare.fill_waiting_page): frozen objects are never collected.
+        # before the freeze (they stay alive after it ends); its Dashboard is built after
+        # the freeze and let go at the session's end (freeze_startup_objects says how).
         kernels.say(f"fullcar: {freeze_startup_objects()} objects of the start frozen")
         # The pages of the sessions that waited for the solver are filled, each Dashboard
         # built once its browser has the page (after the freeze: a session's objects must

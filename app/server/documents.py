@@ -72,8 +72,20 @@ def new_document() -> Document:
     if not kernels.dashboard_served():
         doc = Document()
         plain.add(doc)
+        doc.on_session_destroyed(lambda _context: drop_pending_callbacks(doc))
         return doc
     # (imported by the start before it served the Dashboard)
     from app.server import spare
 
     return spare.hand_over()
+
+
+def drop_pending_callbacks(doc: Document) -> None:
+    """At its session's end, a Document's timeout, periodic and next-tick callbacks still
+    pending are dropped. Why: a Document made before the start froze its objects
+    (app/server_lifecycle.py) is never collected, and Bokeh's and Panel's ends of a session
+    leave these in place: each would keep what it refers to (a Dashboard, a result) for good.
+    Bokeh's private set; where a later Bokeh has none, nothing is done."""
+    pending = getattr(doc.callbacks, "_session_callbacks", None)
+    if isinstance(pending, set):
+        pending.clear()

@@ -16,9 +16,10 @@ Where the kernels are compiled already (every start but the first), :func:`start
 ``background=True`` (the server's hook, :mod:`app.server_lifecycle`), on a thread, so the
 server answers as soon as Bokeh listens: a session that arrives meanwhile is given a page
 that says the solver is loading and registers with :func:`when_served`, which fills it once
-``on_ready`` has run (:func:`release_waiting`). With ``background=True`` even the look into
-numba's cache (which imports numba) is on that thread: until it has found the kernels
-missing, sessions wait as for a load, and are then sent to the compile's progress page.
+the sessions are released (:func:`release_waiting`, which ``on_ready`` calls part-way).
+With ``background=True`` even the look into numba's cache (which imports numba) is on that
+thread: until it has found the kernels missing, sessions wait as for a load, and are then
+sent to the compile's progress page.
 """
 
 from __future__ import annotations
@@ -93,8 +94,8 @@ def ready() -> bool:
 
 
 def dashboard_served() -> bool:
-    """Whether a new session is served the Dashboard: ``on_ready`` has run and the solver is
-    ready (else it waits for :func:`when_served`, or sees the first-start page)."""
+    """Whether a new session is served the Dashboard: the sessions are released and the
+    solver is ready (else it waits for :func:`when_served`, or sees the first-start page)."""
     return _served and _progress.stage == "ready"
 
 

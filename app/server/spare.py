@@ -11,11 +11,12 @@ server's work for that page is done by then).
 
 The page's models belong to the Bokeh Document they are made in (Panel binds its callbacks to
 it), so the Document itself is made ahead and given to the next session:
-:func:`serve_documents_made_ahead` has Bokeh's ``ApplicationContext`` take its new session's
-Document from here, for this app only (Bokeh makes it with ``Document()`` before it runs the
-app's code). :func:`session_page` in ``app/main.py`` then finds the page already in its
-document. A session that arrives while the next is still being built waits for it — never
-longer than building its own; if building one failed, the session builds its own as before.
+:mod:`app.server.documents` (installed by the start hook) has Bokeh's ``ApplicationContext``
+take its new session's Document from here (:func:`hand_over`), for this app only, once the
+Dashboard is served (Bokeh makes it with ``Document()`` before it runs the app's code).
+:func:`session_page` in ``app/main.py`` then finds the page already in its document. A
+session that arrives while the next is still being built waits for it — never longer than
+building its own; if building one failed, the session builds its own as before.
 One spare at most.
 """
 
@@ -139,13 +140,14 @@ def fill_waiting_page(doc: Document, page: pn.Row, attach: Callable[[Dashboard],
             dashboard = Dashboard()
 
         def fill() -> None:
+            # The page was made before the start froze its objects (app/server_lifecycle.py):
+            # frozen, it stays alive after the session, and it would keep this Dashboard
+            # alive with it (measured in a server: one Dashboard more per such session).
+            # Registered first: a fill that fails part-way has set the page's objects.
+            doc.on_session_destroyed(lambda _context: _let_go_of_dashboard(page))
             with hold(doc):
                 dashboard.fill(page, later=lambda late: in_session(doc, late, LATE_PART_MS))
                 attach(dashboard)
-            # The page came before the start froze its objects (app/server_lifecycle.py):
-            # frozen, it is never collected, and it would keep this Dashboard alive once the
-            # session ends (measured in a server: one Dashboard more per such session).
-            doc.on_session_destroyed(lambda _context: _let_go_of_dashboard(page))
             _server_log.info(FILLED_AFTER_LOAD)
 
         in_session(doc, fill, loop=loop)

@@ -18,6 +18,8 @@ from typing import TypeVar
 import panel as pn
 from bokeh.document import Document
 
+from app.server.sessions import session_gone
+
 T = TypeVar("T")
 
 
@@ -39,8 +41,15 @@ def off_loop(work: Callable[[], T], then: Callable[[Callable[[], T]], None],
         return
     served: Document = doc
     job = asyncio.get_running_loop().run_in_executor(None, work)
-    job.add_done_callback(lambda done: served.add_next_tick_callback(
-        lambda: then(done.result)))
+
+    def done(finished: asyncio.Future) -> None:   # (on the event loop)
+        # A session that ended meanwhile gets nothing: its Document is destroyed, and a
+        # callback added to it would stay there (with ``then`` and the result) for good if
+        # that Document outlives its session (app/server/documents.py).
+        if not session_gone(served):
+            served.add_next_tick_callback(lambda: then(finished.result))
+
+    job.add_done_callback(done)
 
 
 def _idle(_busy: bool) -> None:

@@ -81,14 +81,17 @@ def preview_pane(preview: dict[str, Any]) -> pn.Column:
         sizing_mode="stretch_width")
 
 
-def first_start_page(progress: Callable[[], Progress], reload: Callable[[], None]
+def first_start_page(progress: Callable[[], Progress], reload: Callable[[], None],
+                     on_end: Callable[[Callable[[], None]], None] | None = None
                      ) -> tuple[pn.Column, Callable[[], None]]:
     """The page, drawn from ``progress()`` now, and its update (to run once the browser has
     the page, then once a second: it reads ``progress()``); the update calls ``reload()``
     once the solver is ready (the browser then loads the Dashboard). Only the update does:
     a reload set while the page is made, or before the browser has it, never reaches the
     browser (:func:`app.server.sessions.when_connected`), and the page would stay on
-    "Ready"."""
+    "Ready". ``on_end(let_go)``, where given, is to run ``let_go()`` at the session's end:
+    the page is made before the start freezes its objects (it stays alive), the preview
+    after (it is let go)."""
     bar = pn.indicators.Progress(value=0, max=100, width=420, bar_color="primary")
     words = pn.pane.Markdown(status_text(progress()), sizing_mode="stretch_width")
     preview = pn.Column(sizing_mode="stretch_width")
@@ -116,4 +119,6 @@ def first_start_page(progress: Callable[[], Progress], reload: Callable[[], None
             reload()
 
     draw(progress())
+    if on_end is not None:
+        on_end(lambda: setattr(preview, "objects", []))
     return page, update

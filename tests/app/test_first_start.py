@@ -196,3 +196,18 @@ print(kernels.progress().stage, looked, "app.dashboard" in sys.modules,
     out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
                          check=True, timeout=60)
     assert out.stdout.split() == ["compiling", "['fullcar-start']", "False", "False"]
+
+
+def test_the_first_start_pages_preview_is_let_go_at_the_sessions_end(fresh_progress):
+    # The page is made before the start freezes its objects (it stays alive after its
+    # session); the preview is built after, and must not stay alive with it.
+    ends = []
+    page, update = first_start_page(kernels.progress, lambda: None, on_end=ends.append)
+    kernels.progress().preview = {"t": [0.0, 0.1], "cases": [
+        ("A", "2.3 bar", [0.0, 1.0], 0.0, False)]}
+    update()
+    preview = page.objects[-1]
+    assert preview.objects
+    for let_go in ends:
+        let_go()
+    assert preview.objects == []

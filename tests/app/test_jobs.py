@@ -58,3 +58,26 @@ def test_served_the_work_runs_in_a_worker_and_is_shown_on_the_loop():
             await asyncio.wait_for(done.wait(), 10)
     asyncio.run(session())
     assert seen == [(True, True)]           # worked in another thread, shown on the loop's
+
+
+def test_a_result_for_a_session_that_ended_meanwhile_is_dropped():
+    # Its Document is destroyed; a callback added to it would stay there, with the result
+    # and what shows it, for good where that Document outlives its session (one made before
+    # the server's start froze its objects: app/server/documents.py).
+    import asyncio
+
+    from app.session.jobs import off_loop
+
+    added, shown = [], []
+
+    class Ended:
+        session_context = None   # (what Panel's end of a session leaves)
+
+        def add_next_tick_callback(self, callback):
+            added.append(callback)
+
+    async def run():
+        off_loop(lambda: 42, shown.append, Ended())
+        await asyncio.sleep(0.2)
+    asyncio.run(run())
+    assert added == [] and shown == []

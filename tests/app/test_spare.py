@@ -205,3 +205,20 @@ def test_a_waiting_session_that_has_gone_gets_no_dashboard_built(monkeypatch):
     monkeypatch.setattr(spare, "Dashboard", lambda: built.append(1))
     spare.fill_waiting_page(Document(), None, lambda _d: None, None)   # (no session: gone)
     assert built == []
+
+
+def test_a_plain_documents_pending_callbacks_are_dropped_at_its_sessions_end(
+        documents_made_ahead, monkeypatch):
+    # A Document made before the Dashboard is served may be frozen with the start's objects:
+    # what its pending timeout or next-tick callbacks hold would stay alive with it.
+    documents = spare.documents
+    monkeypatch.setattr(kernels, "_served", False)
+    token = documents._creating.set(documents._ours[0])
+    try:
+        doc = documents.new_document()
+    finally:
+        documents._creating.reset(token)
+    doc.callbacks._session_callbacks.add(object())   # (a timeout still pending)
+    for callback in doc.session_destroyed_callbacks:   # (what Bokeh runs at the end)
+        callback(None)
+    assert doc.callbacks._session_callbacks == set()
