@@ -5,7 +5,7 @@ numba compiles the kernels in :mod:`fullcar.solver._kernels` the first time they
 install and keeps the machine code in its cache (beside the sources, or in
 ``$NUMBA_CACHE_DIR``); later processes load it in about a second. Measured on this project's
 2-core build machine (2026-12-22, numba 0.68): the compile takes about
-:data:`EXPECTED_COMPILE_S` seconds of one core, ~165 compile events, 90 % of it in the contact
+:data:`EXPECTED_COMPILE_S` seconds of one core, ~166 compile events, 90 % of it in the contact
 solver's walk (:mod:`fullcar.solver._kernels.walk`, whose functions take the chunk's data as
 one large tuple); the linear solver's kernels alone (with the bounds that fill the tyre rows'
 tails, :mod:`fullcar.solver._kernels.bounds`) take ~15 s. Nothing here changes a result.
@@ -21,10 +21,12 @@ from collections.abc import Callable, Iterator
 EXPECTED_COMPILE_S = 130.0
 """About how long the first compile takes on a 2-core machine (s), said to the user while it
 runs. Measured 116–140 s on a quiet machine (2026-12-22, the kernels as of the eleventh
-session; 99.7 s before the tenth session's kernel changes)."""
-EXPECTED_FUNCTIONS = 165
+session; 99.7 s before the tenth session's kernel changes; 127.5 s in the twelfth, with the
+tyre-load statistics' kernel)."""
+EXPECTED_FUNCTIONS = 166
 """About how many function specializations the first compile makes (numba's compile events
-during :func:`compile_stages`, 165 counted 2026-12-22, 68 of them numba's own implementations
+during :func:`compile_stages`: 166 counted 2026-12-22 in the twelfth session, 165 before the
+tyre-load statistics' kernel, 68 of them numba's own implementations
 of numpy functions): the progress's denominator."""
 STAGES = ("linear", "contact")
 """The compile's stages: the linear solver's kernels (tyres that stay on the road), then the

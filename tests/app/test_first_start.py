@@ -102,8 +102,8 @@ def test_the_page_shows_progress_then_the_preview_then_reloads_once(fresh_progre
     reloads = []
     page, update = first_start_page(kernels.progress, lambda: reloads.append(1))
     bar = page.objects[1]
-    assert bar.value == 33    # 55 of about 165 functions
-    assert "55 of about 165 functions" in status_text(p)
+    assert bar.value == 33    # 55 of about 166 functions
+    assert "55 of about 166 functions" in status_text(p)
     assert len(page.objects[3].objects) == 0          # no preview yet
     p.preview = {"t": [0.0, 0.1], "cases": [("A", "all standard", [0.0, 1.0], 0.0, False),
                                             ("B", "FL at 1.5 bar", [0.0, 2.0], 30.0, True)]}
