@@ -11,6 +11,7 @@ import fullcar
 from app.dashboard import Dashboard
 from app.session import settings as fullcar_state
 from app.views.decimation import minmax_decimate
+from tests.app.loops import run_fresh
 
 
 @pytest.fixture
@@ -299,7 +300,7 @@ def _served(start, busy) -> None:
                 if not busy():
                     return
         raise AssertionError("the job did not finish")
-    asyncio.run(session())
+    run_fresh(session())
 
 
 def test_heavy_work_runs_off_the_event_loop_and_fills_the_views(dash):

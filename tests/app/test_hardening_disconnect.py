@@ -6,7 +6,6 @@ public issue threads give it), not a served flood: see the report of the session
 
 from __future__ import annotations
 
-import asyncio
 import logging
 import sys
 from types import SimpleNamespace
@@ -15,6 +14,7 @@ from tornado.iostream import StreamClosedError
 from tornado.websocket import WebSocketClosedError
 
 from app.server import hardening
+from tests.app.loops import run_fresh
 
 
 def _closed_error() -> BaseException:
@@ -90,7 +90,7 @@ def test_a_closed_websocket_is_said_once_with_the_clients_address(caplog):
         hardening.LOG.addHandler(caplog.handler)
     try:
         with caplog.at_level(logging.INFO):
-            asyncio.run(flood())
+            run_fresh(flood())
     finally:
         if direct:
             hardening.LOG.removeHandler(caplog.handler)

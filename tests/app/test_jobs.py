@@ -8,6 +8,7 @@ import pytest
 from panel.io.state import set_curdoc
 
 from app.session.jobs import run_job, served_document
+from tests.app.loops import run_fresh
 
 
 def test_without_a_server_the_job_runs_now_on_this_thread():
@@ -56,7 +57,7 @@ def test_served_the_work_runs_in_a_worker_and_is_shown_on_the_loop():
                     seen.append, lambda flag: None if flag else done.set())
             assert seen == []               # returned before the work was done
             await asyncio.wait_for(done.wait(), 10)
-    asyncio.run(session())
+    run_fresh(session())
     assert seen == [(True, True)]           # worked in another thread, shown on the loop's
 
 
@@ -79,5 +80,5 @@ def test_a_result_for_a_session_that_ended_meanwhile_is_dropped():
     async def run():
         off_loop(lambda: 42, shown.append, Ended())
         await asyncio.sleep(0.2)
-    asyncio.run(run())
+    run_fresh(run())
     assert added == [] and shown == []

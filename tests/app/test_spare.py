@@ -6,6 +6,7 @@ import pytest
 
 from app.dashboard import Dashboard
 from app.server import kernels, spare
+from tests.app.loops import run_fresh
 
 
 @pytest.fixture(autouse=True)
@@ -81,7 +82,6 @@ def test_a_dashboard_built_on_a_thread_sees_its_own_document_not_bokehs_global(m
 def documents_made_ahead(monkeypatch):
     """spare.serve_documents_made_ahead for one real Bokeh ApplicationContext of an app run
     the way app/main.py runs; Bokeh's module and the spare's globals restored after."""
-    import asyncio
 
     import panel as pn
     from bokeh.application import Application
@@ -118,7 +118,7 @@ def documents_made_ahead(monkeypatch):
                 start_line=RequestStartLine("GET", ctx.url, "HTTP/1.1"),
                 headers=HTTPHeaders({"Host": "127.0.0.1"}))   # a page's request
             return await ctx.create_session_if_needed(session_id, request)
-        return asyncio.run(create()).document
+        return run_fresh(create()).document
 
     ours, other = context("/app", main_py), context("/other", lambda doc: None)
     spare.serve_documents_made_ahead(ours.server_context.application_context)

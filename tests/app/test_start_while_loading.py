@@ -15,6 +15,7 @@ import pytest
 
 from app.server import kernels, spare
 from app.views.layout import LOADING_TEXT
+from tests.app.loops import run_fresh
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -112,7 +113,7 @@ def test_a_session_arriving_while_the_solver_loads_is_filled_when_it_is_ready(lo
         assert kernels.served() and built == [1]
         # The late part (the recordings' drop zone) follows the first screen.
         await _until(lambda: any(type(m).__name__ == "FileDropper" for m in doc.models))
-    asyncio.run(run())
+    run_fresh(run())
 
 
 def test_a_session_waiting_for_a_failed_load_is_sent_to_the_page_that_says_so(loading):
@@ -125,7 +126,7 @@ def test_a_session_waiting_for_a_failed_load_is_sent_to_the_page_that_says_so(lo
         threading.Thread(target=kernels.release_waiting, name="fullcar-test-release").start()
         await _until(lambda: location.reload)
         assert doc.get_model_by_name("trace_current") is None
-    asyncio.run(run())
+    run_fresh(run())
 
 
 def test_a_waiting_page_is_sent_on_when_the_dashboard_cannot_even_be_imported(
@@ -143,7 +144,7 @@ def test_a_waiting_page_is_sent_on_when_the_dashboard_cannot_even_be_imported(
         kernels._progress.stage = "failed"
         threading.Thread(target=kernels.release_waiting, name="fullcar-test-release").start()
         await _until(lambda: location.reload)
-    asyncio.run(run())
+    run_fresh(run())
 
 
 def test_the_first_start_page_reloads_only_once_the_browser_has_it(loading, monkeypatch):
@@ -174,7 +175,7 @@ def test_the_first_start_page_reloads_only_once_the_browser_has_it(loading, monk
         assert not location.reload
         _browser_has_the_page(doc)
         await _until(lambda: location.reload)
-    asyncio.run(run())
+    run_fresh(run())
 
 
 def test_a_session_waiting_when_the_start_finds_no_cache_goes_to_the_compiles_page(loading):
@@ -197,7 +198,7 @@ def test_a_session_waiting_when_the_start_finds_no_cache_goes_to_the_compiles_pa
         sent = []
         kernels.when_served(lambda: sent.append(1))
         assert sent == [1] and not kernels._waiting
-    asyncio.run(run())
+    run_fresh(run())
 
 
 def test_a_waiting_session_that_ended_before_the_load_is_left_alone(loading, caplog):
@@ -222,7 +223,7 @@ def test_a_waiting_session_that_ended_before_the_load_is_left_alone(loading, cap
         logger.addHandler(caplog.handler)
         logger.setLevel("INFO")
     try:
-        asyncio.run(run())
+        run_fresh(run())
     finally:
         for logger, level in zip(loggers, levels):
             logger.removeHandler(caplog.handler)
