@@ -36,7 +36,10 @@ def freeze_startup_objects() -> int:
     objects are freed by their references' count only, never as a cycle); what it got after
     the freeze — its Dashboard, its pending callbacks — is let go at its end
     (:func:`app.server.spare.fill_waiting_page`, :mod:`app.server.documents`)."""
-    gc.collect()
+    # The young generations only: at this point a full pass found nothing more to free
+    # (measured 2026-12-22: 0 objects, 0.08-0.1 s, on the path of a first visitor who came
+    # during the load), the young ones take 0.3 ms.
+    gc.collect(1)
     gc.freeze()
     return gc.get_freeze_count()
 
