@@ -1,6 +1,7 @@
 """Benchmark: how soon `panel serve app/` (the README's command) answers, after an install, later.
 
 Run:  python bench/bench_start.py [--repeats 3] [--fresh-repeats 1] [--floor 3] [--no-browser]
+      [--timeline 1]
 
 For each start, the server is spawned exactly as the README says (the `panel` script, only
 ``--port`` and ``--address`` added), and timed from the spawn:
@@ -33,6 +34,7 @@ import os
 import shutil
 import subprocess
 import tempfile
+import threading
 import time
 import urllib.request
 from pathlib import Path
@@ -110,6 +112,61 @@ def one_start(browser, fresh: bool, preview: bool, app: str = "app") -> dict[str
             shutil.rmtree(cache, ignore_errors=True)
 
 
+TIMELINE_LINES = ("Bokeh app running", "WebSocket connection opened", "solver kernels ready",
+                  "objects of the start frozen", "page that waited for the solver is filled",
+                  "a new session starts in a page made ahead")
+"""The server's lines a timeline keeps (its log, ``--log-level info``)."""
+
+
+def one_timeline(browser) -> list[tuple[float, str]]:
+    """One later start, as :func:`one_start` makes it, with its events in order (s from the
+    spawn, what): the server's lines of :data:`TIMELINE_LINES`, read as they come, and the
+    browser's (the page's HTML, its websocket, its first Bokeh document, its first data)."""
+    port = free_port()
+    ctx = browser.new_context()
+    page = ctx.new_page()
+    marks: list[tuple[float, str]] = []
+    t0 = time.perf_counter()
+
+    def mark(what: str) -> None:
+        marks.append((time.perf_counter() - t0, what))
+
+    proc = subprocess.Popen(["panel", "serve", "app/", "--port", str(port), "--address",
+                             "127.0.0.1", "--allow-websocket-origin", f"127.0.0.1:{port}",
+                             "--log-level", "info"], cwd=ROOT,
+                            env={**os.environ, "PYTHONUNBUFFERED": "1"},
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            start_new_session=True)
+
+    def read() -> None:
+        assert proc.stdout is not None
+        for line in proc.stdout:
+            if any(key in line for key in TIMELINE_LINES):
+                mark("server: " + line.strip().split(" INFO ")[-1][:90])
+
+    threading.Thread(target=read, daemon=True).start()
+    try:
+        base = f"http://127.0.0.1:{port}"
+        mark(f"server answered (polled at {_answered(base + ANSWER_PATH, proc, t0):.2f} s)")
+        page.on("websocket", lambda _ws: mark("browser: websocket opened"))
+        page.goto(base + "/app", wait_until="commit")
+        mark("browser: the page's HTML")
+        page.wait_for_function("() => window.Bokeh && Bokeh.documents.length > 0",
+                               timeout=60000, polling=20)
+        mark("browser: its first Bokeh document")
+        page.wait_for_function(READY_JS, timeout=60000, polling=20)
+        mark("browser: first data")
+        time.sleep(0.3)   # (a server line logged just after is kept)
+    finally:
+        ctx.close()
+        proc.terminate()
+        try:
+            proc.wait(10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+    return sorted(marks)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--repeats", type=int, default=3, help="later starts")
@@ -119,6 +176,9 @@ def main(argv=None) -> int:
     ap.add_argument("--preview", action="store_true",
                     help="on a fresh install, wait for the linear preview too")
     ap.add_argument("--no-browser", action="store_true", help="time the HTTP answer only")
+    ap.add_argument("--timeline", type=int, default=0,
+                    help="later starts whose events are printed in order (the server's log "
+                         "and the browser's)")
     args = ap.parse_args(argv)
     if shutil.which("panel") is None:
         raise SystemExit("the `panel` script is not on PATH (pip install -e .)")
@@ -138,6 +198,10 @@ def main(argv=None) -> int:
                 runs.append(("later start", one_start(browser, False, args.preview)))
         for _ in range(args.fresh_repeats):
             runs.append(("fresh install", one_start(browser, True, args.preview)))
+        for i in range(args.timeline if browser is not None else 0):
+            print(f"timeline of a later start ({i + 1}; load {os.getloadavg()[0]:.2f}):")
+            for t, what in one_timeline(browser):
+                print(f"  {t:6.2f} s  {what}")
     finally:
         if browser is not None:
             browser.close()
