@@ -64,6 +64,14 @@ def _answered(url: str, proc: subprocess.Popen, t0: float, limit_s: float = 120.
     raise RuntimeError(f"no answer within {limit_s:.0f} s")
 
 
+def _stop(proc: subprocess.Popen) -> None:
+    proc.terminate()
+    try:
+        proc.wait(10)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+
+
 def one_start(browser, fresh: bool, preview: bool, app: str = "app") -> dict[str, float]:
     """One start of ``panel serve <app>/``, timed (s from the spawn): answered, html (``/app``'s
     page arrived), page (its first data, or the progress page), request (when the browser
@@ -103,11 +111,7 @@ def one_start(browser, fresh: bool, preview: bool, app: str = "app") -> dict[str
     finally:
         if ctx is not None:
             ctx.close()
-        proc.terminate()
-        try:
-            proc.wait(10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
+        _stop(proc)
         if cache:
             shutil.rmtree(cache, ignore_errors=True)
 
@@ -159,11 +163,7 @@ def one_timeline(browser) -> list[tuple[float, str]]:
         time.sleep(0.3)   # (a server line logged just after is kept)
     finally:
         ctx.close()
-        proc.terminate()
-        try:
-            proc.wait(10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
+        _stop(proc)
     return sorted(marks)
 
 

@@ -56,13 +56,16 @@ def test_closed_tabs_dashboards_are_freed_also_one_that_waited_for_the_solver(br
             page.wait_for_function(READY_JS, timeout=60000, polling=50)
             context.close()
         log = log_path.read_text()
-        if FILLED_AFTER_LOAD not in log:
-            pytest.skip("the solver loaded before the first tab came: no page waited")
         assert "objects of the start frozen" in log, log[-3000:]
-        # Both tabs closed: only the Dashboard made ahead for the next visitor is left.
+        # Both tabs closed: only the Dashboard made ahead for the next visitor is left. (On
+        # this 2-core machine the first tab always came during the load; on one that loads
+        # the solver before the first tab comes, no page waits, and this checks the pages
+        # made ahead only: the message says which.)
+        waited = FILLED_AFTER_LOAD in log
         deadline = time.monotonic() + 30
         while _alive(log_path) != 1:
-            assert time.monotonic() < deadline, log_path.read_text()[-3000:]
+            assert time.monotonic() < deadline, (f"a page waited: {waited}\n"
+                                                 + log_path.read_text()[-3000:])
             time.sleep(0.2)
     finally:
         _stop(proc)
