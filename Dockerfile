@@ -18,9 +18,10 @@ RUN python -m venv /opt/venv \
  && /opt/venv/bin/pip install --upgrade pip \
  && /opt/venv/bin/pip install -c constraints.txt . \
  && /opt/venv/bin/pip uninstall -y pip \
- && cd / && /opt/venv/bin/python -c "import fullcar; fullcar.warm_up()"
-# The solver's numba kernels compiled once here (about 100 s of one core), not at the first start;
-# from / so the installed package is imported (numba keys its cache by the source's path).
+ && cd / && /opt/venv/bin/python -m fullcar.compiling
+# The solver's numba kernels compiled once here (about 100 s of one core, as the first start's
+# child process compiles them: fullcar.compiling.COMPILE_OPT), not at the first start; from /
+# so the installed package is imported (numba keys its cache by the source's path).
 
 # -- docs: the documentation built once (a lab's server is offline), served at /docs -------
 # Its own venv, so Sphinx and matplotlib stay out of the image that runs the server.

@@ -17,6 +17,8 @@ import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+from fullcar.compiling import COMPILE_OPT  # noqa: E402  (no numba: the children compile)
 
 CHILD = r"""
 import collections, resource, sys, time
@@ -65,7 +67,9 @@ def main() -> int:
     os.chdir(ROOT)
     print(os.popen("uptime").read().strip())
     with tempfile.TemporaryDirectory(prefix="fullcar-bench-compile-") as cache:
+        # (at the level the first start's compile uses: fullcar.compiling.COMPILE_OPT)
         env = {**os.environ, "NUMBA_CACHE_DIR": cache,
+               "NUMBA_OPT": os.environ.get("NUMBA_OPT", COMPILE_OPT),
                "PYTHONPATH": os.pathsep.join(filter(None, [str(ROOT),
                                                             os.environ.get("PYTHONPATH")]))}
         print(f"a fresh numba cache ({cache}):")

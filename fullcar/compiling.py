@@ -18,16 +18,25 @@ import sys
 import time
 from collections.abc import Callable, Iterator
 
-EXPECTED_COMPILE_S = 130.0
+EXPECTED_COMPILE_S = 110.0
 """About how long the first compile takes on a 2-core machine (s), said to the user while it
-runs. Measured 116–140 s on a quiet machine (2026-12-22, the kernels as of the eleventh
-session; 99.7 s before the tenth session's kernel changes; 127.5 s in the twelfth, with the
-tyre-load statistics' kernel)."""
+runs. Measured 98.9 s at :data:`COMPILE_OPT` on a quiet machine (2026-12-22, the twelfth
+session; at numba's default level 116–140 s in the eleventh, 120.5 and 127.5 s in the
+twelfth)."""
 EXPECTED_FUNCTIONS = 166
 """About how many function specializations the first compile makes (numba's compile events
 during :func:`compile_stages`: 166 counted 2026-12-22 in the twelfth session, 165 before the
 tyre-load statistics' kernel, 68 of them numba's own implementations
 of numpy functions): the progress's denominator."""
+COMPILE_OPT = "2"
+"""LLVM's optimisation level (``NUMBA_OPT``) of the compile in its own process
+(``python -m fullcar.compiling``: the server's first start, the Docker image's build) where
+the user has set none. Measured 2026-12-22 on this project's 2-core machine, each on a fresh
+cache: 98.9 s against 120.5 s at numba's default 3; the 10,000-scenario sweep's CPU the same
+(0.853 and 0.838 against 0.857 and 0.840 ms per scenario, alternating) and every result bit
+for bit the same (a 144-point sweep, a linear-tyre one, Table 3's traces and tyre-load
+minima). Only in that process: set in a user's own, it would change the level of all their
+numba code."""
 STAGES = ("linear", "contact")
 """The compile's stages: the linear solver's kernels (tyres that stay on the road), then the
 contact solver's (a wheel that leaves the road)."""
@@ -132,11 +141,26 @@ def _exit_with_parent() -> None:
     threading.Thread(target=watch, daemon=True, name="fullcar-parent-watch").start()
 
 
+def use_compile_opt() -> None:
+    """``NUMBA_OPT`` = :data:`COMPILE_OPT` for this process, unless it is set or numba is
+    imported already (numba reads it at its import)."""
+    import os
+
+    if "numba" not in sys.modules:
+        os.environ.setdefault("NUMBA_OPT", COMPILE_OPT)
+
+
 def main() -> int:
-    """``python -m fullcar.compiling``: compile in stages, progress on stdout, one line each;
-    the process ends with its parent."""
+    """``python -m fullcar.compiling``: compile in stages (at :data:`COMPILE_OPT`), progress
+    on stdout, one line each; the process ends with its parent."""
+    use_compile_opt()
     _exit_with_parent()
-    total = compile_stages(lambda line: print(line, flush=True))
+    # The package's module, not this one: run as ``-m`` this file is ``__main__``, a second
+    # module whose ``_noticed`` the library's notice never reads (it said on stderr that it
+    # compiles, beside this report).
+    from fullcar import compiling
+
+    total = compiling.compile_stages(lambda line: print(line, flush=True))
     print(f"done {total:.2f}", flush=True)
     return 0
 

@@ -211,3 +211,23 @@ def test_the_first_start_pages_preview_is_let_go_at_the_sessions_end(fresh_progr
     for let_go in ends:
         let_go()
     assert preview.objects == []
+
+
+@pytest.mark.parametrize("user_level, expected", [(None, compiling.COMPILE_OPT), ("3", "3")])
+def test_the_compile_process_runs_at_its_optimisation_level_unless_the_user_set_one(
+        user_level, expected):
+    # python -m fullcar.compiling (the first start's child, the image's build): LLVM at
+    # COMPILE_OPT, ~18 % less compile for the same code speed; a user's NUMBA_OPT wins.
+    probe = """
+import fullcar.compiling as compiling
+compiling.compile_stages = lambda report: 0.0   # (the level is what is asked, not the compile)
+compiling.main()
+import numba
+print(int(numba.config.OPT))
+"""
+    env = {k: v for k, v in __import__("os").environ.items() if k != "NUMBA_OPT"}
+    if user_level is not None:
+        env["NUMBA_OPT"] = user_level
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                         check=True, timeout=60, env=env, cwd=ROOT)
+    assert out.stdout.split()[-1] == expected
