@@ -217,6 +217,11 @@ def main(argv=None) -> int:
                 "floor": "`bench/floor_app/` (page: its data)",
                 "fresh install": "`app/`, fresh install (page: the progress page)"}[kind]
         print(f"| {what} | {' | '.join(cells)} | {r['load']:.2f} |")
+    later = [r["page"] for kind, r in runs if kind == "later start" and "page" in r]
+    floor = [r["page"] for kind, r in runs if kind == "floor" and "page" in r]
+    if later and floor:   # (the one comparison a user has: a bare Panel page, same machine)
+        print(f"a later start's first data / the bare page's, best to best: "
+              f"{min(later) / min(floor):.2f}× ({min(later):.2f} s / {min(floor):.2f} s)")
     print("goals: a fresh install answers ≤ 3 s and shows first data ≤ 30 s; a later start's "
           "first data ≤ 3 s")
     return 0
