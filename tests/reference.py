@@ -9,6 +9,8 @@ import itertools
 import numpy as np
 import scipy.integrate
 
+import fullcar
+
 G_N = 9.80665  # standard gravity, m/s²
 
 
@@ -69,12 +71,9 @@ def body_acc_fl(v, q, qdd):
     return qdd[0] + v.l1 * qdd[1] + v.wf / 2 * qdd[2]
 
 
-def reference_body_acc_fl(sc, t: np.ndarray, unilateral: bool = True):
-    """body_acc_FL from solve_ivp (DOP853, tight tolerances, small max_step) on the scalar
-    equations with the max(0, ·) tyre, over the continuous half-sine bump."""
-    v_car, bump = sc.vehicle, sc.road
-    kt, speed = sc.tyre_stiffness, sc.speed
-    lag = np.array([0.0, 0.0, v_car.wheelbase, v_car.wheelbase])
+def _bump_road(sc, lag):
+    """The continuous half-sine bump's heights and rates (4,) at time tk, and its kinks (m)."""
+    bump, speed = sc.road, sc.speed
 
     def road(tk):
         x = speed * (tk - sc.t_start) - lag
@@ -85,14 +84,45 @@ def reference_body_acc_fl(sc, t: np.ndarray, unilateral: bool = True):
                       * np.cos(np.pi * np.clip(x, 0, bump.length) / bump.length), 0.0)
         return z, zd
 
+    return road, (0.0, bump.length)
+
+
+def _profile_road(sc, lag):
+    """A Profile's heights (linear between its points) and rates (4,) at time tk, and its
+    kinks (m): every wheel crosses it (width inf)."""
+    prof, speed = sc.road, sc.speed
+    assert prof.width == float("inf"), "the reference lays a profile under every wheel"
+    d, h = np.asarray(prof.distance), np.asarray(prof.height)
+    slopes = np.diff(h) / np.diff(d)
+
+    def road(tk):
+        x = speed * (tk - sc.t_start) - lag
+        seg = np.clip(np.searchsorted(d, x, side="right") - 1, -1, d.size - 1)
+        inside = (seg >= 0) & (seg < d.size - 1)
+        zd = np.where(inside, slopes[np.clip(seg, 0, slopes.size - 1)] * speed, 0.0)
+        return np.interp(x, d, h), zd
+
+    return road, tuple(d)
+
+
+def reference_body_acc_fl(sc, t: np.ndarray, unilateral: bool = True):
+    """body_acc_FL from solve_ivp (DOP853, tight tolerances, small max_step) on the scalar
+    equations with the max(0, ·) tyre, over the continuous road: the half-sine bump, or a
+    Profile (its heights from its first, linear between its points, under every wheel),
+    integrated piece by piece between the road's kinks under each axle."""
+    v_car, speed = sc.vehicle, sc.speed
+    kt = sc.tyre_stiffness
+    lag = np.array([0.0, 0.0, v_car.wheelbase, v_car.wheelbase])
+    road, kinks_m = (_bump_road if isinstance(sc.road, fullcar.Bump) else _profile_road)(sc, lag)
+
     def rhs(tk, s):
         z, zd = road(tk)
         return np.concatenate([s[7:], accelerations(v_car, kt, s[:7], s[7:], z, zd,
                                                     unilateral)])
 
     kinks = sorted({sc.t_start + (d + e) / speed for d in (0, v_car.wheelbase)
-                    for e in (0, bump.length)})
-    edges = [0.0, *[k for k in kinks if k < t[-1]], t[-1]]
+                    for e in kinks_m})
+    edges = [0.0, *[k for k in kinks if 0.0 < k < t[-1]], t[-1]]
     state = np.zeros(14)
     out = np.empty_like(t)
     for lo, hi in itertools.pairwise(edges):

@@ -27,6 +27,25 @@ def test_unilateral_against_solve_ivp_table3(speed_kmh, ct):
         assert err <= 1e-3 * peak, f"case {j}: max error {err:.3g} vs peak {peak:.3g} m/s²"
 
 
+def test_unilateral_against_solve_ivp_when_the_road_changes_after_a_landing():
+    # A bump (8 cm, 0.45 m, as 12 straight pieces), then 0.5 m on, a 1 cm ramp over 0.5 m:
+    # the rear wheels land while the road under them still changes, so the closed form
+    # that carries an all-on-road stretch (fullcar.solver._kernels.walk._scan) runs across
+    # the start of the linear solution's tail, where the output rows stop holding linear
+    # values. Measured: 2.4e-4 of the peak; with that stretch cut at the wrong sample
+    # (its blocks not split at the tail's start), 4.3e-3.
+    xs = np.linspace(0.0, 0.45, 13)
+    prof = fullcar.Profile(distance=(*xs, 0.95, 1.45),
+                           height=(*(0.08 * np.sin(np.pi * xs / 0.45)), 0.0, 0.01))
+    sc = fullcar.Scenario(road=prof, speed_kmh=20.0)
+    duration = sc.t_start + (sc.vehicle.wheelbase + 1.45) / sc.speed + 0.6
+    r = fullcar.simulate(sc, fs=1000.0, duration=duration, outputs=["body_acc_FL"])
+    assert r.lift_offs[0].all(), "every wheel should leave the road over this bump"
+    ref = reference_body_acc_fl(sc, r.t)
+    err = np.abs(r["body_acc_FL"][0] - ref).max()
+    assert err <= 1e-3 * np.abs(ref).max(), err
+
+
 def test_small_bump_never_leaves_the_road_and_equals_the_linear_model():
     sc = fullcar.Scenario(road=fullcar.Bump(height=0.01, length=0.45), speed_kmh=15.0)
     r = fullcar.simulate([sc, sc.with_(contact="linear")], outputs=["body_acc_FL",

@@ -83,30 +83,33 @@ def _enter_scan(run, lin, vinv, i, s):
 
 @njit(cache=True, nogil=True)
 def _scan(ctx, run, i, s):
-    """All on the road: the linear rows plus the free response of the deviation, sample by
-    sample, until a guard leaves the all-on-road side (then the step into it is taken
-    exactly) or the run ends."""
-    y, n_out, u, fs, damped, gd, lin, cm_re, cm_im = ctx[:9]
+    """All on the road: the linear rows plus the free response of the deviation, block by
+    block (:func:`_scan_block`), until a guard leaves the all-on-road side (then the step
+    into it is taken exactly), no guard can be reached again (certified at a block's start,
+    :func:`fullcar.solver._kernels.bounds.stays_safe`), or the run ends.
+
+    The deviation z and the linear tail's modal state l are carried at each block's base
+    (the sample before it) and advanced by d^L over a block of L samples; inside a block,
+    sample j's value of each row is Re Σ_m w_m d_m^(j − base), w = c z (+ c l + the row's
+    fixed value where it holds no linear value), a product over the block's powers with no
+    chain from sample to sample. Blocks end at the multiples of SAFE_BLOCK and where a
+    row's kind changes (k_last + 2, out_from, filled), so that inside one the rows' kinds
+    and the tail's rotation are the same at every sample."""
+    y, n_out, u, gd, lin = ctx[0], ctx[1], ctx[2], ctx[5], ctx[6]
     safe, cm_abs = ctx[13], ctx[14]
-    filled, fixed, start, k_last, out_from = ctx[15]
+    filled, start, k_last, out_from = ctx[15][0], ctx[15][2], ctx[15][3], ctx[15][4]
     k, x, z, phase = run[0], run[1], run[2], run[3]
     poles, vec = lin[2], lin[1]
-    gr = gd[2]
     n_t, n_p, m_count = u.shape[2], y.shape[1], z.shape[1]
     n_g = n_p - n_out
     zr, zi = z[i].real.copy(), z[i].imag.copy()
-    dr, di = poles[s].real.copy(), poles[s].imag.copy()
-    cr, ci = cm_re[i].copy(), cm_im[i].copy()
-    nr, ni = np.empty(m_count), np.empty(m_count)
-    free = np.empty(n_p)
-    low, high = _all_on_limits(gd, s, n_g)
-    # Past `filled` the guard rows, past `out_from` the output rows hold no linear values:
-    # they come from the closed form, fixed + Re Σ c_m start_m d_m^(j − k_last − 1), rotated
-    # along (lr, li).
     lr, li = np.empty(m_count), np.empty(m_count)
     for m in range(m_count):
         free_lin = start[s, m] * poles[s, m] ** max(k[i] - k_last - 1, 0)
         lr[m], li[m] = free_lin.real, free_lin.imag
+    pw_r, pw_i = _pole_powers(poles[s], SAFE_BLOCK)
+    free = np.empty((n_p, SAFE_BLOCK))
+    limits = _all_on_limits(gd, s, n_g)
     j = k[i] + 1
     while j < n_t:
         if j % SAFE_BLOCK == 0 and stays_safe(safe, cm_abs, i, s, j // SAFE_BLOCK, n_out,
@@ -115,33 +118,18 @@ def _scan(ctx, run, i, s):
             # added afterwards in one pass (fullcar.solver._kernels.bounds.add_free_tail).
             run[8][i] = j - 1
             break
-        for m in range(m_count):
-            nr[m] = zr[m] * dr[m] - zi[m] * di[m]
-            ni[m] = zr[m] * di[m] + zi[m] * dr[m]
-        for p in range(n_p):
-            acc = 0.0
-            for m in range(m_count):
-                acc += cr[p, m] * nr[m] - ci[p, m] * ni[m]
-            free[p] = acc
-        if j > k_last + 1:
-            for m in range(m_count):
-                lr[m], li[m] = lr[m] * dr[m] - li[m] * di[m], lr[m] * di[m] + li[m] * dr[m]
-        # The linear part joins the rows' increments where the rows have none: written whole.
-        for p in range(0 if j >= out_from else n_out, n_p if j >= filled else n_out):
-            acc = fixed[s, p]
-            for m in range(m_count):
-                acc += cr[p, m] * lr[m] - ci[p, m] * li[m]
-            free[p] += acc
-        if _guard_hit(y, n_out, u, fs, damped, gr, s, j, j >= filled, free, low, high):
+        end = min((j // SAFE_BLOCK + 1) * SAFE_BLOCK, n_t)
+        for edge in (k_last + 2, out_from, filled):
+            if j < edge < end:
+                end = edge
+        taken = _scan_block(ctx, s, i, j, end, zr, zi, lr, li, pw_r, pw_i, free, limits)
+        if taken > 0:      # the bases move to the block's last sample taken
+            _rotate(zr, zi, pw_r[:, taken - 1], pw_i[:, taken - 1])
+            if j > k_last + 1:
+                _rotate(lr, li, pw_r[:, taken - 1], pw_i[:, taken - 1])
+        j += taken
+        if j < end:        # a guard left the all-on-road side at sample j
             break
-        for p in range(n_p):
-            if j >= (filled if p >= n_out else out_from):
-                y[s, p, j] = free[p]
-            else:
-                y[s, p, j] += free[p]
-        zr[:] = nr
-        zi[:] = ni
-        j += 1
     k[i] = j - 1
     for m in range(m_count):
         z[i, m] = complex(zr[m], zi[m])
@@ -155,6 +143,63 @@ def _scan(ctx, run, i, s):
             acc += (vec[s, r, m] * z[i, m]).real
         x[i, r] += acc
     phase[i] = WINDOW
+
+
+@njit(cache=True, nogil=True)
+def _pole_powers(d, length):
+    """d_m^(q + 1) for q < length (real and imaginary parts, each (M, length))."""
+    pr, pi = np.empty((d.size, length)), np.empty((d.size, length))
+    for m in range(d.size):
+        power = 1.0 + 0j
+        for q in range(length):
+            power *= d[m]
+            pr[m, q], pi[m, q] = power.real, power.imag
+    return pr, pi
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _rotate(re, im, pr, pi):
+    """(re + i im) ← (re + i im)(pr + i pi), elementwise."""
+    for m in range(re.size):
+        re[m], im[m] = re[m] * pr[m] - im[m] * pi[m], re[m] * pi[m] + im[m] * pr[m]
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _scan_block(ctx, s, i, j0, end, zr, zi, lr, li, pw_r, pw_i, free, limits):
+    """Samples j0 … end − 1 of :func:`_scan` (z and l at sample j0 − 1): each row's value
+    into ``free`` (rows, end − j0), then sample by sample the guards checked and the rows
+    written, until a guard leaves the all-on-road side. Returns the samples taken (the hit
+    sample's offset, or end − j0)."""
+    y, n_out, u, fs, damped, gd, cm_re, cm_im = (ctx[0], ctx[1], ctx[2], ctx[3], ctx[4],
+                                                  ctx[5], ctx[7], ctx[8])
+    filled, fixed, out_from = ctx[15][0], ctx[15][1], ctx[15][4]
+    cr, ci = cm_re[i], cm_im[i]
+    n_p, length = free.shape[0], end - j0
+    for p in range(n_p):
+        # (the same at every sample of the block: it ends where this changes)
+        whole = j0 >= (filled if p >= n_out else out_from)
+        base = fixed[s, p] if whole else 0.0
+        for q in range(length):
+            free[p, q] = base
+        for m in range(zr.size):
+            a = cr[p, m] * zr[m] - ci[p, m] * zi[m]
+            b = cr[p, m] * zi[m] + ci[p, m] * zr[m]
+            if whole:      # the linear part joins where the row holds none: written whole
+                a += cr[p, m] * lr[m] - ci[p, m] * li[m]
+                b += cr[p, m] * li[m] + ci[p, m] * lr[m]
+            for q in range(length):
+                free[p, q] += a * pw_r[m, q] - b * pw_i[m, q]
+    guards_whole = j0 >= filled
+    for q in range(length):
+        j = j0 + q
+        if _guard_hit(y, n_out, u, fs, damped, gd[2], s, j, guards_whole, free, q, limits):
+            return q
+        for p in range(n_p):
+            if j >= (filled if p >= n_out else out_from):
+                y[s, p, j] = free[p, q]
+            else:
+                y[s, p, j] += free[p, q]
+    return length
 
 
 @njit(cache=True, nogil=True)
@@ -174,12 +219,14 @@ def _all_on_limits(gd, s, n_g):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _guard_hit(y, n_out, u, fs, damped, gr, s, j, whole, free, low, high):
+def _guard_hit(y, n_out, u, fs, damped, gr, s, j, whole, free, q, limits):
     """Whether sample j leaves the all-on-road state: each guard row's value is the stored
-    linear one plus its increment in ``free`` (or, ``whole``, the increment alone), with a
-    damped tyre's road-rate term on the worse side of the sample."""
+    linear one plus its increment ``free[row, q]`` (or, ``whole``, the increment alone),
+    with a damped tyre's road-rate term on the worse side of the sample; ``limits`` =
+    (low, high), :func:`_all_on_limits`."""
+    low, high = limits
     for g in range(low.size):
-        val = free[n_out + g] + (0.0 if whole else y[s, n_out + g, j])
+        val = free[n_out + g, q] + (0.0 if whole else y[s, n_out + g, j])
         if damped and g < 4:
             left, right = val, val
             for w in range(4):
