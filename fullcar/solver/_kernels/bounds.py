@@ -78,6 +78,61 @@ def triggers(y, n_out, u, fs, gd, damped, safe, filled, tail_margin):
 
 
 @njit(cache=True, nogil=True)
+def pole_powers(d, length):
+    """d_m^(q + 1) for q < length: real and imaginary parts, each (M, length)."""
+    pr, pi = np.empty((d.size, length)), np.empty((d.size, length))
+    for m in range(d.size):
+        power = 1.0 + 0j
+        for q in range(length):
+            power *= d[m]
+            pr[m, q], pi[m, q] = power.real, power.imag
+    return pr, pi
+
+
+@njit(cache=True, nogil=True, inline="always")
+def rotate(re, im, pr, pi):
+    """(re + i im) ← (re + i im)(pr + i pi), elementwise."""
+    for m in range(re.size):
+        re[m], im[m] = re[m] * pr[m] - im[m] * pi[m], re[m] * pi[m] + im[m] * pr[m]
+
+
+@njit(cache=True, nogil=True, inline="always")
+def free_block(cr, ci, zr, zi, lr, li, pw_r, pw_i, fixed, n_out, whole_out, whole_guards,
+               rows, length, out):
+    """A block of a deviation's free response on rows p < ``rows``: out[p, q] = Re Σ_m
+    c_pm z_m d_m^(q + 1), q < length (z at the sample before the block, c = cr + i ci
+    (P, M), the powers from :func:`pole_powers`); where a row holds no linear value
+    (``whole_out`` for the output rows p < n_out, ``whole_guards`` for the guard rows), the
+    row's whole value: fixed[p] + the same sum with the linear tail's l added to z. One
+    product over the block per row, no chain from sample to sample: the block's samples
+    are independent (vectorised)."""
+    for p in range(rows):
+        whole = whole_out if p < n_out else whole_guards
+        base = fixed[p] if whole else 0.0
+        for q in range(length):
+            out[p, q] = base
+        for m in range(zr.size):
+            a = cr[p, m] * zr[m] - ci[p, m] * zi[m]
+            b = cr[p, m] * zi[m] + ci[p, m] * zr[m]
+            if whole:
+                a += cr[p, m] * lr[m] - ci[p, m] * li[m]
+                b += cr[p, m] * li[m] + ci[p, m] * lr[m]
+            for q in range(length):
+                out[p, q] += a * pw_r[m, q] - b * pw_i[m, q]
+
+
+@njit(cache=True, nogil=True, inline="always")
+def block_end(j, n_t, edges):
+    """The end of the block that starts at sample j: the next multiple of SAFE_BLOCK, the
+    run's end, or the first of ``edges`` (samples where a row's kind changes) after j."""
+    end = min((j // SAFE_BLOCK + 1) * SAFE_BLOCK, n_t)
+    for edge in edges:
+        if j < edge < end:
+            end = edge
+    return end
+
+
+@njit(cache=True, nogil=True)
 def add_free_tail(y, n_out, u, fs, gd, scen, j_free, z, cm_re, cm_im, poles, safe, tail, valid):
     """Add the deviation's free response Re Σ_m (C v_m) z_m d_m^l, l = 1, 2, …, from sample
     j_free + 1 on, where no guard can be reached any more: to every output row to the end;
@@ -87,7 +142,8 @@ def add_free_tail(y, n_out, u, fs, gd, scen, j_free, z, cm_re, cm_im, poles, saf
     start (N, M), k_last, out_from): guard rows at samples ≥ filled and output rows at
     samples ≥ out_from hold no linear values; there they are written whole, each row's
     fixed value + Re Σ_m c_m (start_m d_m^(j − k_last − 1) + the deviation) — for the output
-    rows in the same pass as the deviation (one free response instead of two).
+    rows in the same pass as the deviation (one free response instead of two). Block by
+    block (:func:`free_block`, :func:`block_end`), as the walk's closed form.
     ``valid`` (n,) gets the sample up to which each scenario's guard rows are final."""
     gr, g0, tol = gd[2], gd[3], gd[5]
     filled, fixed, start, k_last, out_from = tail
@@ -96,6 +152,8 @@ def add_free_tail(y, n_out, u, fs, gd, scen, j_free, z, cm_re, cm_im, poles, saf
     m_count = poles.shape[1]
     zr, zi = np.empty(m_count), np.empty(m_count)
     lr, li = np.empty(m_count), np.empty(m_count)
+    free = np.empty((n_p, SAFE_BLOCK))
+    edges = (k_last + 2, out_from, filled)
     for i in range(scen.size):
         s, j0 = scen[i], j_free[i]
         if j0 < 0 or j0 >= n_t - 1:
@@ -108,86 +166,78 @@ def add_free_tail(y, n_out, u, fs, gd, scen, j_free, z, cm_re, cm_im, poles, saf
             zr[m], zi[m] = z[i, m].real, z[i, m].imag
             lin = start[s, m] * poles[s, m] ** max(j0 - k_last - 1, 0)
             lr[m], li[m] = lin.real, lin.imag
-        rows = n_p
+        pw_r, pw_i = pole_powers(poles[s], SAFE_BLOCK)
         valid[i] = n_t
-        for j in range(j0 + 1, n_t):
-            if rows > n_out and j % SAFE_BLOCK == 0 and j >= k_last + 2:
-                done = True
-                for g in range(min(n_g, 4)):
-                    bound = 0.0
-                    for m in range(m_count):
-                        bound += math.hypot(cm_re[i, n_out + g, m], cm_im[i, n_out + g, m]) \
-                            * math.hypot(zr[m], zi[m])
-                    done = done and safe[s, g, j // SAFE_BLOCK] - tol[s, g] - bound >= low[g]
-                if done:
-                    rows = n_out
-                    valid[i] = max(j, filled)
-                    if j >= out_from:   # whole: the linear tail's modes join the deviation's
-                        _add_outputs_blocked(y, n_out, s, j, cm_re[i], cm_im[i], poles[s],
-                                             zr + lr, zi + li, fixed[s], True)
-                    else:
-                        _add_outputs_blocked(y, n_out, s, j, cm_re[i], cm_im[i], poles[s],
-                                             zr, zi, fixed[s], False)
-                    break
-            for m in range(m_count):
-                pr, pi = poles[s, m].real, poles[s, m].imag
-                zr[m], zi[m] = zr[m] * pr - zi[m] * pi, zr[m] * pi + zi[m] * pr
-                if j > k_last + 1:
-                    lr[m], li[m] = lr[m] * pr - li[m] * pi, lr[m] * pi + li[m] * pr
-            for p in range(rows):
-                acc = 0.0
-                whole = j >= (filled if p >= n_out else out_from)
-                for m in range(m_count):
-                    acc += cm_re[i, p, m] * zr[m] - cm_im[i, p, m] * zi[m]
-                    if whole:
-                        acc += cm_re[i, p, m] * lr[m] - cm_im[i, p, m] * li[m]
-                if whole:
-                    y[s, p, j] = fixed[s, p] + acc
+        j = j0 + 1
+        while j < n_t:
+            if j % SAFE_BLOCK == 0 and j >= k_last + 2 and _settled(
+                    cm_re, cm_im, safe, tol, low, i, s, j // SAFE_BLOCK, n_out, n_g, zr, zi):
+                valid[i] = max(j, filled)
+                if j >= out_from:   # whole: the linear tail's modes join the deviation's
+                    _add_outputs_blocked(y, n_out, s, j, cm_re[i], cm_im[i], poles[s],
+                                         zr + lr, zi + li, fixed[s], True)
                 else:
-                    y[s, p, j] += acc
-            if rows > n_out:
+                    _add_outputs_blocked(y, n_out, s, j, cm_re[i], cm_im[i], poles[s],
+                                         zr, zi, fixed[s], False)
+                break
+            end = block_end(j, n_t, edges)
+            length = end - j
+            free_block(cm_re[i], cm_im[i], zr, zi, lr, li, pw_r, pw_i, fixed[s], n_out,
+                       j >= out_from, j >= filled, n_p, length, free)
+            for q in range(length):
+                for p in range(n_p):
+                    if j + q >= (filled if p >= n_out else out_from):
+                        y[s, p, j + q] = free[p, q]
+                    else:
+                        y[s, p, j + q] += free[p, q]
                 for g in range(min(n_g, 4)):
-                    low[g] = min(low[g], _load(y, n_out, u, fs, gr, g0, s, g, j))
+                    low[g] = min(low[g], _load(y, n_out, u, fs, gr, g0, s, g, j + q))
+            rotate(zr, zi, pw_r[:, length - 1], pw_i[:, length - 1])
+            if j > k_last + 1:
+                rotate(lr, li, pw_r[:, length - 1], pw_i[:, length - 1])
+            j = end
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _settled(cm_re, cm_im, safe, tol, low, i, s, block, n_out, n_g, zr, zi):
+    """Whether the deviation z (at the sample before block ``block``) can no longer take any
+    tyre's load below its smallest so far: the linear run's smallest margin from the block
+    on, less tol and the free response's bound Σ_m |C_g v_m| |z_m|, is at least it."""
+    for g in range(min(n_g, 4)):
+        bound = 0.0
+        for m in range(zr.size):
+            bound += math.hypot(cm_re[i, n_out + g, m], cm_im[i, n_out + g, m]) \
+                * math.hypot(zr[m], zi[m])
+        if safe[s, g, block] - tol[s, g] - bound < low[g]:
+            return False
+    return True
 
 
 @njit(cache=True, nogil=True)
 def _add_outputs_blocked(y, n_out, s, j0, cr, ci, poles, zr, zi, fixed, whole):
     """y[s, p, j] += Re Σ_m (cr + i ci)[p, m] z_m d_m^(j − j0 + 1) for the output rows, j ≥ j0
-    (z at sample j0 − 1), or (``whole``) y[s, p, j] = fixed[p] + the same sum: blocks of L
-    samples, each the block's coefficients c z d^(bL) times the powers d^1 … d^L computed
-    once, a product with no chain from sample to sample."""
-    n_t, m_count, block = y.shape[2], poles.size, 64
-    pr, pi = np.empty((m_count, block)), np.empty((m_count, block))
-    for m in range(m_count):
-        power = 1.0 + 0j
-        for q in range(block):
-            power *= poles[m]
-            pr[m, q], pi[m, q] = power.real, power.imag
-    step = np.empty(m_count, dtype=np.complex128)
-    z = np.empty(m_count, dtype=np.complex128)
-    for m in range(m_count):
-        step[m] = complex(pr[m, block - 1], pi[m, block - 1])
-        z[m] = complex(zr[m], zi[m])
-    acc = np.empty(block)
+    (z at sample j0 − 1), or (``whole``) y[s, p, j] = fixed[p] + the same sum: blocks of
+    SAFE_BLOCK samples, each the block's coefficients c z d^(bL) times the powers d^1 … d^L
+    computed once (:func:`free_block`)."""
+    n_t = y.shape[2]
+    pr, pi = pole_powers(poles, SAFE_BLOCK)
+    zr, zi = zr.copy(), zi.copy()
+    no_tail = np.zeros(zr.size)     # (whole: z holds the tail's modes already)
+    acc = np.empty((n_out, SAFE_BLOCK))
     start = j0
     while start < n_t:
-        length = min(block, n_t - start)
+        length = min(SAFE_BLOCK, n_t - start)
+        free_block(cr, ci, zr, zi, no_tail, no_tail, pr, pi, fixed, n_out, whole, whole,
+                   n_out, length, acc)
         for p in range(n_out):
-            acc[:length] = 0.0
-            for m in range(m_count):
-                coef = complex(cr[p, m], ci[p, m]) * z[m]
-                a, b = coef.real, coef.imag
-                for q in range(length):
-                    acc[q] += a * pr[m, q] - b * pi[m, q]
             if whole:
                 for q in range(length):
-                    y[s, p, start + q] = fixed[p] + acc[q]
+                    y[s, p, start + q] = acc[p, q]
             else:
                 for q in range(length):
-                    y[s, p, start + q] += acc[q]
-        for m in range(m_count):
-            z[m] *= step[m]
-        start += block
+                    y[s, p, start + q] += acc[p, q]
+        rotate(zr, zi, pr[:, SAFE_BLOCK - 1], pi[:, SAFE_BLOCK - 1])
+        start += SAFE_BLOCK
 
 
 @njit(cache=True, nogil=True, inline="always")

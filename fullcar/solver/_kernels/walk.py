@@ -30,7 +30,7 @@ import numpy as np
 from numba import njit
 
 from ..contact import ALL_ON_ROAD
-from .bounds import SAFE_BLOCK, stays_safe
+from .bounds import SAFE_BLOCK, block_end, free_block, pole_powers, rotate, stays_safe
 from .coast import COAST_BLOCK, build_modes, coast
 from .instant import (
     _add_product,
@@ -107,7 +107,7 @@ def _scan(ctx, run, i, s):
     for m in range(m_count):
         free_lin = start[s, m] * poles[s, m] ** max(k[i] - k_last - 1, 0)
         lr[m], li[m] = free_lin.real, free_lin.imag
-    pw_r, pw_i = _pole_powers(poles[s], SAFE_BLOCK)
+    pw_r, pw_i = pole_powers(poles[s], SAFE_BLOCK)
     free = np.empty((n_p, SAFE_BLOCK))
     limits = _all_on_limits(gd, s, n_g)
     j = k[i] + 1
@@ -118,15 +118,12 @@ def _scan(ctx, run, i, s):
             # added afterwards in one pass (fullcar.solver._kernels.bounds.add_free_tail).
             run[8][i] = j - 1
             break
-        end = min((j // SAFE_BLOCK + 1) * SAFE_BLOCK, n_t)
-        for edge in (k_last + 2, out_from, filled):
-            if j < edge < end:
-                end = edge
+        end = block_end(j, n_t, (k_last + 2, out_from, filled))
         taken = _scan_block(ctx, s, i, j, end, zr, zi, lr, li, pw_r, pw_i, free, limits)
         if taken > 0:      # the bases move to the block's last sample taken
-            _rotate(zr, zi, pw_r[:, taken - 1], pw_i[:, taken - 1])
+            rotate(zr, zi, pw_r[:, taken - 1], pw_i[:, taken - 1])
             if j > k_last + 1:
-                _rotate(lr, li, pw_r[:, taken - 1], pw_i[:, taken - 1])
+                rotate(lr, li, pw_r[:, taken - 1], pw_i[:, taken - 1])
         j += taken
         if j < end:        # a guard left the all-on-road side at sample j
             break
@@ -145,25 +142,6 @@ def _scan(ctx, run, i, s):
     phase[i] = WINDOW
 
 
-@njit(cache=True, nogil=True)
-def _pole_powers(d, length):
-    """d_m^(q + 1) for q < length (real and imaginary parts, each (M, length))."""
-    pr, pi = np.empty((d.size, length)), np.empty((d.size, length))
-    for m in range(d.size):
-        power = 1.0 + 0j
-        for q in range(length):
-            power *= d[m]
-            pr[m, q], pi[m, q] = power.real, power.imag
-    return pr, pi
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _rotate(re, im, pr, pi):
-    """(re + i im) ← (re + i im)(pr + i pi), elementwise."""
-    for m in range(re.size):
-        re[m], im[m] = re[m] * pr[m] - im[m] * pi[m], re[m] * pi[m] + im[m] * pr[m]
-
-
 @njit(cache=True, nogil=True, inline="always")
 def _scan_block(ctx, s, i, j0, end, zr, zi, lr, li, pw_r, pw_i, free, limits):
     """Samples j0 … end − 1 of :func:`_scan` (z and l at sample j0 − 1): each row's value
@@ -173,22 +151,10 @@ def _scan_block(ctx, s, i, j0, end, zr, zi, lr, li, pw_r, pw_i, free, limits):
     y, n_out, u, fs, damped, gd, cm_re, cm_im = (ctx[0], ctx[1], ctx[2], ctx[3], ctx[4],
                                                   ctx[5], ctx[7], ctx[8])
     filled, fixed, out_from = ctx[15][0], ctx[15][1], ctx[15][4]
-    cr, ci = cm_re[i], cm_im[i]
     n_p, length = free.shape[0], end - j0
-    for p in range(n_p):
-        # (the same at every sample of the block: it ends where this changes)
-        whole = j0 >= (filled if p >= n_out else out_from)
-        base = fixed[s, p] if whole else 0.0
-        for q in range(length):
-            free[p, q] = base
-        for m in range(zr.size):
-            a = cr[p, m] * zr[m] - ci[p, m] * zi[m]
-            b = cr[p, m] * zi[m] + ci[p, m] * zr[m]
-            if whole:      # the linear part joins where the row holds none: written whole
-                a += cr[p, m] * lr[m] - ci[p, m] * li[m]
-                b += cr[p, m] * li[m] + ci[p, m] * lr[m]
-            for q in range(length):
-                free[p, q] += a * pw_r[m, q] - b * pw_i[m, q]
+    # (the rows' kinds are the same at every sample of the block: it ends where one changes)
+    free_block(cm_re[i], cm_im[i], zr, zi, lr, li, pw_r, pw_i, fixed[s], n_out,
+               j0 >= out_from, j0 >= filled, n_p, length, free)
     guards_whole = j0 >= filled
     for q in range(length):
         j = j0 + q
