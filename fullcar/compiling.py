@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import sys
+import threading
 import time
 from collections.abc import Callable, Iterator
 
@@ -65,28 +66,54 @@ def compiled_on_disk() -> bool | None:
         return None
 
 
+NOTICE_AFTER_S = 1.0
+"""A simulation run while the kernels are not all compiled says so on stderr once it has run
+this long (s): one that only loads them, or compiles the few it needs at once, says nothing."""
+
+
 @contextlib.contextmanager
 def first_use_notice(stream=None) -> Iterator[None]:
-    """Around a process's first simulation: when the kernels are not compiled yet, say so on
-    ``stream`` (default stderr) before, and how long it took after, once per process."""
+    """Around a simulation while the kernels are not all compiled: once it has run
+    :data:`NOTICE_AFTER_S`, say on ``stream`` (default stderr) that it compiles, and how long
+    it took after. Checked again at each run until the whole solver is compiled: a linear
+    run compiles the linear solver's kernels only, the contact solver's come with the first
+    wheel that leaves the road. Why a delay, not a line before each such run: a script whose
+    runs all keep the tyres on the road was told "compiling … compiled in 0 s" at every
+    run (seen 2026-12-22)."""
     global _noticed
-    if _noticed:
-        yield
-        return
-    _noticed = True
-    if compiled_on_disk() is not False:
+    if _noticed or compiled_on_disk() is not False:
+        _noticed = True
         yield
         return
     out = stream if stream is not None else sys.stderr
-    print(f"fullcar: compiling the solver's kernels for this machine, once after an install "
-          f"(about {EXPECTED_COMPILE_S:.0f} s on 2 cores; numba keeps them, later runs load "
-          "them in about 1 s)…", file=out, flush=True)
     start = time.perf_counter()
-    yield
-    print(f"fullcar: the solver's kernels compiled in {time.perf_counter() - start:.0f} s; "
-          "kept for later runs", file=out, flush=True)
-    if compiled_on_disk() is False:   # only the linear solver's ran: the contact's said later
-        _noticed = False
+    said = threading.Event()
+    lock = threading.Lock()
+    finished = [False]
+
+    def announce() -> None:
+        with lock:
+            if finished[0]:
+                return
+            print(f"fullcar: compiling the solver's kernels for this machine, once after an "
+                  f"install (about {EXPECTED_COMPILE_S:.0f} s on 2 cores; numba keeps them, "
+                  "later runs load them in about 1 s)…", file=out, flush=True)
+            said.set()
+
+    timer = threading.Timer(NOTICE_AFTER_S, announce)
+    timer.daemon = True
+    timer.start()
+    try:
+        yield
+    finally:
+        with lock:
+            finished[0] = True
+        timer.cancel()
+        if said.is_set():
+            print(f"fullcar: the solver's kernels compiled in "
+                  f"{time.perf_counter() - start:.0f} s; kept for later runs", file=out,
+                  flush=True)
+        _noticed = compiled_on_disk() is not False
 
 
 def compile_stages(report: Callable[[str], None]) -> float:

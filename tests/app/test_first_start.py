@@ -8,6 +8,7 @@ import io
 import subprocess
 import sys
 import threading
+import time
 from pathlib import Path
 
 import pytest
@@ -139,19 +140,48 @@ def test_the_linear_preview_is_table_3_with_linear_tyres():
     assert b[3] == pytest.approx(100 * (e[1] / e[0] - 1), rel=1e-9)
 
 
+def _run_until_said(out: io.StringIO, timeout_s: float = 10.0) -> None:
+    """A simulation's stand-in that runs until the notice has been printed (a condition,
+    not a sleep of a length)."""
+    deadline = time.monotonic() + timeout_s
+    while "compiling the solver" not in out.getvalue():
+        assert time.monotonic() < deadline, "the notice never came"
+        time.sleep(0.005)
+
+
 def test_the_library_says_once_on_stderr_that_it_compiles(monkeypatch):
     monkeypatch.setattr(compiling, "_noticed", False)
+    monkeypatch.setattr(compiling, "NOTICE_AFTER_S", 0.0)
     states = iter([False, True])
     monkeypatch.setattr(compiling, "compiled_on_disk", lambda: next(states))
     out = io.StringIO()
     with compiling.first_use_notice(out):
-        pass
+        _run_until_said(out)
     with compiling.first_use_notice(out):   # a second run in the process: nothing said
         pass
     lines = out.getvalue().splitlines()
     assert len(lines) == 2
     assert "compiling the solver's kernels" in lines[0] and "once" in lines[0]
     assert "compiled in" in lines[1]
+
+
+def test_a_quick_run_before_the_solver_is_compiled_says_nothing_and_a_slow_one_does(
+        monkeypatch):
+    # A script whose runs keep the tyres on the road compiles the linear kernels only: each
+    # quick run said "compiling … compiled in 0 s" before (seen 2026-12-22). The contact
+    # solver's compile, on the first run whose wheel leaves the road, is still said.
+    monkeypatch.setattr(compiling, "_noticed", False)
+    monkeypatch.setattr(compiling, "compiled_on_disk", lambda: False)
+    out = io.StringIO()
+    monkeypatch.setattr(compiling, "NOTICE_AFTER_S", 60.0)
+    for _ in range(3):
+        with compiling.first_use_notice(out):
+            pass
+    assert out.getvalue() == ""
+    monkeypatch.setattr(compiling, "NOTICE_AFTER_S", 0.0)
+    with compiling.first_use_notice(out):
+        _run_until_said(out)
+    assert "compiled in" in out.getvalue().splitlines()[-1]
 
 
 def test_nothing_is_said_when_the_kernels_are_compiled(monkeypatch):
