@@ -213,6 +213,57 @@ def _after_step(ctx, run, i, s):
         run[3][i] = WINDOW
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _map_step(phs, qs, p0t, p1t, u, s, kk, xi, xn):
+    """One step of the state's one-step map: xn = Φ x + P0 u[k] + P1 u[k+1] + q at k = kk
+    (Φ kept as Φᵀ, P0 and P1 transposed, (4, 14): each product advances all rows)."""
+    xn[:] = qs
+    _add_product(phs, xi, xn)
+    for w in range(4):
+        u0, u1 = u[s, w, kk], u[s, w, kk + 1]
+        for r in range(xn.size):
+            xn[r] += p0t[w, r] * u0 + p1t[w, r] * u1
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _guards_at_step_end(y, n_out, u, fs, damped, gd, ght, gjt, s, kk, st, xn, rows, slope0,
+                        slope1):
+    """The guard rows at the step's end (sample kk + 1), H x + J u, written into y now (a
+    crossing's own pass rewrites them); returns whether a guard is off contact state st's
+    side there with the road rate of the step just taken (left: a crossing inside it), and
+    with the next step's (right: a damped tyre's load jumps at the sample, a flip). Each
+    guard adds g0 and, for a damped tyre, the road rate on each side (only a tyre's guard
+    has a road-rate term); ``rows``, ``slope0``, ``slope1`` are scratch."""
+    gr, g0, enabled, tol, bit = gd[2], gd[3], gd[4], gd[5], gd[6]
+    if damped:               # the hold's slopes either side of the step's end, once
+        for w in range(4):
+            slope0[w] = road_slope(u, fs, s, w, kk)
+            slope1[w] = road_slope(u, fs, s, w, kk + 1)
+    rows[:] = 0.0
+    _add_product(ght, xn, rows)
+    for w in range(4):
+        u1 = u[s, w, kk + 1]
+        for g in range(rows.size):
+            rows[g] += gjt[w, g] * u1
+    left_hit, right_hit = False, False
+    for g in range(rows.size):
+        # A disabled stop's or damper's row is read by nothing: skipped (a tyre's row gives
+        # the tyre loads even where its guard is off, the linear tyre).
+        if g >= 4 and not enabled[s, g]:
+            continue
+        row = rows[g]
+        y[s, n_out + g, kk + 1] = row
+        left = g0[s, g] + row
+        right = left
+        if damped and g < 4:
+            for w in range(4):
+                left += gr[s, g, w] * slope0[w]
+                right += gr[s, g, w] * slope1[w]
+        left_hit = left_hit or off_side(enabled, tol, bit, s, left, st, g)
+        right_hit = right_hit or (damped and off_side(enabled, tol, bit, s, right, st, g))
+    return left_hit, right_hit
+
+
 @njit(cache=True, nogil=True)
 def _window_steps(ctx, run, stats, i, s, sl):
     """Exact steps in the current contact state by its one-step map, while the state holds
@@ -228,10 +279,10 @@ def _window_steps(ctx, run, stats, i, s, sl):
     pool = ctx[10]
     phi, p0, p1, q = pool[0], pool[1], pool[2], pool[3]
     oc, od, odr, oe = pool[8], pool[9], pool[10], pool[11]
-    gh, gj, gr, g0, enabled, tol, bit = gd
+    gh, gj = gd[0], gd[1]
     k, x, state, phase = run[0], run[1], run[4], run[3]
     modal_lin = ctx[6][0]
-    n, n_t = x.shape[1], u.shape[2]
+    n_t = u.shape[2]
     xi, xn = x[i], run[9][i]     # the state; a scratch row (no allocation per step)
     phs, qs = phi[sl], q[sl]
     p0t, p1t = p0[sl].T.copy(), p1[sl].T.copy()          # (4, 14)
@@ -251,41 +302,9 @@ def _window_steps(ctx, run, stats, i, s, sl):
             if _coast(ctx, run, i, s, sl):
                 return OK
         kk = k[i]
-        xn[:] = qs                 # Φ x + P0 u[k] + P1 u[k+1] + q (Φ kept as Φᵀ)
-        _add_product(phs, xi, xn)
-        for w in range(4):
-            u0, u1 = u[s, w, kk], u[s, w, kk + 1]
-            for r in range(n):
-                xn[r] += p0t[w, r] * u0 + p1t[w, r] * u1
-        if damped:               # the hold's slopes either side of the step's end, once
-            for w in range(4):
-                slope0[w] = road_slope(u, fs, s, w, kk)
-                slope1[w] = road_slope(u, fs, s, w, kk + 1)
-        # The guard rows at the step's end, H x + J u, written now (a crossing's own pass
-        # rewrites them); each guard adds g0 and, for a damped tyre, the road rate on each
-        # side (only a tyre's guard has a road-rate term).
-        rows[:] = 0.0
-        _add_product(ght, xn, rows)
-        for w in range(4):
-            u1 = u[s, w, kk + 1]
-            for g in range(rows.size):
-                rows[g] += gjt[w, g] * u1
-        left_hit, right_hit = False, False
-        for g in range(rows.size):
-            # A disabled stop's or damper's row is read by nothing: skipped (a tyre's row
-            # gives the tyre loads even where its guard is off, the linear tyre).
-            if g >= 4 and not enabled[s, g]:
-                continue
-            row = rows[g]
-            y[s, n_out + g, kk + 1] = row
-            left = g0[s, g] + row
-            right = left
-            if damped and g < 4:
-                for w in range(4):
-                    left += gr[s, g, w] * slope0[w]
-                    right += gr[s, g, w] * slope1[w]
-            left_hit = left_hit or off_side(enabled, tol, bit, s, left, st, g)
-            right_hit = right_hit or (damped and off_side(enabled, tol, bit, s, right, st, g))
+        _map_step(phs, qs, p0t, p1t, u, s, kk, xi, xn)
+        left_hit, right_hit = _guards_at_step_end(y, n_out, u, fs, damped, gd, ght, gjt, s,
+                                                  kk, st, xn, rows, slope0, slope1)
         if left_hit:
             phase[i] = CROSS
             run[5][i] = 0.0
