@@ -8,11 +8,12 @@ energy, low-band energy, peak, RMS, ISO 2631 a_w, lift-off), each of ``--repeats
 the best, its peak memory (the process's high-water mark, and its growth over the first run),
 the second core's gain (a smaller sweep on one thread and on every core, alternately: the
 ratio of the bests and of the medians), the arithmetic floor for the same work, measured in
-this run, and the best time's ratio to it, and what a loop over scipy.signal.lsim plus the
-same metrics costs per scenario on a subset. The machine's load (1-minute average, which
-counts this process) is printed beside each figure: on a shared machine the figures are only
-comparable with the floor measured beside them. Goal: 10,000 in ≤ 3 s, the second core
-≥ 1.8×.
+this run, and the best time's ratio to it, each run's ratio to a floor measured right after
+it (the same phase of the machine) and the best of those, and what a loop over
+scipy.signal.lsim plus the same metrics costs per scenario on a subset. The machine's load
+(1-minute average, which counts this process) is printed beside each figure: on a shared
+machine the figures are only comparable with the floor measured beside them. Goal: 10,000
+in ≤ 3 s, the second core ≥ 1.8×.
 
 The floor is what the sweep cannot do without, timed here, on one core, in compiled code
 with nothing around it, then shared among the cores: per scenario, the metrics' two
@@ -185,7 +186,7 @@ def main(argv=None) -> int:
     base = fullcar.Scenario(contact=args.contact)
     sweep(base, {"pressure_FL": g[:2], "pressure_FR": g[:2]}, duration=10.0)   # loaded
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    walls, cpus, loads = [], [], []
+    walls, cpus, loads, floors = [], [], [], []
     for i in range(max(1, args.repeats)):
         table, wall, cpu = _timed(lambda: sweep(base, {"pressure_FL": g, "pressure_FR": g},
                                                 duration=10.0))
@@ -194,6 +195,13 @@ def main(argv=None) -> int:
         loads.append(os.getloadavg()[0])
         if i == 0:
             peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024 - rss0
+            walked = float(np.mean(table[[f"airborne_s_{c}" for c in fullcar.CORNERS]]
+                                   .max(axis=1)))
+        # Each run beside a floor measured right after it: this machine's speed wanders by up
+        # to 2x within minutes (the same floor measured 1.77 s and 3.24 s on 2026-12-22), so
+        # a run is compared with the floor of its own phase.
+        floors.append(sum(floor_per_scenario(10001, 1000.0, walked * 1000.0).values())
+                      * len(table) / (os.cpu_count() or 1))
     best = int(np.argmin(walls))
     wall, cpu = walls[best], cpus[best]
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
@@ -212,7 +220,6 @@ def main(argv=None) -> int:
     gain_median = statistics.median(one) / statistics.median(every)
     gain_load = os.getloadavg()[0]
 
-    walked = float(np.mean(table[[f"airborne_s_{c}" for c in fullcar.CORNERS]].max(axis=1)))
     parts = floor_per_scenario(10001, 1000.0, walked * 1000.0)
     floor = sum(parts.values()) * n / cores
     floor_load = os.getloadavg()[0]
@@ -268,6 +275,9 @@ def main(argv=None) -> int:
           + ", ".join(f"{k} {v * 1e3:.3f} ms" for k, v in parts.items())
           + f" per scenario; {walked * 1e3:.0f} ms walked on average; load {floor_load:.2f}); "
           f"the sweep's best is {wall / floor:.1f}× the floor")
+    print("each run against the floor measured right after it: "
+          + ", ".join(f"{w:.2f} / {f:.2f} s = {w / f:.2f}×" for w, f in zip(walls, floors))
+          + f"; best ratio {min(w / f for w, f in zip(walls, floors)):.2f}×")
     if stages:
         print(f"CPU by stage, one thread, {args.stage_scenarios:,} scenarios under cProfile "
               f"(unprofiled {stage_cpu * 1e3:.3f} ms per scenario; the profile's overhead "
