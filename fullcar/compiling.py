@@ -81,10 +81,30 @@ def first_use_notice(stream=None) -> Iterator[None]:
     runs all keep the tyres on the road was told "compiling … compiled in 0 s" at every
     run (seen 2026-12-22)."""
     global _noticed
-    if _noticed or compiled_on_disk() is not False:
-        _noticed = True
+    # One run says it at a time: a sweep's chunks start on several threads at once, and
+    # each would otherwise say it (the others wait for the same compile).
+    if _noticed or not _notice_lock.acquire(blocking=False):
         yield
         return
+    try:
+        if compiled_on_disk() is not False:
+            _noticed = True
+            yield
+            return
+        with _announced_after(NOTICE_AFTER_S, stream):
+            yield
+        _noticed = compiled_on_disk() is not False
+    finally:
+        _notice_lock.release()
+
+
+_notice_lock = threading.Lock()
+
+
+@contextlib.contextmanager
+def _announced_after(delay_s: float, stream=None) -> Iterator[None]:
+    """Around a run that may compile: after ``delay_s`` say on ``stream`` (default stderr)
+    that the kernels compile; if it was said, say how long it took at the end."""
     out = stream if stream is not None else sys.stderr
     start = time.perf_counter()
     said = threading.Event()
@@ -100,7 +120,7 @@ def first_use_notice(stream=None) -> Iterator[None]:
                   "later runs load them in about 1 s)…", file=out, flush=True)
             said.set()
 
-    timer = threading.Timer(NOTICE_AFTER_S, announce)
+    timer = threading.Timer(delay_s, announce)
     timer.daemon = True
     timer.start()
     try:
@@ -113,7 +133,6 @@ def first_use_notice(stream=None) -> Iterator[None]:
             print(f"fullcar: the solver's kernels compiled in "
                   f"{time.perf_counter() - start:.0f} s; kept for later runs", file=out,
                   flush=True)
-        _noticed = compiled_on_disk() is not False
 
 
 def compile_stages(report: Callable[[str], None]) -> float:

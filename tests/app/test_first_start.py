@@ -184,6 +184,37 @@ def test_a_quick_run_before_the_solver_is_compiled_says_nothing_and_a_slow_one_d
     assert "compiled in" in out.getvalue().splitlines()[-1]
 
 
+def test_runs_on_several_threads_at_once_say_it_once(monkeypatch):
+    # A sweep's chunks start on several threads at once on a fresh install: each waits for
+    # the same compile, and each said so before the notice was one run's at a time.
+    monkeypatch.setattr(compiling, "_noticed", False)
+    monkeypatch.setattr(compiling, "NOTICE_AFTER_S", 0.0)
+    monkeypatch.setattr(compiling, "compiled_on_disk", lambda: False)
+    out = io.StringIO()
+    first_inside, second_done = threading.Event(), threading.Event()
+
+    def first() -> None:
+        with compiling.first_use_notice(out):
+            first_inside.set()
+            _run_until_said(out)
+            assert second_done.wait(10)
+
+    def second() -> None:
+        assert first_inside.wait(10)
+        with compiling.first_use_notice(out):   # while the first run is inside
+            _run_until_said(out)
+        second_done.set()
+
+    threads = [threading.Thread(target=first), threading.Thread(target=second)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(20)
+    lines = out.getvalue().splitlines()
+    assert len(lines) == 2, lines
+    assert "compiling the solver's kernels" in lines[0] and "compiled in" in lines[1]
+
+
 def test_nothing_is_said_when_the_kernels_are_compiled(monkeypatch):
     monkeypatch.setattr(compiling, "_noticed", False)
     monkeypatch.setattr(compiling, "compiled_on_disk", lambda: True)
