@@ -24,6 +24,9 @@ EXPECTED_COMPILE_S = 110.0
 runs. Measured 98.9 s at :data:`COMPILE_OPT` on a quiet machine (2026-12-22, the twelfth
 session; at numba's default level 116–140 s in the eleventh, 120.5 and 127.5 s in the
 twelfth)."""
+EXPECTED_LINEAR_COMPILE_S = 15.0
+"""About how long the linear solver's kernels alone take to compile (s), the first stage:
+14 s measured 2026-12-22 (thirteenth session) in a script's first linear run, ~15 s before."""
 EXPECTED_FUNCTIONS = 166
 """About how many function specializations the first compile makes (numba's compile events
 during :func:`compile_stages`: 166 counted 2026-12-22 in the twelfth session, 165 before the
@@ -116,8 +119,10 @@ def _announced_after(delay_s: float, stream=None) -> Iterator[None]:
             if finished[0]:
                 return
             print(f"fullcar: compiling the solver's kernels for this machine, once after an "
-                  f"install (about {EXPECTED_COMPILE_S:.0f} s on 2 cores; numba keeps them, "
-                  "later runs load them in about 1 s)…", file=out, flush=True)
+                  f"install (the linear solver's ~{EXPECTED_LINEAR_COMPILE_S:.0f} s; about "
+                  f"{EXPECTED_COMPILE_S:.0f} s in all on 2 cores, with the first wheel that "
+                  "leaves the road; numba keeps them, later runs load them in about 1 s)…",
+                  file=out, flush=True)
             said.set()
 
     timer = threading.Timer(delay_s, announce)
