@@ -71,70 +71,88 @@ def compiled_on_disk() -> bool | None:
 
 NOTICE_AFTER_S = 1.0
 """A simulation run while the kernels are not all compiled says so on stderr once it has run
-this long (s): one that only loads them, or compiles the few it needs at once, says nothing."""
+this long (s) and numba compiles: one that only loads them, or compiles the few it needs at
+once, says nothing (:func:`first_use_notice`)."""
 
 
 @contextlib.contextmanager
 def first_use_notice(stream=None) -> Iterator[None]:
     """Around a simulation while the kernels are not all compiled: once it has run
-    :data:`NOTICE_AFTER_S`, say on ``stream`` (default stderr) that it compiles, and how long
-    it took after. Checked again at each run until the whole solver is compiled: a linear
-    run compiles the linear solver's kernels only, the contact solver's come with the first
-    wheel that leaves the road. Why a delay, not a line before each such run: a script whose
-    runs all keep the tyres on the road was told "compiling … compiled in 0 s" at every
-    run (seen 2026-12-22)."""
+    :data:`NOTICE_AFTER_S` and numba has started compiling (its ``numba:compile`` event,
+    which a load from the cache does not send), say on ``stream`` (default stderr) that it
+    compiles, and how long it took after. Checked again at each run until the whole solver
+    is compiled: a linear run compiles the linear solver's kernels only, the contact
+    solver's come with the first wheel that leaves the road, and a user whose wheels never
+    leave it keeps a solver that is never all compiled.
+
+    Why not a line before each such run: a script whose runs all keep the tyres on the road
+    was told "compiling … compiled in 0 s" at every run, and a long linear run "compiled in
+    2 s" with nothing compiled (seen 2026-12-22). One notice at a time in the process: a
+    sweep's chunks start on several threads at once."""
     global _noticed
-    # One run says it at a time: a sweep's chunks start on several threads at once, and
-    # each would otherwise say it (the others wait for the same compile).
-    if _noticed or not _notice_lock.acquire(blocking=False):
+    if _noticed or compiled_on_disk() is not False:
+        _noticed = True
         yield
         return
-    try:
-        if compiled_on_disk() is not False:
-            _noticed = True
-            yield
-            return
-        with _announced_after(NOTICE_AFTER_S, stream):
-            yield
-        _noticed = compiled_on_disk() is not False
-    finally:
-        _notice_lock.release()
+    with _announced_after(NOTICE_AFTER_S, stream):
+        yield
+    _noticed = compiled_on_disk() is not False
 
 
-_notice_lock = threading.Lock()
+_notice_lock = threading.RLock()
+_notice_out: list[object | None] = [None]
+"""The run whose notice is out, until it ends (one at a time in the process)."""
 
 
 @contextlib.contextmanager
 def _announced_after(delay_s: float, stream=None) -> Iterator[None]:
-    """Around a run that may compile: after ``delay_s`` say on ``stream`` (default stderr)
-    that the kernels compile; if it was said, say how long it took at the end."""
+    """Around a run that may compile: once ``delay_s`` has passed and numba has started a
+    compile, say on ``stream`` (default stderr) that the kernels compile, unless another
+    run's notice is out; if this run said it, say how long it took at its end."""
+    from numba.core import event
+
     out = stream if stream is not None else sys.stderr
     start = time.perf_counter()
-    said = threading.Event()
-    lock = threading.Lock()
+    token = object()
+    compiling = [False]
     finished = [False]
 
-    def announce() -> None:
-        with lock:
-            if finished[0]:
+    def announce() -> None:   # (from the timer, or from the compiling thread's event)
+        with _notice_lock:
+            if (finished[0] or not compiling[0] or _notice_out[0] is not None
+                    or time.perf_counter() - start < delay_s):
                 return
+            _notice_out[0] = token
             print(f"fullcar: compiling the solver's kernels for this machine, once after an "
                   f"install (the linear solver's ~{EXPECTED_LINEAR_COMPILE_S:.0f} s; about "
                   f"{EXPECTED_COMPILE_S:.0f} s in all on 2 cores, with the first wheel that "
                   "leaves the road; numba keeps them, later runs load them in about 1 s)…",
                   file=out, flush=True)
-            said.set()
 
+    class Compiles(event.Listener):
+        def on_start(self, ev: event.Event) -> None:
+            compiling[0] = True
+            announce()
+
+        def on_end(self, ev: event.Event) -> None:
+            pass
+
+    listener = Compiles()
+    event.register("numba:compile", listener)
     timer = threading.Timer(delay_s, announce)
     timer.daemon = True
     timer.start()
     try:
         yield
     finally:
-        with lock:
-            finished[0] = True
         timer.cancel()
-        if said.is_set():
+        event.unregister("numba:compile", listener)
+        with _notice_lock:
+            finished[0] = True
+            said = _notice_out[0] is token
+            if said:
+                _notice_out[0] = None
+        if said:
             print(f"fullcar: the solver's kernels compiled in "
                   f"{time.perf_counter() - start:.0f} s; kept for later runs", file=out,
                   flush=True)

@@ -8,7 +8,6 @@ import io
 import subprocess
 import sys
 import threading
-import time
 from pathlib import Path
 
 import pytest
@@ -140,77 +139,101 @@ def test_the_linear_preview_is_table_3_with_linear_tyres():
     assert b[3] == pytest.approx(100 * (e[1] / e[0] - 1), rel=1e-9)
 
 
-def _run_until_said(out: io.StringIO, timeout_s: float = 10.0) -> None:
-    """A simulation's stand-in that runs until the notice has been printed (a condition,
-    not a sleep of a length)."""
-    deadline = time.monotonic() + timeout_s
-    while "compiling the solver" not in out.getvalue():
-        assert time.monotonic() < deadline, "the notice never came"
-        time.sleep(0.005)
+class _TimerNow:
+    """threading.Timer that fires as it starts: the run has lasted the notice's delay before
+    its body runs (no sleep of a length, no race with the body's end)."""
 
+    def __init__(self, _delay, function):
+        self.function, self.daemon = function, True
 
-def test_the_library_says_once_on_stderr_that_it_compiles(monkeypatch):
-    monkeypatch.setattr(compiling, "_noticed", False)
-    monkeypatch.setattr(compiling, "NOTICE_AFTER_S", 0.0)
-    states = iter([False, True])
-    monkeypatch.setattr(compiling, "compiled_on_disk", lambda: next(states))
-    out = io.StringIO()
-    with compiling.first_use_notice(out):
-        _run_until_said(out)
-    with compiling.first_use_notice(out):   # a second run in the process: nothing said
+    def start(self) -> None:
+        self.function()
+
+    def cancel(self) -> None:
         pass
-    lines = out.getvalue().splitlines()
-    assert len(lines) == 2
+
+
+def _compile_something() -> None:
+    """A real numba compile inside a run (a function no cache holds): the compile event the
+    notice waits for."""
+    import numba
+
+    numba.njit(lambda x: x + 1)(1)
+
+
+@pytest.fixture
+def notice(monkeypatch):
+    """The notice with nothing compiled on disk and no delay (a run has lasted it at once)."""
+    monkeypatch.setattr(compiling, "_noticed", False)
+    monkeypatch.setattr(compiling, "compiled_on_disk", lambda: False)
+    monkeypatch.setattr(compiling, "NOTICE_AFTER_S", 0.0)
+    return io.StringIO()
+
+
+def test_the_library_says_on_stderr_that_it_compiles_and_how_long(notice, monkeypatch):
+    with compiling.first_use_notice(notice):
+        _compile_something()
+    lines = notice.getvalue().splitlines()
+    assert len(lines) == 2, lines
     assert "compiling the solver's kernels" in lines[0] and "once" in lines[0]
     assert "compiled in" in lines[1]
+    monkeypatch.setattr(compiling, "compiled_on_disk", lambda: True)   # compiled now
+    with compiling.first_use_notice(notice):   # a later run in the process: nothing said
+        _compile_something()
+    assert len(notice.getvalue().splitlines()) == 2
 
 
-def test_a_quick_run_before_the_solver_is_compiled_says_nothing_and_a_slow_one_does(
-        monkeypatch):
-    # A script whose runs keep the tyres on the road compiles the linear kernels only: each
-    # quick run said "compiling … compiled in 0 s" before (seen 2026-12-22). The contact
-    # solver's compile, on the first run whose wheel leaves the road, is still said.
+def test_a_run_that_compiles_nothing_says_nothing_however_long(notice, monkeypatch):
+    # A script whose runs keep the tyres on the road loads the linear kernels and never
+    # compiles the contact solver's: it was told "compiling … compiled in 0 s" at every run,
+    # and a long run "compiled in 2 s" with nothing compiled (seen 2026-12-22).
+    monkeypatch.setattr(compiling.threading, "Timer", _TimerNow)
+    for _ in range(3):
+        with compiling.first_use_notice(notice):
+            pass          # (its delay has passed: _TimerNow fired)
+    assert notice.getvalue() == ""
+    with compiling.first_use_notice(notice):
+        _compile_something()
+    assert "compiled in" in notice.getvalue().splitlines()[-1]
+
+
+def test_a_quick_run_says_nothing_even_while_it_compiles(monkeypatch):
     monkeypatch.setattr(compiling, "_noticed", False)
     monkeypatch.setattr(compiling, "compiled_on_disk", lambda: False)
+    monkeypatch.setattr(compiling, "NOTICE_AFTER_S", 60.0)   # (the real timer: never fires)
     out = io.StringIO()
-    monkeypatch.setattr(compiling, "NOTICE_AFTER_S", 60.0)
-    for _ in range(3):
-        with compiling.first_use_notice(out):
-            pass
-    assert out.getvalue() == ""
-    monkeypatch.setattr(compiling, "NOTICE_AFTER_S", 0.0)
     with compiling.first_use_notice(out):
-        _run_until_said(out)
-    assert "compiled in" in out.getvalue().splitlines()[-1]
+        _compile_something()
+    assert out.getvalue() == ""
 
 
-def test_runs_on_several_threads_at_once_say_it_once(monkeypatch):
+def test_runs_on_several_threads_at_once_say_it_once(notice):
     # A sweep's chunks start on several threads at once on a fresh install: each waits for
     # the same compile, and each said so before the notice was one run's at a time.
-    monkeypatch.setattr(compiling, "_noticed", False)
-    monkeypatch.setattr(compiling, "NOTICE_AFTER_S", 0.0)
-    monkeypatch.setattr(compiling, "compiled_on_disk", lambda: False)
-    out = io.StringIO()
     first_inside, second_done = threading.Event(), threading.Event()
+    failures: list[str] = []
 
     def first() -> None:
-        with compiling.first_use_notice(out):
+        with compiling.first_use_notice(notice):
+            _compile_something()
             first_inside.set()
-            _run_until_said(out)
-            assert second_done.wait(10)
+            if not second_done.wait(20):
+                failures.append("the second run never ended")
 
     def second() -> None:
-        assert first_inside.wait(10)
-        with compiling.first_use_notice(out):   # while the first run is inside
-            _run_until_said(out)
+        if not first_inside.wait(20):
+            failures.append("the first run never started")
+        with compiling.first_use_notice(notice):   # while the first run's notice is out
+            _compile_something()
         second_done.set()
 
     threads = [threading.Thread(target=first), threading.Thread(target=second)]
     for t in threads:
         t.start()
     for t in threads:
-        t.join(20)
-    lines = out.getvalue().splitlines()
+        t.join(30)
+    assert not failures, failures
+    lines = notice.getvalue().splitlines()
     assert len(lines) == 2, lines
     assert "compiling the solver's kernels" in lines[0] and "compiled in" in lines[1]
 
