@@ -208,7 +208,7 @@ def _settled(cm_re, cm_im, safe, tol, low, i, s, block, n_out, n_g, zr, zi):
         for m in range(zr.size):
             bound += math.hypot(cm_re[i, n_out + g, m], cm_im[i, n_out + g, m]) \
                 * math.hypot(zr[m], zi[m])
-        if safe[s, g, block] - tol[s, g] - bound < low[g]:
+        if not safe[s, g, block] - tol[s, g] - bound >= low[g]:   # (NaN: not settled)
             return False
     return True
 

@@ -155,10 +155,10 @@ def _scan_block(ctx, s, i, j0, end, zr, zi, lr, li, pw_r, pw_i, free, limits):
     # (the rows' kinds are the same at every sample of the block: it ends where one changes)
     free_block(cm_re[i], cm_im[i], zr, zi, lr, li, pw_r, pw_i, fixed[s], n_out,
                j0 >= out_from, j0 >= filled, n_p, length, free)
-    guards_whole = j0 >= filled
+    guards_whole, gr = j0 >= filled, gd[2]   # (taken out once: each taking is a refcount)
     for q in range(length):
         j = j0 + q
-        if _guard_hit(y, n_out, u, fs, damped, gd[2], s, j, guards_whole, free, q, limits):
+        if _guard_hit(y, n_out, u, fs, damped, gr, s, j, guards_whole, free, q, limits):
             return q
         for p in range(n_p):
             if j >= (filled if p >= n_out else out_from):
@@ -226,15 +226,17 @@ def _map_step(phs, qs, p0t, p1t, u, s, kk, xi, xn):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _guards_at_step_end(y, n_out, u, fs, damped, gd, ght, gjt, s, kk, st, xn, rows, slope0,
-                        slope1):
+def _guards_at_step_end(y, n_out, u, fs, damped, guard_arrays, ght, gjt, s, kk, st, xn, rows,
+                        slope0, slope1):
     """The guard rows at the step's end (sample kk + 1), H x + J u, written into y now (a
     crossing's own pass rewrites them); returns whether a guard is off contact state st's
     side there with the road rate of the step just taken (left: a crossing inside it), and
     with the next step's (right: a damped tyre's load jumps at the sample, a flip). Each
     guard adds g0 and, for a damped tyre, the road rate on each side (only a tyre's guard
-    has a road-rate term); ``rows``, ``slope0``, ``slope1`` are scratch."""
-    gr, g0, enabled, tol, bit = gd[2], gd[3], gd[4], gd[5], gd[6]
+    has a road-rate term); ``guard_arrays`` = (R, g0, enabled, tol, bit), taken out of the
+    guards' tuple once by the caller (each taking is an atomic reference count up and down);
+    ``rows``, ``slope0``, ``slope1`` are scratch."""
+    gr, g0, enabled, tol, bit = guard_arrays
     if damped:               # the hold's slopes either side of the step's end, once
         for w in range(4):
             slope0[w] = road_slope(u, fs, s, w, kk)
@@ -280,6 +282,7 @@ def _window_steps(ctx, run, stats, i, s, sl):
     phi, p0, p1, q = pool[0], pool[1], pool[2], pool[3]
     oc, od, odr, oe = pool[8], pool[9], pool[10], pool[11]
     gh, gj = gd[0], gd[1]
+    guard_arrays = (gd[2], gd[3], gd[4], gd[5], gd[6])
     k, x, state, phase = run[0], run[1], run[4], run[3]
     modal_lin = ctx[6][0]
     n_t = u.shape[2]
@@ -303,8 +306,8 @@ def _window_steps(ctx, run, stats, i, s, sl):
                 return OK
         kk = k[i]
         _map_step(phs, qs, p0t, p1t, u, s, kk, xi, xn)
-        left_hit, right_hit = _guards_at_step_end(y, n_out, u, fs, damped, gd, ght, gjt, s,
-                                                  kk, st, xn, rows, slope0, slope1)
+        left_hit, right_hit = _guards_at_step_end(y, n_out, u, fs, damped, guard_arrays, ght,
+                                                  gjt, s, kk, st, xn, rows, slope0, slope1)
         if left_hit:
             phase[i] = CROSS
             run[5][i] = 0.0
