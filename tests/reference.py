@@ -113,6 +113,8 @@ def reference_body_acc_fl(sc, t: np.ndarray, unilateral: bool = True):
     v_car, speed = sc.vehicle, sc.speed
     kt = sc.tyre_stiffness
     lag = np.array([0.0, 0.0, v_car.wheelbase, v_car.wheelbase])
+    if not isinstance(sc.road, (fullcar.Bump, fullcar.Profile)):
+        raise TypeError(f"the reference lays a Bump or a Profile, not {type(sc.road).__name__}")
     road, kinks_m = (_bump_road if isinstance(sc.road, fullcar.Bump) else _profile_road)(sc, lag)
 
     def rhs(tk, s):
