@@ -46,6 +46,7 @@ STAGES = ("linear", "contact")
 contact solver's (a wheel that leaves the road)."""
 
 _noticed = False
+_known_incomplete = False   # the cache said: not all compiled (first_use_notice)
 
 
 def _root_dispatchers() -> list:
@@ -89,14 +90,22 @@ def first_use_notice(stream=None) -> Iterator[None]:
     was told "compiling … compiled in 0 s" at every run, and a long linear run "compiled in
     2 s" with nothing compiled (seen 2026-12-22). One notice at a time in the process: a
     sweep's chunks start on several threads at once."""
-    global _noticed
-    if _noticed or compiled_on_disk() is not False:
-        _noticed = True
+    global _noticed, _known_incomplete
+    if _noticed:
         yield
         return
-    with _announced_after(NOTICE_AFTER_S, stream):
+    # The cache is read (~0.4 ms) until it says "not all compiled", then again only after a
+    # run that compiled: a user whose wheels never leave the road reads it once, not per run.
+    if not _known_incomplete:
+        if compiled_on_disk() is not False:
+            _noticed = True
+            yield
+            return
+        _known_incomplete = True
+    with _announced_after(NOTICE_AFTER_S, stream) as compiled:
         yield
-    _noticed = compiled_on_disk() is not False
+    if compiled[0]:
+        _noticed = compiled_on_disk() is not False
 
 
 _notice_lock = threading.RLock()
@@ -105,10 +114,11 @@ _notice_out: list[object | None] = [None]
 
 
 @contextlib.contextmanager
-def _announced_after(delay_s: float, stream=None) -> Iterator[None]:
+def _announced_after(delay_s: float, stream=None) -> Iterator[list[bool]]:
     """Around a run that may compile: once ``delay_s`` has passed and numba has started a
     compile, say on ``stream`` (default stderr) that the kernels compile, unless another
-    run's notice is out; if this run said it, say how long it took at its end."""
+    run's notice is out; if this run said it, say how long it took at its end. Yields a
+    one-item list, True once numba has started a compile during the run."""
     from numba.core import event
 
     out = stream if stream is not None else sys.stderr
@@ -143,7 +153,7 @@ def _announced_after(delay_s: float, stream=None) -> Iterator[None]:
     timer.daemon = True
     timer.start()
     try:
-        yield
+        yield compiling
     finally:
         timer.cancel()
         event.unregister("numba:compile", listener)

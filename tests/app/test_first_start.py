@@ -25,6 +25,7 @@ def fresh_progress(monkeypatch, start_threads_joined):
     monkeypatch.setattr(kernels, "_progress", kernels.Progress())
     monkeypatch.setattr(kernels, "_started", False)
     monkeypatch.setattr(compiling, "_noticed", False)
+    monkeypatch.setattr(compiling, "_known_incomplete", False)
     return kernels
 
 
@@ -165,19 +166,21 @@ def _compile_something() -> None:
 def notice(monkeypatch):
     """The notice with nothing compiled on disk and no delay (a run has lasted it at once)."""
     monkeypatch.setattr(compiling, "_noticed", False)
+    monkeypatch.setattr(compiling, "_known_incomplete", False)
     monkeypatch.setattr(compiling, "compiled_on_disk", lambda: False)
     monkeypatch.setattr(compiling, "NOTICE_AFTER_S", 0.0)
     return io.StringIO()
 
 
 def test_the_library_says_on_stderr_that_it_compiles_and_how_long(notice, monkeypatch):
+    states = iter([False, True])   # before the run; after it, compiled
+    monkeypatch.setattr(compiling, "compiled_on_disk", lambda: next(states))
     with compiling.first_use_notice(notice):
         _compile_something()
     lines = notice.getvalue().splitlines()
     assert len(lines) == 2, lines
     assert "compiling the solver's kernels" in lines[0] and "once" in lines[0]
     assert "compiled in" in lines[1]
-    monkeypatch.setattr(compiling, "compiled_on_disk", lambda: True)   # compiled now
     with compiling.first_use_notice(notice):   # a later run in the process: nothing said
         _compile_something()
     assert len(notice.getvalue().splitlines()) == 2
@@ -199,6 +202,7 @@ def test_a_run_that_compiles_nothing_says_nothing_however_long(notice, monkeypat
 
 def test_a_quick_run_says_nothing_even_while_it_compiles(monkeypatch):
     monkeypatch.setattr(compiling, "_noticed", False)
+    monkeypatch.setattr(compiling, "_known_incomplete", False)
     monkeypatch.setattr(compiling, "compiled_on_disk", lambda: False)
     monkeypatch.setattr(compiling, "NOTICE_AFTER_S", 60.0)   # (the real timer: never fires)
     out = io.StringIO()
@@ -240,6 +244,7 @@ def test_runs_on_several_threads_at_once_say_it_once(notice):
 
 def test_nothing_is_said_when_the_kernels_are_compiled(monkeypatch):
     monkeypatch.setattr(compiling, "_noticed", False)
+    monkeypatch.setattr(compiling, "_known_incomplete", False)
     monkeypatch.setattr(compiling, "compiled_on_disk", lambda: True)
     out = io.StringIO()
     with compiling.first_use_notice(out):
